@@ -1,0 +1,172 @@
+"""Critic-only online adaptive dynamic programming (OADP) tracking controller,
+Trinh, Vu & Nguyen (2021), eqs. (2)-(19), (25)-(26); spec oadp-dob-2dof-arm.md sections 2-4.
+
+Error coordinates (eqs. 2-3), per joint [rad, rad/s]:
+    e1 = q_d - q,   s = e1' + lambda1 e1,   x = (e1, s) in R^4
+    x' = f(x) + g_u tau + g_d d,  f = (-lambda1 e1 + s, -M^-1 V_m s),  g_u = (0, -M^-1),  g_d = -g_u
+
+Critic V_hat = W^T Phi(x, t) with the 8-term basis (spec B2), q2 = q_d2(t) - x2:
+    Phi = (x1^2, x1 x2, x2^2, x3^2, x3 x4, x4^2, x3^2 cos q2, x3 x4 cos q2)
+which holds V* = e1^T P e1 + s^T M(q) s exactly at W* = (4, -8, 6, 5, 2, 1, 2, 2).
+
+Per sample k (spec section 4):
+    u_r   = -1/2 R^-1 g_u^T Phi_x^T W                                         (eq. 19)
+    tau   = u_r + d_hat + n        (u = u_r - gamma d_hat, gamma = -1; n probing)  (eq. 26)
+    sigma = Phi_x (f + g_u u_r) + dPhi/dt                        (eq. 18 + time term, B4)
+    e_H   = sigma^T W + x^T Q x + u_r^T R u_r
+    W'    = -alpha1 sigma e_H / (sigma^T sigma + 1)^2  [+ W_RB if x^T (f + g_u u_r) > 0]  (eq. 18)
+    W_RB  = 1/2 alpha2 Phi_x g_u R^-1 g_u^T x
+    W_{k+1} = W_k + dt W'                                                    (forward Euler)
+
+Shapes: q, q', q_d, q_d', d_hat, n, tau (2,); x (4,); W (8,); Phi_x (8, 4).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from plants.planar_arm2 import A_NOMINAL, check_parameters, coriolis, inertia, inverse2
+
+LAMBDA1 = ((15.6, 10.6), (10.6, 10.4))
+Q_COST = ((40.0, 2.0, -4.0, 4.0), (2.0, 40.0, 4.0, -6.0), (-4.0, 4.0, 4.0, 0.0), (4.0, -6.0, 0.0, 4.0))
+R_COST = ((0.25, 0.0), (0.0, 0.25))
+P_OPT = ((4.0, -4.0), (-4.0, 6.0))                   # V* = e1^T P e1 + s^T M s (spec section 3)
+W_STAR = (4.0, -8.0, 6.0, 5.0, 2.0, 1.0, 2.0, 2.0)   # spec section 4
+N_WEIGHTS = 8
+
+
+def error_state(q, qdot, qd, qd_dot, lam1=LAMBDA1):
+    """(e1, s) of eqs. (2)-(3), shapes (..., 2)."""
+    e1 = np.asarray(qd, dtype=float) - q
+    e1dot = np.asarray(qd_dot, dtype=float) - qdot
+    return e1, e1dot + e1 @ np.asarray(lam1, dtype=float).T
+
+
+def basis(x, q2):
+    """Phi(x, t) (8,) for x (4,) and q2 = q_d2(t) - x2 [rad]."""
+    x1, x2, x3, x4 = x
+    c = np.cos(q2)
+    return np.array([x1 * x1, x1 * x2, x2 * x2, x3 * x3, x3 * x4, x4 * x4, x3 * x3 * c, x3 * x4 * c])
+
+
+def basis_jacobian(x, q2):
+    """Phi_x = dPhi/dx (8, 4); d cos(q2)/dx2 = sin(q2) because q2 = q_d2 - x2."""
+    x1, x2, x3, x4 = x
+    c, sn = np.cos(q2), np.sin(q2)
+    return np.array([
+        [2 * x1, 0.0, 0.0, 0.0],
+        [x2, x1, 0.0, 0.0],
+        [0.0, 2 * x2, 0.0, 0.0],
+        [0.0, 0.0, 2 * x3, 0.0],
+        [0.0, 0.0, x4, x3],
+        [0.0, 0.0, 0.0, 2 * x4],
+        [0.0, x3 * x3 * sn, 2 * x3 * c, 0.0],
+        [0.0, x3 * x4 * sn, x4 * c, x3 * c],
+    ])
+
+
+def basis_time_derivative(x, q2, qd2_dot):
+    """Explicit dPhi/dt (8,) through q_d2(t) (spec B4): only Phi7, Phi8 depend on t."""
+    _, _, x3, x4 = x
+    k = -np.sin(q2) * qd2_dot
+    return np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, k * x3 * x3, k * x3 * x4])
+
+
+class CriticModel:
+    """What both learning controllers compute from one measurement: x, Phi_x, dPhi/dt, f, g_u.
+
+    Uses the controller's nominal arm model a_hat (spec B8: equal to the plant's by default).
+    """
+
+    def __init__(self, lam1=LAMBDA1, Q=Q_COST, R=R_COST, a_hat=A_NOMINAL, time_term=True):
+        self.lam1 = np.array(lam1, dtype=float)
+        self.Q = np.array(Q, dtype=float)
+        self.R = np.array(R, dtype=float)
+        if self.lam1.shape != (2, 2) or not np.all(np.isfinite(self.lam1)):
+            raise ValueError(f"lam1 must be a finite 2x2 matrix, got {self.lam1!r}")
+        if self.Q.shape != (4, 4) or not np.allclose(self.Q, self.Q.T) or np.linalg.eigvalsh(self.Q).min() <= 0:
+            raise ValueError(f"Q must be a symmetric positive definite 4x4 matrix, got {self.Q!r}")
+        if self.R.shape != (2, 2) or not np.allclose(self.R, self.R.T) or np.linalg.eigvalsh(self.R).min() <= 0:
+            raise ValueError(f"R must be a symmetric positive definite 2x2 matrix, got {self.R!r}")
+        self.Rinv = np.linalg.inv(self.R)
+        self.a_hat = tuple(check_parameters(a_hat))
+        self.time_term = bool(time_term)
+
+    def evaluate(self, q, qdot, qd, qd_dot):
+        """Per-sample quantities as a dict (x, q2, Phi_x, dPhi_dt, f, g_u, M, Vm, s)."""
+        q, qdot = np.asarray(q, dtype=float), np.asarray(qdot, dtype=float)
+        e1, s = error_state(q, qdot, qd, qd_dot, self.lam1)
+        x = np.concatenate([e1, s])
+        M, Vm = inertia(q, self.a_hat), coriolis(q, qdot, self.a_hat)
+        Minv = inverse2(M)
+        q2 = q[1]  # = q_d2 - x2
+        f = np.concatenate([-self.lam1 @ e1 + s, -Minv @ (Vm @ s)])
+        g_u = np.vstack([np.zeros((2, 2)), -Minv])
+        dphi_dt = basis_time_derivative(x, q2, qd_dot[1]) if self.time_term else np.zeros(N_WEIGHTS)
+        return dict(x=x, s=s, q2=q2, M=M, Vm=Vm, f=f, g_u=g_u,
+                    Phi_x=basis_jacobian(x, q2), dPhi_dt=dphi_dt)
+
+    def policy(self, ev, W):
+        """u = -1/2 R^-1 g_u^T Phi_x^T W (eq. 19) [N m], shape (2,)."""
+        return -0.5 * self.Rinv @ (ev["g_u"].T @ (ev["Phi_x"].T @ W))
+
+    def residual(self, ev, W, u):
+        """sigma = Phi_x (f + g_u u) + dPhi/dt and the Hamiltonian residual e_H (eq. 18)."""
+        sigma = ev["Phi_x"] @ (ev["f"] + ev["g_u"] @ u) + ev["dPhi_dt"]
+        x = ev["x"]
+        e_h = float(sigma @ W + x @ self.Q @ x + u @ self.R @ u)
+        return sigma, e_h
+
+
+def initial_weights(seed, n=N_WEIGHTS):
+    """W(0) uniform in [0, 1) from numpy.random.default_rng(seed) (spec section 4, step 6)."""
+    return np.random.default_rng(int(seed)).uniform(0.0, 1.0, n)
+
+
+class OADP:
+    """Critic-only OADP controller, discrete at the sample time given to ``advance``.
+
+    Protocol per sample: ``tau = sample(q, q', q_d, q_d', d_hat, n)`` (no state change), then
+    ``advance(h)`` (forward-Euler update of W from that sample).
+    """
+
+    def __init__(self, W0, alpha1=800.0, alpha2=5e-3, robustifying=True, model=None):
+        self.W = np.array(W0, dtype=float)
+        if self.W.shape != (N_WEIGHTS,) or not np.all(np.isfinite(self.W)):
+            raise ValueError(f"W0 must be {N_WEIGHTS} finite numbers, got {W0!r}")
+        if alpha1 < 0 or alpha2 < 0:
+            raise ValueError(f"learning rates alpha1, alpha2 must be >= 0, got {alpha1}, {alpha2}")
+        self.alpha1, self.alpha2, self.robustifying = float(alpha1), float(alpha2), bool(robustifying)
+        self.model = model or CriticModel()
+        self._last = None
+
+    def sample(self, q, qdot, qd, qd_dot, d_hat, n):
+        """Control tau = u_r + d_hat + n (eq. 26) [N m] at this sample; caches the sample."""
+        m = self.model
+        ev = m.evaluate(q, qdot, qd, qd_dot)
+        u_r = m.policy(ev, self.W)
+        sigma, e_h = m.residual(ev, self.W, u_r)
+        ev.update(u_r=u_r, sigma=sigma, e_h=e_h)
+        self._last = ev
+        return u_r + np.asarray(d_hat, dtype=float) + np.asarray(n, dtype=float)
+
+    def weight_rate(self, ev):
+        """W' of eq. (18) with the modified Levenberg-Marquardt normalisation and W_RB."""
+        sigma, x = ev["sigma"], ev["x"]
+        w_dot = -self.alpha1 * sigma * ev["e_h"] / (sigma @ sigma + 1.0) ** 2
+        if self.robustifying and x @ (ev["f"] + ev["g_u"] @ ev["u_r"]) > 0:
+            g_u, Phi_x = ev["g_u"], ev["Phi_x"]
+            w_dot = w_dot + 0.5 * self.alpha2 * Phi_x @ (g_u @ (self.model.Rinv @ (g_u.T @ x)))
+        return w_dot
+
+    def advance(self, h):
+        """W_{k+1} = W_k + h W'_k from the last ``sample``."""
+        if self._last is None:
+            raise RuntimeError("OADP.advance called before sample")
+        self.W = self.W + h * self.weight_rate(self._last)
+        if not np.all(np.isfinite(self.W)):
+            raise ArithmeticError(f"critic weights became non-finite: {self.W}")
+
+    @property
+    def hamiltonian_residual(self):
+        """e_H of the last sample (zero along any trajectory at W = W*, spec section 3)."""
+        return self._last["e_h"] if self._last else float("nan")

@@ -1,0 +1,199 @@
+"""Declarative base for dobsim's pythonfmu wrappers.
+
+A wrapper lists its ports and parameters as class attributes; this base registers
+them as FMI scalar variables (vectors become ``name[1]``, ``name[2]``, matrices
+``name[1,2]``), keeps their values in numpy arrays, and exposes the metadata the
+build needs for units, descriptions and ModelStructure (``Output.depends``).
+
+A subclass implements ``setup()`` (build the algorithm from parameter values,
+called when initialisation ends) and ``step(t, h)`` (advance from t to t + h
+with the inputs held, then write the outputs). Both read ``self.p[name]``,
+``self.u[name]`` and write ``self.y[name]`` (numpy arrays of the declared shape).
+
+This file is bundled into every FMU as ``fmus/_component.py``.
+"""
+from __future__ import annotations
+
+import copy
+import pickle
+from dataclasses import dataclass, field
+
+import numpy as np
+from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
+from pythonfmu.enums import Fmi2Status
+
+
+@dataclass(frozen=True)
+class Input:
+    name: str
+    shape: tuple = ()
+    start: object = 0.0
+    unit: str = ""
+    description: str = ""
+
+
+@dataclass(frozen=True)
+class Output:
+    name: str
+    shape: tuple = ()
+    unit: str = ""
+    description: str = ""
+    depends: tuple = ()  # names of inputs with direct feedthrough to this output
+
+
+@dataclass(frozen=True)
+class Parameter:
+    name: str
+    start: object = 0.0
+    unit: str = ""
+    description: str = ""
+    tunable: bool = False  # fixed unless it may change between steps
+    integer: bool = False
+
+
+def shape_of(start, shape=None):
+    return np.shape(start) if shape is None else tuple(shape)
+
+
+def indices(shape):
+    """Structured-name suffixes, 1-based: () -> [''], (2,) -> ['[1]', '[2]']."""
+    if shape == ():
+        return [((), "")]
+    return [(ix, "[" + ",".join(str(i + 1) for i in ix) + "]") for ix in np.ndindex(*shape)]
+
+
+class StepFailed(Exception):
+    """Raised by ``step`` when the component cannot continue (maps to fmi2Error)."""
+
+
+class Component(Fmi2Slave):
+    inputs: tuple = ()
+    outputs: tuple = ()
+    parameters: tuple = ()
+    description = ""
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.author = "dobsim"
+        self.p, self.u, self.y = {}, {}, {}
+        self._stale_setup = True   # parameters changed since setup()
+        self._stale_output = True  # inputs changed since output()
+        self._initialized = False  # after initialisation, parameters no longer re-run setup()
+        for par in self.parameters:
+            arr = np.array(par.start, dtype=float)
+            self.p[par.name] = arr
+            var = Integer if par.integer else Real
+            for ix, suffix in indices(arr.shape):
+                self.register_variable(var(
+                    par.name + suffix, causality=Fmi2Causality.parameter,
+                    variability=Fmi2Variability.tunable if par.tunable else Fmi2Variability.fixed,
+                    description=par.description,
+                    getter=self._getter(arr, ix, par.integer), setter=self._setter(arr, ix, "_stale_setup")))
+        for inp in self.inputs:
+            arr = np.broadcast_to(np.array(inp.start, dtype=float), inp.shape).copy()
+            self.u[inp.name] = arr
+            for ix, suffix in indices(arr.shape):
+                self.register_variable(Real(
+                    inp.name + suffix, causality=Fmi2Causality.input,
+                    variability=Fmi2Variability.continuous, description=inp.description,
+                    getter=self._getter(arr, ix), setter=self._setter(arr, ix, "_stale_output")))
+        for out in self.outputs:
+            arr = np.zeros(out.shape)
+            self.y[out.name] = arr
+            for ix, suffix in indices(arr.shape):
+                self.register_variable(Real(
+                    out.name + suffix, causality=Fmi2Causality.output,
+                    variability=Fmi2Variability.continuous, description=out.description,
+                    getter=self._getter(arr, ix)))
+        self.time = 0.0
+
+    @staticmethod
+    def _getter(arr, ix, integer=False):
+        if integer:
+            return lambda: int(arr[ix])
+        return lambda: float(arr[ix])
+
+    def _setter(self, arr, ix, flag):
+        def set_(value):
+            arr[ix] = value
+            setattr(self, flag, True)
+        return set_
+
+    # --- implemented by wrappers ------------------------------------------------------
+    def setup(self):
+        """Build the algorithm and its initial state from ``self.p``."""
+
+    def output(self):
+        """Write ``self.y`` from the current state and ``self.u``; must not advance state."""
+
+    def step(self, t, h):
+        """Advance the state from t to t + h [s] with ``self.u`` held."""
+        raise NotImplementedError
+
+    # --- FMI ---------------------------------------------------------------------------
+    def _refresh(self):
+        if self._stale_setup and not self._initialized:
+            self.setup()
+            self._stale_output = True
+        self._stale_setup = False
+        if self._stale_output:
+            self.output()
+            self._stale_output = False
+
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        self.time = float(start_time)
+
+    def get_real(self, vrs):
+        if self._stale_setup or self._stale_output:
+            self._guard(self._refresh)
+        return super().get_real(vrs)
+
+    def exit_initialization_mode(self):
+        self._guard(self._refresh)
+        self._initialized = True
+
+    def do_step(self, current_time, step_size):
+        def advance():
+            self._refresh()
+            self.step(current_time, step_size)
+            self.time = current_time + step_size
+            self.output()
+            self._stale_output = False
+        try:
+            self._guard(advance)
+        except StepFailed:
+            return False
+        return True
+
+    def _guard(self, fn):
+        """Run fn; report a model error through the FMI logger and as StepFailed."""
+        try:
+            fn()
+        except (StepFailed, ValueError, ArithmeticError, np.linalg.LinAlgError) as err:
+            self.log(f"{self.instance_name} at t={self.time:g}: {err}", Fmi2Status.error)
+            raise StepFailed(str(err)) from err
+
+    # fmi2GetFMUstate/SetFMUstate: the port arrays are restored in place (the FMI
+    # getters/setters hold references to them), every other attribute is deep-copied.
+    _NOT_STATE = ("vars", "log_queue", "p", "u", "y")
+
+    def _get_fmu_state(self):
+        state = {k: v for k, v in vars(self).items() if k not in self._NOT_STATE}
+        state["_ports"] = {"p": self.p, "u": self.u, "y": self.y}
+        return copy.deepcopy(state)
+
+    # serialized state (fmi2SerializeFMUstate): pickle, since the state holds numpy arrays
+    @staticmethod
+    def _fmu_state_to_bytes(state):
+        return pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL)
+
+    @staticmethod
+    def _fmu_state_from_bytes(data):
+        return pickle.loads(data)
+
+    def _set_fmu_state(self, state):
+        state = copy.deepcopy(state)
+        for group, arrays in state.pop("_ports").items():
+            for name, arr in arrays.items():
+                getattr(self, group)[name][...] = arr
+        vars(self).update(state)

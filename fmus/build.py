@@ -1,0 +1,197 @@
+"""Build every wrapper in fmus/ into an FMI 2.0 co-simulation FMU.
+
+pythonfmu writes the archive; this module then rewrites its modelDescription.xml so
+that it is complete: units (with SI base-unit exponents), descriptions, and a
+ModelStructure whose Outputs list their true input dependencies and whose
+InitialUnknowns are present (pythonfmu writes neither). It also adds
+resources/requirements.txt for ``pythonfmu deploy`` and the native-host shim
+(see :mod:`fmus.native`).
+"""
+from __future__ import annotations
+
+import importlib
+import shutil
+import sys
+import tempfile
+import zipfile
+from pathlib import Path
+
+from lxml import etree
+
+ROOT = Path(__file__).resolve().parent.parent
+FMU_DIR = Path(__file__).resolve().parent
+BUNDLED_PACKAGES = ("controllers", "plants")
+REQUIREMENTS = "numpy\nscipy\n"
+
+# SI base-unit exponents (kg, m, s, A, K, mol, cd, rad) of the units the wrappers use
+BASE_UNITS = {
+    "m": dict(m=1), "s": dict(s=1), "kg": dict(kg=1), "rad": dict(rad=1), "1/m": dict(m=-1),
+    "N": dict(kg=1, m=1, s=-2), "N.m": dict(kg=1, m=2, s=-2), "N/m": dict(kg=1, s=-2),
+    "N.s/m": dict(kg=1, s=-1), "m/s": dict(m=1, s=-1), "m/s2": dict(m=1, s=-2),
+    "rad/s": dict(rad=1, s=-1), "rad/s2": dict(rad=1, s=-2), "1/s": dict(s=-1),
+    "1/(m.s)": dict(m=-1, s=-1), "1/(m.s2)": dict(m=-1, s=-2), "kg.m2": dict(kg=1, m=2),
+    "N.m.s/rad": dict(kg=1, m=2, s=-1, rad=-1), "N.m/rad": dict(kg=1, m=2, s=-2, rad=-1),
+    "1/s2": dict(s=-2), "1/s3": dict(s=-3), "V": dict(kg=1, m=2, s=-3, A=-1),
+}
+
+
+def wrapper_modules():
+    """Names of the wrapper modules in fmus/ (every module not starting with '_')."""
+    skip = {"build", "native", "__init__"}
+    return sorted(p.stem for p in FMU_DIR.glob("*.py") if p.stem not in skip and not p.stem.startswith("_"))
+
+
+def component_classes():
+    """{model name: (module name, class, variant args or None)} for every buildable FMU."""
+    from fmus._component import Component
+    found = {}
+    for mod_name in wrapper_modules():
+        mod = importlib.import_module(f"fmus.{mod_name}")
+        for obj in vars(mod).values():
+            if isinstance(obj, type) and issubclass(obj, Component) and obj.__module__ == mod.__name__:
+                found[obj.__name__] = (mod_name, obj, None)
+        for variant, args in getattr(mod, "VARIANTS", {}).items():
+            (base,) = [c for _, c, a in found.values() if c.__module__ == mod.__name__ and a is None]
+            found[variant] = (mod_name, type(variant, (base,), mod.ports(args)), args)
+    return found
+
+
+PREAMBLE = '''"""{model} FMU: the wrapper fmus/{mod_name}.py, as written by dobsim build."""
+import os as _os
+import sys as _sys
+
+# Every dobsim FMU bundles the packages {packages}. When several are loaded in one
+# process, the first import caches them in sys.modules with that FMU's folder as path;
+# put this FMU's folder first so its modules are found even after the other is freed.
+for _name in {packages!r}:
+    _pkg = _sys.modules.get(_name)
+    _dir = _os.path.join(_os.path.dirname(_os.path.abspath(__file__)), _name)
+    if _pkg is not None and hasattr(_pkg, "__path__") and _dir not in _pkg.__path__:
+        _pkg.__path__.insert(0, _dir)
+
+'''
+
+
+def _entry_script(model, mod_name, cls, args, stage):
+    """The module pythonfmu loads: the wrapper's source behind a preamble, plus the variant
+    class. pythonfmu finds the class in this file's own source, so it must be defined here."""
+    source = PREAMBLE.format(model=model, mod_name=mod_name, packages=("fmus",) + BUNDLED_PACKAGES)
+    source += (FMU_DIR / f"{mod_name}.py").read_text()
+    if args is not None:
+        base = cls.__mro__[1].__name__
+        source += f"\n\nclass {model}({base}):\n    locals().update(ports({args!r}))\n"
+    script = stage / f"{model}.py"
+    script.write_text(source)
+    return script
+
+
+def build_fmu(model, out_dir, classes=None):
+    """Build one FMU named ``model`` into out_dir; returns its path."""
+    from pythonfmu.builder import FmuBuilder
+    classes = classes or component_classes()
+    if model not in classes:
+        raise KeyError(f"no component named {model!r}; known: {', '.join(sorted(classes))}")
+    mod_name, cls, args = classes[model]
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="dobsim_stage_") as tmp:
+        stage = Path(tmp)
+        pkg = stage / "pkg"
+        (pkg / "fmus").mkdir(parents=True)
+        (pkg / "fmus" / "__init__.py").write_text("")
+        shutil.copy2(FMU_DIR / "_component.py", pkg / "fmus" / "_component.py")
+        for name in BUNDLED_PACKAGES:
+            shutil.copytree(ROOT / name, pkg / name, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+        (pkg / "requirements.txt").write_text(REQUIREMENTS)
+        script = _entry_script(model, mod_name, cls, args, stage)
+        files = [pkg / "fmus", *(pkg / n for n in BUNDLED_PACKAGES), pkg / "requirements.txt"]
+        built = FmuBuilder.build_FMU(script, dest=stage / "out", project_files=files,
+                                     canGetAndSetFMUstate=True, canSerializeFMUstate=True,
+                                     canHandleVariableCommunicationStepSize=True)
+        target = out_dir / f"{model}.fmu"
+        _rewrite(Path(built), target, cls)
+    from fmus import native
+    native.add_shim(target)
+    return target
+
+
+def _rewrite(src, dst, cls):
+    """Copy the archive, replacing modelDescription.xml by the completed one."""
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w", zipfile.ZIP_DEFLATED) as zout:
+        for item in zin.infolist():
+            data = zin.read(item.filename)
+            if item.filename == "modelDescription.xml":
+                data = complete_model_description(data, cls)
+            zout.writestr(item.filename, data)
+
+
+def complete_model_description(xml: bytes, cls) -> bytes:
+    """Add units, descriptions and a full ModelStructure to pythonfmu's XML."""
+    root = etree.fromstring(xml, etree.XMLParser(resolve_entities=False, no_network=True))
+    root.set("description", cls.description or cls.__name__)
+    meta = {}
+    for group in ("parameters", "inputs", "outputs"):
+        for item in getattr(cls, group):
+            meta[item.name] = item
+    svs = root.find("ModelVariables").findall("ScalarVariable")
+    index = {sv.get("name"): i + 1 for i, sv in enumerate(svs)}
+    used_units = set()
+    inputs_of = {}
+    for sv in svs:
+        base = sv.get("name").split("[")[0]
+        item = meta[base]
+        if not sv.get("description"):
+            sv.set("description", item.description or base)
+        real = sv.find("Real")
+        if real is not None and item.unit:
+            real.set("unit", item.unit)
+            used_units.add(item.unit)
+        if sv.get("causality") == "input":
+            inputs_of.setdefault(base, []).append(index[sv.get("name")])
+
+    if used_units:
+        units = etree.Element("UnitDefinitions")
+        for name in sorted(used_units):
+            unit = etree.SubElement(units, "Unit", name=name)
+            exps = BASE_UNITS.get(name)
+            if exps:
+                etree.SubElement(unit, "BaseUnit", **{k: str(v) for k, v in exps.items()})
+        root.find("CoSimulation").addnext(units)
+
+    old = root.find("ModelStructure")
+    structure = etree.Element("ModelStructure")
+    outputs = [sv for sv in svs if sv.get("causality") == "output"]
+    parameters = [index[sv.get("name")] for sv in svs if sv.get("causality") == "parameter"]
+    if outputs:
+        outs = etree.SubElement(structure, "Outputs")
+        inits = etree.Element("InitialUnknowns")
+        for sv in outputs:
+            item = meta[sv.get("name").split("[")[0]]
+            deps = sorted(i for name in item.depends for i in inputs_of[name])
+            etree.SubElement(outs, "Unknown", index=str(index[sv.get("name")]),
+                             dependencies=" ".join(map(str, deps)),
+                             dependenciesKind=" ".join(["dependent"] * len(deps)))
+            init_deps = sorted(deps + parameters)
+            etree.SubElement(inits, "Unknown", index=str(index[sv.get("name")]),
+                             dependencies=" ".join(map(str, init_deps)),
+                             dependenciesKind=" ".join(["dependent"] * len(init_deps)))
+        structure.append(inits)
+    old.getparent().replace(old, structure)
+    etree.indent(root, space="  ")
+    return etree.tostring(root, xml_declaration=True, encoding="UTF-8", pretty_print=True)
+
+
+def build_all(out_dir, names=None, progress=print):
+    """Build the named FMUs (all when names is empty) into out_dir."""
+    classes = component_classes()
+    names = list(names) if names else sorted(classes)
+    paths = []
+    for name in names:
+        path = build_fmu(name, out_dir, classes)
+        progress(f"built {path}")
+        paths.append(path)
+    return paths
+
+
+if __name__ == "__main__":  # pragma: no cover
+    build_all(sys.argv[1] if len(sys.argv) > 1 else ROOT / "build" / "fmus", sys.argv[2:])

@@ -1,0 +1,36 @@
+"""FMU wrapper of controllers.nonlinear_dob (observer (20)-(24) of Trinh et al. 2021), 1 sample per doStep."""
+from fmus._component import Component, Input, Output, Parameter
+from controllers.nonlinear_dob import NonlinearDOB
+from controllers.oadp import LAMBDA1
+from plants.planar_arm2 import A_NOMINAL
+
+MEASURED = ("q", "qdot", "qd", "qd_dot")
+
+
+class NonlinearDob(Component):
+    description = ("Nonlinear disturbance observer d_hat = eta + k_d M(q) s, eta' = k_d (u + V_m s - d_hat) "
+                   "(Trinh et al. 2021, eqs. 20-24); forward Euler, one sample per doStep")
+    parameters = (
+        Parameter("kd", 150.0, "1/s", "observer gain k_d"),
+        Parameter("lam1", [list(r) for r in LAMBDA1], "1/s", "sliding-variable gain lambda1 of s = e1' + lambda1 e1"),
+        Parameter("a_hat", list(A_NOMINAL), "", "nominal arm parameters a1..a5 of the observer's model"),
+    )
+    inputs = (
+        Input("q", shape=(2,), unit="rad", description="measured joint angles"),
+        Input("qdot", shape=(2,), unit="rad/s", description="measured joint velocities"),
+        Input("qd", shape=(2,), unit="rad", description="reference q_d"),
+        Input("qd_dot", shape=(2,), unit="rad/s", description="reference velocity q_d'"),
+        Input("u", shape=(2,), unit="N.m", description="applied torque of this sample (used in the update only)"),
+    )
+    outputs = (Output("d_hat", shape=(2,), unit="N.m", description="lumped-disturbance estimate (eq. 20)",
+                      depends=MEASURED),)
+
+    def setup(self):
+        self.dob = NonlinearDOB(float(self.p["kd"]), self.p["lam1"], self.p["a_hat"])
+
+    def output(self):
+        u = self.u
+        self.y["d_hat"][...] = self.dob.estimate(u["q"], u["qdot"], u["qd"], u["qd_dot"])
+
+    def step(self, t, h):
+        self.dob.advance(self.u["u"], h)

@@ -1,0 +1,77 @@
+"""FMU wrapper of controllers.oadp (critic-only OADP, Trinh et al. 2021, eqs. 18, 19, 26), 1 sample per doStep."""
+import numpy as np
+
+from fmus._component import Component, Input, Output, Parameter
+from controllers.oadp import LAMBDA1, Q_COST, R_COST, W_STAR, OADP, CriticModel, initial_weights
+from plants.planar_arm2 import A_NOMINAL
+
+MEASURED = ("q", "qdot", "qd", "qd_dot")
+
+
+def learning_parameters():
+    """Parameters shared with the AC2NN wrapper."""
+    return (
+        Parameter("lam1", [list(r) for r in LAMBDA1], "1/s", "sliding-variable gain lambda1"),
+        Parameter("Q", [list(r) for r in Q_COST], "", "state weight of r(x, u) = x'Qx + u'Ru"),
+        Parameter("R", [list(r) for r in R_COST], "", "control weight of r(x, u)"),
+        Parameter("a_hat", list(A_NOMINAL), "", "nominal arm parameters a1..a5 of the controller's model"),
+        Parameter("time_term", 1, "", "1: sigma includes dPhi/dt (spec B4), 0: eq. (18) as printed"),
+        Parameter("random_init", 1, "", "1: W(0) ~ U[0,1) from default_rng(seed), 0: W(0) = W0"),
+        Parameter("seed", 7, "", "seed of numpy.random.default_rng for W(0)", integer=True),
+        Parameter("W0", list(W_STAR), "", "initial critic weights when random_init = 0"),
+    )
+
+
+def inputs_of_learning_controller():
+    return (
+        Input("q", shape=(2,), unit="rad", description="measured joint angles"),
+        Input("qdot", shape=(2,), unit="rad/s", description="measured joint velocities"),
+        Input("qd", shape=(2,), unit="rad", description="reference q_d"),
+        Input("qd_dot", shape=(2,), unit="rad/s", description="reference velocity q_d'"),
+        Input("d_hat", shape=(2,), unit="N.m", description="disturbance estimate of the observer"),
+        Input("n", shape=(2,), unit="N.m", description="probing signal (persistent excitation)"),
+    )
+
+
+def critic_setup(p):
+    """CriticModel and W(0) from the shared parameters; ValueError naming a bad one."""
+    for name in ("time_term", "random_init"):
+        if float(p[name]) not in (0.0, 1.0):
+            raise ValueError(f"{name} must be 0 or 1, got {p[name]}")
+    model = CriticModel(p["lam1"], p["Q"], p["R"], p["a_hat"], bool(p["time_term"]))
+    W0 = initial_weights(int(p["seed"])) if p["random_init"] else np.array(p["W0"])
+    return model, W0
+
+
+class OadpController(Component):
+    description = ("Critic-only online ADP tracking control tau = u_r + d_hat + n with the modified "
+                   "Levenberg-Marquardt critic law and W_RB (Trinh et al. 2021, eqs. 18, 19, 26); "
+                   "forward Euler, one sample per doStep")
+    parameters = (
+        Parameter("alpha1", 800.0, "", "critic learning rate alpha1"),
+        Parameter("alpha2", 5e-3, "", "robustifying-term gain alpha2 (W_RB)"),
+        Parameter("robustifying", 1, "", "1: add W_RB when x'(f + g u_r) > 0, 0: never"),
+    ) + learning_parameters()
+    inputs = inputs_of_learning_controller()
+    outputs = (
+        Output("tau", shape=(2,), unit="N.m", description="joint torque command (eq. 26), held over the sample",
+               depends=MEASURED + ("d_hat", "n")),
+        Output("W", shape=(8,), description="critic weights W_hat of this sample"),
+        Output("e_H", description="Hamiltonian (Bellman) residual e_H of this sample (eq. 18)", depends=MEASURED),
+    )
+
+    def setup(self):
+        p = self.p
+        if float(p["robustifying"]) not in (0.0, 1.0):
+            raise ValueError(f"robustifying must be 0 or 1, got {p['robustifying']}")
+        model, W0 = critic_setup(p)
+        self.law = OADP(W0, float(p["alpha1"]), float(p["alpha2"]), bool(p["robustifying"]), model)
+
+    def output(self):
+        u = self.u
+        self.y["tau"][...] = self.law.sample(u["q"], u["qdot"], u["qd"], u["qd_dot"], u["d_hat"], u["n"])
+        self.y["W"][...] = self.law.W
+        self.y["e_H"][...] = self.law.hamiltonian_residual
+
+    def step(self, t, h):
+        self.law.advance(h)

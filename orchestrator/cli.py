@@ -1,0 +1,160 @@
+"""The ``dobsim`` command line: a thin shell over the Python API.
+
+    dobsim build [--out DIR] [NAME ...]       FMUs into DIR/fmus, SSP archives into DIR/ssp
+    dobsim run SYSTEM.ssp [options]           co-simulate, write CSV + MCAP, print a summary
+    dobsim plot RESULT.csv [SIGNAL ...]       PNG of recorded signals
+    dobsim check PATH ...                     FMU / SSP compliance checks
+    dobsim reproduce PAPER [args]             run a paper's scenarios (ssp/PAPER/reproduce.py)
+    dobsim synth PAPER [args]                 controller synthesis (controllers/PAPER_synth.py)
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import sys
+import warnings
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _param(text):
+    name, sep, value = text.partition("=")
+    if not sep or "." not in name:
+        raise argparse.ArgumentTypeError(f"expected component.variable=value, got {text!r}")
+    try:
+        return name, int(value) if value.strip().lstrip("+-").isdigit() else float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: value {value!r} is not a number") from None
+
+
+def _rate(text):
+    name, sep, every = text.partition("=")
+    if not sep or not every.isdigit():
+        raise argparse.ArgumentTypeError(f"expected component=N, got {text!r}")
+    return name, int(every)
+
+
+def build(out="build", names=(), progress=print):
+    """Build FMUs into OUT/fmus and, when no names are given, pack every system into OUT/ssp."""
+    from fmus.build import build_all
+    from orchestrator.pack import pack_all
+    out = Path(out)
+    fmus = build_all(out / "fmus", names, progress=progress)
+    ssps = [] if names else pack_all(ROOT / "ssp", out / "fmus", out / "ssp", progress=progress)
+    return fmus, ssps
+
+
+def _cmd_build(args):
+    fmus, ssps = build(args.out, args.names)
+    print(f"{len(fmus)} FMUs, {len(ssps)} SSP archives in {args.out}")
+
+
+def _cmd_run(args):
+    from orchestrator import SimulationError, simulate
+    out = Path(args.out) if args.out else Path("results") / Path(args.system).stem
+    try:
+        res = simulate(args.system, master=args.master, step=args.step, stop=args.stop,
+                       parameters=dict(args.param), ssv=args.ssv, out_dir=out, rates=dict(args.rate),
+                       order=args.order.split(",") if args.order else None,
+                       progress=not args.quiet, record_every=args.record_every,
+                       divergence_limit=args.divergence_limit)
+    except SimulationError as err:
+        print(f"error: {err}", file=sys.stderr)
+        rows = err.result.rows if err.result is not None else 0
+        print(f"{rows} rows up to the fault kept in {out}/results.csv and results.mcap", file=sys.stderr)
+        return 1
+    m = res.meta
+    print(f"{m['system']}: {m['master']}, step {m['step']:g} s, t = {m['start']:g} .. {res.time[-1]:g} s, "
+          f"{res.rows} rows")
+    if m["seeds"]:
+        print("seeds: " + ", ".join(f"{k}={v}" for k, v in m["seeds"].items()))
+    print(f"results: {out}/results.csv, {out}/results.mcap")
+    if args.plot:
+        from orchestrator.plot import plot
+        print(f"plot: {plot(out / 'results.csv', out=out / 'results.png', title=m['system'])}")
+    return 0
+
+
+def _cmd_plot(args):
+    from orchestrator.plot import plot
+    print(plot(args.result, args.signals, args.output))
+
+
+def _cmd_check(args):
+    from orchestrator import check
+    return check.main(args.paths + (["--json"] if args.json else []))
+
+
+def _plugin(kind, name, argv):
+    module = {"reproduce": f"ssp.{name}.reproduce", "synth": f"controllers.{name}_synth"}[kind]
+    try:
+        mod = importlib.import_module(module)
+    except ModuleNotFoundError as err:
+        if err.name and module.startswith(err.name):
+            raise SystemExit(f"dobsim {kind}: no {kind} for {name!r} ({module} not found)")
+        raise
+    return mod.main(argv)
+
+
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv and argv[0] in ("reproduce", "synth"):
+        if len(argv) < 2 or argv[1].startswith("-"):
+            raise SystemExit(f"usage: dobsim {argv[0]} PAPER [args]")
+        return _plugin(argv[0], argv[1], argv[2:]) or 0
+
+    p = argparse.ArgumentParser(prog="dobsim", description=__doc__.split("\n")[0],
+                                formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
+    sub = p.add_subparsers(dest="cmd", required=True)
+    b = sub.add_parser("build", help="build FMUs and pack SSP archives")
+    b.add_argument("--out", default="build", help="output folder (default: build)")
+    b.add_argument("names", nargs="*", help="FMU model names (default: all, and pack every system)")
+    b.set_defaults(fn=_cmd_build)
+
+    r = sub.add_parser("run", help="co-simulate an SSP system")
+    r.add_argument("system", help=".ssp archive or .ssd file")
+    r.add_argument("--master", choices=["jacobi", "gauss-seidel"], help="default: the SSD's, else gauss-seidel")
+    r.add_argument("--step", type=float, help="communication step [s] (default: the SSD's)")
+    r.add_argument("--stop", type=float, help="stop time [s] (default: DefaultExperiment)")
+    r.add_argument("--param", type=_param, action="append", default=[], metavar="COMP.VAR=VALUE")
+    r.add_argument("--ssv", action="append", default=[], help="extra parameter set (.ssv)")
+    r.add_argument("--rate", type=_rate, action="append", default=[], metavar="COMP=N",
+                   help="component steps every N macro steps")
+    r.add_argument("--order", help="Gauss-Seidel order, comma-separated component names")
+    r.add_argument("--out", help="results folder (default: results/<system>)")
+    r.add_argument("--record-every", type=int, default=1, help="keep every N-th step")
+    r.add_argument("--divergence-limit", type=float, default=1e8, help="stop when |output| exceeds it")
+    r.add_argument("--plot", action="store_true", help="also write results.png")
+    r.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    r.set_defaults(fn=_cmd_run)
+
+    pl = sub.add_parser("plot", help="plot a results.csv")
+    pl.add_argument("result")
+    pl.add_argument("signals", nargs="*")
+    pl.add_argument("-o", "--output")
+    pl.set_defaults(fn=_cmd_plot)
+
+    c = sub.add_parser("check", help="FMU and SSP compliance checks")
+    c.add_argument("paths", nargs="+")
+    c.add_argument("--json", action="store_true")
+    c.set_defaults(fn=_cmd_check)
+
+    sub.add_parser("reproduce", help="run a paper's scenarios: dobsim reproduce PAPER")
+    sub.add_parser("synth", help="controller synthesis: dobsim synth PAPER")
+    args = p.parse_args(argv)
+    try:
+        return args.fn(args) or 0
+    except (ValueError, KeyError, OSError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+
+
+def entry():
+    warnings.simplefilter("default")
+    sys.exit(main())
+
+
+if __name__ == "__main__":  # pragma: no cover
+    entry()

@@ -1,0 +1,99 @@
+"""The QCM closed loops called directly in Python (no FMI): the same plant, EKF, control law,
+reference and noise classes the FMUs wrap, in the same per-sample order as the co-simulation
+(Gauss-Seidel, 1 ms): y_k = q(t_k) + w_k -> EKF (predict with tau^DOB_{k-1}, update) ->
+control law -> plant step over [t_k, t_k + dt) with tau_k and F_tip(t_k) held.
+
+Used to cross-check the FMU runs and as the "without FMI" side of benchmarks/bench_qcm.py.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from controllers.ekf_dob import EkfDob, bench_tuning, paper_tuning
+from controllers.pid_like import PidLike
+from controllers.qcm_control import QcmDobControl
+from plants import qcm
+from plants import qcm_references as refs
+from plants.signals import BandLimitedWhiteNoise
+
+DT = 1e-3
+
+
+def scenario(name, Ta=None):
+    """(true params, nominal params, reference args, tip window (t_on, t_off, F), stop)."""
+    if name == "S1":
+        true, nom = qcm.robot_a(), qcm.robot_a_nominal()
+        ref = (refs.S1_WAYPOINTS, refs.S1_TIMES, refs.S1_TIMES, refs.STEPS)
+        tip = (20.0, 28.0, (0.1, 0.1))
+    elif name == "S2":
+        true, nom = qcm.robot_b(), qcm.robot_b_nominal()
+        ref = (refs.S2_WAYPOINTS, refs.S2_T0, refs.S2_T1, refs.MIN_JERK)
+        tip = (20.0, 30.0, (0.0, -0.2))
+    else:
+        raise ValueError(f"unknown scenario {name!r}")
+    if Ta is not None:
+        from dataclasses import replace
+        true = replace(true, Ta=Ta)
+    return true, nom, ref, tip, 40.0
+
+
+def c_max_of(params):
+    kind = params.kind[params.perm]
+    if params.n == 4:
+        return np.full(4, 0.2)
+    return np.where(kind == qcm.CONTINUUM, 1.0, 2.0)
+
+
+def run(name, controller="dob", tuning="bench", stop=None, Ta=None, seed=1, Q_scale=1.0,
+        Qxi_scale=1.0, R_scale=1.0, c_max=None, published_sign=False, tip=None):
+    """Simulate one scenario; returns dict of arrays t (K,), q, q_des, q_hat, xi_hat, tau_ctrl (K, n)."""
+    true, nom, ref, tip_default, T = scenario(name, Ta)
+    tip = tip_default if tip is None else tip
+    stop = T if stop is None else stop
+    n = true.n
+    kind = true.kind[true.perm]
+    plant = qcm.QcmPlant(true, substeps=2)
+    model = qcm.QcmModel(nom)
+    cmax = c_max_of(true) if c_max is None else np.broadcast_to(c_max, (n,))
+    if controller == "dob":
+        Q, R, P0 = bench_tuning(kind) if tuning == "bench" else paper_tuning(n)
+        Q = Q.copy()
+        Q[2 * n:] *= Qxi_scale
+        R = R * R_scale
+        if tuning == "bench":
+            P0 = np.concatenate([R, P0[n:2 * n], Q[2 * n:]])
+        ekf = EkfDob(model, Q * Q_scale, R, P0, cmax, DT, published_sign)
+        law = QcmDobControl(model)
+    else:
+        pid = PidLike(model, c_max=cmax, v_threshold=np.where(kind == qcm.CONTINUUM, 0.5, 0.05))
+    noise = BandLimitedWhiteNoise(qcm.noise_sigma(true) ** 2 * DT, DT, seed, n)
+    K = int(round(stop / DT))
+    out = {k: np.zeros((K, n)) for k in ("q", "q_des", "q_hat", "xi_hat", "tau_ctrl")}
+    out["t"] = np.arange(K) * DT
+    tau_dob = np.zeros(n)
+    for k in range(K):
+        t = k * DT
+        y = plant.q + noise(t)
+        qd, vd, ad = refs.reference(t, *ref)
+        if controller == "dob":
+            x = ekf.step(y, tau_dob)
+            tau, tau_dob, tau_ctrl = law.law(x[:n], x[n:2 * n], x[2 * n:], qd, vd, ad)
+            out["q_hat"][k], out["xi_hat"][k] = x[:n], x[2 * n:]
+        else:
+            tau, tau_ctrl = pid.step(y, qd, vd, ad)
+            out["q_hat"][k] = y
+        out["q"][k], out["q_des"][k], out["tau_ctrl"][k] = plant.q, qd, tau_ctrl
+        F = np.asarray(tip[2]) if tip[0] <= t < tip[1] else np.zeros(2)
+        plant.step(tau, F, DT)
+    out["kind"] = kind
+    return out
+
+
+def errors(q_des, q, kind):
+    """(E_SD, E_CA) of eqs. (19)-(22): means over samples of the group-mean |e| (nan if no group)."""
+    e = np.abs(np.asarray(q_des) - np.asarray(q))
+    kind = np.asarray(kind)
+    sd, ca = kind == qcm.SWIVEL, kind == qcm.CONTINUUM
+    E_SD = float(e[:, sd].mean(axis=1).mean()) if sd.any() else float("nan")
+    E_CA = float(e[:, ca].mean(axis=1).mean()) if ca.any() else float("nan")
+    return E_SD, E_CA

@@ -39,12 +39,15 @@ class EkfDob:
         self.dm_sign = -1.0 if published_sign else 1.0   # sign of the dM/dq term in p (A1)
         self.x = None          # posterior x^_k (3n,), None before the first sample
         self.P = None          # posterior P_k (3n, 3n)
+        self.x_prior = None    # prior x^-_{k+1} after predict(), None before the first sample
+        self.P_prior = None
         self._terms = None     # (M, N, dM, dN) at q^_k
         self.flag = ""         # non-empty after a non-finite state
 
     # --- one sample ------------------------------------------------------------------------
     def prior(self, tau_prev):
-        """(x^-_k, P^-_k) from the stored posterior and tau^DOB_{k-1}; does not change the state."""
+        """(x^-_{k+1}, P^-_{k+1}) from the stored posterior x^_k and tau^DOB_k (eq. 13, 14); model
+        terms at q^_k. Does not change the state."""
         n, dt = self.n, self.dt
         x, P = self.x, self.P
         M, N, dM, dN = self._terms
@@ -64,7 +67,7 @@ class EkfDob:
         return xm, Pm
 
     def update(self, xm, Pm, y):
-        """Posterior from the prior and y_k (Joseph form, symmetrised), xi^ clipped to +-c_max."""
+        """Posterior from the prior and y_k (eq. 15, Joseph form, symmetrised), xi^ clipped to +-c_max."""
         n = self.n
         S = Pm[:n, :n] + np.diag(self.R)
         K = np.linalg.solve(S, Pm[:n]).T                 # P^- H^T S^-1, S symmetric
@@ -80,27 +83,32 @@ class EkfDob:
         """x^_0 = (y_0, 0, 0), P_0 (the k = 0 prediction is skipped)."""
         return np.concatenate([np.asarray(y, dtype=float), np.zeros(2 * self.n)]), np.diag(self.P0)
 
-    def estimate(self, y, tau_prev):
-        """x^_k for measurement y_k and tau^DOB_{k-1} without storing it (FMU output)."""
-        xm, Pm = self.initial_prior(y) if self.x is None else self.prior(tau_prev)
-        return self.update(xm, Pm, np.asarray(y, dtype=float))
+    def estimate(self, y):
+        """(x^_k, P_k) for measurement y_k from the stored prior, without storing it (FMU output)."""
+        y = np.asarray(y, dtype=float)
+        if self.x_prior is None:
+            return self.update(*self.initial_prior(y), y)
+        return self.update(self.x_prior, self.P_prior, y)
 
-    def step(self, y, tau_prev):
-        """Advance to sample k: predict with tau^DOB_{k-1}, update with y_k, saturate; evaluate the
-        model at q^_k for the next prediction. Returns x^_k (3n,). Holds the last estimate and sets
-        ``flag`` if the new state is not finite (spec 10)."""
-        x, P = self.estimate(y, np.asarray(tau_prev, dtype=float))
+    def commit(self, x, P):
+        """Store the posterior of sample k; evaluate M^, N^ and derivatives at q^_k (reused by the
+        next prediction). A non-finite state is refused: the last estimate is kept, ``flag`` set."""
         if not (np.all(np.isfinite(x)) and np.all(np.isfinite(P))):
             self.flag = "EKF state or covariance became non-finite"
             if self.x is None:
                 raise ArithmeticError(self.flag)
             return self.x
-        self.commit(x, P)
-        return x
-
-    def commit(self, x, P):
         self.x, self.P = x, P
         self._terms = self.model.terms(x[:self.n])
+        return x
+
+    def predict(self, tau_dob):
+        """Store the prior of the next sample from tau^DOB_k (applied over the coming interval)."""
+        self.x_prior, self.P_prior = self.prior(np.asarray(tau_dob, dtype=float))
+
+    def sample(self, y):
+        """Estimate and commit sample k from y_k; returns x^_k (3n,). Call predict(tau^DOB_k) next."""
+        return self.commit(*self.estimate(y))
 
     @property
     def q(self):

@@ -24,6 +24,7 @@ import argparse
 import math
 import sys
 import time
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -148,7 +149,7 @@ class LmiResult:
 
 
 def check_lmi(mu, beta=0.1, alpha1=ALPHA_PAPER, alpha2=None, c0_set=C0_PAPER, plant=None, i=2,
-              eig_tol=1e-9):
+              eig_rtol=1e-12):
     """Margin-form feasibility of Theorem 2 at one mu; confirmed by eig(Psi) at the answer."""
     import cvxpy as cp
     alpha2 = alpha1 if alpha2 is None else alpha2
@@ -170,7 +171,9 @@ def check_lmi(mu, beta=0.1, alpha1=ALPHA_PAPER, alpha2=None, c0_set=C0_PAPER, pl
         cons.append(X + s * np.eye(X.shape[0]) << 0)
     prob = cp.Problem(cp.Maximize(s), cons)
     try:
-        prob.solve(solver=cp.CLARABEL)
+        with warnings.catch_warnings():   # 'inaccurate' is reported in the status column instead
+            warnings.simplefilter("ignore", UserWarning)
+            prob.solve(solver=cp.CLARABEL)
         status = prob.status
     except cp.error.SolverError as err:
         status = f"solver error: {err}"
@@ -179,10 +182,16 @@ def check_lmi(mu, beta=0.1, alpha1=ALPHA_PAPER, alpha2=None, c0_set=C0_PAPER, pl
         return LmiResult(mu, False, math.nan, math.nan, math.nan, status, secs)
     Pv = (Pb.value + Pb.value.T) / 2
     t1, t2, rh = float(tau1.value), float(tau2.value), float(rho.value)
-    max_eig = max(float(np.max(np.linalg.eigvalsh(psi_matrix(bar, Pv, t1, t2, rh, alpha1, alpha2, beta)))) / kappa
-                  for bar, _, kappa in loops)
+    # independent confirmation: Psi(c)/kappa(c) negative definite at every vertex, Pbar > 0, in floating
+    # point well above eigvalsh's rounding (eig_rtol times the matrix norm)
+    max_eig, confirmed = -math.inf, True
+    for bar, _, kappa in loops:
+        X = psi_matrix(bar, Pv, t1, t2, rh, alpha1, alpha2, beta) / kappa
+        e = float(np.max(np.linalg.eigvalsh(X)))
+        max_eig = max(max_eig, e)
+        confirmed &= e < -eig_rtol * np.linalg.norm(X, 2)
     min_P = float(np.min(np.linalg.eigvalsh(Pv)))
-    feasible = bool(float(s.value) > 0 and max_eig < -eig_tol and min_P > eig_tol and min(t1, t2, rh) > 0
+    feasible = bool(float(s.value) > 0 and confirmed and min_P > 0 and min(t1, t2, rh) > 0
                     and status in ("optimal", "optimal_inaccurate"))
     Ti = np.linalg.inv(loops[0][1])
     return LmiResult(mu, feasible, float(s.value), max_eig, min_P, status, secs, Ti.T @ Pv @ Ti, t1, t2, rh)
@@ -202,7 +211,9 @@ def delta_bound(mu, beta=0.1, alpha1=ALPHA_PAPER, alpha2=None, c0_set=C0_PAPER, 
     cons += [_psi_expr(cp, bar, Pb, tau1, tau2, rho, alpha1, alpha2, beta) / kappa << 0 for bar, _, kappa in loops]
     prob = cp.Problem(cp.Minimize(rho), cons)
     try:
-        prob.solve(solver=cp.CLARABEL)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)
+            prob.solve(solver=cp.CLARABEL)
     except cp.error.SolverError:
         return math.nan
     if prob.status != "optimal" or Pb.value is None:

@@ -22,9 +22,11 @@ Shapes: q, q', q_d, q_d', d_hat, n, tau (2,); x (4,); W (8,); Phi_x (8, 4).
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from plants.planar_arm2 import A_NOMINAL, check_parameters, coriolis, inertia, inverse2
+from plants.planar_arm2 import A_NOMINAL, check_parameters
 
 LAMBDA1 = ((15.6, 10.6), (10.6, 10.4))
 Q_COST = ((40.0, 2.0, -4.0, 4.0), (2.0, 40.0, 4.0, -6.0), (-4.0, 4.0, 4.0, 0.0), (4.0, -6.0, 0.0, 4.0))
@@ -90,20 +92,51 @@ class CriticModel:
         self.Rinv = np.linalg.inv(self.R)
         self.a_hat = tuple(check_parameters(a_hat))
         self.time_term = bool(time_term)
+        self.lam1_t = tuple(tuple(float(v) for v in row) for row in self.lam1)
+        self._zeros8 = np.zeros(N_WEIGHTS)
 
     def evaluate(self, q, qdot, qd, qd_dot):
-        """Per-sample quantities as a dict (x, q2, Phi_x, dPhi_dt, f, g_u, M, Vm, s)."""
-        q, qdot = np.asarray(q, dtype=float), np.asarray(qdot, dtype=float)
-        e1, s = error_state(q, qdot, qd, qd_dot, self.lam1)
-        x = np.concatenate([e1, s])
-        M, Vm = inertia(q, self.a_hat), coriolis(q, qdot, self.a_hat)
-        Minv = inverse2(M)
-        q2 = q[1]  # = q_d2 - x2
-        f = np.concatenate([-self.lam1 @ e1 + s, -Minv @ (Vm @ s)])
-        g_u = np.vstack([np.zeros((2, 2)), -Minv])
-        dphi_dt = basis_time_derivative(x, q2, qd_dot[1]) if self.time_term else np.zeros(N_WEIGHTS)
-        return dict(x=x, s=s, q2=q2, M=M, Vm=Vm, f=f, g_u=g_u,
-                    Phi_x=basis_jacobian(x, q2), dPhi_dt=dphi_dt)
+        """Per-sample quantities as a dict (x, s, q2, Minv, f, g_u, Phi_x, dPhi_dt).
+
+        Scalar arithmetic for the 2x2 algebra: this runs once per 1 ms sample, where numpy's
+        per-call overhead on 2-vectors would dominate (same formulas as error_state, inertia,
+        coriolis and basis_jacobian, which the tests compare against).
+        """
+        (l11, l12), (l21, l22) = self.lam1_t
+        a1, a2, a3 = self.a_hat[:3]
+        q1, q2 = float(q[0]), float(q[1])
+        w1, w2 = float(qdot[0]), float(qdot[1])
+        x1, x2 = float(qd[0]) - q1, float(qd[1]) - q2                     # e1
+        le1, le2 = l11 * x1 + l12 * x2, l21 * x1 + l22 * x2                 # lambda1 e1
+        x3 = float(qd_dot[0]) - w1 + le1                                    # s
+        x4 = float(qd_dot[1]) - w2 + le2
+        c, sn = math.cos(q2), math.sin(q2)
+        m11, m12 = a1 + 2 * a2 * c, a3 + a2 * c
+        det = m11 * a3 - m12 * m12
+        i11, i12, i22 = a3 / det, -m12 / det, m11 / det                     # M^-1 (symmetric)
+        as2 = a2 * sn
+        vs1 = -as2 * w2 * x3 - as2 * (w1 + w2) * x4                        # V_m s
+        vs2 = as2 * w1 * x3
+        f = np.array([-le1 + x3, -le2 + x4, -(i11 * vs1 + i12 * vs2), -(i12 * vs1 + i22 * vs2)])
+        Minv = np.array([[i11, i12], [i12, i22]])
+        g_u = np.array([[0.0, 0.0], [0.0, 0.0], [-i11, -i12], [-i12, -i22]])
+        x = np.array([x1, x2, x3, x4])
+        Phi_x = np.array([
+            [2 * x1, 0.0, 0.0, 0.0],
+            [x2, x1, 0.0, 0.0],
+            [0.0, 2 * x2, 0.0, 0.0],
+            [0.0, 0.0, 2 * x3, 0.0],
+            [0.0, 0.0, x4, x3],
+            [0.0, 0.0, 0.0, 2 * x4],
+            [0.0, x3 * x3 * sn, 2 * x3 * c, 0.0],
+            [0.0, x3 * x4 * sn, x4 * c, x3 * c],
+        ])
+        if self.time_term:
+            k = -sn * float(qd_dot[1])
+            dphi_dt = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, k * x3 * x3, k * x3 * x4])
+        else:
+            dphi_dt = self._zeros8
+        return dict(x=x, s=x[2:], q2=q2, Minv=Minv, f=f, g_u=g_u, Phi_x=Phi_x, dPhi_dt=dphi_dt)
 
     def policy(self, ev, W):
         """u = -1/2 R^-1 g_u^T Phi_x^T W (eq. 19) [N m], shape (2,)."""
@@ -125,48 +158,39 @@ def initial_weights(seed, n=N_WEIGHTS):
 class OADP:
     """Critic-only OADP controller, discrete at the sample time given to ``advance``.
 
-    Protocol per sample: ``tau = sample(q, q', q_d, q_d', d_hat, n)`` (no state change), then
-    ``advance(h)`` (forward-Euler update of W from that sample).
+    Protocol per sample k: ``smp = evaluate(q, q', q_d, q_d', d_hat, n)`` (pure: tau = smp["tau"]),
+    then ``advance(smp, h)`` (forward-Euler update of W from that sample).
     """
 
     def __init__(self, W0, alpha1=800.0, alpha2=5e-3, robustifying=True, model=None):
         self.W = np.array(W0, dtype=float)
         if self.W.shape != (N_WEIGHTS,) or not np.all(np.isfinite(self.W)):
             raise ValueError(f"W0 must be {N_WEIGHTS} finite numbers, got {W0!r}")
-        if alpha1 < 0 or alpha2 < 0:
+        if not (alpha1 >= 0 and alpha2 >= 0):
             raise ValueError(f"learning rates alpha1, alpha2 must be >= 0, got {alpha1}, {alpha2}")
         self.alpha1, self.alpha2, self.robustifying = float(alpha1), float(alpha2), bool(robustifying)
         self.model = model or CriticModel()
-        self._last = None
 
-    def sample(self, q, qdot, qd, qd_dot, d_hat, n):
-        """Control tau = u_r + d_hat + n (eq. 26) [N m] at this sample; caches the sample."""
+    def evaluate(self, q, qdot, qd, qd_dot, d_hat, n):
+        """One sample: u_r (eq. 19), tau = u_r + d_hat + n (eq. 26) [N m], sigma and e_H (eq. 18)."""
         m = self.model
         ev = m.evaluate(q, qdot, qd, qd_dot)
         u_r = m.policy(ev, self.W)
         sigma, e_h = m.residual(ev, self.W, u_r)
-        ev.update(u_r=u_r, sigma=sigma, e_h=e_h)
-        self._last = ev
-        return u_r + np.asarray(d_hat, dtype=float) + np.asarray(n, dtype=float)
+        ev.update(u_r=u_r, sigma=sigma, e_h=e_h, tau=u_r + d_hat + n)
+        return ev
 
-    def weight_rate(self, ev):
+    def weight_rate(self, smp):
         """W' of eq. (18) with the modified Levenberg-Marquardt normalisation and W_RB."""
-        sigma, x = ev["sigma"], ev["x"]
-        w_dot = -self.alpha1 * sigma * ev["e_h"] / (sigma @ sigma + 1.0) ** 2
-        if self.robustifying and x @ (ev["f"] + ev["g_u"] @ ev["u_r"]) > 0:
-            g_u, Phi_x = ev["g_u"], ev["Phi_x"]
+        sigma, x = smp["sigma"], smp["x"]
+        w_dot = -self.alpha1 * sigma * smp["e_h"] / (sigma @ sigma + 1.0) ** 2
+        if self.robustifying and x @ (smp["f"] + smp["g_u"] @ smp["u_r"]) > 0:
+            g_u, Phi_x = smp["g_u"], smp["Phi_x"]
             w_dot = w_dot + 0.5 * self.alpha2 * Phi_x @ (g_u @ (self.model.Rinv @ (g_u.T @ x)))
         return w_dot
 
-    def advance(self, h):
-        """W_{k+1} = W_k + h W'_k from the last ``sample``."""
-        if self._last is None:
-            raise RuntimeError("OADP.advance called before sample")
-        self.W = self.W + h * self.weight_rate(self._last)
-        if not np.all(np.isfinite(self.W)):
+    def advance(self, smp, h):
+        """W_{k+1} = W_k + h W'_k from sample k."""
+        self.W = self.W + h * self.weight_rate(smp)
+        if not math.isfinite(self.W.sum()):  # NaN/inf propagate into the sum
             raise ArithmeticError(f"critic weights became non-finite: {self.W}")
-
-    @property
-    def hamiltonian_residual(self):
-        """e_H of the last sample (zero along any trajectory at W = W*, spec section 3)."""
-        return self._last["e_h"] if self._last else float("nan")

@@ -53,8 +53,9 @@ class DisturbanceObserver:
     """Order-r disturbance observer (2)/(3) for one channel of a strict-feedback system.
 
     l: (r,) gains l_1..l_r (must make D Hurwitz). State p (r,). ``estimates(x_i)`` returns
-    h = (d_ih, d_ih', .., d_ih^(r-1)). Between samples the measured x_i and the known part f are held,
-    and ``step`` integrates p exactly (zero-order-hold discretisation of the linear observer).
+    h = (d_ih, d_ih', .., d_ih^(r-1)). Between samples ``step`` integrates p exactly for inputs
+    (x_i, f) that are held or linear in time between two samples (hold discretisation of the
+    linear observer, so the gains up to ~1e5 impose no step-size limit of their own).
     """
 
     def __init__(self, l, name="l"):
@@ -92,18 +93,26 @@ class DisturbanceObserver:
 
     def _discretise(self, h):
         if h != self._h:
+            # inputs w(s) = w0 + (s/h) (w1 - w0) on [0, h]: augmented exponential gives the exact
+            # zero- and first-order-hold input matrices at once
             r = self.r
-            aug = np.zeros((r + 2, r + 2))
-            aug[:r, :r], aug[:r, r:] = self.D * h, self.G * h
+            aug = np.zeros((r + 4, r + 4))
+            aug[:r, :r], aug[:r, r:r + 2] = self.D * h, self.G * h
+            aug[r:r + 2, r + 2:] = np.eye(2)
             e = expm(aug)
-            self._Phi, self._Gam, self._h = e[:r, :r], e[:r, r:], h
-        return self._Phi, self._Gam
+            self._Phi, self._Gam0, self._Gam1, self._h = e[:r, :r], e[:r, r:r + 2], e[:r, r + 2:], h
+        return self._Phi, self._Gam0, self._Gam1
 
-    def step(self, x_i, f, h):
-        """Advance p by h [s] with x_i and f held (exact for the held inputs)."""
-        Phi, Gam = self._discretise(h)
-        self.p = Phi @ self.p + Gam @ np.array([x_i, f])
-        return self.p
+    def step(self, x_i, f, h, x_i_end=None, f_end=None):
+        """Advance p by h [s], exactly for inputs that are held (x_i, f) or, when the values at the
+        end of the step are given, that go linearly from (x_i, f) to (x_i_end, f_end)."""
+        Phi, Gam0, Gam1 = self._discretise(h)
+        w0 = np.array([x_i, f])
+        p = Phi @ self.p + Gam0 @ w0
+        if x_i_end is not None:
+            p += Gam1 @ (np.array([x_i_end, f_end]) - w0)
+        self.p = p
+        return p
 
 
 class SmcDo:
@@ -203,27 +212,43 @@ class SmcDo:
         br += self.k_l * ss + self.k_s * sat(ss, self.eps)
         return dict(u=-br / self.b, sigma=sig, sigma_star=ss, est=est)
 
-    def step(self, t, h, x, u):
-        """Advance observers and theta_hat from t to t + h [s] with the measured x and u held."""
+    def step(self, t, h, x, u, x_end=None):
+        """Advance observers and theta_hat from t to t + h [s] with u held.
+
+        x: measured state at t. x_end: the measured state at t + h if known (then x is taken as
+        linear between the two samples, a first-order hold); None holds x over the step."""
         x = np.asarray(x, dtype=float)
+        x1 = None if x_end is None else np.asarray(x_end, dtype=float)
         n = self.n
         f_n = self.nominal_drift(x) + self.b * u
+        f_n1 = None if x1 is None else self.nominal_drift(x1) + self.b * u
 
-        def advance(dt):
+        def xs(frac):  # measured state at t + frac h
+            return x if x1 is None else x + frac * (x1 - x)
+
+        def advance(a, b):  # observers from t + a h to t + b h
+            xa, xb, fa, fb = xs(a), xs(b), f_n, f_n
+            if x1 is not None:
+                fa, fb = f_n + a * (f_n1 - f_n), f_n + b * (f_n1 - f_n)
             for i, o in self.obs.items():
-                o.step(x[i - 1], x[i] if i < n else f_n, dt)
+                if x1 is None:
+                    o.step(xa[i - 1], xa[i] if i < n else fa, (b - a) * h)
+                else:
+                    o.step(xa[i - 1], xa[i] if i < n else fa, (b - a) * h,
+                           xb[i - 1], xb[i] if i < n else fb)
 
         if self.theta_hat is None or self.rho == 0.0:
-            advance(h)
+            advance(0.0, 1.0)
             return
-        # theta_hat' = rho x sigma*(t): sigma* does not depend on theta_hat, so integrate it by
-        # Simpson's rule over the exactly stepped observer (two half steps).
-        s0 = self.sigma_star(self.sigma(x, self.estimates(x)), t)
-        advance(0.5 * h)
-        s1 = self.sigma_star(self.sigma(x, self.estimates(x)), t + 0.5 * h)
-        advance(0.5 * h)
-        s2 = self.sigma_star(self.sigma(x, self.estimates(x)), t + h)
-        self.theta_hat = self.theta_hat + self.rho * x * h * (s0 + 4.0 * s1 + s2) / 6.0
+        # theta_hat' = rho x sigma*: sigma* does not depend on theta_hat, so integrate the product by
+        # Simpson's rule over the exactly stepped observer (two half steps)
+        vals = []
+        for frac in (0.0, 0.5, 1.0):
+            if frac > 0:
+                advance(frac - 0.5, frac)
+            xf = xs(frac)
+            vals.append(xf * self.sigma_star(self.sigma(xf, self.estimates(xf)), t + frac * h))
+        self.theta_hat = self.theta_hat + self.rho * h * (vals[0] + 4.0 * vals[1] + vals[2]) / 6.0
 
 
 def flexjoint_controller(order=3, do_poles=(50.0, 50.0, 50.0), l2=None, l4=None,
@@ -253,3 +278,40 @@ def case2_controller(c1=10.0, alpha=1.0, k1=10.0, k2=0.0, eps=0.01, l1=(100.0, 2
     a_known = (lambda x: math.cos(x[1])) if cos_known else (lambda x: 0.0)
     return SmcDo(2, [c1], {1: DisturbanceObserver(l1, "l1")}, a_known, 1.0, k2, k1, eps, alpha,
                  rho=rho if adaptive else 0.0, theta0=np.zeros(2))
+
+
+class SampledSmcDo:
+    """Sampled-data implementation of an :class:`SmcDo` law, as a digital controller runs it.
+
+    At each sample t_k it reads x_k and puts out u_k = law(t_k, x_k), held until t_{k+1}. Between
+    samples it integrates its observers (and theta_hat) with u_k held and the measured state either
+    held at x_k (zero-order hold) or, with ``first_order_hold``, on the line from x_k to the next
+    sample x_{k+1} -- available when the controller steps after the plant (Gauss-Seidel, plant
+    first), so the observer integral is second-order accurate in the sample interval.
+    """
+
+    def __init__(self, law, first_order_hold=True):
+        self.law, self.foh = law, bool(first_order_hold)
+        self.x_last, self.u_held = None, 0.0
+
+    def initialise(self, t0, x0):
+        """First sample: all estimates 0, sigma(0) remembered, u_0 computed."""
+        x0 = np.array(x0, dtype=float)
+        self.law.start(x0, t0)
+        self.x_last = x0
+        self.u_held = self.law.output(t0, x0)["u"]
+
+    def output(self, t, x):
+        return self.law.output(t, x)
+
+    def advance(self, t, h, x_sample):
+        """Integrate from t to t + h [s] and take the new sample ``x_sample``: the state at t + h
+        (first-order hold) or at t (zero-order hold, x held over the step)."""
+        x = np.array(x_sample, dtype=float)
+        if self.foh:
+            self.law.step(t, h, self.x_last, self.u_held, x)
+        else:
+            self.law.step(t, h, x, self.u_held)
+        self.x_last = x
+        self.u_held = self.law.output(t + h, x)["u"]
+        return self.u_held

@@ -41,22 +41,26 @@ def wrapper_modules():
     return sorted(p.stem for p in FMU_DIR.glob("*.py") if p.stem not in skip and not p.stem.startswith("_"))
 
 
-def component_classes():
-    """{model name: (module name, class, variant args or None)} for every buildable FMU."""
+def component_classes(modules=None):
+    """{model name: (wrapper source path, class, variant args or None)} for every buildable FMU.
+
+    modules: imported wrapper modules (default: every wrapper in fmus/)."""
     from fmus._component import Component
+    if modules is None:
+        modules = [importlib.import_module(f"fmus.{name}") for name in wrapper_modules()]
     found = {}
-    for mod_name in wrapper_modules():
-        mod = importlib.import_module(f"fmus.{mod_name}")
+    for mod in modules:
+        source = Path(mod.__file__)
         for obj in vars(mod).values():
             if isinstance(obj, type) and issubclass(obj, Component) and obj.__module__ == mod.__name__:
-                found[obj.__name__] = (mod_name, obj, None)
+                found[obj.__name__] = (source, obj, None)
         for variant, args in getattr(mod, "VARIANTS", {}).items():
             (base,) = [c for _, c, a in found.values() if c.__module__ == mod.__name__ and a is None]
-            found[variant] = (mod_name, type(variant, (base,), mod.ports(args)), args)
+            found[variant] = (source, type(variant, (base,), mod.ports(args)), args)
     return found
 
 
-PREAMBLE = '''"""{model} FMU: the wrapper fmus/{mod_name}.py, as written by dobsim build."""
+PREAMBLE = '''"""{model} FMU: the wrapper {source}, as written by dobsim build."""
 import os as _os
 import sys as _sys
 
@@ -72,11 +76,11 @@ for _name in {packages!r}:
 '''
 
 
-def _entry_script(model, mod_name, cls, args, stage):
+def _entry_script(model, source_path, cls, args, stage):
     """The module pythonfmu loads: the wrapper's source behind a preamble, plus the variant
     class. pythonfmu finds the class in this file's own source, so it must be defined here."""
-    source = PREAMBLE.format(model=model, mod_name=mod_name, packages=("fmus",) + BUNDLED_PACKAGES)
-    source += (FMU_DIR / f"{mod_name}.py").read_text()
+    source = PREAMBLE.format(model=model, source=source_path.name, packages=("fmus",) + BUNDLED_PACKAGES)
+    source += source_path.read_text()
     if args is not None:
         base = cls.__mro__[1].__name__
         source += f"\n\nclass {model}({base}):\n    locals().update(ports({args!r}))\n"
@@ -91,7 +95,7 @@ def build_fmu(model, out_dir, classes=None):
     classes = classes or component_classes()
     if model not in classes:
         raise KeyError(f"no component named {model!r}; known: {', '.join(sorted(classes))}")
-    mod_name, cls, args = classes[model]
+    source_path, cls, args = classes[model]
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="dobsim_stage_") as tmp:
@@ -103,7 +107,7 @@ def build_fmu(model, out_dir, classes=None):
         for name in BUNDLED_PACKAGES:
             shutil.copytree(ROOT / name, pkg / name, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
         (pkg / "requirements.txt").write_text(REQUIREMENTS)
-        script = _entry_script(model, mod_name, cls, args, stage)
+        script = _entry_script(model, source_path, cls, args, stage)
         files = [pkg / "fmus", *(pkg / n for n in BUNDLED_PACKAGES), pkg / "requirements.txt"]
         built = FmuBuilder.build_FMU(script, dest=stage / "out", project_files=files,
                                      canGetAndSetFMUstate=True, canSerializeFMUstate=True,

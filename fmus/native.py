@@ -1,27 +1,34 @@
 """Native-host support for pythonfmu FMUs on Linux.
 
 pythonfmu's ``binaries/linux64/<model>.so`` calls into libpython but neither links nor
-dlopens it: in a Python host (fmpy, libcosimpy) the symbols are already in the process,
-in a native host (a C/C++ tool, a compliance checker) ``dlopen`` fails with
-``undefined symbol: _Py_NoneStruct``. :func:`add_shim` makes the FMU self-sufficient on
-the machine that built it:
+dlopens it: in a Python host (fmpy, libcosimpy) the symbols are already in the process, in
+a native host (a C/C++ tool, a compliance checker) ``dlopen`` fails with
+``undefined symbol: _Py_NoneStruct``. :func:`add_shim` makes the FMU self-sufficient on the
+machine that built it, without any environment variable:
 
-1. ``patchelf --add-needed libpython3.X.so.1.0 --add-needed lib<model>_pyhome.so`` and a
-   run path ``$ORIGIN:<libpython dir>`` on the model's .so, so the loader finds both;
-2. ``lib<model>_pyhome.so`` (compiled here with the system ``cc``, placed beside the
-   model's .so) has a constructor that, when no interpreter is running yet (native host),
-   * sets the interpreter's program name to the building Python's executable (for a venv,
-     ``<venv>/bin/python``), so the embedded interpreter finds its standard library and the
-     venv's site-packages (numpy) exactly as that executable would, and
-   * re-opens libpython with ``RTLD_GLOBAL``: the host dlopened the model with
-     ``RTLD_LOCAL``, which hides libpython's symbols from CPython's extension modules.
-   In a Python host the interpreter is already initialised and the constructor does nothing.
+1. ``patchelf --add-needed lib<model>_pyhome.so --add-needed libpython3.X.so.1.0`` and the
+   run path ``$ORIGIN:<libpython dir>`` on the model's .so, so the loader finds both (the
+   data symbols such as ``_Py_NoneStruct`` resolve at load time);
+2. ``lib<model>_pyhome.so`` (compiled here with the system ``cc``, beside the model's .so)
+   defines ``Py_Initialize``. It comes before libpython in the model's DT_NEEDED list, so
+   when no Python is in the host's global scope the model's call (pythonfmu initialises the
+   interpreter itself when none is running) binds to it. It then
+   * re-opens libpython with ``RTLD_GLOBAL`` (the host dlopened the model ``RTLD_LOCAL``,
+     which hides libpython's symbols from CPython's extension modules: ``math...so:
+     undefined symbol: PyFloat_Type``),
+   * sets the program name to the building Python's executable (for a venv
+     ``<venv>/bin/python``), so the interpreter finds its standard library and the venv's
+     site-packages (numpy) as that executable would (unless PYTHONHOME is set), and
+   * calls the real ``Py_Initialize``.
+   In a Python host the interpreter's own symbols come first and the shim never runs.
+3. :func:`drop_unload_hook` removes pythonfmu's redundant library destructor, which
+   otherwise makes every process that loaded the FMU free memory twice at exit.
 
-The recorded paths tie the FMU to the building machine's Python, as a pythonfmu FMU already
-is. On another machine: install a compatible Python and the FMU's requirements
-(``pythonfmu deploy -f X.fmu`` installs ``resources/requirements.txt``) and load it from a
-Python host, or rebuild it there (``dobsim build``) for native hosts. The Windows binary is
-left untouched.
+The recorded paths tie the FMU's native-host support to the building machine's Python, as
+a pythonfmu FMU already is tied to a Python with its requirements. On another machine:
+install a compatible Python and the requirements (``pythonfmu deploy -f X.fmu`` installs
+``resources/requirements.txt``) and use a Python host, or rebuild there (``dobsim build``)
+for native hosts. The Windows binary is left untouched.
 """
 from __future__ import annotations
 
@@ -45,23 +52,10 @@ SHIM_SOURCE = r"""
 #define _GNU_SOURCE
 #include <dlfcn.h>
 #include <stdlib.h>
-#include <string.h>
 #include <wchar.h>
 
 static const char LIBPYTHON[] = {%(libpython)s};
 static const wchar_t PROGRAM[] = {%(program)s};
-static const char MODEL_SO[] = "%(model)s.so";
-
-static void (*finalize_model)(void);
-
-/* pythonfmu 0.7 finalises Python both from a static destructor (run by exit()) and from
- * its library destructor (run later by _dl_fini), the second on the destroyed shared_ptr:
- * a use-after-free that aborts native hosts at exit ("free(): corrupted ..."). This
- * handler is registered after the model's static destructor, so exit() runs it first:
- * it finalises through pythonfmu's own entry point, leaving both later calls no-ops. */
-static void finalize_at_exit(void) {
-    if (finalize_model) finalize_model();
-}
 
 void Py_Initialize(void) {
     void *py = dlopen(LIBPYTHON, RTLD_NOW | RTLD_GLOBAL);  /* global: extension modules */
@@ -71,21 +65,6 @@ void Py_Initialize(void) {
         void (*set_program_name)(const wchar_t *) =
             (void (*)(const wchar_t *))dlsym(py, "Py_SetProgramName");
         if (set_program_name) set_program_name(PROGRAM);
-    }
-    Dl_info self;
-    if (dladdr((void *)&finalize_at_exit, &self) && self.dli_fname) {
-        char path[4096];
-        const char *slash = strrchr(self.dli_fname, '/');
-        size_t dir = slash ? (size_t)(slash - self.dli_fname + 1) : 0;
-        if (dir + sizeof MODEL_SO < sizeof path) {
-            memcpy(path, self.dli_fname, dir);
-            memcpy(path + dir, MODEL_SO, sizeof MODEL_SO);
-            void *model = dlopen(path, RTLD_LAZY | RTLD_NOLOAD);
-            if (model) {
-                finalize_model = (void (*)(void))dlsym(model, "finalizePythonInterpreter");
-                if (finalize_model) atexit(finalize_at_exit);
-            }
-        }
     }
     void (*initialize)(void) = (void (*)(void))dlsym(py, "Py_Initialize");
     if (!initialize) abort();
@@ -158,6 +137,65 @@ def _make_shim(model, out_path):
     return libdir, soname
 
 
+UNLOAD_HOOK = "_ZN12_GLOBAL__N_115onLibraryUnloadEv"  # pythonfmu's anonymous-namespace onLibraryUnload()
+
+
+def drop_unload_hook(so_path):
+    """Remove pythonfmu's ``onLibraryUnload`` destructor from the .so's DT_FINI_ARRAY.
+
+    pythonfmu 0.7 (PySlaveInstance.cpp) keeps its interpreter state in a namespace-scope
+    ``std::shared_ptr<PyState> pyState`` and also resets it from an
+    ``__attribute__((destructor)) onLibraryUnload``. The library has STB_GNU_UNIQUE symbols,
+    so glibc never unloads it on dlclose; at exit the static destructor (run by exit())
+    destroys pyState -- and finalises Python -- first, then _dl_fini runs onLibraryUnload
+    on the destroyed shared_ptr: a use-after-free that corrupts the heap and aborts native
+    hosts at exit ("free(): corrupted unsorted chunks"). The static destructor already does
+    everything onLibraryUnload would, so the hook is dropped by shortening DT_FINI_ARRAYSZ
+    (it is the last entry). Returns True when patched, False when the layout is not the
+    expected one (then nothing is changed).
+    """
+    import struct
+    data = bytearray(Path(so_path).read_bytes())
+    if data[:4] != b"\x7fELF" or data[4] != 2 or data[5] != 1:
+        return False  # not ELF64 little-endian
+    shoff, = struct.unpack_from("<Q", data, 0x28)
+    shentsize, shnum, shstrndx = struct.unpack_from("<HHH", data, 0x3A)
+    secs = [struct.unpack_from("<IIQQQQIIQQ", data, shoff + i * shentsize) for i in range(shnum)]
+    names_off = secs[shstrndx][4]
+
+    def name(off, base):
+        return bytes(data[base + off:data.index(b"\0", base + off)]).decode()
+    by_name = {name(s[0], names_off): s for s in secs}
+    if not {".symtab", ".strtab", ".fini_array", ".dynamic", ".rela.dyn"} <= by_name.keys():
+        return False
+    symtab, strtab = by_name[".symtab"], by_name[".strtab"]
+    hook = None
+    for off in range(symtab[4], symtab[4] + symtab[5], 24):
+        st_name, _, _, _, st_value, _ = struct.unpack_from("<IBBHQQ", data, off)
+        if st_name and name(st_name, strtab[4]) == UNLOAD_HOOK:
+            hook = st_value
+            break
+    fini = by_name[".fini_array"]
+    fini_addr, fini_size = fini[3], fini[5]
+    entries = {}
+    rela = by_name[".rela.dyn"]
+    for off in range(rela[4], rela[4] + rela[5], 24):
+        r_offset, r_info, r_addend = struct.unpack_from("<QQq", data, off)
+        if fini_addr <= r_offset < fini_addr + fini_size and r_info & 0xFFFFFFFF == 8:  # RELATIVE
+            entries[(r_offset - fini_addr) // 8] = r_addend
+    last = fini_size // 8 - 1
+    if hook is None or entries.get(last) != hook:
+        return False
+    dyn = by_name[".dynamic"]
+    for off in range(dyn[4], dyn[4] + dyn[5], 16):
+        tag, value = struct.unpack_from("<qQ", data, off)
+        if tag == 28 and value == fini_size:  # DT_FINI_ARRAYSZ
+            struct.pack_into("<qQ", data, off, tag, value - 8)
+            Path(so_path).write_bytes(data)
+            return True
+    return False
+
+
 def add_shim(fmu_path):
     """Make the FMU's linux64 binary loadable by native hosts on this machine (in place).
 
@@ -186,6 +224,9 @@ def add_shim(fmu_path):
             shim = tmp / shim_name(model)
             try:
                 libdir, soname = _make_shim(model, shim)
+                if not drop_unload_hook(so):
+                    warnings.warn(f"{fmu_path.name}: pythonfmu's onLibraryUnload not found in "
+                                  f"{so_name}; a native host may abort at exit")
                 subprocess.run([patchelf_executable(), "--add-needed", shim.name,
                                 "--add-needed", soname, "--set-rpath", f"$ORIGIN:{libdir}",
                                 str(so)], check=True, capture_output=True, text=True)

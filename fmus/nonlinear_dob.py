@@ -1,4 +1,10 @@
-"""FMU wrapper of controllers.nonlinear_dob (observer (20)-(24) of Trinh et al. 2021), 1 sample per doStep."""
+"""FMU wrapper of controllers.nonlinear_dob (observer (20)-(24) of Trinh et al. 2021), 1 sample per doStep.
+
+Sample k is the evaluation at communication point t_k made right after the step that ended there
+(k = 0: end of initialization); d_hat has direct feedthrough from q, q', q_d, q_d' but not from u.
+doStep from t_k updates eta with sample k and the u held at that moment: in dobsim's Gauss-Seidel
+master the observer steps before the controller, so u is the controller's tau_k.
+"""
 from fmus._component import Component, Input, Output, Parameter
 from controllers.nonlinear_dob import NonlinearDOB
 from controllers.oadp import LAMBDA1
@@ -27,10 +33,22 @@ class NonlinearDob(Component):
 
     def setup(self):
         self.dob = NonlinearDOB(float(self.p["kd"]), self.p["lam1"], self.p["a_hat"])
+        self._sample, self._take_sample = None, False
 
     def output(self):
         u = self.u
-        self.y["d_hat"][...] = self.dob.estimate(u["q"], u["qdot"], u["qd"], u["qd_dot"])
+        smp = self.dob.evaluate(u["q"], u["qdot"], u["qd"], u["qd_dot"])
+        if self._take_sample or not self._initialized:
+            self._sample, self._take_sample = smp, False
+        self.y["d_hat"][...] = smp["d_hat"]
 
     def step(self, t, h):
-        self.dob.advance(self.u["u"], h)
+        self.dob.advance(self._sample, self.u["u"], h)
+        self._take_sample = True
+
+    def do_step(self, current_time, step_size):
+        # The step uses the cached sample k, and the outputs are re-evaluated after it from the
+        # inputs held then, so evaluating the freshly set inputs before the step is skipped.
+        if self._initialized and not self._stale_setup:
+            self._stale_output = False
+        return super().do_step(current_time, step_size)

@@ -1,4 +1,12 @@
-"""FMU wrapper of controllers.oadp (critic-only OADP, Trinh et al. 2021, eqs. 18, 19, 26), 1 sample per doStep."""
+"""FMU wrapper of controllers.oadp (critic-only OADP, Trinh et al. 2021, eqs. 18, 19, 26), 1 sample per doStep.
+
+Sampling: sample k is the evaluation at communication point t_k made right after the step that
+ended there (for k = 0: at the end of initialization), from the inputs held at that moment. The
+outputs tau, e_H of sample k have direct feedthrough from q, q', q_d, q_d', d_hat, n; doStep
+from t_k applies the forward-Euler update of sample k. In dobsim's Gauss-Seidel master, with the
+plant and the sources ordered before the controller, the inputs present after the step to t_k
+are the values at t_k, so tau_k = u(W_k, q(t_k), ...) is held by the plant over [t_k, t_k+1).
+"""
 import numpy as np
 
 from fmus._component import Component, Input, Output, Parameter
@@ -66,12 +74,24 @@ class OadpController(Component):
             raise ValueError(f"robustifying must be 0 or 1, got {p['robustifying']}")
         model, W0 = critic_setup(p)
         self.law = OADP(W0, float(p["alpha1"]), float(p["alpha2"]), bool(p["robustifying"]), model)
+        self._sample, self._take_sample = None, False
 
     def output(self):
         u = self.u
-        self.y["tau"][...] = self.law.sample(u["q"], u["qdot"], u["qd"], u["qd_dot"], u["d_hat"], u["n"])
+        smp = self.law.evaluate(u["q"], u["qdot"], u["qd"], u["qd_dot"], u["d_hat"], u["n"])
+        if self._take_sample or not self._initialized:
+            self._sample, self._take_sample = smp, False
+        self.y["tau"][...] = smp["tau"]
         self.y["W"][...] = self.law.W
-        self.y["e_H"][...] = self.law.hamiltonian_residual
+        self.y["e_H"][...] = smp["e_h"]
 
     def step(self, t, h):
-        self.law.advance(h)
+        self.law.advance(self._sample, h)
+        self._take_sample = True
+
+    def do_step(self, current_time, step_size):
+        # The step uses the cached sample k, and the outputs are re-evaluated after it from the
+        # inputs held then, so evaluating the freshly set inputs before the step is skipped.
+        if self._initialized and not self._stale_setup:
+            self._stale_output = False
+        return super().do_step(current_time, step_size)

@@ -19,6 +19,7 @@ resolved by the communication step, not here.
 from __future__ import annotations
 
 import math
+from operator import mul
 
 import numpy as np
 
@@ -70,6 +71,7 @@ class UncertainLinearPlant:
             raise ValueError(f"max_substep must be > 0, got {max_substep}")
         self.c0, self.psi_gain, self.max_substep = float(c0), float(psi_gain), float(max_substep)
         self.n, self.l, self.m = n, self.B.shape[1], L.shape[0]
+        self._A_rows = self.A.tolist()
         self.x = np.zeros(n) if x0 is None else np.array(x0, dtype=float).reshape(n)
 
     @property
@@ -87,19 +89,30 @@ class UncertainLinearPlant:
 
     def step(self, u, phi, h):
         """Advance x from t to t + h [s] with u and phi held (RK4 substeps <= max_substep)."""
-        u = np.broadcast_to(np.asarray(u, dtype=float), (self.l,))
-        phi = np.broadcast_to(np.asarray(phi, dtype=float), (self.l,))
+        u = np.asarray(u, dtype=float).reshape(self.l)
+        phi = np.asarray(phi, dtype=float).reshape(self.l)
         nsub = max(1, math.ceil(h / self.max_substep - 1e-9))
         dt = h / nsub
-        x = self.x
+        # x' = A x + c + Dg s(x), s(x) = sum(x + sin x); the held part c is computed once per call.
+        # Plain Python floats: for n = 3 they are several times faster than numpy's small-array calls.
+        A, g = self._A_rows, self.psi_gain
+        Dg = (self.D.sum(axis=1) * g).tolist()   # psi is the same in every channel
+        c = (self.B @ u + self.D @ (self.c0 * u + phi)).tolist()
+
+        def deriv(x):
+            s = sum(x) + sum(map(math.sin, x)) if g else 0.0
+            return [sum(map(mul, r, x)) + ci + di * s for r, ci, di in zip(A, c, Dg)]
+
+        x = self.x.tolist()
+        half = 0.5 * dt
         for _ in range(nsub):
-            k1 = self.derivative(x, u, phi)
-            k2 = self.derivative(x + 0.5 * dt * k1, u, phi)
-            k3 = self.derivative(x + 0.5 * dt * k2, u, phi)
-            k4 = self.derivative(x + dt * k3, u, phi)
-            x = x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        self.x = x
-        return x
+            k1 = deriv(x)
+            k2 = deriv([a + half * b for a, b in zip(x, k1)])
+            k3 = deriv([a + half * b for a, b in zip(x, k2)])
+            k4 = deriv([a + dt * b for a, b in zip(x, k3)])
+            x = [a + dt / 6.0 * (p + 2.0 * q + 2.0 * r + w) for a, p, q, r, w in zip(x, k1, k2, k3, k4)]
+        self.x = np.array(x)
+        return self.x
 
 
 def continuum_arm(c0=0.0, x0=X0_EXAMPLE, psi_gain=1.0, max_substep=1e-3):

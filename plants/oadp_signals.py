@@ -4,11 +4,22 @@
   derivatives, per channel (q_d = (3 sin 0.1t, 3 cos 0.1t) [rad]; d0 = (0.5 sin t, 0.5 cos t) [N m]).
 * ``probing_signal``: the persistent-excitation signal n(t) = A (beta(t), beta(1.3 t + 2)) [N m].
 """
+import math
+
 import numpy as np
 
 
 def harmonic_reference(t, offset, amplitude, omega, phase):
     """(y, y', y'') per channel, each of the channels' shape."""
+    if np.ndim(t) == 0 and len(amplitude) == 2:  # per-sample fast path (plain floats)
+        y, dy, ddy = [], [], []
+        for i in (0, 1):
+            a, w, arg = float(amplitude[i]), float(omega[i]), float(omega[i]) * t + float(phase[i])
+            sn, cs = math.sin(arg), math.cos(arg)
+            y.append(float(offset[i]) + a * sn)
+            dy.append(a * w * cs)
+            ddy.append(-a * w * w * sn)
+        return np.array(y), np.array(dy), np.array(ddy)
     amplitude, omega = np.asarray(amplitude, dtype=float), np.asarray(omega, dtype=float)
     arg = omega * t + np.asarray(phase, dtype=float)
     sn, cs = np.sin(arg), np.cos(arg)
@@ -22,6 +33,16 @@ def probing_beta(t):
             + s1 ** 5 + s112 ** 2 + np.cos(2.4 * t) * s24 ** 3)
 
 
+def _beta_scalar(t):
+    s1, s2, s12 = math.sin(t), math.sin(2 * t), math.sin(1.2 * t)
+    s112, s24 = math.sin(1.12 * t), math.sin(2.4 * t)
+    return (s1 * s1 * math.cos(t) + s2 * s2 * math.cos(0.1 * t) + s12 * s12 * math.cos(0.5 * t)
+            + s1 ** 5 + s112 * s112 + math.cos(2.4 * t) * s24 ** 3)
+
+
 def probing_signal(t, amplitude):
     """n(t) = A (beta(t), beta(1.3 t + 2)) [N m], shape (2,) (or (2, N) for an array t)."""
+    if np.ndim(t) == 0:
+        t = float(t)
+        return amplitude * np.array([_beta_scalar(t), _beta_scalar(1.3 * t + 2.0)])
     return amplitude * np.array([probing_beta(t), probing_beta(1.3 * t + 2.0)])

@@ -22,6 +22,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+from scipy.linalg.lapack import dposv
 
 SWIVEL, CONTINUUM = 0, 1
 
@@ -127,17 +128,25 @@ class QcmModel:
         k, r = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
         self.kr_max = np.maximum(k, r)            # max(k, r) index grid
         self.perm = p.perm
+        self.identity_perm = bool(np.all(p.perm == np.arange(n)))
+        s = self.s
+        self.ss = s[:, None] * s[None, :]
+        self.sss = self.ss[:, :, None] * s[None, None, :]
 
     # --- kinematics (chain order) -----------------------------------------------------
-    def _kinematics(self, q_chain):
-        """u (n, 2) body directions, S (n+1, 2) joint positions (S[n] = tip), P (n, n, 2)."""
-        p = self.par
-        phi = np.cumsum(self.s * q_chain)
-        u = np.stack([np.cos(phi), np.sin(phi)], axis=1)
-        S = np.vstack([np.zeros(2), np.cumsum(p.l[:, None] * u, axis=0)])
-        r = S[:-1] + self.c[:, None] * u
-        P = (r[:, None, :] - S[None, :-1, :]) * self.lower[:, :, None]   # P[j, k] = r_j - S_k, k <= j
-        return u, S, P
+    def _kinematics(self, qc):
+        """Chain-order kinematics: (cos phi, sin phi) (n,), joint positions Sx, Sy (n+1,)
+        with S[n] the tip, and P_jk = r_j - S_k (zero for k > j) as Px, Py (n, n)."""
+        phi = (self.s * qc).cumsum()
+        cs, sn = np.cos(phi), np.sin(phi)
+        n = self.n
+        Sx, Sy = np.zeros(n + 1), np.zeros(n + 1)
+        (self.par.l * cs).cumsum(out=Sx[1:])
+        (self.par.l * sn).cumsum(out=Sy[1:])
+        rx, ry = Sx[:-1] + self.c * cs, Sy[:-1] + self.c * sn
+        Px = (rx[:, None] - Sx[None, :-1]) * self.lower
+        Py = (ry[:, None] - Sy[None, :-1]) * self.lower
+        return cs, sn, Sx, Sy, Px, Py
 
     def _chain(self, q):
         qc = np.empty(self.n)
@@ -146,76 +155,95 @@ class QcmModel:
 
     def _coord(self, A, axes):
         """Chain -> coordinate order along the given axes."""
+        if self.identity_perm:
+            return A
         for ax in axes:
             A = np.take(A, self.perm, axis=ax)
         return A
 
-    # --- model terms --------------------------------------------------------------------
-    def mass_matrix(self, q):
-        """M(q) = S M_theta S, M_theta = sum_j m_j J_j^T J_j + sum_j I_j a_j a_j^T."""
-        _, _, P = self._kinematics(self._chain(q))
-        Mth = np.einsum("j,jka,jla->kl", self.par.m, P, P) + self.Mrot
-        return self._coord(self.s[:, None] * Mth * self.s[None, :], (0, 1))
-
-    def gravity_stiffness(self, q):
-        """N(q) = S g sum_j m_j (P_jk)_x + K q (q_ref = 0)."""
-        qc = self._chain(q)
-        _, _, P = self._kinematics(qc)
-        N = self.s * self.par.g * np.einsum("j,jk->k", self.par.m, P[:, :, 0]) + self.K * qc
-        return N[self.perm]
-
-    def terms(self, q, derivatives=True):
-        """(M, N) or (M, N, dM, dN) at q, sharing one kinematics evaluation.
-
-        dM_theta[k,l]/dtheta_r = sum_j m_j (P_{j,max(k,r)} x P_jl + P_{j,max(l,r)} x P_jk),
-        dM/dq_r = s_r S dM_theta/dtheta_r S;
-        dN_k/dq_r = -g s_k s_r sum_j m_j (P_{j,max(k,r)})_y + K_kr.
-        """
-        qc = self._chain(q)
-        _, _, P = self._kinematics(qc)
-        m, s, g = self.par.m, self.s, self.par.g
-        Mth = np.einsum("j,jka,jla->kl", m, P, P) + self.Mrot
+    # --- model terms, chain order -------------------------------------------------------
+    def _MN(self, qc, kin):
+        """M = S M_theta S, M_theta = sum_j m_j J_j^T J_j + sum_j I_j a_j a_j^T;
+        N = S g sum_j m_j (P_jk)_x + K q (q_ref = 0)."""
+        _, _, _, _, Px, Py = kin
+        m, s = self.par.m, self.s
+        mPx, mPy = m[:, None] * Px, m[:, None] * Py
+        Mth = Px.T @ mPx + Py.T @ mPy + self.Mrot
         M = s[:, None] * Mth * s[None, :]
-        N = s * g * (m @ P[:, :, 0]) + self.K * qc
-        if not derivatives:
-            return self._coord(M, (0, 1)), N[self.perm]
-        Pmax = P[:, self.kr_max]                          # (j, k, r, 2) = P_{j, max(k, r)}
-        # A[k, r, l] = sum_j m_j P_{j,max(k,r)} x P_{j,l}
-        A = (np.einsum("j,jkr,jl->krl", m, Pmax[..., 0], P[..., 1])
-             - np.einsum("j,jkr,jl->krl", m, Pmax[..., 1], P[..., 0]))
-        dMth = A.transpose(0, 2, 1) + A.transpose(2, 0, 1)   # [k, l, r]
-        dM = dMth * (s[:, None, None] * s[None, :, None] * s[None, None, :])
-        dN = -g * s[:, None] * s[None, :] * np.einsum("j,jkr->kr", m, Pmax[..., 1]) + np.diag(self.K)
-        return (self._coord(M, (0, 1)), N[self.perm], self._coord(dM, (0, 1, 2)), self._coord(dN, (0, 1)))
+        N = s * self.par.g * mPx.sum(axis=0) + self.K * qc
+        return M, N
 
-    def coriolis(self, q, qd):
+    def _dMN(self, kin):
+        """dM_theta[k,l]/dtheta_r = sum_j m_j (P_{j,max(k,r)} x P_jl + P_{j,max(l,r)} x P_jk),
+        dM/dq_r = s_r S dM_theta/dtheta_r S;  dN_k/dq_r = -g s_k s_r sum_j m_j (P_{j,max(k,r)})_y + K_kr.
+        Returns dM (n, n, n) [k, l, r] and dN (n, n) [k, r]."""
+        _, _, _, _, Px, Py = kin
+        m, s, n = self.par.m, self.s, self.n
+        Qx = Px[:, self.kr_max].reshape(n, n * n)          # [j, (k, r)] = P_{j, max(k, r)}
+        Qy = Py[:, self.kr_max].reshape(n, n * n)
+        A = (Qx.T @ (m[:, None] * Py) - Qy.T @ (m[:, None] * Px)).reshape(n, n, n)   # [k, r, l]
+        dMth = A.transpose(0, 2, 1) + A.transpose(2, 0, 1)   # [k, l, r]
+        dM = dMth * self.sss
+        dN = -self.par.g * self.ss * (m @ Qy).reshape(n, n) + np.diag(self.K)
+        return dM, dN
+
+    def _coriolis(self, qdc, kin):
         """C(q, q') q' = S sum_j m_j J_j^T alpha_j, alpha_j = -sum_{i<j} l_i w_i^2 u_i - c_j w_j^2 u_j,
         w = cumsum(S q') (the velocity-product part of the COM accelerations)."""
-        qc, qdc = self._chain(q), self._chain(qd)
-        u, _, P = self._kinematics(qc)
-        w2 = np.cumsum(self.s * qdc) ** 2
-        lw = (self.par.l * w2)[:, None] * u
-        alpha = -(np.cumsum(lw, axis=0) - lw) - (self.c * w2)[:, None] * u
+        cs, sn, _, _, Px, Py = kin
+        w2 = (self.s * qdc).cumsum() ** 2
+        lw, cw = self.par.l * w2, self.c * w2
+        lc, ls = lw * cs, lw * sn
+        ax = -(lc.cumsum() - lc) - cw * cs
+        ay = -(ls.cumsum() - ls) - cw * sn
+        m = self.par.m
         # J_j^T alpha_j [k] = (R90 P_jk) . alpha_j = P_jk x alpha_j
-        Cqd = self.s * np.einsum("j,jk->k", self.par.m, _cross(P, alpha[:, None, :]))
-        return Cqd[self.perm]
+        return self.s * ((m * ay) @ Px - (m * ax) @ Py)
+
+    def _tip_jacobian(self, kin):
+        """J_tip[:, k] = s_k R90 (S_tip - S_k), shape (2, n)."""
+        _, _, Sx, Sy, _, _ = kin
+        return np.vstack([-(Sy[-1] - Sy[:-1]) * self.s, (Sx[-1] - Sx[:-1]) * self.s])
+
+    # --- public API, coordinate order ---------------------------------------------------
+    def mass_matrix(self, q):
+        qc = self._chain(q)
+        return self._coord(self._MN(qc, self._kinematics(qc))[0], (0, 1))
+
+    def gravity_stiffness(self, q):
+        qc = self._chain(q)
+        return self._MN(qc, self._kinematics(qc))[1][self.perm]
+
+    def terms(self, q, derivatives=True):
+        """(M, N) or (M, N, dM, dN) at q (coordinate order), sharing one kinematics evaluation."""
+        qc = self._chain(q)
+        kin = self._kinematics(qc)
+        M, N = self._MN(qc, kin)
+        if not derivatives:
+            return self._coord(M, (0, 1)), N[self.perm]
+        dM, dN = self._dMN(kin)
+        return self._coord(M, (0, 1)), N[self.perm], self._coord(dM, (0, 1, 2)), self._coord(dN, (0, 1))
+
+    def coriolis(self, q, qd):
+        """C(q, q') q' (n,)."""
+        qc = self._chain(q)
+        return self._coriolis(self._chain(qd), self._kinematics(qc))[self.perm]
 
     def tip_jacobian(self, q):
-        """J_tip[:, k] = s_k R90 (S_tip - S_k), coordinate order, shape (2, n)."""
-        _, S, _ = self._kinematics(self._chain(q))
-        d = S[-1] - S[:-1]
-        J = self.s * np.stack([-d[:, 1], d[:, 0]])
-        return J[:, self.perm]
+        """J_tip (2, n), coordinate order."""
+        return self._tip_jacobian(self._kinematics(self._chain(q)))[:, self.perm]
 
     def tip_position(self, q):
-        return self._kinematics(self._chain(q))[1][-1]
+        _, _, Sx, Sy, _, _ = self._kinematics(self._chain(q))
+        return np.array([Sx[-1], Sy[-1]])
 
 
 class QcmPlant:
     """The true robot: state (q, q', tau_act), RK4 with ``substeps`` equal sub-steps per step.
 
     Friction in q units: D_q = s^2 D_theta, F_c,q = s F_c,theta, v_s,q = v_s,theta / s.
-    tau_act(0) equals the first command (set on the first ``step``).
+    tau_act(0) equals the first command (set on the first ``step``). The state is kept in chain
+    order internally; ``q``, ``qd``, ``tau_act`` and all arguments are in coordinate order.
     """
 
     def __init__(self, params: QcmParameters, q0=None, qd0=None, substeps=2):
@@ -225,48 +253,72 @@ class QcmPlant:
             raise ValueError(f"substeps must be >= 1, got {substeps}")
         self.substeps = int(substeps)
         s = p.s
-        self.D = (s ** 2 * p.D_theta)[p.perm]
-        self.Fc = (s * p.Fc_theta)[p.perm]
-        self.vs = (p.vs_theta / s)[p.perm]
+        self.D = s ** 2 * p.D_theta            # chain order
+        self.Fc = s * p.Fc_theta
+        self.vs = p.vs_theta / s
         self.Ta = p.Ta
-        self.q = np.zeros(n) if q0 is None else _vector(q0, n, "q0")
-        self.qd = np.zeros(n) if qd0 is None else _vector(qd0, n, "qd0")
-        self.tau_act = np.zeros(n)
+        self.perm = p.perm
+        mdl = self.model
+        self.x = np.concatenate([mdl._chain(np.zeros(n) if q0 is None else _vector(q0, n, "q0")),
+                                 mdl._chain(np.zeros(n) if qd0 is None else _vector(qd0, n, "qd0")),
+                                 np.zeros(n)])
         self.started = False
 
-    def acceleration(self, q, qd, tau_act, F_tip):
-        """q'' from eq. (1) with friction and tip load tau_ext = J_tip^T F_tip."""
-        mdl = self.model
-        M, N = mdl.terms(q, derivatives=False)
-        rhs = (tau_act + mdl.tip_jacobian(q).T @ F_tip - mdl.coriolis(q, qd) - N
-               - self.D * qd - self.Fc * np.tanh(qd / self.vs))
-        return np.linalg.solve(M, rhs)
+    @property
+    def q(self):
+        return self.x[:self.model.n][self.perm]
 
-    def _rhs(self, x, tau, F_tip):
+    @property
+    def qd(self):
         n = self.model.n
-        q, qd, ta = x[:n], x[n:2 * n], x[2 * n:]
-        dta = (tau - ta) / self.Ta if self.Ta > 0 else np.zeros(n)
-        return np.concatenate([qd, self.acceleration(q, qd, ta, F_tip), dta])
+        return self.x[n:2 * n][self.perm]
+
+    @property
+    def tau_act(self):
+        return self.x[2 * self.model.n:][self.perm]
+
+    def _acceleration(self, qc, qdc, tac, F_tip):
+        """q'' (chain order) from eq. (1) with friction and tip load tau_ext = J_tip^T F_tip."""
+        mdl = self.model
+        kin = mdl._kinematics(qc)
+        M, N = mdl._MN(qc, kin)
+        rhs = (tac + F_tip @ mdl._tip_jacobian(kin) - mdl._coriolis(qdc, kin) - N
+               - self.D * qdc - self.Fc * np.tanh(qdc / self.vs))
+        _, qdd, info = dposv(M, rhs)   # M is symmetric positive definite
+        if info != 0:
+            raise ArithmeticError(f"QCM plant mass matrix not positive definite (LAPACK info {info})")
+        return qdd
+
+    def acceleration(self, q, qd, tau_act, F_tip):
+        """q'' in coordinate order."""
+        c = self.model._chain
+        return self._acceleration(c(q), c(qd), c(tau_act), np.asarray(F_tip, dtype=float))[self.perm]
+
+    def _rhs(self, x, tauc, F_tip):
+        n = self.model.n
+        qc, qdc, tac = x[:n], x[n:2 * n], x[2 * n:]
+        dta = (tauc - tac) / self.Ta if self.Ta > 0 else np.zeros(n)
+        return np.concatenate([qdc, self._acceleration(qc, qdc, tac, F_tip), dta])
 
     def step(self, tau, F_tip, h):
-        """Advance by h [s] with tau (n,) and F_tip (2,) [N] held."""
-        tau = np.asarray(tau, dtype=float)
+        """Advance by h [s] with tau (n,) and F_tip (2,) [N] held; returns q (coordinate order)."""
+        n = self.model.n
+        tauc = self.model._chain(tau)
         F_tip = np.asarray(F_tip, dtype=float)
+        x = self.x.copy()
         if not self.started or self.Ta == 0:
-            self.tau_act = tau.copy()
+            x[2 * n:] = tauc
             self.started = True
-        x = np.concatenate([self.q, self.qd, self.tau_act])
         dt = h / self.substeps
         for _ in range(self.substeps):
-            k1 = self._rhs(x, tau, F_tip)
-            k2 = self._rhs(x + 0.5 * dt * k1, tau, F_tip)
-            k3 = self._rhs(x + 0.5 * dt * k2, tau, F_tip)
-            k4 = self._rhs(x + dt * k3, tau, F_tip)
+            k1 = self._rhs(x, tauc, F_tip)
+            k2 = self._rhs(x + 0.5 * dt * k1, tauc, F_tip)
+            k3 = self._rhs(x + 0.5 * dt * k2, tauc, F_tip)
+            k4 = self._rhs(x + dt * k3, tauc, F_tip)
             x = x + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
         if not np.all(np.isfinite(x)):
             raise ArithmeticError("QCM plant state became non-finite")
-        n = self.model.n
-        self.q, self.qd, self.tau_act = x[:n], x[n:2 * n], x[2 * n:]
+        self.x = x
         return self.q
 
 
@@ -310,3 +362,51 @@ def noise_sigma(params):
     """Measurement noise std per coordinate: 0.01 1/m (curvature), 2e-4 rad (swivel angle)."""
     kind = params.kind[params.perm]
     return np.where(kind == CONTINUUM, 0.01, 2e-4)
+
+
+# --- flat parameter lists for the FMU wrappers ---------------------------------------------
+
+MODEL_FIELDS = (  # name, unit, description (chain order unless stated)
+    ("kind", "", "per chain joint: 0 swivel drive (q in rad), 1 continuum actuator (q = curvature in 1/m)"),
+    ("l", "m", "body length l_j = segment length L_j of a continuum actuator"),
+    ("m", "kg", "body mass m_j"),
+    ("inertia", "kg.m2", "body inertia I_j about its centre of mass"),
+    ("k_theta", "N.m/rad", "bending stiffness per joint in angle units (K = k_theta s^2 in q units)"),
+    ("g", "m/s2", "gravity along -y (0: horizontal robot)"),
+    ("joint", "", "coordinate i drives chain joint joint[i] (1-based)"),
+)
+FRICTION_FIELDS = (
+    ("D_theta", "N.m.s/rad", "viscous friction per joint, angle units"),
+    ("Fc_theta", "N.m", "Coulomb friction per joint, angle units"),
+    ("vs_theta", "rad/s", "tanh smoothing velocity of the Coulomb friction, angle units"),
+    ("Ta", "s", "actuator lag T_a of tau_act' = (tau - tau_act) / T_a (0: none)"),
+)
+
+
+def parameter_values(p: QcmParameters, friction=True):
+    """{name: value} of MODEL_FIELDS (+ FRICTION_FIELDS) for the wrappers' Parameter defaults."""
+    vals = {"kind": p.kind.tolist(), "l": p.l.tolist(), "m": p.m.tolist(), "inertia": p.inertia.tolist(),
+            "k_theta": p.k_theta.tolist(), "g": float(p.g), "joint": (p.perm + 1).tolist()}
+    if friction:
+        vals.update(D_theta=p.D_theta.tolist(), Fc_theta=p.Fc_theta.tolist(), vs_theta=float(p.vs_theta),
+                    Ta=float(p.Ta))
+    return vals
+
+
+def parameters_from_values(v):
+    """QcmParameters from the wrappers' flat values (inverse of parameter_values); a ValueError
+    names the offending parameter."""
+    joint = np.asarray(v["joint"], dtype=float).ravel()
+    n = joint.size
+    if np.any(joint != np.round(joint)) or sorted(joint.astype(int).tolist()) != list(range(1, n + 1)):
+        raise ValueError(f"joint must be a permutation of 1..{n} (chain joint of each coordinate), got {joint}")
+    kind = np.asarray(v["kind"], dtype=float).ravel()
+    if not np.all(np.isin(kind, (0.0, 1.0))):
+        raise ValueError(f"kind must be 0 (swivel drive) or 1 (continuum actuator) per joint, got {kind}")
+    extra = {k: v[k] for k in ("D_theta", "Fc_theta", "vs_theta", "Ta") if k in v}
+    if "vs_theta" in extra:
+        extra["vs_theta"] = float(extra["vs_theta"])
+    if "Ta" in extra:
+        extra["Ta"] = float(extra["Ta"])
+    return QcmParameters(kind=kind.astype(int), l=v["l"], m=v["m"], inertia=v["inertia"], k_theta=v["k_theta"],
+                         g=float(v["g"]), perm=joint.astype(int) - 1, **extra)

@@ -1,4 +1,8 @@
-"""Session fixtures: every FMU and SSP archive is built once per test session, for real."""
+"""Session fixtures: every FMU and SSP archive is built once per test session, for real.
+
+Set DOBSIM_BUILD_DIR to a folder made by `dobsim build --out DIR` to reuse it instead.
+"""
+import os
 import warnings
 from pathlib import Path
 
@@ -9,6 +13,8 @@ import pytest
 def built(tmp_path_factory):
     """Folder with fmus/<Model>.fmu and ssp/<folder>/<system>.ssp, built by `dobsim build`."""
     from orchestrator.cli import build
+    if os.environ.get("DOBSIM_BUILD_DIR"):
+        return Path(os.environ["DOBSIM_BUILD_DIR"])
     out = tmp_path_factory.mktemp("build")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

@@ -1,12 +1,14 @@
 /* Minimal native FMI 2.0 co-simulation host (no Python anywhere in it).
  *
- * usage: native_host UNZIPPED_DIR MODEL_IDENTIFIER GUID STEP NSTEPS [VR ...]
+ * usage: native_host STEP NSTEPS FMU [FMU ...]
+ *        where each FMU is: UNZIPPED_DIR MODEL_IDENTIFIER GUID NVR VR_1 ... VR_NVR
  *
- * dlopens UNZIPPED_DIR/binaries/linux64/MODEL_IDENTIFIER.so, instantiates one
- * co-simulation slave, runs setupExperiment, enter/exit initialization mode,
- * NSTEPS fmi2DoStep calls of size STEP, and prints "t v1 v2 ..." (%.17g) for the
- * Real value references VR after initialisation and after every step; then
- * terminate, free and dlclose. Exit status 0 only if every call returned fmi2OK. Used by
+ * For each FMU in turn, in one process (as a co-simulation tool loads several): dlopen
+ * UNZIPPED_DIR/binaries/linux64/MODEL_IDENTIFIER.so (RTLD_LOCAL, as FMI hosts do),
+ * instantiate one co-simulation slave, setupExperiment, enter/exit initialization mode,
+ * NSTEPS fmi2DoStep calls of size STEP, printing "MODEL t v_1 ... v_NVR" (%.17g) for the
+ * Real value references after initialisation and after every step; then terminate, free
+ * and dlclose. Exit status 0 only if every call of every FMU returned fmi2OK. Used by
  * tests/test_native_host.py under `env -i`.
  */
 #include <dlfcn.h>
@@ -60,34 +62,28 @@ static void *sym(void *lib, const char *name) {
     return f;
 }
 
-#define CHECK(call, what)                                                    \
-    do {                                                                     \
-        fmi2Status s_ = (call);                                              \
-        if (s_ != fmi2OK) {                                                  \
-            fprintf(stderr, "native_host: %s returned status %d\n", what, (int)s_); \
-            return 4;                                                        \
-        }                                                                    \
+#define CHECK(call, what)                                                          \
+    do {                                                                           \
+        fmi2Status s_ = (call);                                                    \
+        if (s_ != fmi2OK) {                                                        \
+            fprintf(stderr, "native_host: %s: %s returned status %d\n", model, what, (int)s_); \
+            return 4;                                                              \
+        }                                                                          \
     } while (0)
 
-int main(int argc, char **argv) {
-    if (argc < 6) {
-        fprintf(stderr, "usage: %s DIR MODEL GUID STEP NSTEPS [VR ...]\n", argv[0]);
-        return 2;
-    }
-    const char *dir = argv[1], *model = argv[2], *guid = argv[3];
-    double h = atof(argv[4]);
-    int nsteps = atoi(argv[5]);
-    int nvr = argc - 6;
-    fmi2ValueReference *vrs = calloc(nvr > 0 ? nvr : 1, sizeof *vrs);
-    fmi2Real *values = calloc(nvr > 0 ? nvr : 1, sizeof *values);
-    for (int i = 0; i < nvr; i++) vrs[i] = (fmi2ValueReference)strtoul(argv[6 + i], NULL, 10);
+static int run_one(const char *dir, const char *model, const char *guid, double h, int nsteps,
+                   int nvr, char **vr_args) {
+    fmi2ValueReference vrs[1024];
+    fmi2Real values[1024];
+    if (nvr > 1024) nvr = 1024;
+    for (int i = 0; i < nvr; i++) vrs[i] = (fmi2ValueReference)strtoul(vr_args[i], NULL, 10);
 
     char path[4096], resources[4200];
     snprintf(path, sizeof path, "%s/binaries/linux64/%s.so", dir, model);
     snprintf(resources, sizeof resources, "file://%s/resources", dir);
-    void *lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);  /* what FMI hosts do */
+    void *lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
     if (!lib) {
-        fprintf(stderr, "native_host: dlopen failed: %s\n", dlerror());
+        fprintf(stderr, "native_host: %s: dlopen failed: %s\n", model, dlerror());
         return 5;
     }
     Instantiate instantiate = (Instantiate)sym(lib, "fmi2Instantiate");
@@ -100,9 +96,9 @@ int main(int argc, char **argv) {
     FreeInstance free_instance = (FreeInstance)sym(lib, "fmi2FreeInstance");
 
     fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
-    fmi2Component c = instantiate("native", fmi2CoSimulation, guid, resources, &cb, 0, 0);
+    fmi2Component c = instantiate(model, fmi2CoSimulation, guid, resources, &cb, 0, 0);
     if (!c) {
-        fprintf(stderr, "native_host: fmi2Instantiate returned NULL\n");
+        fprintf(stderr, "native_host: %s: fmi2Instantiate returned NULL\n", model);
         return 6;
     }
     CHECK(setup(c, 0, 0.0, 0, 0, 0.0), "fmi2SetupExperiment");
@@ -111,7 +107,7 @@ int main(int argc, char **argv) {
     double t = 0.0;
     for (int k = 0;; k++) {
         if (nvr > 0) CHECK(get_real(c, vrs, (size_t)nvr, values), "fmi2GetReal");
-        printf("%.17g", t);
+        printf("%s %.17g", model, t);
         for (int i = 0; i < nvr; i++) printf(" %.17g", values[i]);
         printf("\n");
         if (k == nsteps) break;
@@ -120,14 +116,31 @@ int main(int argc, char **argv) {
     }
     CHECK(terminate(c), "fmi2Terminate");
     free_instance(c);
-    /* Unload as FMI hosts do. (pythonfmu 0.7 finalises its interpreter from the library's
-     * destructor; a host that exits without dlclose hits pythonfmu's static-destructor
-     * order bug and may abort at exit.) */
     if (dlclose(lib) != 0) {
-        fprintf(stderr, "native_host: dlclose failed: %s\n", dlerror());
+        fprintf(stderr, "native_host: %s: dlclose failed: %s\n", model, dlerror());
         return 7;
     }
-    free(vrs);
-    free(values);
     return 0;
+}
+
+int main(int argc, char **argv) {
+    if (argc < 8) {
+        fprintf(stderr, "usage: %s STEP NSTEPS DIR MODEL GUID NVR VR... [DIR MODEL GUID NVR VR...]\n", argv[0]);
+        return 2;
+    }
+    double h = atof(argv[1]);
+    int nsteps = atoi(argv[2]);
+    int status = 0;
+    for (int i = 3; i + 3 < argc;) {
+        int nvr = atoi(argv[i + 3]);
+        if (i + 4 + nvr > argc) {
+            fprintf(stderr, "native_host: %s: %d value references announced, fewer given\n", argv[i + 1], nvr);
+            return 2;
+        }
+        int rc = run_one(argv[i], argv[i + 1], argv[i + 2], h, nsteps, nvr, argv + i + 4);
+        fflush(stdout);
+        if (rc != 0) status = rc;
+        i += 4 + nvr;
+    }
+    return status;
 }

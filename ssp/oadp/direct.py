@@ -44,15 +44,17 @@ def simulate_direct(stop=300.0, h=1e-3, amplitude=10.0, probing_off=200.0, contr
         d0 = harmonic_reference(t, **D0)[0]
         n = probing_signal(t, amplitude) if t < probing_off else np.zeros(2)
         q, qdot = plant.q, plant.qdot
-        d_hat = dob.estimate(q, qdot, qd, qd_dot)
+        obs = dob.evaluate(q, qdot, qd, qd_dot)
+        d_hat = obs["d_hat"]
         W = ctrl.W
-        tau = ctrl.sample(q, qdot, qd, qd_dot, d_hat, n)
+        smp = ctrl.evaluate(q, qdot, qd, qd_dot, d_hat, n)
+        tau = smp["tau"]
         for name, v in (("q", q), ("qdot", qdot), ("qd", qd), ("qd_dot", qd_dot), ("qd_ddot", qd_ddot),
-                        ("d0", d0), ("d_hat", d_hat), ("tau", tau), ("W", W), ("e_H", ctrl.hamiltonian_residual)):
+                        ("d0", d0), ("d_hat", d_hat), ("tau", tau), ("W", W), ("e_H", smp["e_h"])):
             out[name][k] = v
         if k == K:
             break
-        dob.advance(tau, h)
-        ctrl.advance(h)
+        dob.advance(obs, tau, h)
+        ctrl.advance(smp, h)
         plant.step(tau, d0, h)
     return out

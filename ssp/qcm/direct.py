@@ -70,14 +70,14 @@ def run(name, controller="dob", tuning="bench", stop=None, Ta=None, seed=1, Q_sc
     K = int(round(stop / DT))
     out = {k: np.zeros((K, n)) for k in ("q", "q_des", "q_hat", "xi_hat", "tau_ctrl")}
     out["t"] = np.arange(K) * DT
-    tau_dob = np.zeros(n)
     for k in range(K):
         t = k * DT
         y = plant.q + noise(t)
         qd, vd, ad = refs.reference(t, *ref)
         if controller == "dob":
-            x = ekf.step(y, tau_dob)
+            x = ekf.sample(y)
             tau, tau_dob, tau_ctrl = law.law(x[:n], x[n:2 * n], x[2 * n:], qd, vd, ad)
+            ekf.predict(tau_dob)
             out["q_hat"][k], out["xi_hat"][k] = x[:n], x[2 * n:]
         else:
             tau, tau_ctrl = pid.step(y, qd, vd, ad)

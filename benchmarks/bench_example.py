@@ -1,0 +1,66 @@
+"""The bundled example loop three ways, side by side in one run (run on demand):
+
+1. dobsim's master (Gauss-Seidel and Jacobi) on build/ssp/example/msd_pd.ssp,
+2. the same algorithms (plants.MassSpringDamper, controllers.PD) called directly in Python,
+3. fmpy.ssp.simulation.simulate_ssp on the same .ssp.
+
+    python benchmarks/bench_example.py [--build build] [--stop 10] [--step 1e-3]
+
+Prints wall times and the ratios to the direct loop (best of --repeat runs each).
+"""
+import argparse
+import time
+import warnings
+from pathlib import Path
+
+from controllers.pd import PD
+from plants.mass_spring_damper import MassSpringDamper
+
+
+def direct(stop, h):
+    plant, law = MassSpringDamper(1.0, 0.4, 4.0), PD(16.0, 4.0)
+    x, v = plant.s
+    for _ in range(int(round(stop / h))):
+        force = law.force(1.0, x, v)
+        x, v = plant.step(force, h)
+    return x
+
+
+def best(fn, repeat):
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--build", default="build")
+    ap.add_argument("--stop", type=float, default=10.0)
+    ap.add_argument("--step", type=float, default=1e-3)
+    ap.add_argument("--repeat", type=int, default=3)
+    a = ap.parse_args()
+    ssp = Path(a.build) / "ssp" / "example" / "msd_pd.ssp"
+    if not ssp.exists():
+        raise SystemExit(f"{ssp} not found: run `dobsim build --out {a.build}` first")
+    warnings.simplefilter("ignore")
+    from fmpy.ssp.simulation import simulate_ssp
+    from orchestrator import simulate
+    n = int(round(a.stop / a.step))
+    rows = [
+        ("direct Python (no FMI)", best(lambda: direct(a.stop, a.step), a.repeat)),
+        ("dobsim gauss-seidel", best(lambda: simulate(ssp, master="gauss-seidel", step=a.step, stop=a.stop), a.repeat)),
+        ("dobsim jacobi", best(lambda: simulate(ssp, master="jacobi", step=a.step, stop=a.stop), a.repeat)),
+        ("fmpy simulate_ssp", best(lambda: simulate_ssp(str(ssp), stop_time=a.stop, step_size=a.step), a.repeat)),
+    ]
+    base = rows[0][1]
+    print(f"{n} macro steps, 5 FMUs, best of {a.repeat}")
+    print(f"{'loop':28s} {'wall [s]':>9s} {'us/step':>9s} {'x direct':>9s}")
+    for name, t in rows:
+        print(f"{name:28s} {t:9.3f} {t / n * 1e6:9.1f} {t / base:9.1f}")
+
+
+if __name__ == "__main__":
+    main()

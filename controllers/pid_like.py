@@ -35,7 +35,7 @@ class PidLike:
 
     def evaluate(self, y, q_des, qd_des, qdd_des, tau_ff=0.0):
         """(tau, tau_ctrl, state) for sample y_k without storing the state (FMU output)."""
-        y = np.asarray(y, dtype=float)
+        y = np.array(y, dtype=float)   # a copy: y is kept as y_{k-1}
         y_prev = y if self.y_prev is None else self.y_prev
         v = self.alpha * self.v + (1 - self.alpha) * (y - y_prev) / self.dt
         M, N = self.model.terms(y, derivatives=False)

@@ -154,6 +154,11 @@ class SmcDo:
         self.full_cancel, self.rho = bool(full_cancel), float(rho)
         self.theta_hat = None if theta0 is None else np.array(theta0, dtype=float).reshape(n)
         self.sigma0, self.t0 = 0.0, 0.0
+        # (c_{j+1}, i, k) of the surface's estimate terms c_{j+1} h_i(j-i+1), k = j-i+1, and of their
+        # derivatives c_{j+1} h_i(k+1) (full cancellation); only estimates that exist (k <= r)
+        terms = [(self.cc[j], i, j - i + 1) for i in range(1, n) for j in range(i, n) if i in self.obs]
+        self._sigma_terms = [(cf, i, k) for cf, i, k in terms if k <= self.obs[i].r]
+        self._cancel_terms = [(cf, i, k + 1) for cf, i, k in terms if k + 1 <= self.obs[i].r]
 
     # --- pieces -------------------------------------------------------------------------
     def estimates(self, x, ps=None):
@@ -167,11 +172,10 @@ class SmcDo:
         return float(h[k - 1]) if h is not None and k <= h.size else 0.0
 
     def sigma(self, x, est):
-        cc, n = self.cc, self.n
-        s = float(cc @ x)
-        for i in range(1, n):
-            for j in range(i, n):
-                s += cc[j] * self._h(est, i, j - i + 1)  # c_{j+1} h_i(j-i+1)
+        """sigma = sum_i c_i x_i + sum_{i<n} sum_{j=i}^{n-1} c_{j+1} h_i(j-i+1)   (T3)."""
+        s = float(self.cc @ x)
+        for cf, i, k in self._sigma_terms:
+            s += cf * est[i][k - 1]
         return s
 
     def sigma_star(self, sigma, t):
@@ -200,15 +204,14 @@ class SmcDo:
         cc, n = self.cc, self.n
         est = self.estimates(x)
         sig = self.sigma(x, est)
-        ss = self.sigma_star(sig, t)
-        br = self.nominal_drift(x) + self._h(est, n, 1)
-        br += self.alpha * self.sigma0 * math.exp(-self.alpha * (t - self.t0))
+        decay = self.sigma0 * math.exp(-self.alpha * (t - self.t0))
+        ss = sig - decay
+        br = self.nominal_drift(x) + self._h(est, n, 1) + self.alpha * decay
         for i in range(1, n):
             br += cc[i - 1] * (x[i] + self._h(est, i, 1))
         if self.full_cancel:
-            for i in range(1, n):
-                for j in range(i, n):
-                    br += cc[j] * self._h(est, i, j - i + 2)
+            for cf, i, k in self._cancel_terms:
+                br += cf * est[i][k - 1]
         br += self.k_l * ss + self.k_s * sat(ss, self.eps)
         return dict(u=-br / self.b, sigma=sig, sigma_star=ss, est=est)
 
@@ -292,17 +295,20 @@ class SampledSmcDo:
 
     def __init__(self, law, first_order_hold=True):
         self.law, self.foh = law, bool(first_order_hold)
-        self.x_last, self.u_held = None, 0.0
+        self.x_last, self.u_held, self._cache = None, 0.0, None
 
     def initialise(self, t0, x0):
         """First sample: all estimates 0, sigma(0) remembered, u_0 computed."""
         x0 = np.array(x0, dtype=float)
         self.law.start(x0, t0)
-        self.x_last = x0
-        self.u_held = self.law.output(t0, x0)["u"]
+        self.x_last, self._cache = x0, None
+        self.u_held = self.output(t0, x0)["u"]
 
     def output(self, t, x):
-        return self.law.output(t, x)
+        key = (t, tuple(np.asarray(x, dtype=float).tolist()))
+        if self._cache is None or self._cache[0] != key:  # the master asks twice per step
+            self._cache = (key, self.law.output(t, x))
+        return self._cache[1]
 
     def advance(self, t, h, x_sample):
         """Integrate from t to t + h [s] and take the new sample ``x_sample``: the state at t + h
@@ -312,6 +318,6 @@ class SampledSmcDo:
             self.law.step(t, h, self.x_last, self.u_held, x)
         else:
             self.law.step(t, h, x, self.u_held)
-        self.x_last = x
-        self.u_held = self.law.output(t + h, x)["u"]
+        self.x_last, self._cache = x, None
+        self.u_held = self.output(t + h, x)["u"]
         return self.u_held

@@ -17,6 +17,7 @@ import zipfile
 from pathlib import Path
 
 from lxml import etree
+from pythonfmu.builder import FmuBuilder
 
 ROOT = Path(__file__).resolve().parent.parent
 FMU_DIR = Path(__file__).resolve().parent
@@ -91,7 +92,6 @@ def _entry_script(model, source_path, cls, args, stage):
 
 def build_fmu(model, out_dir, classes=None):
     """Build one FMU named ``model`` into out_dir; returns its path."""
-    from pythonfmu.builder import FmuBuilder
     classes = classes or component_classes()
     if model not in classes:
         raise KeyError(f"no component named {model!r}; known: {', '.join(sorted(classes))}")

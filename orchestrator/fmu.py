@@ -6,6 +6,7 @@ fail when one unpacked folder serves several instantiate/free cycles).
 from __future__ import annotations
 
 import ctypes
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -44,6 +45,7 @@ class Instance:
         self.outputs = [v for v in self.md.modelVariables if v.causality == "output"]
         self.inputs = [v for v in self.md.modelVariables if v.causality == "input"]
         self.alive = False
+        self.fatal = False  # after fmi2Fatal the FMI standard allows no further call
 
     def _logger(self, env, instance, status, category, message):
         self.log.append(message.decode(errors="replace") if message else "")
@@ -52,12 +54,19 @@ class Instance:
         try:
             return fn(*args)
         except Exception as err:
+            self.fatal = self.fatal or getattr(err, "status", None) == 4
             tail = " | ".join(m for m in self.log[-3:] if m)
             raise FMUError(f"component {self.name!r}: {what} failed ({err})"
                            + (f": {tail}" if tail else "")) from None
 
     def instantiate(self, start, stop):
-        self.call("fmi2Instantiate", self.fmu.instantiate, False, self._callbacks, True)
+        # Python-based FMUs (pythonfmu) prepend their resources folder to sys.path; undo that so
+        # the host's own imports are not shadowed by what an FMU bundles.
+        saved_path = list(sys.path)
+        try:
+            self.call("fmi2Instantiate", self.fmu.instantiate, False, self._callbacks, True)
+        finally:
+            sys.path[:] = saved_path
         self.alive = True
         self.call("fmi2SetupExperiment", self.fmu.setupExperiment, None, start, stop)
 
@@ -78,6 +87,7 @@ class Instance:
     # pythonfmu doStep); the status is checked here.
     def _check(self, status, what):
         if status > 1:  # fmi2OK = 0, fmi2Warning = 1
+            self.fatal = self.fatal or status == 4
             name = {2: "fmi2Discard", 3: "fmi2Error", 4: "fmi2Fatal", 5: "fmi2Pending"}.get(status, status)
             tail = " | ".join(m for m in self.log[-3:] if m)
             raise FMUError(f"component {self.name!r}: {what} returned {name}" + (f": {tail}" if tail else ""))
@@ -125,13 +135,16 @@ class Instance:
         return getter([var.valueReference])[0]
 
     def free(self):
-        if self.alive:
+        if self.alive and not self.fatal:
             self.alive = False
             try:
                 self.fmu.terminate()
             except Exception:
                 pass  # a failed FMU may refuse to terminate; it is freed all the same
             try:
-                self.fmu.freeInstance()
+                # fmi2FreeInstance only: the library stays loaded. Unloading a Python-based FMU's
+                # library while objects of its types survive crashes the host at the next
+                # garbage collection.
+                self.fmu.fmi2FreeInstance(self.fmu.component)
             except Exception:
                 pass

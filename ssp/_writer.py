@@ -174,8 +174,10 @@ class System:
         return Path(path)
 
 
-def write_ssv(path, name, values):
-    """Write a parameter set {'component.variable': value} (arrays are flattened)."""
+def write_ssv(path, name, values, integers=()):
+    """Write a parameter set {'component.variable': value} (arrays are flattened).
+
+    Names ending in 'seed' and the names listed in ``integers`` are written as ssv:Integer."""
     flat = {}
     for key, value in values.items():
         arr = np.asarray(value, dtype=float)
@@ -188,7 +190,7 @@ def write_ssv(path, name, values):
     params = etree.SubElement(root, _q(SSV, "Parameters"))
     for pname, value in flat.items():
         p = etree.SubElement(params, _q(SSV, "Parameter"), name=pname)
-        if pname.rsplit(".", 1)[-1] == "seed":
+        if pname.rsplit(".", 1)[-1] == "seed" or pname in integers:
             etree.SubElement(p, _q(SSV, "Integer"), value=str(int(value)))
         else:
             etree.SubElement(p, _q(SSV, "Real"), value=_fmt(value))

@@ -8,6 +8,8 @@ from pathlib import Path
 
 import pytest
 
+import fmus.build  # noqa: F401  (the host's own packages, before any FMU runs in-process)
+
 
 @pytest.fixture(scope="session")
 def built(tmp_path_factory):

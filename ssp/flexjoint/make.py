@@ -29,6 +29,7 @@ from ssp._writer import System, write_ssv
 
 HERE = Path(__file__).resolve().parent
 STOP = 10.0
+INTEGER_PARAMETERS = ("order", "full_cancel", "adaptive", "cos_known", "input_hold")
 ORDER = ["plant", "disturbance", "controller"]  # plant steps with v(t_k); controller sees x_{k+1}
 
 
@@ -127,8 +128,9 @@ def parameter_sets():
 def main():
     for s in systems():
         s.write(HERE / f"{s.name}.ssd")
+    integers = {f"controller.{k}" for k in INTEGER_PARAMETERS}
     for stem, values in parameter_sets().items():
-        write_ssv(HERE / f"{stem}.ssv", stem, values)
+        write_ssv(HERE / f"{stem}.ssv", stem, values, integers=integers)
 
 
 if __name__ == "__main__":

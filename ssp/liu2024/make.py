@@ -5,16 +5,18 @@
 Communication steps (spec section 4, solver notes). The closed loop's fast pole is
 -(c0 + k)/mu (k = 0.495 for the arm, 1 for the motor). The controller has direct feedthrough z -> u
 and u is held over a step, so the master integrates that pole explicitly with the factor
-g = h (c0 + k)/mu; we keep g <= 0.26 (the spec asks for h <= 0.4 mu/(c0 + k)) and h <= 1e-3 s, with
-h dividing the noise sample times (0.05, 0.1, 0.2 s) so every noise switch falls on a communication
-point. Measured (direct loop, S1/S1b): max|y| changes by < 1e-4 relative between g = 0.05 and
+g = h (c0 + k)/mu; we keep g <= 0.26 (the spec asks for h <= 0.4 mu/(c0 + k)), with h dividing the
+noise sample times (0.05, 0.1, 0.2 s) so every noise switch falls on a communication point. The spec's
+cap h <= 1e-4 s for noisy and quantized cases is kept for S2 and S3 (the quantizer switches at
+state-dependent times, which the master only sees at communication points). Measured (direct loop, S1/S1b): max|y| changes by < 1e-4 relative between g = 0.05 and
 g = 0.8, so these steps are conservative; tests/test_liu2024_fmi.py checks the convergence.
     S0 (no controller)            1e-3 s   (plant alone; RK4 inside the FMU)
     S1  c0 = 0,  mu = 5e-3        2e-3 s   g = 0.198
-    S1b/S2/S3  c0 = 10, mu = 5e-3 1.25e-4 s g = 0.26 (spec bound 1.9e-4 s)
+    S1b c0 = 10, mu = 5e-3        1.25e-4 s g = 0.26 (spec bound 1.9e-4 s)
+    S2, S3 c0 = 10, mu = 5e-3     1e-4 s   g = 0.21
     S4  c0 = 0, mu down to 1e-4   5e-5 s   g = 0.25 at mu = 1e-4 (reproduce uses 2e-3 / 2.5e-4 for
                                            the mu = 0.01 / 0.001 sets: g = 0.1 / 0.12)
-    motor, mu = 1e-2, k = 1       2e-3 s   g = 0.2
+    motor, mu = 1e-2, k = 1       1e-3 s   g = 0.1
 """
 from __future__ import annotations
 
@@ -81,8 +83,8 @@ def arm_system(name, title, c0, step, controller=True, noise=False, quantized=Fa
 def motor_system(name, law):
     title = "proposed law (13)+(22), mu = 0.01" if law == "liu" else "reference [22] law u = -[1 1.5 2.1](z - x*)"
     s = System(name, f"Liu et al. 2024 section 5.2 motor with clamp fault on [10, 20) s, {title}; "
-                     "communication step 2e-3 s (fast pole -(c0+k)/mu = -100 1/s, h k/mu = 0.2)",
-               stop=30.0, step=2e-3, master="gauss-seidel")
+                     "communication step 1e-3 s (fast pole -(c0+k)/mu = -100 1/s, h k/mu = 0.1)",
+               stop=30.0, step=1e-3, master="gauss-seidel")
     s.component("plant", "StepperMotor", {})
     if law == "liu":
         s.component("ctrl", "Liu2024Controller3", {"mu": 0.01, "x_ref": [math.pi / 3, 0.0, 0.0]})
@@ -122,8 +124,8 @@ def systems():
         arm_system("s0", "S0: u = 0 (controller disconnected), Fig. 3", 0.0, 1e-3, controller=False),
         arm_system("s1", "S1: deterministic signals, Fig. 4", 0.0, 2e-3),
         arm_system("s1b", "S1b: deterministic signals", 10.0, 1.25e-4),
-        arm_system("s2", "S2: random d1 (phi), d2 (xi1), d3 (xi2), Fig. 5", 10.0, 1.25e-4, noise=True),
-        arm_system("s3", "S3: phi + d1, z = quantized y, Fig. 6", 10.0, 1.25e-4, quantized=True),
+        arm_system("s2", "S2: random d1 (phi), d2 (xi1), d3 (xi2), Fig. 5", 10.0, 1e-4, noise=True),
+        arm_system("s3", "S3: phi + d1, z = quantized y, Fig. 6", 10.0, 1e-4, quantized=True),
         arm_system("s4", "S4: xi2 = 0, mu from the .ssv sets (0.01, 0.001, 0.0001), Figs. 7-9", 0.0, 5e-5,
                    xi2=False, mu=1e-4),
         motor_system("motor_liu", "liu"),

@@ -70,6 +70,6 @@ def score(time, W, q, qdot, qd, qd_dot, qd_ddot, d0, d_hat, t_probe_end=200.0, t
         s_block_rel_error=np.abs(W_end[3:] - np.asarray(W_STAR[3:])) / np.abs(np.asarray(W_STAR[3:])),
         max_e1_after=max_abs_after(time, e1, t_settled),
         rms_e1_probing=rms_norm_between(time, e1, 100.0, t_probe_end),
-        rms_d_tilde=float(np.sqrt(np.mean(d_tilde[sel] ** 2))) if sel.any() else float("nan"),
+        rms_d_tilde=rms_norm_between(time, d_tilde, t_settled),   # RMS of ||d_tilde|| (spec: 0.018)
         max_d_tilde=float(np.max(np.abs(d_tilde[sel]))) if sel.any() else float("nan"),
     )

@@ -72,9 +72,9 @@ class EkfDob:
         S = Pm[:n, :n] + np.diag(self.R)
         K = np.linalg.solve(S, Pm[:n]).T                 # P^- H^T S^-1, S symmetric
         x = xm + K @ (y - xm[:n])
-        IKH = -K @ np.eye(n, 3 * n)
-        IKH[np.diag_indices(3 * n)] += 1.0
-        P = IKH @ Pm @ IKH.T + (K * self.R) @ K.T
+        # Joseph form (I - KH) P^- (I - KH)^T + K R K^T with H = (I 0 0), by blocks
+        A = Pm - K @ Pm[:n]
+        P = A - A[:, :n] @ K.T + (K * self.R) @ K.T
         P = 0.5 * (P + P.T)
         x[2 * n:] = np.clip(x[2 * n:], -self.c_max, self.c_max)
         return x, P

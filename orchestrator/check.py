@@ -497,7 +497,7 @@ def _dynamic_child(paths):
         try:
             probs = _dynamic_one(p)
         except Exception as err:  # the checker's own failure to drive the FMU
-            probs = [asdict(Problem(str(p), "", "dynamic-status", f"could not be run: {err}"))]
+            probs = [asdict(Problem(str(p), "", "dynamic-status", f"smoke run not started: {err}"))]
         print(json.dumps({"fmu": str(p), "problems": probs}), flush=True)
 
 

@@ -153,6 +153,7 @@ def main(argv=None):
 
 def entry():
     warnings.simplefilter("default")
+    warnings.formatwarning = lambda message, category, *a, **k: f"warning: {message}\n"
     sys.exit(main())
 
 

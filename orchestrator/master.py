@@ -55,6 +55,7 @@ class Options:
     initial_exchange: bool = True   # propagate outputs to inputs in initialization mode
     apply_bindings: bool = True     # apply the SSD's parameter bindings
     extra_step: bool = False        # take one more step past stop (FMPy's SSP runner does)
+    zero_first_inputs: bool = False  # the first step's inputs are 0, not the outputs at start (FMPy)
 
 
 def _check_units(system):
@@ -249,7 +250,10 @@ class Simulation:
         src, fac, off = self.in_maps[name]
         inst = self.instances[name]
         if len(src):
-            inst.inp[:] = self.sig[src] * fac + off
+            if self.options.zero_first_inputs and getattr(self, "k", None) == 0:
+                inst.inp[:] = 0.0
+            else:
+                inst.inp[:] = self.sig[src] * fac + off
             inst.set_inputs()
 
     def _get_outputs(self, name, t):
@@ -353,6 +357,7 @@ class Simulation:
 def simulate(path, master=None, step=None, stop=None, start=None, parameters=None, ssv=(),
              out_dir=None, rates=None, order=None, progress=False, record_every=1,
              divergence_limit=1e8, initial_exchange=True, apply_bindings=True, extra_step=False,
+             zero_first_inputs=False,
              save_state_at=None, resume_from=None):
     """Run an SSP system (.ssp or .ssd) and return a :class:`Result`.
 
@@ -364,7 +369,8 @@ def simulate(path, master=None, step=None, stop=None, start=None, parameters=Non
     """
     opts = Options(master=master or "gauss-seidel", step=step, stop=stop, start=start,
                    rates=dict(rates or {}), order=list(order or []), divergence_limit=divergence_limit,
-                   initial_exchange=initial_exchange, apply_bindings=apply_bindings, extra_step=extra_step)
+                   initial_exchange=initial_exchange, apply_bindings=apply_bindings, extra_step=extra_step,
+                   zero_first_inputs=zero_first_inputs)
     sim = None
     try:
         sim = Simulation(path, opts, parameters, ssv)

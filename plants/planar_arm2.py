@@ -75,13 +75,6 @@ def gravity(q, a=A_NOMINAL):
     return np.stack([a[3] * np.cos(q[..., 0]) + a[4] * c12, a[4] * c12], -1)
 
 
-def inverse2(m):
-    """Inverse of one 2x2 matrix in closed form (np.linalg.inv costs ~20 us per call)."""
-    (p, r), (u, v) = m
-    det = p * v - r * u
-    return np.array([[v, -r], [-u, p]]) / det
-
-
 def friction(qdot, fv=FRICTION_FV, fc=FRICTION_FC, k=FRICTION_K):
     """F(q') = diag(fv) q' + diag(fc) tanh(k q') (spec B6 variant): shape (..., 2) [N m]."""
     qdot = np.asarray(qdot, dtype=float)

@@ -132,6 +132,7 @@ class QcmModel:
         s = self.s
         self.ss = s[:, None] * s[None, :]
         self.sss = self.ss[:, :, None] * s[None, None, :]
+        self.m_col = p.m[:, None]
 
     # --- kinematics (chain order) -----------------------------------------------------
     def _kinematics(self, qc):
@@ -278,11 +279,27 @@ class QcmPlant:
         return self.x[2 * self.model.n:][self.perm]
 
     def _acceleration(self, qc, qdc, tac, F_tip):
-        """q'' (chain order) from eq. (1) with friction and tip load tau_ext = J_tip^T F_tip."""
+        """q'' (chain order) from eq. (1) with friction and tip load tau_ext = J_tip^T F_tip.
+
+        The terms of QcmModel (_MN, _coriolis, _tip_jacobian) fused into one pass: this is the
+        inner loop of the co-simulation (8 calls per 1 ms step)."""
+        # planar vectors as complex numbers: a.b = Re(conj(a) b), a x b = Im(conj(a) b)
         mdl = self.model
-        kin = mdl._kinematics(qc)
-        M, N = mdl._MN(qc, kin)
-        rhs = (tac + F_tip @ mdl._tip_jacobian(kin) - mdl._coriolis(qdc, kin) - N
+        l, c, s, m = mdl.par.l, mdl.c, mdl.s, mdl.par.m
+        u = np.exp(1j * (s * qc).cumsum())                   # body directions u_j
+        lu = l * u
+        Sc = lu.cumsum()
+        S = Sc - lu                                          # joint positions S_j
+        P = (S + c * u)[:, None] - S                         # P_jk = r_j - S_k
+        P *= mdl.lower
+        PH = P.conj().T
+        M = ((PH @ (mdl.m_col * P)).real + mdl.Mrot) * mdl.ss
+        w2 = (s * qdc).cumsum() ** 2
+        lwu = (l * w2) * u
+        alpha = lwu - lwu.cumsum() - (c * w2) * u            # alpha_j
+        rhs = (tac - mdl.par.g * s * (m @ P).real - mdl.K * qc
+               + s * (np.conj(Sc[-1] - S) * complex(F_tip[0], F_tip[1])).imag   # J_tip^T F_tip
+               - s * (PH @ (m * alpha)).imag                                   # - C(q, q') q'
                - self.D * qdc - self.Fc * np.tanh(qdc / self.vs))
         _, qdd, info = dposv(M, rhs)   # M is symmetric positive definite
         if info != 0:
@@ -297,8 +314,15 @@ class QcmPlant:
     def _rhs(self, x, tauc, F_tip):
         n = self.model.n
         qc, qdc, tac = x[:n], x[n:2 * n], x[2 * n:]
-        dta = (tauc - tac) / self.Ta if self.Ta > 0 else np.zeros(n)
-        return np.concatenate([qdc, self._acceleration(qc, qdc, tac, F_tip), dta])
+        dx = np.empty(3 * n)
+        dx[:n] = qdc
+        dx[n:2 * n] = self._acceleration(qc, qdc, tac, F_tip)
+        if self.Ta > 0:
+            np.subtract(tauc, tac, out=dx[2 * n:])
+            dx[2 * n:] /= self.Ta
+        else:
+            dx[2 * n:] = 0.0
+        return dx
 
     def step(self, tau, F_tip, h):
         """Advance by h [s] with tau (n,) and F_tip (2,) [N] held; returns q (coordinate order)."""

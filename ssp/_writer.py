@@ -128,9 +128,14 @@ class System:
                                     type="application/x-fmu-sharedlibrary",
                                     source=f"resources/{model}.fmu", description=cls.description)
             conns = etree.SubElement(comp, _q(SSD, "Connectors"))
+            # only connected inputs are declared: an input the SSD leaves open keeps its start
+            # value everywhere (FMPy's SSP runner mis-wires a declared but open input)
+            fed = {b for _, _, dc, b, _, _ in self.connections if dc == cname}
             for kind, group in (("input", cls.inputs), ("output", cls.outputs)):
                 for item in group:
                     for _, sfx in indices(tuple(item.shape)):
+                        if kind == "input" and item.name + sfx not in fed:
+                            continue
                         c = etree.SubElement(conns, _q(SSD, "Connector"), name=item.name + sfx, kind=kind,
                                              description=item.description)
                         real = etree.SubElement(c, _q(SSC, "Real"))

@@ -2,21 +2,22 @@
 
     python -m ssp.liu2024.make
 
-Communication steps (spec section 4, solver notes). The closed loop's fast pole is
--(c0 + k)/mu (k = 0.495 for the arm, 1 for the motor). The controller has direct feedthrough z -> u
-and u is held over a step, so the master integrates that pole explicitly with the factor
-g = h (c0 + k)/mu; we keep g <= 0.26 (the spec asks for h <= 0.4 mu/(c0 + k)), with h dividing the
-noise sample times (0.05, 0.1, 0.2 s) so every noise switch falls on a communication point. The spec's
-cap h <= 1e-4 s for noisy and quantized cases is kept for S2 and S3 (the quantizer switches at
-state-dependent times, which the master only sees at communication points). Measured (direct loop, S1/S1b): max|y| changes by < 1e-4 relative between g = 0.05 and
-g = 0.8, so these steps are conservative; tests/test_liu2024_fmi.py checks the convergence.
+Communication steps (spec section 4, solver notes). The closed loop's fast pole is -(c0 + k)/mu
+(k = 0.495 for the arm, 1 for the motor). The controller has direct feedthrough z -> u and u is held
+over a step, so the master integrates that pole explicitly with the factor g = h (c0 + k)/mu. We keep
+g <= 0.26 (the spec asks for h <= 0.4 mu/(c0 + k)), with h dividing the noise sample times
+(0.05, 0.1, 0.2 s) so every noise switch falls on a communication point. The spec's cap h <= 1e-4 s for
+noisy and quantized cases is kept for S2 and S3: the quantizer switches at state-dependent times,
+which the master only sees at communication points (S3's max|y| moves by 7 % between 1e-4 and
+2.5e-4 s; S1/S1b's by < 1e-4 relative between g = 0.05 and g = 0.8, measured with ssp/liu2024/direct.py).
+tests/test_liu2024_fmi.py checks the convergence in h and Jacobi against Gauss-Seidel.
     S0 (no controller)            1e-3 s   (plant alone; RK4 inside the FMU)
     S1  c0 = 0,  mu = 5e-3        2e-3 s   g = 0.198
     S1b c0 = 10, mu = 5e-3        1.25e-4 s g = 0.26 (spec bound 1.9e-4 s)
     S2, S3 c0 = 10, mu = 5e-3     1e-4 s   g = 0.21
     S4  c0 = 0, mu down to 1e-4   5e-5 s   g = 0.25 at mu = 1e-4 (reproduce uses 2e-3 / 2.5e-4 for
                                            the mu = 0.01 / 0.001 sets: g = 0.1 / 0.12)
-    motor, mu = 1e-2, k = 1       1e-3 s   g = 0.1
+    motor, mu = 1e-2, k = 1       2e-3 s   g = 0.2
 """
 from __future__ import annotations
 
@@ -83,8 +84,8 @@ def arm_system(name, title, c0, step, controller=True, noise=False, quantized=Fa
 def motor_system(name, law):
     title = "proposed law (13)+(22), mu = 0.01" if law == "liu" else "reference [22] law u = -[1 1.5 2.1](z - x*)"
     s = System(name, f"Liu et al. 2024 section 5.2 motor with clamp fault on [10, 20) s, {title}; "
-                     "communication step 1e-3 s (fast pole -(c0+k)/mu = -100 1/s, h k/mu = 0.1)",
-               stop=30.0, step=1e-3, master="gauss-seidel")
+                     "communication step 2e-3 s (fast pole -(c0+k)/mu = -100 1/s, h k/mu = 0.2)",
+               stop=30.0, step=2e-3, master="gauss-seidel")
     s.component("plant", "StepperMotor", {})
     if law == "liu":
         s.component("ctrl", "Liu2024Controller3", {"mu": 0.01, "x_ref": [math.pi / 3, 0.0, 0.0]})

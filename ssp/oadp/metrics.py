@@ -39,13 +39,15 @@ def parameter_error(W_final, W_ref=W_STAR):
 
 def max_abs_after(time, v, t0):
     sel = np.asarray(time) >= t0 - 1e-9
-    return float(np.max(np.abs(np.asarray(v)[sel])))
+    return float(np.max(np.abs(np.asarray(v)[sel]))) if sel.any() else float("nan")
 
 
 def rms_norm_between(time, v, t0, t1=np.inf):
     """RMS of the Euclidean norm of the rows of v over t0 <= t <= t1."""
     time = np.asarray(time)
     sel = (time >= t0 - 1e-9) & (time <= t1 + 1e-9)
+    if not sel.any():
+        return float("nan")
     return float(np.sqrt(np.mean(np.sum(np.asarray(v)[sel] ** 2, axis=1))))
 
 

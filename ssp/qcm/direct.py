@@ -15,6 +15,7 @@ from controllers.qcm_control import QcmDobControl
 from plants import qcm
 from plants import qcm_references as refs
 from plants.signals import BandLimitedWhiteNoise
+from ssp.qcm.metrics import errors  # noqa: F401  (re-exported for callers of the direct loop)
 
 DT = 1e-3
 
@@ -87,13 +88,3 @@ def run(name, controller="dob", tuning="bench", stop=None, Ta=None, seed=1, Q_sc
         plant.step(tau, F, DT)
     out["kind"] = kind
     return out
-
-
-def errors(q_des, q, kind):
-    """(E_SD, E_CA) of eqs. (19)-(22): means over samples of the group-mean |e| (nan if no group)."""
-    e = np.abs(np.asarray(q_des) - np.asarray(q))
-    kind = np.asarray(kind)
-    sd, ca = kind == qcm.SWIVEL, kind == qcm.CONTINUUM
-    E_SD = float(e[:, sd].mean(axis=1).mean()) if sd.any() else float("nan")
-    E_CA = float(e[:, ca].mean(axis=1).mean()) if ca.any() else float("nan")
-    return E_SD, E_CA

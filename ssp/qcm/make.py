@@ -18,7 +18,7 @@ take sample k+1 (see fmus/ekf_dob.py). Noise: WhiteNoise, power = sigma^2 Ts, Ts
 
 Parameter sets: the authors' EKF constants (s1_paper, s2_paper), a 50 ms actuator lag (lag50,
 for either S2 system), the S3 tuning variants over s1_dob (s3_*.ssv, run for 20 s), and the
-hold-back clamp (clamp.ssv: a 4 N tip load the saturated xi^ cannot balance, 5..7 s).
+hold-back clamp (clamp.ssv: an (8, 8) N tip load the saturated xi^ cannot balance, 3..5 s).
 """
 from __future__ import annotations
 
@@ -36,7 +36,7 @@ STOP = 40.0
 SEED = 1
 S3_STOP = 20.0
 TIP = {"s1": (20.0, 28.0, [0.1, 0.1]), "s2": (20.0, 30.0, [0.0, -0.2])}
-CLAMP = (5.0, 7.0, [4.0, 4.0])
+CLAMP = (3.0, 5.0, [8.0, 8.0])
 
 # S3 variants of the bench tuning (spec section 8): name -> (description, Q_xi factor, R factor,
 # extra parameters)

@@ -1,0 +1,449 @@
+"""`dobsim reproduce flexjoint`: paper 001 (flexible joint, DO-based finite-time SMC), every scenario
+of the spec (/work/shared/spec/flexible-joint-smc-do.md) through the packed SSP archives.
+
+    dobsim reproduce flexjoint [--build build] [--out results/flexjoint] [--jobs 2] [--quick]
+
+Prints the spec's tables with the measured value beside each spec value, marked ok / NO against the
+stated tolerance, then the paper's qualitative claims marked confirmed / not confirmed, and writes
+Figs 1-8 analogues (plus fig9: SMC without observer vs SMC+DO) as PNG files into --out.
+--quick runs the c3/c5 points at 1e-3 s where h lambda <= 1.05 (lambda: the fastest sampled-loop
+rate, see make.py) instead of the systems' 1e-4 s; the 1e-10-level residuals then do not reproduce.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import time
+import warnings
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+
+# tolerances (same as tests/test_flexjoint_fmu.py): relative unless noted
+TOL = dict(rel=0.10, settle=0.03, do=0.15, d4max=2.0, tiny=0.30)
+
+
+# --- the runs ------------------------------------------------------------------------------------
+def runs():
+    """[(key, system, ssv stems, lambda of the sampled loop)] of every scenario."""
+    out = [("c1", "c1", (), 150), ("c1_delta_minus", "c1", ("c1_delta_minus",), 150),
+           ("c1_delta_zero", "c1", ("c1_delta_zero",), 150), ("c1_full_cancel", "c1", ("c1_full_cancel",), 150),
+           ("baseline_smc", "baseline_smc", (), 150), ("c2", "c2", (), 150)]
+    for s in ("r3_p50", "r2_p25_75", "r3_p25_75", "r2_p100", "r3_p100", "paper_100_20", "paper_100_1875"):
+        out.append((f"c2_{s}", "c2", (f"c2_{s}",), 150))
+    out.append(("c3", "c3", (), 150))
+    for v in (10, 200, 1000):
+        out.append((f"c3_kl_{v}", "c3", (f"c3_kl_{v}",), v + 100))
+    for v in (0, 50, 500):
+        out.append((f"c3_ks_{v}", "c3", (f"c3_ks_{v}",), 50 + v / 0.05))
+    for v in (2, 10, 20):
+        out.append((f"c3_poles_{v}", "c3", (f"c3_poles_{v}",), 150))
+    for v in (1, 20, 100):
+        out.append((f"c3_alpha_{v}", "c3", (f"c3_alpha_{v}",), max(150, v)))
+    for v in ("0.005", "0.5"):
+        out.append((f"c3_eps_{v}", "c3", (f"c3_eps_{v}",), 50 + 5 / float(v)))
+    out += [("c4", "c4", (), 150), ("c4_kl_500", "c4", ("c4_kl_500",), 600), ("c5", "c5", (), 1000)]
+    for s, lam in (("no_adaptation", 1000), ("cos_known", 1000), ("k1_100", 1e4), ("c1_100", 1000),
+                   ("c1_1000", 1000), ("alpha_10", 1000), ("alpha_100", 1000)):
+        out.append((f"c5_{s}", "c5", (f"c5_{s}",), lam))
+    return out
+
+
+SIGNALS = ("plant.x[1]", "plant.x[2]", "plant.x[3]", "plant.x[4]", "disturbance.y", "controller.u",
+           "controller.sigma", "controller.sigma_star", "controller.d2h[1]", "controller.d4h[1]",
+           "controller.d1h[1]", "controller.theta_hat[1]", "controller.theta_hat[2]")
+
+
+def _run_one(args):
+    key, ssp, ssv, step = args
+    from orchestrator import simulate
+    t0 = time.time()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = simulate(ssp, step=step, ssv=[f"resources/{s}.ssv" for s in ssv])
+    data = {"time": np.asarray(res.time)}
+    for name in SIGNALS:
+        if name in res.names:
+            data[name] = np.asarray(res[name])
+    data["_meta"] = dict(step=res.meta["step"], seconds=time.time() - t0, ssv=list(ssv),
+                         system=res.meta["system"])
+    return key, data
+
+
+def run_all(build, jobs, quick, progress=print):
+    tasks = []
+    for key, system, ssv, lam in runs():
+        ssp = Path(build) / "ssp" / "flexjoint" / f"{system}.ssp"
+        if not ssp.is_file():
+            raise SystemExit(f"{ssp} not found: run `dobsim build` first (or give --build)")
+        step = None
+        if quick and system in ("c3", "c5") and lam * 1e-3 <= 1.05:
+            step = 1e-3
+        tasks.append((key, str(ssp), ssv, step))
+    results = {}
+    if jobs > 1:
+        with ProcessPoolExecutor(jobs) as pool:
+            for key, data in pool.map(_run_one, tasks):
+                results[key] = data
+                progress(f"  ran {key:22s} step {data['_meta']['step']:g} s  {data['_meta']['seconds']:.1f} s")
+    else:
+        for task in tasks:
+            key, data = _run_one(task)
+            results[key] = data
+            progress(f"  ran {key:22s} step {data['_meta']['step']:g} s  {data['_meta']['seconds']:.1f} s")
+    return results
+
+
+# --- comparison ----------------------------------------------------------------------------------
+class Report:
+    def __init__(self):
+        self.lines, self.fails, self.checks = [], 0, 0
+
+    def out(self, text=""):
+        self.lines.append(text)
+        print(text)
+
+    def row(self, what, metric, spec, got, kind="rel"):
+        """One spec value vs the measured one; kind: rel | settle | do | d4max | tiny | info."""
+        if spec is None or kind == "info":
+            self.out(f"  {what:24s} {metric:18s} {'—':>10s} {got:>10.3g}")
+            return True
+        if kind == "settle":
+            ok = abs(got - spec) <= TOL["settle"]
+        elif kind == "d4max":
+            ok = spec / TOL["d4max"] <= got <= spec * TOL["d4max"]
+        else:
+            ok = abs(got / spec - 1) <= TOL[kind] if spec else abs(got) < 1e-12
+        self.checks += 1
+        self.fails += not ok
+        self.out(f"  {what:24s} {metric:18s} {spec:>10.3g} {got:>10.3g}  {'ok' if ok else 'NO'}")
+        return ok
+
+    def claim(self, text, ok, evidence):
+        self.out(f"  [{'confirmed' if ok else 'NOT confirmed'}] {text}\n      {evidence}")
+
+
+def tables(res, rep):
+    from ssp.flexjoint import metrics
+    m = {}
+    for key, data in res.items():
+        if key.startswith("c5"):
+            m[key] = metrics.case2(data)
+        else:
+            delta = {"c1_delta_minus": -0.1, "c1_delta_zero": 0.0}.get(key, 0.1)
+            m[key] = metrics.case1(data, Delta=delta, model="exact" if key.startswith("c4") else "printed")
+    hdr = f"  {'scenario':24s} {'metric':18s} {'spec':>10s} {'measured':>10s}"
+
+    rep.out("Case 1, base parameters, literal law (4)  [C1; max on [5,10] s, DO max error on [5,10] s]")
+    rep.out(hdr)
+    for key, D, x1, st, ss in (("c1", "+0.1", 1.4e-4, 2.84, 2.8e-3), ("c1_delta_minus", "-0.1", 2.9e-4, 3.03, 6.8e-3),
+                               ("c1_delta_zero", "0", 2.0e-4, None, None)):
+        r = m[key]
+        w = f"Delta = {D}"
+        rep.row(w, "sigma(0)", 62.5, r["sigma0"])
+        rep.row(w, "max|x1|", x1, r["x1"])
+        rep.row(w, "settle [s]", st, r["settle"], "settle" if st else "info")
+        rep.row(w, "max|sigma*|", ss, r["sigma_star"])
+        if key == "c1":
+            rep.row(w, "max|u|", 0.6, r["u"])
+            rep.row(w, "DO max err d2", 1.4e-6, r["d2_max"], "do")
+            rep.row(w, "DO max err d4", 1.9e-6, r["d4_max"], "d4max")
+            rep.row(w, "peak|sigma*|", 2e3, r["sigma_star_peak"], "tiny")
+    r = m["c1_full_cancel"]
+    rep.row("full cancel, Delta=+0.1", "max|x1|", 5.6e-7, r["x1"], "tiny")
+    rep.row("full cancel, Delta=+0.1", "settle [s]", 1.80, r["settle"], "settle")
+    rep.row("full cancel, Delta=+0.1", "max|sigma*|", 1.1e-6, r["sigma_star"], "tiny")
+
+    rep.out("\n2nd- vs 3rd-order DO  [C2; RMS of the DO error on [1,10] s]")
+    rep.out(hdr)
+    for key, name, d2, d4, x1 in (("c2", "2nd, poles 50 50", 2.9e-3, 1.9e-3, None),
+                                  ("c2_r3_p50", "3rd, poles 50 50 50", 5.6e-5, 2.0e-4, None),
+                                  ("c2_r2_p25_75", "2nd, poles 25 75", None, None, None),
+                                  ("c2_r3_p25_75", "3rd, poles 25 75 75", None, None, None),
+                                  ("c2_r2_p100", "2nd, poles 100 100", 6.9e-4, 3.9e-4, None),
+                                  ("c2_r3_p100", "3rd, poles 100x3", 6.9e-6, 9.9e-5, None),
+                                  ("c2_paper_100_20", "paper (100, 20)", 2.9e-2, 1.8e-2, 1.3e-2),
+                                  ("c2_paper_100_1875", "paper (100, 1875)", 3.7e-3, 2.8e-3, 6.6e-5)):
+        r = m[key]
+        rep.row(name, "RMS err d2", d2, r["d2_rms"], "do")
+        rep.row(name, "RMS err d4", d4, r["d4_rms"], "do")
+        rep.row(name, "max|x1|", x1, r["x1"])
+
+    rep.out("\nSweeps from the base, literal law, Delta = +0.1  [C3; max on [5,10] s, TV = total variation of u per s]")
+    rep.out(hdr)
+    sweeps = (("k_l", [("c3_kl_10", 10, 1.1e-2, 5.07, 0.79, 0.63), ("c3", 50, 1.4e-4, 2.84, 2.8e-3, 0.35),
+                       ("c3_kl_200", 200, 6.8e-6, 2.13, 7.9e-5, 0.32), ("c3_kl_1000", 1000, 9.1e-7, 1.89, 3.2e-6, 0.32)]),
+              ("k_s", [("c3_ks_0", 0, 4.6e-4, 2.89, 2.0e-2, None), ("c3", 5, 1.4e-4, 2.84, 2.8e-3, None),
+                       ("c3_ks_50", 50, 5.9e-6, 2.51, 2.2e-5, None), ("c3_ks_500", 500, 3.8e-7, 1.81, 1.6e-7, None)]),
+              ("poles", [("c3_poles_2", 2, 3.9e-2, 7.40, None, None), ("c3", 5, 1.4e-4, 2.84, None, None),
+                         ("c3_poles_10", 10, 5.9e-10, 1.44, None, None), ("c3_poles_20", 20, 1.8e-11, 1.00, None, None)]),
+              ("alpha", [("c3_alpha_1", 1, 1.1e-2, 5.08, 0.25, 0.76), ("c3", 5, 1.4e-4, 2.84, 2.8e-3, 0.35),
+                         ("c3_alpha_20", 20, 7.7e-5, 2.58, 1.6e-3, 0.33), ("c3_alpha_100", 100, 6.7e-5, 2.52, 1.4e-3, 0.33)]),
+              ("eps", [("c3_eps_0.005", 0.005, 6.3e-5, None, None, None), ("c3", 0.05, 1.4e-4, None, None, None),
+                       ("c3_eps_0.5", 0.5, 3.3e-4, None, None, None)]))
+    peaks = {2: 1.7e3, 5: 2.0e3, 10: 2.6e3, 20: 3.9e3}
+    for name, pts in sweeps:
+        for key, v, x1, st, ss, tv in pts:
+            r, w = m[key], f"{name} = {v:g}"
+            rep.row(w, "max|x1|", x1, r["x1"])
+            rep.row(w, "settle [s]", st, r["settle"], "settle" if st else "info")
+            rep.row(w, "max|sigma*|", ss, r["sigma_star"])
+            if name == "k_s":
+                rep.row(w, "TV(u)/s (0.32-0.36)", 0.34, r["tv"], "rel")
+            else:
+                rep.row(w, "TV(u)/s", tv, r["tv"])
+            if name == "poles":
+                rep.row(w, "peak|sigma*|", peaks[v], r["sigma_star_peak"])
+
+    rep.out("\nExact transform of (12)  [C4; controller nominal model of the same transform]")
+    rep.out(hdr)
+    for key, kl, x1, st in (("c4", 50, 1.4e-4, 2.84), ("c4_kl_500", 500, 1.8e-6, 1.95)):
+        rep.row(f"exact, k_l = {kl}", "max|x1|", x1, m[key]["x1"])
+        rep.row(f"exact, k_l = {kl}", "settle [s]", st, m[key]["settle"], "settle")
+
+    rep.out("\nPlain SMC without observer vs SMC+DO, same plant (Delta = +0.1) and v = 0.5 sin t  [ours]")
+    rep.out(f"  {'metric':18s} {'SMC+DO':>10s} {'plain SMC':>10s} {'ratio':>8s}")
+    for k, label in (("x1", "max|x1| [5,10]"), ("sigma_star", "max|sigma*| [5,10]"), ("u", "max|u| [5,10]"),
+                     ("tv", "TV(u)/s [5,10]"), ("settle", "settle [s]")):
+        a, b = m["c1"][k], m["baseline_smc"][k]
+        rep.out(f"  {label:18s} {a:>10.3g} {b:>10.3g} {b / a:>8.3g}")
+
+    rep.out("\nCase 2, theta = (2, 1), rho = 10, k1 = 10, k2 = 0, c1 = 10, alpha = 1, eps = 0.01  [C5; windows [3,10] s]")
+    rep.out(hdr)
+    c5 = (("c5", "base", dict(x1=5.6e-3, settle=2.42, sigma_star=1.3e-3, u_peak=2.97, tv=0.40, d1_max=8.0e-3)),
+          ("c5_no_adaptation", "without adaptation", {}),
+          ("c5_cos_known", "cos x2 known", dict(x1=5.5e-3, sigma_star=9.3e-4)),
+          ("c5_k1_100", "k1 = 100", dict(x1=5.6e-3, sigma_star=1.3e-4, u_peak=3.19, tv=0.41)),
+          ("c5_c1_100", "c1 = 100", dict(x1=5.0e-3, settle=2.31, u_peak=11.1, tv=3.2)),
+          ("c5_c1_1000", "c1 = 1000", dict(x1=5.0e-3, settle=2.30, u_peak=100, tv=3.6)),
+          ("c5_alpha_10", "alpha = 10", dict(x1=1.0e-4, settle=0.39, tv=1.5e-5)),
+          ("c5_alpha_100", "alpha = 100", dict(x1=1.0e-4, settle=0.24, u_peak=100, tv=7e-6)))
+    for key, name, spec in c5:
+        r = m[key]
+        if key == "c5_no_adaptation":   # "identical" to the base
+            spec = {k: m["c5"][k] for k in ("x1", "settle", "sigma_star", "u_peak", "tv")}
+        for k, label in (("x1", "max|x1|"), ("settle", "settle [s]"), ("sigma_star", "max|sigma*|"),
+                         ("u_peak", "peak|u|"), ("tv", "TV(u)/s"), ("d1_max", "DO max err d1")):
+            kind = "settle" if k == "settle" else ("do" if k == "d1_max" else "rel")
+            if k == "tv" and key in ("c5_alpha_10", "c5_alpha_100"):
+                kind = "tiny"
+            rep.row(name, label, spec.get(k), r[k], kind if k in spec else "info")
+    th = max(np.abs(res["c5"]["controller.theta_hat[1]"]).max(), np.abs(res["c5"]["controller.theta_hat[2]"]).max())
+    rep.row("base", "max|theta_hat|", None, th, "info")
+    return m, th
+
+
+def claims(m, th, rep):
+    rep.out("\nThe paper's qualitative claims (spec section 5), as measured")
+    c = rep.claim
+    kl = [m[k] for k in ("c3_kl_10", "c3", "c3_kl_200", "c3_kl_1000")]
+    ks = [m[k] for k in ("c3_ks_0", "c3", "c3_ks_50", "c3_ks_500")]
+    dec = lambda xs: all(b < a for a, b in zip(xs, xs[1:]))
+    c("larger k_l: smaller attraction region and faster convergence",
+      dec([r["sigma_star"] for r in kl]) and dec([r["x1"] for r in kl]) and dec([r["settle"] for r in kl]),
+      "max|sigma*| " + ", ".join(f"{r['sigma_star']:.2g}" for r in kl) + "; settle "
+      + ", ".join(f"{r['settle']:.2f}" for r in kl))
+    c("larger k_s: smaller attraction region and faster convergence",
+      dec([r["sigma_star"] for r in ks]) and dec([r["x1"] for r in ks]) and dec([r["settle"] for r in ks]),
+      "max|sigma*| " + ", ".join(f"{r['sigma_star']:.2g}" for r in ks))
+    tvs = [r["tv"] for r in kl + ks]
+    c("larger k_l / k_s: more chatter (paper)", kl[-1]["tv"] > kl[1]["tv"] * 1.1 and ks[-1]["tv"] > ks[1]["tv"] * 1.1,
+      f"TV(u)/s over both sweeps {min(tvs):.2f}..{max(tvs):.2f} (k_l = 10: {kl[0]['tv']:.2f}); sigma* stays in the "
+      "boundary layer eps = 0.05, sat is linear (the spec: not seen in case 1)")
+    c2 = [(m[a]["d2_rms"], m[b]["d2_rms"], m[a]["d4_rms"], m[b]["d4_rms"]) for a, b in
+          (("c2", "c2_r3_p50"), ("c2_r2_p100", "c2_r3_p100"))]
+    c("3rd-order DO beats 2nd-order (spec: by 1.5-2 orders of magnitude in RMS DO error)",
+      all(a / b > 10 ** 1.5 for a, b, _, _ in c2) and all(a4 > b4 for _, _, a4, b4 in c2),
+      "RMS ratio 2nd/3rd: d2 " + ", ".join(f"{a / b:.0f}x" for a, b, _, _ in c2) + "; d4 "
+      + ", ".join(f"{a / b:.1f}x" for _, _, a, b in c2) + " (poles 50, 100): the 1.5-2 orders hold for d2 only")
+    c("3rd-order DO gives a smaller x1 residual (literal law)", m["c2_r3_p50"]["x1"] < m["c2"]["x1"],
+      f"max|x1| 2nd {m['c2']['x1']:.2g} vs 3rd {m['c2_r3_p50']['x1']:.2g}: the uncancelled c3 d2h' + d2h'' dominate "
+      "(spec: not smaller with the literal law)")
+    c("DO poles further from the imaginary axis: smaller DO error",
+      m["c2_r2_p100"]["d2_rms"] < m["c2"]["d2_rms"] and m["c2_r3_p100"]["d2_rms"] < m["c2_r3_p50"]["d2_rms"]
+      and m["c2_paper_100_20"]["d2_rms"] > 5 * m["c2_paper_100_1875"]["d2_rms"],
+      f"RMS d2: (100, 20) {m['c2_paper_100_20']['d2_rms']:.2g} vs (100, 1875) {m['c2_paper_100_1875']['d2_rms']:.2g}; "
+      f"2nd order poles 50 / 100: {m['c2']['d2_rms']:.2g} / {m['c2_r2_p100']['d2_rms']:.2g}")
+    pl = [m[k] for k in ("c3_poles_2", "c3", "c3_poles_10", "c3_poles_20")]
+    c("larger c_i: faster convergence and a smaller residual", dec([r["settle"] for r in pl]) and dec([r["x1"] for r in pl]),
+      "settle " + ", ".join(f"{r['settle']:.2f}" for r in pl) + " s")
+    c("larger c_i: larger transient chatter of sigma* (seen as a larger peak)",
+      all(b > a for a, b in zip([r["sigma_star_peak"] for r in pl], [r["sigma_star_peak"] for r in pl][1:])),
+      "peak|sigma*| " + ", ".join(f"{r['sigma_star_peak']:.2g}" for r in pl))
+    al = [m[k] for k in ("c3_alpha_1", "c3", "c3_alpha_20", "c3_alpha_100")]
+    c("larger alpha: faster arrival (up to ~20, then saturates) and a smoother u",
+      dec([r["settle"] for r in al[:3]]) and abs(al[3]["settle"] - al[2]["settle"]) < 0.2 and al[0]["tv"] > al[1]["tv"],
+      "settle " + ", ".join(f"{r['settle']:.2f}" for r in al) + " s; TV " + ", ".join(f"{r['tv']:.2f}" for r in al))
+    c("arbitrarily small attraction region with suitable parameters (k_l, k_s, c_i)",
+      min(r["sigma_star"] for r in kl + ks) < 1e-6,
+      f"max|sigma*| down to {min(r['sigma_star'] for r in kl + ks):.2g} (k_s = 500)")
+    b, d = m["baseline_smc"], m["c1"]
+    c("the DO improves on plain SMC (ours: same plant and v)", b["x1"] > 3 * d["x1"] and b["tv"] > 10 * d["tv"],
+      f"max|x1| {b['x1']:.2g} vs {d['x1']:.2g}; TV(u)/s {b['tv']:.2g} vs {d['tv']:.2g}")
+    c("case 2: k1 10 -> 100 shrinks the attraction region of sigma*, chatter goes up",
+      m["c5_k1_100"]["sigma_star"] < m["c5"]["sigma_star"] / 5 and m["c5_k1_100"]["tv"] > m["c5"]["tv"],
+      f"max|sigma*| {m['c5']['sigma_star']:.2g} -> {m['c5_k1_100']['sigma_star']:.2g}; "
+      f"TV {m['c5']['tv']:.3f} -> {m['c5_k1_100']['tv']:.3f} (slightly)")
+    c("case 2: c1 10 -> 1000 converges faster", m["c5_c1_1000"]["settle"] < m["c5"]["settle"],
+      f"settle {m['c5']['settle']:.2f} -> {m['c5_c1_100']['settle']:.2f} -> {m['c5_c1_1000']['settle']:.2f} s "
+      f"(somewhat), at the price of peak|u| {m['c5_c1_1000']['u_peak']:.3g} and TV {m['c5_c1_1000']['tv']:.2g}")
+    c("case 2: alpha 1 -> 100 reduces the chatter of u", m["c5_alpha_100"]["tv"] < m["c5"]["tv"] / 1000,
+      f"TV(u)/s {m['c5']['tv']:.2g} -> {m['c5_alpha_10']['tv']:.2g} -> {m['c5_alpha_100']['tv']:.2g}; "
+      f"peak|u| {m['c5']['u_peak']:.3g} -> {m['c5_alpha_100']['u_peak']:.3g} at t = 0")
+    c("case 2: the adaptive law (8) matters", abs(m["c5_no_adaptation"]["x1"] / m["c5"]["x1"] - 1) > 0.01,
+      f"max|theta_hat| {th:.2g}; without adaptation max|x1| {m['c5_no_adaptation']['x1']:.3g} vs "
+      f"{m['c5']['x1']:.3g}: identical (k1 dominates |theta.x|, as the spec says)")
+
+
+# --- figures ---------------------------------------------------------------------------------------
+def figures(res, out):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from plants.flexible_joint import FlexibleJoint
+    from ssp.flexjoint.metrics import d4_at_samples
+    out.mkdir(parents=True, exist_ok=True)
+    files = []
+
+    def sig(key, name, every=None):
+        d = res[key]
+        t = d["time"]
+        n = every or max(1, len(t) // 5000)
+        return t[::n], np.asarray(d[name])[::n]
+
+    def x_of(key):
+        return np.column_stack([res[key][f"plant.x[{i}]"] for i in range(1, 5)])
+
+    def do_err(key, ch):
+        d = res[key]
+        p = FlexibleJoint(Delta=0.1)
+        x = x_of(key)
+        true = p.d2(x) if ch == 2 else d4_at_samples(p, x, d["controller.u"], d["disturbance.y"])
+        n = max(1, len(d["time"]) // 5000)
+        return d["time"][::n], np.abs(true - d[f"controller.d{ch}h[1]"])[::n]
+
+    def save(fig, name):
+        fig.tight_layout()
+        path = out / name
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        files.append(path)
+
+    def logplot(ax, series, ylabel, title=None):
+        for label, (t, y) in series:
+            ax.semilogy(t, np.maximum(np.abs(y), 1e-14), label=label, lw=0.9)
+        ax.set_ylabel(ylabel)
+        ax.set_xlabel("t [s]")
+        ax.legend(fontsize=7)
+        if title:
+            ax.set_title(title, fontsize=9)
+
+    fig, ax = plt.subplots(1, 3, figsize=(13, 3.6))
+    for key, lab in (("c2_paper_100_20", "l = (100, 20)"), ("c2_paper_100_1875", "l = (100, 1875)")):
+        ax[0].semilogy(*do_err(key, 2), label=lab, lw=0.8)
+        ax[1].semilogy(*do_err(key, 4), label=lab, lw=0.8)
+        t, y = sig(key, "plant.x[1]")
+        ax[2].semilogy(t, np.abs(y), label=lab, lw=0.8)
+    for a, yl in zip(ax, ("|d2 - d2h|", "|d4 - d4h|", "|x1| [rad]")):
+        a.set_ylabel(yl), a.set_xlabel("t [s]"), a.legend(fontsize=7)
+    fig.suptitle("Fig. 1 analogue: change of l_ij (2nd-order DO)", fontsize=10)
+    save(fig, "fig1_change_l.png")
+
+    fig, ax = plt.subplots(1, 2, figsize=(11, 3.6))
+    keys = (("c3_poles_2", "poles 2 (c1 = 8)"), ("c3", "poles 5 (c1 = 125)"), ("c3_poles_10", "poles 10 (c1 = 1000)"),
+            ("c3_poles_20", "poles 20 (c1 = 8000)"))
+    logplot(ax[0], [(lab, sig(k, "plant.x[1]")) for k, lab in keys], "|x1| [rad]")
+    logplot(ax[1], [(lab, sig(k, "controller.sigma_star")) for k, lab in keys], "|sigma*|")
+    fig.suptitle("Fig. 2 analogue: change of c_i (surface poles)", fontsize=10)
+    save(fig, "fig2_change_c.png")
+
+    fig, ax = plt.subplots(1, 2, figsize=(11, 3.6))
+    keys = (("c3_alpha_1", "alpha = 1"), ("c3", "alpha = 5"), ("c3_alpha_20", "alpha = 20"), ("c3_alpha_100", "alpha = 100"))
+    logplot(ax[0], [(lab, sig(k, "plant.x[1]")) for k, lab in keys], "|x1| [rad]")
+    logplot(ax[1], [(lab, sig(k, "controller.sigma_star")) for k, lab in keys], "|sigma*|")
+    fig.suptitle("Fig. 3 analogue: change of alpha", fontsize=10)
+    save(fig, "fig3_change_alpha.png")
+
+    fig, ax = plt.subplots(1, 2, figsize=(11, 3.6))
+    keys = (("c3_kl_10", "k_l = 10"), ("c3", "k_l = 50, k_s = 5"), ("c3_kl_1000", "k_l = 1000"),
+            ("c3_ks_0", "k_s = 0"), ("c3_ks_500", "k_s = 500"))
+    logplot(ax[0], [(lab, sig(k, "plant.x[1]")) for k, lab in keys], "|x1| [rad]")
+    logplot(ax[1], [(lab, sig(k, "controller.sigma_star")) for k, lab in keys], "|sigma*|")
+    fig.suptitle("Fig. 4 analogue: change of k_l and k_s", fontsize=10)
+    save(fig, "fig4_change_kl_ks.png")
+
+    fig, ax = plt.subplots(1, 2, figsize=(11, 3.6))
+    for key, lab in (("c2", "2nd order, poles 50"), ("c2_r3_p50", "3rd order, poles 50"),
+                     ("c2_r2_p100", "2nd order, poles 100"), ("c2_r3_p100", "3rd order, poles 100")):
+        ax[0].semilogy(*do_err(key, 2), label=lab, lw=0.8)
+        ax[1].semilogy(*do_err(key, 4), label=lab, lw=0.8)
+    for a, yl in zip(ax, ("|d2 - d2h|", "|d4 - d4h|")):
+        a.set_ylabel(yl), a.set_xlabel("t [s]"), a.legend(fontsize=7)
+    fig.suptitle("Fig. 5 analogue: 2nd- vs 3rd-order DO", fontsize=10)
+    save(fig, "fig5_do_order.png")
+
+    fig, ax = plt.subplots(figsize=(6.5, 3.6))
+    for key, lab in (("c5", "k1 = 10"), ("c5_k1_100", "k1 = 100")):
+        ax.plot(*sig(key, "controller.sigma_star"), label=lab, lw=0.8)
+    ax.set_ylim(-0.01, 0.01), ax.set_xlabel("t [s]"), ax.set_ylabel("sigma*"), ax.legend(fontsize=7)
+    ax.set_title("Fig. 6 analogue (case 2): sigma* for k1 = 10, 100", fontsize=10)
+    save(fig, "fig6_case2_k1.png")
+
+    fig, ax = plt.subplots(figsize=(6.5, 3.6))
+    for key, lab in (("c5", "c1 = 10"), ("c5_c1_100", "c1 = 100"), ("c5_c1_1000", "c1 = 1000")):
+        ax.plot(*sig(key, "plant.x[1]"), label=lab, lw=0.8)
+    ax.set_xlabel("t [s]"), ax.set_ylabel("y = x1"), ax.legend(fontsize=7)
+    ax.set_title("Fig. 7 analogue (case 2): output for c1 = 10, 100, 1000", fontsize=10)
+    save(fig, "fig7_case2_c1.png")
+
+    fig, ax = plt.subplots(figsize=(6.5, 3.6))
+    for key, lab in (("c5", "alpha = 1"), ("c5_alpha_10", "alpha = 10"), ("c5_alpha_100", "alpha = 100")):
+        ax.plot(*sig(key, "controller.u"), label=lab, lw=0.8)
+    ax.set_ylim(-5, 5), ax.set_xlabel("t [s]"), ax.set_ylabel("u"), ax.legend(fontsize=7)
+    ax.set_title("Fig. 8 analogue (case 2): control for alpha = 1, 10, 100", fontsize=10)
+    save(fig, "fig8_case2_alpha.png")
+
+    fig, ax = plt.subplots(1, 2, figsize=(11, 3.6))
+    keys = (("c1", "SMC + 3rd-order DO"), ("baseline_smc", "plain SMC (no observer)"))
+    logplot(ax[0], [(lab, sig(k, "plant.x[1]")) for k, lab in keys], "|x1| [rad]")
+    for k, lab in keys:
+        ax[1].plot(*sig(k, "controller.u"), label=lab, lw=0.6)
+    ax[1].set_ylim(-20, 20), ax[1].set_xlabel("t [s]"), ax[1].set_ylabel("u [N m]"), ax[1].legend(fontsize=7)
+    fig.suptitle("Fig. 9 (ours): plain SMC vs SMC+DO, Delta = 0.1, v = 0.5 sin t", fontsize=10)
+    save(fig, "fig9_baseline.png")
+    return files
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="dobsim reproduce flexjoint", description=__doc__.split("\n")[0])
+    ap.add_argument("--build", default=str(ROOT / "build"), help="folder with ssp/flexjoint/*.ssp (dobsim build)")
+    ap.add_argument("--out", default="results/flexjoint", help="folder for the figures")
+    ap.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1), help="parallel runs")
+    ap.add_argument("--quick", action="store_true", help="c3/c5 points at 1e-3 s where h lambda <= 1.05")
+    args = ap.parse_args(argv)
+    t0 = time.time()
+    print(f"paper 001 (flexible joint, DO-based finite-time SMC): {len(runs())} runs from "
+          f"{Path(args.build) / 'ssp' / 'flexjoint'}{' (quick)' if args.quick else ''}")
+    res = run_all(args.build, args.jobs, args.quick)
+    rep = Report()
+    rep.out(f"\nTolerances: {TOL['rel']:.0%} (max values, TV), settle +-{TOL['settle']} s, DO errors "
+            f"{TOL['do']:.0%}, DO max error d4 within a factor {TOL['d4max']:g}, 1e-6-level residuals and "
+            f"peaks {TOL['tiny']:.0%}. Steps: " + ", ".join(sorted({f"{k.split('_')[0]} {d['_meta']['step']:g} s"
+                                                                   for k, d in res.items()})))
+    rep.out()
+    m, th = tables(res, rep)
+    claims(m, th, rep)
+    files = figures(res, Path(args.out))
+    rep.out(f"\n{rep.checks - rep.fails} of {rep.checks} spec values reproduced within tolerance")
+    rep.out(f"figures: {', '.join(str(f) for f in files)}")
+    rep.out(f"wall time {time.time() - t0:.0f} s")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -93,6 +93,8 @@ class CriticModel:
         self.a_hat = tuple(check_parameters(a_hat))
         self.time_term = bool(time_term)
         self.lam1_t = tuple(tuple(float(v) for v in row) for row in self.lam1)
+        self.Q_t, self.R_t, self.Rinv_t = (tuple(tuple(float(v) for v in row) for row in mat)
+                                           for mat in (self.Q, self.R, self.Rinv))
         self._zeros8 = np.zeros(N_WEIGHTS)
 
     def evaluate(self, q, qdot, qd, qd_dot):
@@ -172,21 +174,70 @@ class OADP:
         self.model = model or CriticModel()
 
     def evaluate(self, q, qdot, qd, qd_dot, d_hat, n):
-        """One sample: u_r (eq. 19), tau = u_r + d_hat + n (eq. 26) [N m], sigma and e_H (eq. 18)."""
+        """One sample: u_r (eq. 19), tau = u_r + d_hat + n (eq. 26) [N m], sigma and e_H (eq. 18).
+
+        The same formulas as ``CriticModel`` (policy, residual) with the sparsity of Phi_x and
+        g_u = (0, -M^-1) written out in plain floats: this runs every 1 ms sample, and the matrix
+        form costs ~4x more in numpy call overhead. tests/test_oadp_unit.py checks both agree.
+        """
         m = self.model
-        ev = m.evaluate(q, qdot, qd, qd_dot)
-        u_r = m.policy(ev, self.W)
-        sigma, e_h = m.residual(ev, self.W, u_r)
-        ev.update(u_r=u_r, sigma=sigma, e_h=e_h, tau=u_r + d_hat + n)
-        return ev
+        (l11, l12), (l21, l22) = m.lam1_t
+        a1, a2, a3 = m.a_hat[:3]
+        W1, W2, W3, W4, W5, W6, W7, W8 = self.W.tolist()
+        q1, q2 = float(q[0]), float(q[1])
+        w1, w2 = float(qdot[0]), float(qdot[1])
+        x1, x2 = float(qd[0]) - q1, float(qd[1]) - q2                     # e1
+        le1, le2 = l11 * x1 + l12 * x2, l21 * x1 + l22 * x2
+        x3, x4 = float(qd_dot[0]) - w1 + le1, float(qd_dot[1]) - w2 + le2  # s
+        c, sn = math.cos(q2), math.sin(q2)
+        m11, m12 = a1 + 2 * a2 * c, a3 + a2 * c
+        det = m11 * a3 - m12 * m12
+        i11, i12, i22 = a3 / det, -m12 / det, m11 / det                     # M^-1
+        as2 = a2 * sn
+        vs1, vs2 = -as2 * w2 * x3 - as2 * (w1 + w2) * x4, as2 * w1 * x3     # V_m s
+        f1, f2 = -le1 + x3, -le2 + x4
+        f3, f4 = -(i11 * vs1 + i12 * vs2), -(i12 * vs1 + i22 * vs2)
+        # dV/ds = (Phi_x^T W)[2:], u_r = -1/2 R^-1 g_u^T Phi_x^T W = 1/2 R^-1 M^-1 dV/ds
+        g3 = 2 * x3 * W4 + x4 * W5 + 2 * x3 * c * W7 + x4 * c * W8
+        g4 = x3 * W5 + 2 * x4 * W6 + x3 * c * W8
+        p1, p2 = 0.5 * (i11 * g3 + i12 * g4), 0.5 * (i12 * g3 + i22 * g4)
+        (r11, r12), (r21, r22) = m.Rinv_t
+        u1, u2 = r11 * p1 + r12 * p2, r21 * p1 + r22 * p2
+        # model velocity y = f + g_u u_r; sigma = Phi_x y + dPhi/dt
+        y1, y2 = f1, f2
+        y3, y4 = f3 - (i11 * u1 + i12 * u2), f4 - (i12 * u1 + i22 * u2)
+        k = -sn * float(qd_dot[1]) if m.time_term else 0.0
+        sigma = (2 * x1 * y1, x2 * y1 + x1 * y2, 2 * x2 * y2, 2 * x3 * y3, x4 * y3 + x3 * y4, 2 * x4 * y4,
+                 x3 * x3 * (sn * y2 + k) + 2 * x3 * c * y3,
+                 x3 * x4 * (sn * y2 + k) + x4 * c * y3 + x3 * c * y4)
+        x = (x1, x2, x3, x4)
+        Q = m.Q_t
+        xQx = sum(x[i] * Q[i][j] * x[j] for i in range(4) for j in range(4))
+        (R11, R12), (R21, R22) = m.R_t
+        uRu = u1 * (R11 * u1 + R12 * u2) + u2 * (R21 * u1 + R22 * u2)
+        e_h = (sigma[0] * W1 + sigma[1] * W2 + sigma[2] * W3 + sigma[3] * W4 + sigma[4] * W5
+               + sigma[5] * W6 + sigma[6] * W7 + sigma[7] * W8 + xQx + uRu)
+        u_r = np.array([u1, u2])
+        return dict(x=x, c=c, Minv=(i11, i12, i22), u_r=u_r, sigma=sigma, e_h=e_h,
+                    descent=x1 * y1 + x2 * y2 + x3 * y3 + x4 * y4,               # x^T (f + g_u u_r)
+                    tau=np.array([u1 + float(d_hat[0]) + float(n[0]), u2 + float(d_hat[1]) + float(n[1])]))
 
     def weight_rate(self, smp):
-        """W' of eq. (18) with the modified Levenberg-Marquardt normalisation and W_RB."""
-        sigma, x = smp["sigma"], smp["x"]
-        w_dot = -self.alpha1 * sigma * smp["e_h"] / (sigma @ sigma + 1.0) ** 2
-        if self.robustifying and x @ (smp["f"] + smp["g_u"] @ smp["u_r"]) > 0:
-            g_u, Phi_x = smp["g_u"], smp["Phi_x"]
-            w_dot = w_dot + 0.5 * self.alpha2 * Phi_x @ (g_u @ (self.model.Rinv @ (g_u.T @ x)))
+        """W' of eq. (18) with the modified Levenberg-Marquardt normalisation and W_RB, (8,)."""
+        sigma = np.array(smp["sigma"])
+        w_dot = (-self.alpha1 * smp["e_h"] / (float(sigma @ sigma) + 1.0) ** 2) * sigma
+        if self.robustifying and smp["descent"] > 0:
+            # W_RB = 1/2 alpha2 Phi_x g_u R^-1 g_u^T x, g_u R^-1 g_u^T x = (0, 0, M^-1 R^-1 M^-1 s)
+            x1, x2, x3, x4 = smp["x"]
+            c = smp["c"]
+            i11, i12, i22 = smp["Minv"]
+            (r11, r12), (r21, r22) = self.model.Rinv_t
+            m1, m2 = i11 * x3 + i12 * x4, i12 * x3 + i22 * x4
+            v1, v2 = r11 * m1 + r12 * m2, r21 * m1 + r22 * m2
+            z3, z4 = i11 * v1 + i12 * v2, i12 * v1 + i22 * v2
+            k = 0.5 * self.alpha2
+            w_dot += k * np.array([0.0, 0.0, 0.0, 2 * x3 * z3, x4 * z3 + x3 * z4, 2 * x4 * z4,
+                                   2 * x3 * c * z3, x4 * c * z3 + x3 * c * z4])
         return w_dot
 
     def advance(self, smp, h):

@@ -75,36 +75,38 @@ class Component(Fmi2Slave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self.author = "dobsim"
-        self.p, self.u, self.y = {}, {}, {}
         self._stale_setup = True   # parameters changed since setup()
         self._stale_output = True  # inputs changed since output()
         self._initialized = False  # after initialisation, parameters no longer re-run setup()
-        for par in self.parameters:
-            arr = np.array(par.start, dtype=float)
-            self.p[par.name] = arr
-            var = Integer if par.integer else Real
-            for ix, suffix in indices(arr.shape):
-                self.register_variable(var(
-                    par.name + suffix, causality=Fmi2Causality.parameter,
-                    variability=Fmi2Variability.tunable if par.tunable else Fmi2Variability.fixed,
-                    description=par.description,
-                    getter=self._getter(arr, ix, par.integer), setter=self._setter(arr, ix, "_stale_setup")))
-        for inp in self.inputs:
-            arr = np.broadcast_to(np.array(inp.start, dtype=float), inp.shape).copy()
-            self.u[inp.name] = arr
-            for ix, suffix in indices(arr.shape):
-                self.register_variable(Real(
-                    inp.name + suffix, causality=Fmi2Causality.input,
-                    variability=Fmi2Variability.continuous, description=inp.description,
-                    getter=self._getter(arr, ix), setter=self._setter(arr, ix, "_stale_output")))
-        for out in self.outputs:
-            arr = np.zeros(out.shape)
-            self.y[out.name] = arr
-            for ix, suffix in indices(arr.shape):
-                self.register_variable(Real(
-                    out.name + suffix, causality=Fmi2Causality.output,
-                    variability=Fmi2Variability.continuous, description=out.description,
-                    getter=self._getter(arr, ix)))
+        # Every variable's value lives in one float buffer, indexed by value reference (the
+        # registration order); p/u/y hold reshaped views of it, so get/set are array operations.
+        groups = [("p", Fmi2Causality.parameter, self.parameters), ("u", Fmi2Causality.input, self.inputs),
+                  ("y", Fmi2Causality.output, self.outputs)]
+        shapes = [(g, c, item, tuple(np.shape(item.start)) if g == "p" else tuple(item.shape))
+                  for g, c, items in groups for item in items]
+        self._buf = np.zeros(sum(int(np.prod(shape)) for *_, shape in shapes))
+        self.p, self.u, self.y = {}, {}, {}
+        off = 0
+        for group, causality, item, shape in shapes:
+            n = int(np.prod(shape))
+            view = self._buf[off:off + n].reshape(shape)
+            if group != "y":
+                view[...] = np.broadcast_to(np.asarray(item.start, dtype=float), shape)
+            getattr(self, group)[item.name] = view
+            integer = group == "p" and item.integer
+            for ix, suffix in indices(shape):
+                if group == "p":
+                    variability = Fmi2Variability.tunable if item.tunable else Fmi2Variability.fixed
+                else:
+                    variability = Fmi2Variability.continuous
+                var = (Integer if integer else Real)(
+                    item.name + suffix, causality=causality, variability=variability,
+                    description=item.description, getter=self._getter(view, ix, integer),
+                    setter=None if group == "y" else self._setter(view, ix))
+                self.register_variable(var)
+            off += n
+        self._n_par = sum(int(np.prod(sh)) for g, *_, sh in shapes if g == "p")
+        self._n_par_in = self._n_par + sum(int(np.prod(sh)) for g, *_, sh in shapes if g == "u")
         self.time = 0.0
 
     @staticmethod
@@ -113,11 +115,14 @@ class Component(Fmi2Slave):
             return lambda: int(arr[ix])
         return lambda: float(arr[ix])
 
-    def _setter(self, arr, ix, flag):
+    def _setter(self, arr, ix):
         def set_(value):
-            arr[ix] = value
-            setattr(self, flag, True)
+            self.set_real([self._index_of(arr, ix)], [value])
         return set_
+
+    def _index_of(self, arr, ix):
+        return int((arr.__array_interface__["data"][0] - self._buf.__array_interface__["data"][0]) // 8
+                   + (np.ravel_multi_index(ix, arr.shape) if arr.shape else 0))
 
     # --- implemented by wrappers ------------------------------------------------------
     def setup(self):
@@ -143,10 +148,27 @@ class Component(Fmi2Slave):
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
         self.time = float(start_time)
 
+    def _mark(self, vrs):
+        if vrs and min(vrs) < self._n_par:
+            self._stale_setup = True
+        if any(self._n_par <= vr < self._n_par_in for vr in vrs):
+            self._stale_output = True
+
     def get_real(self, vrs):
         if self._stale_setup or self._stale_output:
             self._guard(self._refresh)
-        return super().get_real(vrs)
+        return self._buf[vrs].tolist()
+
+    def set_real(self, vrs, values):
+        self._buf[vrs] = values
+        self._mark(vrs)
+
+    def get_integer(self, vrs):
+        return [int(v) for v in self._buf[vrs]]
+
+    def set_integer(self, vrs, values):
+        self._buf[vrs] = values
+        self._mark(vrs)
 
     def exit_initialization_mode(self):
         self._guard(self._refresh)
@@ -175,12 +197,13 @@ class Component(Fmi2Slave):
 
     # fmi2GetFMUstate/SetFMUstate: the port arrays are restored in place (the FMI
     # getters/setters hold references to them), every other attribute is deep-copied.
-    _NOT_STATE = ("vars", "log_queue", "p", "u", "y")
+    _NOT_STATE = ("vars", "log_queue", "p", "u", "y", "_buf")
 
     def _get_fmu_state(self):
         state = {k: v for k, v in vars(self).items() if k not in self._NOT_STATE}
-        state["_ports"] = {"p": self.p, "u": self.u, "y": self.y}
-        return copy.deepcopy(state)
+        state = copy.deepcopy(state)
+        state["_buf"] = self._buf.copy()
+        return state
 
     # serialized state (fmi2SerializeFMUstate): pickle, since the state holds numpy arrays
     @staticmethod
@@ -193,7 +216,5 @@ class Component(Fmi2Slave):
 
     def _set_fmu_state(self, state):
         state = copy.deepcopy(state)
-        for group, arrays in state.pop("_ports").items():
-            for name, arr in arrays.items():
-                getattr(self, group)[name][...] = arr
+        self._buf[...] = state.pop("_buf")
         vars(self).update(state)

@@ -5,7 +5,6 @@ and the tip force F_tip (N) from a source FMU. Outputs the true q, q' (scored; t
 noise is added in the SSP by WhiteNoise + Sum). RK4 with ``substeps`` sub-steps per doStep.
 Variants: QcmPlantA (robot A, n = 4) and QcmPlantB (robot B, n = 7).
 """
-import numpy as np
 
 from fmus._component import Component, Input, Output, Parameter
 from plants import qcm

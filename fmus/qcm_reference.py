@@ -2,7 +2,6 @@
 step sequences (S1) or minimum-jerk moves between waypoints (S2), with q'_des, q''_des.
 Variants: QcmReference4 (5 moves, S1 steps by default), QcmReference7 (8 moves, S2 by default).
 """
-import numpy as np
 
 from fmus._component import Component, Output, Parameter
 from plants import qcm_references as refs

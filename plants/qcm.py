@@ -19,17 +19,12 @@ their derivatives). ``QcmPlant`` adds the true robot's friction, Coriolis, lag a
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.linalg.lapack import dposv
 
 SWIVEL, CONTINUUM = 0, 1
-
-
-def _cross(a, b):
-    """2-D cross product a x b = a_x b_y - a_y b_x over the last axis."""
-    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
 
 
 @dataclass(frozen=True)

@@ -83,8 +83,8 @@ def test_input_to_input_connection(example_ssp, tmp_path):
     d = unpack(example_ssp, tmp_path)
     def f(r):
         c = connection(r, "plant", "F")
-        c.set("startElement", "sensor"), c.set("startConnector", "u3")
-    with pytest.raises(SSPError, match=r"sensor.u3 -> plant.F: must go from an output to an input \(got input -> input\)"):
+        c.set("startElement", "controller"), c.set("startConnector", "x")
+    with pytest.raises(SSPError, match=r"controller.x -> plant.F: must go from an output to an input \(got input -> input\)"):
         quiet(simulate, edit(d, f), stop=0.01)
 
 

@@ -9,9 +9,11 @@ observers stepped exactly on a first-order hold of the samples). Tolerances:
     quantity that depends on how the jump of d4 at each sample -- u and v are held -- is counted):
     within a factor 2;
   * the full-cancel residuals (1e-6 .. 1e-7): 30 %.
-The c1, c2, c4, baseline systems run at their own step (1e-3 s). The sweep points are run on the c3
-system at 1e-3 s instead of its 1e-4 s where the boundary-layer rate lambda = k_l + k_s/eps keeps
-h lambda <= 1.05 (all points used here); `dobsim reproduce flexjoint` runs every point at 1e-4 s.
+The c1, c4, baseline systems run at their own step (1e-3 s). The c2 points tested here (DO poles
+<= 75 and the paper's (100, 20) with poles 0.2, 99.8) run at 1e-3 s instead of c2's 5e-4 s, which only
+the 3rd-order DO with poles -100 needs. The sweep points are run on the c3 system at 1e-3 s instead
+of its 1e-4 s where the boundary-layer rate lambda = k_l + k_s/eps keeps h lambda <= 1.05 (all points
+used here); `dobsim reproduce flexjoint` runs every point at its system's step.
 Case 2 runs at 1e-3 s (k1/eps h = 1); its t = 0 peak of u needs 1e-4 s and is left to reproduce.
 """
 import warnings
@@ -86,7 +88,7 @@ def test_full_cancel_law(built):
 
 # --- (2) DO order and gains ----------------------------------------------------------------------
 def test_third_order_do_beats_second_order(built):
-    r2, r3 = case1(built, "c2"), case1(built, "c1")
+    r2, r3 = case1(built, "c2", step=1e-3), case1(built, "c1")
     assert close(r2["d2_rms"], 2.9e-3, 0.15) and close(r2["d4_rms"], 1.9e-3, 0.15), r2
     assert close(r3["d2_rms"], 5.6e-5, 0.15) and close(r3["d4_rms"], 2.0e-4, 0.15), r3
     # the spec's margin: 1.5 orders of magnitude on d2; its table gives ~10x on d4
@@ -95,7 +97,8 @@ def test_third_order_do_beats_second_order(built):
 
 
 def test_paper_gains_100_20_worse_than_100_1875(built):
-    bad, good = case1(built, "c2", "c2_paper_100_20"), case1(built, "c2", "c2_paper_100_1875")
+    bad = case1(built, "c2", "c2_paper_100_20", step=1e-3)
+    good = case1(built, "c2", "c2_paper_100_1875", step=1e-3)
     assert close(bad["d2_rms"], 2.9e-2, 0.15) and close(bad["d4_rms"], 1.8e-2, 0.15), bad
     assert close(bad["x1"], 1.3e-2, 0.10), bad
     assert close(good["d2_rms"], 3.7e-3, 0.15) and close(good["d4_rms"], 2.8e-3, 0.15), good
@@ -177,4 +180,4 @@ def test_bad_controller_parameter_is_named(built):
     with pytest.raises(SimulationError, match=r"order must be in 1\.\.4, got 7"):
         run(built, "c1", **{"controller.order": 7})
     with pytest.raises(SimulationError, match=r"l2: the first order=2 gains must be > 0"):
-        run(built, "c2", **{"controller.l2[1]": 100.0})
+        run(built, "c2", step=1e-3, **{"controller.l2[1]": 100.0})

@@ -66,6 +66,34 @@ def test_critic_model_fast_path_matches_the_plain_formulas():
         np.testing.assert_allclose(ev["Phi_x"], basis_jacobian(ev["x"], q[1]), atol=1e-14)
 
 
+@pytest.mark.parametrize("time_term", [True, False])
+def test_oadp_sample_equals_the_matrix_form_of_eqs_18_19(time_term):
+    """OADP.evaluate / weight_rate (plain floats) against CriticModel's matrix formulas."""
+    Q = np.array(Q_COST) + 0.3 * np.eye(4)     # a general Q and R, not just the paper's
+    R = np.array([[0.3, 0.05], [0.05, 0.2]])
+    m = CriticModel(Q=Q, R=R, time_term=time_term)
+    ctrl = OADP(RNG.normal(size=8), alpha1=800.0, alpha2=0.5, model=m)
+    rb_seen = set()
+    for _ in range(40):
+        q, qdot, qd, qd_dot, d_hat, n = (RNG.normal(size=2) for _ in range(6))
+        smp = ctrl.evaluate(q, qdot, qd, qd_dot, d_hat, n)
+        ev = m.evaluate(q, qdot, qd, qd_dot)
+        u_r = m.policy(ev, ctrl.W)
+        sigma, e_h = m.residual(ev, ctrl.W, u_r)
+        np.testing.assert_allclose(smp["u_r"], u_r, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(smp["tau"], u_r + d_hat + n, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(smp["sigma"], sigma, rtol=1e-12, atol=1e-12)
+        assert np.isclose(smp["e_h"], e_h, rtol=1e-12, atol=1e-12)
+        x = ev["x"]
+        w_dot = -800.0 * sigma * e_h / (sigma @ sigma + 1) ** 2
+        rb = x @ (ev["f"] + ev["g_u"] @ u_r) > 0
+        rb_seen.add(bool(rb))
+        if rb:
+            w_dot = w_dot + 0.25 * ev["Phi_x"] @ ev["g_u"] @ m.Rinv @ ev["g_u"].T @ x
+        np.testing.assert_allclose(ctrl.weight_rate(smp), w_dot, rtol=1e-11, atol=1e-11)
+    assert rb_seen == {True, False}     # both branches of the W_RB switch were exercised
+
+
 def test_optimal_policy_is_4s():
     m = CriticModel()
     ev = m.evaluate(*(RNG.normal(size=2) for _ in range(4)))

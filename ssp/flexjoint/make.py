@@ -15,9 +15,12 @@ remains is the zero-order hold of u: the sliding variable's fastest closed-loop 
 lambda = k_l + k_s / eps inside the boundary layer (k_l + k_s/eps for case 1, k2 + k1/eps for case 2),
 and we keep h lambda <= ~0.15 where the metric needs accuracy, h lambda <= 1 (stable; ZOH deadbeat
 at 1) at the extreme sweep points:
-    c1, c2, c4, baseline   h = 1e-3 s   lambda = 150   (k_l = 500 in c4: 600, h lambda = 0.6)
+    c1, c4, baseline       h = 1e-3 s   lambda = 150   (k_l = 500 in c4: 600, h lambda = 0.6)
+    c2 (DO orders/poles)   h = 5e-4 s   lambda = 150; DO poles up to 100: h s_j <= 0.05, which the
+                                        1e-5-level RMS DO error of the 3rd-order DO with poles -100
+                                        needs (at 1e-3 s it reads 5.8e-6 instead of 6.9e-6)
     c3 (sweeps)            h = 1e-4 s   lambda up to 1.0e4 (k_s = 500): h lambda = 1.0
-    c5 (case 2)            h = 1e-4 s   lambda = k1/eps = 1e3 (k1 = 100: 1e4, h lambda = 1.0)
+    c5 (case 2)            h = 1e-4 s   lambda = k2 + k1/eps + c1 = 1e3 .. 1e4 (k1 = 100): h lambda <= 1.0
 Against the spec's continuous RK4 reference (dt = 1e-4), h = 1e-3 changes the case-1 base metrics by
 < 1 % (see tests/test_flexjoint_fmu.py).
 """
@@ -73,7 +76,7 @@ def systems():
               "alpha = 5, eps = 0.05, literal law (4), v = 0.5 sin t"),
         case1("baseline_smc", "plain SMC without observer (estimates fixed at 0), otherwise as c1",
               controller="FlexjointSmc"),
-        case1("c2", "2nd-order DOs with poles -50, -50, otherwise as c1", ctrl={"order": 2}),
+        case1("c2", "2nd-order DOs with poles -50, -50, otherwise as c1", step=5e-4, ctrl={"order": 2}),
         case1("c3", "base loop of the one-parameter sweeps (k_l, k_s, surface poles, alpha, eps)", step=1e-4),
         case1("c4", "exact transform of (12) (variant C4), controller nominal model of the same transform "
               "(a1 = K^2/(IJ), a3 = -K/J, b = K/(IJ))", plant={"exact": 1},

@@ -47,9 +47,10 @@ def runs():
         out.append((f"c3_alpha_{v}", "c3", (f"c3_alpha_{v}",), max(150, v)))
     for v in ("0.005", "0.5"):
         out.append((f"c3_eps_{v}", "c3", (f"c3_eps_{v}",), 50 + 5 / float(v)))
-    out += [("c4", "c4", (), 150), ("c4_kl_500", "c4", ("c4_kl_500",), 600), ("c5", "c5", (), 1000)]
-    for s, lam in (("no_adaptation", 1000), ("cos_known", 1000), ("k1_100", 1e4), ("c1_100", 1000),
-                   ("c1_1000", 1000), ("alpha_10", 1000), ("alpha_100", 1000)):
+    # case 2: lambda = k2 + k1/eps + c1 (the boundary layer and the surface pole -c1)
+    out += [("c4", "c4", (), 150), ("c4_kl_500", "c4", ("c4_kl_500",), 600), ("c5", "c5", (), 1010)]
+    for s, lam in (("no_adaptation", 1010), ("cos_known", 1010), ("k1_100", 10010), ("c1_100", 1100),
+                   ("c1_1000", 2000), ("alpha_10", 1010), ("alpha_100", 1010)):
         out.append((f"c5_{s}", "c5", (f"c5_{s}",), lam))
     return out
 

@@ -1,7 +1,7 @@
 """`dobsim reproduce qcm`: EKF-DOB control of quasi continuum manipulators (Müller, Veil & Sawodny,
 IFAC 2020; spec qcm-ekf-dob.md) through FMUs + SSP.
 
-    dobsim reproduce qcm [--out DIR] [--jobs N] [--quick] [--build DIR]
+    dobsim reproduce qcm [--out DIR] [--jobs N] [--quick] [--build DIR] [--stop T]
 
 Runs through the orchestrator (Gauss-Seidel, 1 ms): S1 (robot A, steps, 40 s) and S2 (robot B,
 minimum-jerk trajectory, 40 s), each with the DOB (bench and authors' tuning) and the PID-like
@@ -161,7 +161,7 @@ def report(results, print_=print):
                f"{100 * (a[1] / b[1] - 1):+.1f} % (CA); the bench-tuned DOB loop "
                f"{'diverges' if r.get('S2 DOB lag50', {}).get('failure') else 'does not diverge'}.")
 
-    s3 = [(v, r[f"S3 {v}"] if v != "none" else r.get("S1 DOB bench")) for v in S3_NAMES]
+    s3 = [(v, r.get(f"S3 {v}") if v != "none" else r.get("S1 DOB bench")) for v in S3_NAMES]
     s3 = [(v, x) for v, x in s3 if x is not None]
     if len(s3) > 1:
         pid20 = r["S1 PID"]["E20"][1] if "S1 PID" in r else np.nan
@@ -178,7 +178,7 @@ def report(results, print_=print):
         mono = all(a[1] >= b[1] for a, b in zip(qxi, qxi[1:]))
         print_(f"  degradation as Q_xi shrinks (x1 -> x0.1 -> x0.01 -> x1e-4) monotone: {'yes' if mono else 'NO'}")
 
-    if "clamp DOB" in r:
+    if "clamp DOB" in r and r["clamp DOB"]["t_end"] >= 8.0 - 1e-9:
         x = r["clamp DOB"]["series"]
         t, xi = x["t"], x["xi_hat"]
         hold = (t >= 3.5) & (t < 5.0)
@@ -280,6 +280,7 @@ def main(argv=None):
     ap.add_argument("--out", default="results/qcm", help="folder for the PNGs (default results/qcm)")
     ap.add_argument("--jobs", type=int, default=2, help="parallel runs (default 2)")
     ap.add_argument("--quick", action="store_true", help="S1 and S2, bench DOB and PID-like only")
+    ap.add_argument("--stop", type=float, help="cap every run at this time [s] (smoke runs; E values then differ)")
     ap.add_argument("--build", help="folder with fmus/ and ssp/qcm/*.ssp from `dobsim build` (default: build now)")
     args = ap.parse_args(argv)
     names = QUICK if args.quick else tuple(RUNS)
@@ -289,7 +290,8 @@ def main(argv=None):
         else:
             print("building FMUs and SSPs ...", flush=True)
             ssps = build(tmp)
-        jobs = [(k, ssps[RUNS[k][0]], RUNS[k][1], RUNS[k][2]) for k in names]
+        cap = np.inf if args.stop is None else args.stop
+        jobs = [(k, ssps[RUNS[k][0]], RUNS[k][1], min(RUNS[k][2], cap)) for k in names]
         jobs.sort(key=lambda j: -j[3])                           # long runs first
         t0 = _time.perf_counter()
         print(f"running {len(jobs)} scenarios on {args.jobs} process(es) ...", flush=True)

@@ -175,8 +175,8 @@ def check_lmi(mu, beta=0.1, alpha1=ALPHA_PAPER, alpha2=None, c0_set=C0_PAPER, pl
             warnings.simplefilter("ignore", UserWarning)
             prob.solve(solver=cp.CLARABEL)
         status = prob.status
-    except cp.error.SolverError as err:
-        status = f"solver error: {err}"
+    except cp.error.SolverError:
+        status = "solver_error"
     secs = time.perf_counter() - t0
     if Pb.value is None or s.value is None:
         return LmiResult(mu, False, math.nan, math.nan, math.nan, status, secs)

@@ -1,11 +1,12 @@
 """FMU wrapper of controllers.oadp (critic-only OADP, Trinh et al. 2021, eqs. 18, 19, 26), 1 sample per doStep.
 
-Sampling: sample k is the evaluation at communication point t_k made right after the step that
-ended there (for k = 0: at the end of initialization), from the inputs held at that moment. The
-outputs tau, e_H of sample k have direct feedthrough from q, q', q_d, q_d', d_hat, n; doStep
-from t_k applies the forward-Euler update of sample k. In dobsim's Gauss-Seidel master, with the
-plant and the sources ordered before the controller, the inputs present after the step to t_k
-are the values at t_k, so tau_k = u(W_k, q(t_k), ...) is held by the plant over [t_k, t_k+1).
+Sampling: sample k is evaluated right after the step that ends at t_k (k = 0: at the end of
+initialization), from the inputs held then; tau and e_H have direct feedthrough from those inputs,
+W shows W_k. doStep from t_k applies the forward-Euler update of sample k. In dobsim's
+Gauss-Seidel master the plant, the sources and the observer step before the controller in each
+macro step, so the inputs it holds at the end of the step to t_k are their values at t_k and
+tau_k = u(W_k, q(t_k), d_hat_k, n_k) is what the plant holds over [t_k, t_k+1) (the loop of
+ssp/oadp/direct.py). Under a Jacobi master the inputs are one step old: one sample more delay.
 """
 import numpy as np
 
@@ -17,7 +18,7 @@ MEASURED = ("q", "qdot", "qd", "qd_dot")
 
 
 def learning_parameters():
-    """Parameters shared with the AC2NN wrapper."""
+    """Parameters of the critic, its cost and its initial weights."""
     return (
         Parameter("lam1", [list(r) for r in LAMBDA1], "1/s", "sliding-variable gain lambda1"),
         Parameter("Q", [list(r) for r in Q_COST], "", "state weight of r(x, u) = x'Qx + u'Ru"),

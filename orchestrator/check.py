@@ -819,7 +819,8 @@ def main(argv=None):
             print(p)
         n_fmu = sum(f.suffix == ".fmu" for f in files)
         n_ssp = sum(f.suffix == ".ssp" for f in files)
-        print(f"{len(problems)} problem(s) in {n_fmu} FMU(s) and {n_ssp} SSP(s)", file=sys.stderr)
+        if problems:  # a clean check prints nothing, like a linter
+            print(f"{len(problems)} problem(s) in {n_fmu} FMU(s) and {n_ssp} SSP(s)", file=sys.stderr)
     return 1 if problems else 0
 
 

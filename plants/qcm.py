@@ -128,6 +128,7 @@ class QcmModel:
         self.ss = s[:, None] * s[None, :]
         self.sss = self.ss[:, :, None] * s[None, None, :]
         self.m_col = p.m[:, None]
+        self.K_diag = np.diag(self.K)
 
     # --- kinematics (chain order) -----------------------------------------------------
     def _kinematics(self, qc):
@@ -180,7 +181,7 @@ class QcmModel:
         A = (Qx.T @ (m[:, None] * Py) - Qy.T @ (m[:, None] * Px)).reshape(n, n, n)   # [k, r, l]
         dMth = A.transpose(0, 2, 1) + A.transpose(2, 0, 1)   # [k, l, r]
         dM = dMth * self.sss
-        dN = -self.par.g * self.ss * (m @ Qy).reshape(n, n) + np.diag(self.K)
+        dN = -self.par.g * self.ss * (m @ Qy).reshape(n, n) + self.K_diag
         return dM, dN
 
     def _coriolis(self, qdc, kin):

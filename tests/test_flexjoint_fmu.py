@@ -155,7 +155,9 @@ def test_plain_smc_baseline_is_worse(built):
     do = case1(built, "c1")
     assert "controller.d2h[1]" not in run(built, "baseline_smc").names
     assert base["x1"] > 3 * do["x1"] and base["sigma_star"] > 10 * do["sigma_star"]
-    assert base["tv"] > 10 * do["tv"]             # sigma* leaves the boundary layer: chatter
+    # without d2h the surface's zero dynamics are not those of the c polynomial: the link mode
+    # (~11 rad/s) stays lightly damped and u oscillates
+    assert base["tv"] > 10 * do["tv"] and base["u"] > 10 * do["u"]
 
 
 def test_exact_transform_variant(built):

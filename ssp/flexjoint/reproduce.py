@@ -12,7 +12,6 @@ rate, see make.py) instead of the systems' 1e-4 s; the 1e-10-level residuals the
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import sys
 import time
@@ -285,7 +284,8 @@ def claims(m, th, rep):
       f"max|sigma*| down to {min(r['sigma_star'] for r in kl + ks):.2g} (k_s = 500)")
     b, d = m["baseline_smc"], m["c1"]
     c("the DO improves on plain SMC (ours: same plant and v)", b["x1"] > 3 * d["x1"] and b["tv"] > 10 * d["tv"],
-      f"max|x1| {b['x1']:.2g} vs {d['x1']:.2g}; TV(u)/s {b['tv']:.2g} vs {d['tv']:.2g}")
+      f"max|x1| {b['x1']:.2g} vs {d['x1']:.2g}; TV(u)/s {b['tv']:.2g} vs {d['tv']:.2g} (without d2h the link "
+      "mode, ~11 rad/s, stays lightly damped)")
     c("case 2: k1 10 -> 100 shrinks the attraction region of sigma*, chatter goes up",
       m["c5_k1_100"]["sigma_star"] < m["c5"]["sigma_star"] / 5 and m["c5_k1_100"]["tv"] > m["c5"]["tv"],
       f"max|sigma*| {m['c5']['sigma_star']:.2g} -> {m['c5_k1_100']['sigma_star']:.2g}; "

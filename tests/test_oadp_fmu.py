@@ -86,12 +86,13 @@ def test_acceptance_numbers_of_the_300s_run(full_run):
 
 def test_split_at_150s_through_saved_fmu_states_reproduces_the_unbroken_run(full_run, oadp_ssp):
     assert full_run["snapshot"] is not None
-    second = run(oadp_ssp, resume_from=full_run["snapshot"])
+    # the resumed half runs past the probing switch-off at 200 s; 210 s keeps the test short
+    second = run(oadp_ssp, resume_from=full_run["snapshot"], stop=210.0)
     assert second.names == full_run["names"]
-    k0 = int(round(T_SPLIT / 1e-3))
-    assert np.isclose(second.time[0], T_SPLIT) and np.isclose(second.time[-1], 300.0)
-    np.testing.assert_allclose(second.time, full_run["time"][k0:], rtol=0, atol=1e-12)
-    ref = full_run["data"][k0:]
+    k0, k1 = int(round(T_SPLIT / 1e-3)), int(round(210.0 / 1e-3))
+    assert np.isclose(second.time[0], T_SPLIT) and np.isclose(second.time[-1], 210.0)
+    np.testing.assert_allclose(second.time, full_run["time"][k0:k1 + 1], rtol=0, atol=1e-12)
+    ref = full_run["data"][k0:k1 + 1]
     assert second.data.shape == ref.shape
     err = np.abs(second.data - ref).max(axis=0)
     assert err.max() <= 1e-12, f"largest deviation {err.max():g} in {second.names[int(err.argmax())]}"

@@ -1,6 +1,6 @@
 """`dobsim reproduce liu2024`: every scenario of Liu et al. 2024 through the real FMUs and SSPs.
 
-    dobsim reproduce liu2024 [--out DIR] [--build DIR] [--jobs N] [--quick] [--only S1,S2,...]
+    dobsim reproduce liu2024 [--out DIR] [--build DIR] [--jobs N] [--quick] [--only S1,S2,...] [--reuse]
 
 Runs the packed systems of build/ssp/liu2024/ (building the FMUs and packing the systems when
 missing) with orchestrator.simulate, prints a table (scenario, measured figure, our spec's value, the
@@ -87,8 +87,14 @@ def ensure_built(build_dir, rebuild=False):
 
 def _simulate(args):
     """Worker: one run; returns the arrays the table and the plots need."""
-    run, ssp_dir, quick = args
+    run, ssp_dir, quick, cache = args
     from orchestrator import SimulationError, simulate
+    fname = None
+    if cache is not None:
+        fname = cache / (run.key.replace("/", "_").replace(" ", "_").replace(",", "_") + (".quick" if quick else "") + ".npz")
+        if fname.is_file():
+            with np.load(fname, allow_pickle=True) as z:
+                return z["out"].item()
     step = (run.quick_step or run.step) if quick else run.step
     t0 = time.perf_counter()
     error = None
@@ -104,6 +110,9 @@ def _simulate(args):
     for name in ("plant.y", "plant.e", "ctrl.u"):
         if name in res or f"{name}[1]" in res:
             out[name] = res.vector(name).copy()
+    if fname is not None:
+        fname.parent.mkdir(parents=True, exist_ok=True)
+        np.savez_compressed(fname, out=np.array(out, dtype=object))
     return out
 
 
@@ -166,9 +175,10 @@ def rows(R):
                     ok(spec_lo * 0.8 <= med <= spec_hi * 1.2 and claim_ok(vals))))
 
     seeds("S2", 0.089, 0.068, 0.116, "<= 0.3", lambda v: max(v) <= 0.3)
-    if "S2/no d1" in R:
+    if "S2/no d1" in R:   # d3 is random: judged against the spec's S2 seed spread, not its single draw
         m = max_y(R["S2/no d1"])
-        out.append(("S2 without d1", f"{m:.3f}", "0.084", "-", ok(within(m, 0.084, 0.15))))
+        out.append(("S2 without d1 (seed 1)", f"{m:.3f}", "0.084 (one draw; S2 spread 0.068-0.116)", "-",
+                    ok(0.068 <= m <= 0.116)))
     seeds("S2 c0=0", 0.62, 0.49, 0.66, "not claimed (> 0.3 expected)", lambda v: min(v) > 0.3)
     seeds("S3", 0.048, 0.043, 0.049, "<= 0.3", lambda v: max(v) <= 0.3)
     if "S3/no d1" in R:
@@ -190,7 +200,8 @@ def rows(R):
                     ok(all(within(v, spec_m[m], 0.03) for v, m in zip(ms, mus)))))
         out.append(("S4 y2 alone", " / ".join(f"{v:.4f}" for v in y2), " / ".join(str(spec_y2[m]) for m in mus),
                     "shrinks ~ mu: holds for y2",
-                    ok(all(within(v, spec_y2[m], 0.3 if m != "0.01" else 0.05) for v, m in zip(y2, mus))
+                    # spec values printed to one digit: allow half a unit of the last digit
+                    ok(all(abs(v - spec_y2[m]) <= max(0.05 * spec_y2[m], 5e-5) for v, m in zip(y2, mus))
                        and all(a > b for a, b in zip(y2, y2[1:])))))
     if "S4 c0=10/mu=0.01" in R:
         m = max_y(R["S4 c0=10/mu=0.01"])
@@ -304,6 +315,8 @@ def main(argv=None):
     ap.add_argument("--jobs", type=int, default=1, help="parallel simulations (processes)")
     ap.add_argument("--quick", action="store_true", help="larger test steps for the stiff cases")
     ap.add_argument("--only", help="comma-separated scenario prefixes, e.g. S1,S4,motor")
+    ap.add_argument("--reuse", action="store_true",
+                    help="reuse the runs saved in OUT/runs/*.npz by an earlier call (same code and steps)")
     args = ap.parse_args(argv)
     ssp_dir = ensure_built(Path(args.build), args.rebuild)
     runs = RUNS
@@ -311,7 +324,11 @@ def main(argv=None):
         pre = [p.strip() for p in args.only.split(",")]
         runs = [r for r in runs if any(r.key.startswith(p) for p in pre)]
     t0 = time.perf_counter()
-    jobs = [(r, ssp_dir, args.quick) for r in runs]
+    cache = Path(args.out) / "runs"
+    if not args.reuse and cache.is_dir():
+        for f in cache.glob("*.npz"):
+            f.unlink()
+    jobs = [(r, ssp_dir, args.quick, cache) for r in runs]
     if args.jobs > 1:
         with ProcessPoolExecutor(args.jobs) as ex:
             results = list(ex.map(_simulate, jobs))

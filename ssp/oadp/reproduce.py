@@ -108,10 +108,14 @@ def report(results, print_=print):
     print_(f"{'':4s}{'W*':>6s}{'W(200) ours':>13s}{'spec':>8s}{'conv ours':>11s}{'spec':>6s}"
            f"{'paper OADP':>12s}{'AC2NN ours':>12s}{'paper AC2NN':>13s}")
     for i in range(8):
-        ac_c = _fmt(acm["conv_times"][i], "{:.0f}") if acm else "—"
+        ac_c = "—"
+        if acm:   # a time only where W_c settled near W*; elsewhere it settled on a wrong value
+            near = abs(acm["W_end"][i] - W_STAR[i]) <= 0.05 * abs(W_STAR[i])
+            ac_c = _fmt(acm["conv_times"][i], "{:.0f}") if near else "n.c."
         print_(f"W{i + 1:<3d}{W_STAR[i]:6.1f}{m['W_end'][i]:13.3f}{SPEC_W200[i]:8.2f}{m['conv_times'][i]:11.0f}"
                f"{SPEC_CONV[i]:6d}{PAPER_OADP[i]:12d}{ac_c:>12s}{PAPER_AC2NN[i]:13d}")
-    print_(f"storage (weights): OADP 8, AC2NN 16 (paper: 8 vs 16)")
+    print_("(conv = 5 % settling time to the run's own W(200); AC2NN n.c.: W_c(200) not within 5 % of W*)")
+    print_("storage (weights): OADP 8, AC2NN 16 (paper: 8 vs 16)")
     print_(f"max convergence time: {m['conv_times'].max():.0f} s (acceptance <= 200 s; spec 180 s; paper 197 s)")
     print_(f"s-block W4..W8 vs W*: max relative error {m['s_block_rel_error'].max() * 100:.2f} % (acceptance < 5 %)")
     print_(f"||W(200) - W*|| / ||W*|| = {m['param_error']:.3f} (spec 0.305; e1-block W1..W3 weakly excited)")
@@ -264,7 +268,15 @@ def main(argv=None):
     p.add_argument("--jobs", type=int, default=2, help="runs in parallel (processes)")
     p.add_argument("--quick", action="store_true", help="only the default scenario and AC2NN (A = 10)")
     p.add_argument("--stop", type=float, default=300.0, help="stop time [s] (>= 220 for the post-probing scores)")
+    p.add_argument("--replot", action="store_true", help="re-print and re-plot OUT/results.pkl of an earlier run")
     args = p.parse_args(argv)
+    import pickle
+    if args.replot:
+        with open(Path(args.out) / "results.pkl", "rb") as f:
+            results = pickle.load(f)
+        report(results)
+        print("\nfigures: " + ", ".join(str(p) for p in figures(results, args.out)))
+        return 0
     if args.stop < 220.0:
         raise SystemExit("--stop must be >= 220 s (the scores use 200 s and t >= 220 s)")
     out = Path(args.out)
@@ -282,7 +294,6 @@ def main(argv=None):
         done = [run_scenario(j) for j in jobs]
     results = {r["name"]: r for r in done}
     print(f"done in {_time.perf_counter() - t0:.0f} s\n")
-    import pickle
     with open(out / "results.pkl", "wb") as f:   # metrics + decimated series, to re-plot without re-running
         pickle.dump(results, f)
     report(results)

@@ -100,7 +100,7 @@ def run_case(args):
                 steps=len(res.time) - 1, series=series)
 
 
-def _f(v, fmt="{:.4f}"):
+def _f(v, fmt="{:.4g}"):
     if v is None:
         return "—"
     if isinstance(v, str):

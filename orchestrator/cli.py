@@ -125,7 +125,8 @@ def main(argv=None):
     r.add_argument("--order", help="Gauss-Seidel order, comma-separated component names")
     r.add_argument("--out", help="results folder (default: results/<system>)")
     r.add_argument("--record-every", type=int, default=1, help="keep every N-th step")
-    r.add_argument("--divergence-limit", type=float, default=1e8, help="stop when |output| exceeds it")
+    r.add_argument("--divergence-limit", type=float,
+                   help="stop when |output| exceeds it (default: the SSD's, else 1e8)")
     r.add_argument("--plot", action="store_true", help="also write results.png")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     r.set_defaults(fn=_cmd_run)

@@ -51,7 +51,7 @@ class Options:
     stop: float = None
     rates: dict = field(default_factory=dict)
     order: list = field(default_factory=list)
-    divergence_limit: float = 1e8
+    divergence_limit: float = None  # None: the SSD's, else 1e8
     initial_exchange: bool = True   # propagate outputs to inputs in initialization mode
     apply_bindings: bool = True     # apply the SSD's parameter bindings
     extra_step: bool = False        # take one more step past stop (FMPy's SSP runner does)
@@ -97,6 +97,8 @@ class Simulation:
         if o.master not in MASTERS:
             raise ValueError(f"master must be one of {MASTERS}, got {o.master!r}")
         o.step = o.step if o.step is not None else system.step
+        if o.divergence_limit is None:
+            o.divergence_limit = system.divergence_limit if system.divergence_limit is not None else 1e8
         o.stop = o.stop if o.stop is not None else system.stop
         if o.start is None:
             o.start = system.start or 0.0
@@ -356,7 +358,7 @@ class Simulation:
 
 def simulate(path, master=None, step=None, stop=None, start=None, parameters=None, ssv=(),
              out_dir=None, rates=None, order=None, progress=False, record_every=1,
-             divergence_limit=1e8, initial_exchange=True, apply_bindings=True, extra_step=False,
+             divergence_limit=None, initial_exchange=True, apply_bindings=True, extra_step=False,
              zero_first_inputs=False,
              save_state_at=None, resume_from=None):
     """Run an SSP system (.ssp or .ssd) and return a :class:`Result`.

@@ -119,6 +119,7 @@ class SystemDescription:
     algorithm: str | None = None
     rates: dict = field(default_factory=dict)
     order: list = field(default_factory=list)
+    divergence_limit: float | None = None
 
 
 def read_ssv(path):
@@ -226,6 +227,8 @@ def read_ssd(path):
             if master.get("step"):
                 desc.step = float(master.get("step"))
             desc.algorithm = master.get("algorithm")
+            if master.get("divergenceLimit"):
+                desc.divergence_limit = float(master.get("divergenceLimit"))
             for e in master:
                 local = etree.QName(e).localname if isinstance(e.tag, str) else ""
                 if local == "Rate":

@@ -96,8 +96,9 @@ def _is_integer(cls, flat_name):
 
 class System:
     def __init__(self, name, description, stop, step, start=0.0, master="gauss-seidel",
-                 rates=None, order=None):
+                 rates=None, order=None, divergence_limit=None):
         self.name, self.description = name, description
+        self.divergence_limit = divergence_limit
         self.start, self.stop, self.step, self.master = start, stop, step, master
         self.rates, self.order = dict(rates or {}), list(order or [])
         self.components, self.connections = {}, []
@@ -168,6 +169,8 @@ class System:
         ann = etree.SubElement(anns, _q(SSC, "Annotation"), type="org.dobsim.master")
         m = etree.SubElement(ann, f"{{{DOBSIM}}}Master", nsmap={"dobsim": DOBSIM},
                              algorithm=self.master, step=_fmt(self.step))
+        if self.divergence_limit is not None:
+            m.set("divergenceLimit", _fmt(self.divergence_limit))
         for comp, every in self.rates.items():
             etree.SubElement(m, f"{{{DOBSIM}}}Rate", component=comp, every=str(int(every)))
         if self.order:

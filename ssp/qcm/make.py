@@ -67,7 +67,8 @@ def closed_loop(scenario, controller):
     ctrl = "EKF disturbance observer + DOB control law (eqs. 6-18)" if controller == "dob" else \
         "PID-like baseline (spec section 5)"
     s = System(f"{scenario}_{controller}", f"Mueller, Veil & Sawodny 2020, {what}; {ctrl}; 1 ms sample",
-               stop=STOP, step=STEP, master="gauss-seidel")
+               stop=STOP, step=STEP, master="gauss-seidel",
+               divergence_limit=1e3)  # |q|, |q'| stay below 100 in stable runs (spec section 8)
     s.component("plant", "QcmPlantA" if n == 4 else "QcmPlantB")
     t_on, t_off, F = TIP[scenario]
     s.component("tip", "Window2", {"t_on": t_on, "t_off": t_off, "offset_on": F, "offset_off": [0.0, 0.0]})

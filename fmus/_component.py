@@ -71,6 +71,9 @@ class Component(Fmi2Slave):
     outputs: tuple = ()
     parameters: tuple = ()
     description = ""
+    #: a sampled component whose step() uses the sample its last output() took sets this False:
+    #: do_step then skips evaluating the inputs set just before it
+    evaluate_inputs_before_step = True
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -176,6 +179,8 @@ class Component(Fmi2Slave):
 
     def do_step(self, current_time, step_size):
         def advance():
+            if not self.evaluate_inputs_before_step and self._initialized:
+                self._stale_output = False
             self._refresh()
             self.step(current_time, step_size)
             self.time = current_time + step_size

@@ -16,6 +16,7 @@ MEASURED = ("q", "qdot", "qd", "qd_dot")
 class Ac2nnController(Component):
     description = ("Synchronous actor-critic baseline AC2NN (Vamvoudakis & Lewis 2010) for the arm of "
                    "Trinh et al. 2021: critic W_c and actor W_a (16 weights); forward Euler, one sample per doStep")
+    evaluate_inputs_before_step = False  # step() advances the sample output() took
     parameters = (
         Parameter("alpha_c", 800.0, "", "critic learning rate"),
         Parameter("alpha_a", 1.0, "1/s", "actor learning rate"),
@@ -67,10 +68,3 @@ class Ac2nnController(Component):
     def step(self, t, h):
         self.law.advance(self._sample, h)
         self._take_sample = True
-
-    def do_step(self, current_time, step_size):
-        # The step uses the cached sample k, and the outputs are re-evaluated after it from the
-        # inputs held then, so evaluating the freshly set inputs before the step is skipped.
-        if self._initialized and not self._stale_setup:
-            self._stale_output = False
-        return super().do_step(current_time, step_size)

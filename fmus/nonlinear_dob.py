@@ -16,6 +16,7 @@ MEASURED = ("q", "qdot", "qd", "qd_dot")
 class NonlinearDob(Component):
     description = ("Nonlinear disturbance observer d_hat = eta + k_d M(q) s, eta' = k_d (u + V_m s - d_hat) "
                    "(Trinh et al. 2021, eqs. 20-24); forward Euler, one sample per doStep")
+    evaluate_inputs_before_step = False  # step() advances the sample output() took
     parameters = (
         Parameter("kd", 150.0, "1/s", "observer gain k_d"),
         Parameter("lam1", [list(r) for r in LAMBDA1], "1/s", "sliding-variable gain lambda1 of s = e1' + lambda1 e1"),
@@ -45,10 +46,3 @@ class NonlinearDob(Component):
     def step(self, t, h):
         self.dob.advance(self._sample, self.u["u"], h)
         self._take_sample = True
-
-    def do_step(self, current_time, step_size):
-        # The step uses the cached sample k, and the outputs are re-evaluated after it from the
-        # inputs held then, so evaluating the freshly set inputs before the step is skipped.
-        if self._initialized and not self._stale_setup:
-            self._stale_output = False
-        return super().do_step(current_time, step_size)

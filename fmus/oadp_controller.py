@@ -56,6 +56,7 @@ class OadpController(Component):
     description = ("Critic-only online ADP tracking control tau = u_r + d_hat + n with the modified "
                    "Levenberg-Marquardt critic law and W_RB (Trinh et al. 2021, eqs. 18, 19, 26); "
                    "forward Euler, one sample per doStep")
+    evaluate_inputs_before_step = False  # step() advances the sample output() took
     parameters = (
         Parameter("alpha1", 800.0, "", "critic learning rate alpha1"),
         Parameter("alpha2", 5e-3, "", "robustifying-term gain alpha2 (W_RB)"),
@@ -89,10 +90,3 @@ class OadpController(Component):
     def step(self, t, h):
         self.law.advance(self._sample, h)
         self._take_sample = True
-
-    def do_step(self, current_time, step_size):
-        # The step uses the cached sample k, and the outputs are re-evaluated after it from the
-        # inputs held then, so evaluating the freshly set inputs before the step is skipped.
-        if self._initialized and not self._stale_setup:
-            self._stale_output = False
-        return super().do_step(current_time, step_size)

@@ -54,7 +54,7 @@ def closed_loop(A, B, D, L, i, c0, mu):
     d = derive(A, B, D, L, i, check=False)
     A = np.asarray(A, float)
     B, D, L = np.asarray(B, float).reshape(d.n, d.l), np.asarray(D, float).reshape(d.n, d.l), np.asarray(L, float)
-    n, m, l, r = d.n, d.m, d.l, d.m - 1
+    n, l, r = d.n, d.l, d.m - 1
     k, P, Et, Ei, At, M = d.k, d.LDp, d.Et, d.Ei, d.At, d.M
     Pn = np.eye(n) - d.Lp @ L
     At2 = d.It @ L @ A @ Pn
@@ -254,7 +254,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
     grid = np.array(args.mu_grid if args.mu_grid else MU_GRID, dtype=float)
     c0_set = tuple(sorted(set(args.c0)))
-    print(f"LMI of Theorems 1-2 (Liu et al. 2024), margin form + congruence, Clarabel via cvxpy")
+    print("LMI of Theorems 1-2 (Liu et al. 2024), margin form + congruence, Clarabel via cvxpy")
     print(f"alpha1 = alpha2 = {args.alpha:.6g}, beta = {args.beta:g}, c0 vertices = {list(c0_set)}, "
           f"{len(grid)} mu values")
     print(f"{'mu':>10} {'feasible':>8} {'margin s*':>11} {'max eig Psi':>12} {'status':>18} {'time [s]':>9}")

@@ -175,7 +175,7 @@ class QcmModel:
         dM/dq_r = s_r S dM_theta/dtheta_r S;  dN_k/dq_r = -g s_k s_r sum_j m_j (P_{j,max(k,r)})_y + K_kr.
         Returns dM (n, n, n) [k, l, r] and dN (n, n) [k, r]."""
         _, _, _, _, Px, Py = kin
-        m, s, n = self.par.m, self.s, self.n
+        m, n = self.par.m, self.n
         Qx = Px[:, self.kr_max].reshape(n, n * n)          # [j, (k, r)] = P_{j, max(k, r)}
         Qy = Py[:, self.kr_max].reshape(n, n * n)
         A = (Qx.T @ (m[:, None] * Py) - Qy.T @ (m[:, None] * Px)).reshape(n, n, n)   # [k, r, l]

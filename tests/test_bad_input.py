@@ -1,9 +1,7 @@
 """Bad input gets a clear error naming the file, component and variable; run-time faults stop
 the run with time, component and variable, and keep every result written so far."""
-import shutil
 import warnings
 import zipfile
-from pathlib import Path
 
 import numpy as np
 import pytest

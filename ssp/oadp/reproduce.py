@@ -101,7 +101,7 @@ def report(results, print_=print):
     r = results["default"]
     m = r["metrics"]
     print_("Trinh, Vu & Nguyen (2021), 2-DOF arm: critic-only OADP + nonlinear DOB, through FMUs + SSP")
-    print_(f"(300 s, 1 ms sample, Gauss-Seidel; W(0) ~ U[0,1) from default_rng(7); probing off at 200 s)\n")
+    print_("(300 s, 1 ms sample, Gauss-Seidel; W(0) ~ U[0,1) from default_rng(7); probing off at 200 s)\n")
     ac = results.get("AC2NN")
     acm = ac["metrics"] if ac else None
     print_("Table 1 analogue: weights at 200 s and 5 % convergence times [s] (spec section 7)")

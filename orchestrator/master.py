@@ -58,7 +58,7 @@ class Options:
     zero_first_inputs: bool = False  # the first step's inputs are 0, not the outputs at start (FMPy)
 
 
-def _check_units(system):
+def _check_connections(system):
     comps = system.components
     for con in system.connections:
         for el, cn in ((con.start_element, con.start_connector), (con.end_element, con.end_connector)):
@@ -117,7 +117,7 @@ class Simulation:
             if int(every) < 1:
                 raise ValueError(f"rate of {name!r} must be an integer >= 1, got {every}")
         self.rates = {name: int(rates.get(name, 1)) for name in system.components}
-        _check_units(system)
+        _check_connections(system)
 
         # parameter values: SSD bindings, then .ssv files, then explicit overrides
         values = {name: dict(c.parameters) if o.apply_bindings else {}

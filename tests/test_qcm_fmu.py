@@ -1,5 +1,5 @@
 """QCM study through real FMUs and SSP files (spec qcm-ekf-dob.md sections 6-8): acceptance
-numbers of S1 (full 40 s), S2 and S3 (shortened horizons), the 50 ms actuator-lag divergence, the
+numbers of S1 and S2 (full 40 s), S3 (shortened horizon), the 50 ms actuator-lag divergence, the
 xi^ saturation under a hold-back load, FMU = direct loop, bad parameters through FMI."""
 import warnings
 
@@ -74,6 +74,22 @@ def test_s2_dob_beats_pid_like_on_both_groups(s2_10):
     Ed, Ep = E(dob, KIND_B), E(pid, KIND_B)
     assert improvement(Ed[0], Ep[0]) >= 0.5 and improvement(Ed[1], Ep[1]) >= 0.5
     assert Ed[0] < 0.005 and Ed[1] < 0.05      # spec full-run values 0.0008 / 0.0087: small, not a pass-through
+
+
+@pytest.fixture(scope="module")
+def s2_full(built):
+    return run(built, "s2_dob", 40.0), run(built, "s2_pid", 40.0)
+
+
+def test_s2_full_length_matches_spec(s2_full):
+    """S2, robot B, 40 s (spec section 8): DOB bench E_SD / E_CA 0.0008 / 0.0087, PID-like
+    0.1559 / 1.597, each within +-15 %; the DOB beats the PID-like controller by >= 50 % on both."""
+    dob, pid = s2_full
+    assert dob.time[-1] == pytest.approx(40.0) and pid.time[-1] == pytest.approx(40.0)
+    Ed, Ep = E(dob, KIND_B), E(pid, KIND_B)
+    assert Ed[0] == pytest.approx(0.0008, rel=TOL) and Ed[1] == pytest.approx(0.0087, rel=TOL)
+    assert Ep[0] == pytest.approx(0.1559, rel=TOL) and Ep[1] == pytest.approx(1.597, rel=TOL)
+    assert improvement(Ed[0], Ep[0]) >= 0.5 and improvement(Ed[1], Ep[1]) >= 0.5
 
 
 def test_fmu_loop_equals_direct_loop(built):

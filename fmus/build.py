@@ -3,8 +3,8 @@
 pythonfmu writes the archive; this module then rewrites its modelDescription.xml so
 that it is complete: units (with SI base-unit exponents), descriptions, and a
 ModelStructure whose Outputs list their true input dependencies and whose
-InitialUnknowns are present (pythonfmu writes neither). It also adds
-resources/requirements.txt for ``pythonfmu deploy`` and the native-host shim
+InitialUnknowns are present (pythonfmu writes neither). It bundles controllers/, plants/ and the
+wrappers of fmus/, and adds resources/requirements.txt for ``pythonfmu deploy`` and the native-host shim
 (see :mod:`fmus.native`).
 """
 from __future__ import annotations
@@ -103,7 +103,8 @@ def build_fmu(model, out_dir, classes=None):
         pkg = stage / "pkg"
         (pkg / "fmus").mkdir(parents=True)
         (pkg / "fmus" / "__init__.py").write_text("")
-        shutil.copy2(FMU_DIR / "_component.py", pkg / "fmus" / "_component.py")
+        for name in ["_component"] + wrapper_modules():  # wrappers may share definitions
+            shutil.copy2(FMU_DIR / f"{name}.py", pkg / "fmus" / f"{name}.py")
         for name in BUNDLED_PACKAGES:
             shutil.copytree(ROOT / name, pkg / name, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
         (pkg / "requirements.txt").write_text(REQUIREMENTS)

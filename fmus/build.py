@@ -3,9 +3,9 @@
 pythonfmu writes the archive; this module then rewrites its modelDescription.xml so
 that it is complete: units (with SI base-unit exponents), descriptions, and a
 ModelStructure whose Outputs list their true input dependencies and whose
-InitialUnknowns are present (pythonfmu writes neither). It bundles controllers/, plants/ and the
-wrappers of fmus/, and adds resources/requirements.txt for ``pythonfmu deploy`` and the native-host shim
-(see :mod:`fmus.native`).
+InitialUnknowns are present (pythonfmu writes neither). Every FMU bundles controllers/,
+plants/ and the wrappers of fmus/, resources/requirements.txt for ``pythonfmu deploy``, and
+the native-host shim (see :mod:`fmus.native`).
 """
 from __future__ import annotations
 

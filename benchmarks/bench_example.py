@@ -9,12 +9,14 @@
 Prints wall times and the ratios to the direct loop (best of --repeat runs each).
 """
 import argparse
-import time
 import warnings
 from pathlib import Path
 
 from controllers.pd import PD
 from plants.mass_spring_damper import MassSpringDamper
+
+
+from timing import best
 
 
 def direct(stop, h):
@@ -24,15 +26,6 @@ def direct(stop, h):
         force = law.force(1.0, x, v)
         x, v = plant.step(force, h)
     return x
-
-
-def best(fn, repeat):
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 def main():
@@ -50,10 +43,10 @@ def main():
     from orchestrator import simulate
     n = int(round(a.stop / a.step))
     rows = [
-        ("direct Python (no FMI)", best(lambda: direct(a.stop, a.step), a.repeat)),
-        ("dobsim gauss-seidel", best(lambda: simulate(ssp, master="gauss-seidel", step=a.step, stop=a.stop), a.repeat)),
-        ("dobsim jacobi", best(lambda: simulate(ssp, master="jacobi", step=a.step, stop=a.stop), a.repeat)),
-        ("fmpy simulate_ssp", best(lambda: simulate_ssp(str(ssp), stop_time=a.stop, step_size=a.step), a.repeat)),
+        ("direct Python (no FMI)", best(lambda: direct(a.stop, a.step), a.repeat)[0]),
+        ("dobsim gauss-seidel", best(lambda: simulate(ssp, master="gauss-seidel", step=a.step, stop=a.stop), a.repeat)[0]),
+        ("dobsim jacobi", best(lambda: simulate(ssp, master="jacobi", step=a.step, stop=a.stop), a.repeat)[0]),
+        ("fmpy simulate_ssp", best(lambda: simulate_ssp(str(ssp), stop_time=a.stop, step_size=a.step), a.repeat)[0]),
     ]
     base = rows[0][1]
     print(f"{n} macro steps, 5 FMUs, best of {a.repeat}")

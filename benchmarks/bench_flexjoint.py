@@ -9,20 +9,13 @@
 Prints wall times per run and per macro step, and the final state of both (they agree).
 """
 import argparse
-import time
 import warnings
 from pathlib import Path
 
 from ssp.flexjoint import direct
 
 
-def best(fn, repeat):
-    times, out = [], None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return min(times), out
+from timing import best
 
 
 def main():

@@ -9,7 +9,6 @@
 Prints wall times per run, per macro step and per FMU step, and the max|y| of both (they agree).
 """
 import argparse
-import time
 import warnings
 from pathlib import Path
 
@@ -18,13 +17,7 @@ import numpy as np
 from ssp.liu2024 import direct
 
 
-def best(fn, repeat):
-    times, out = [], None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return min(times), out
+from timing import best
 
 
 def main():

@@ -75,22 +75,29 @@ _schemas = {}
 
 
 def schema_path(name: str) -> Path:
-    """Path of a schema shipped with fmpy: an SSP 1.0 XSD by file name, or 'fmi2'.
+    """Path of a schema: an SSP 1.0 XSD by file name, "ssp2/" + an SSP 2.0 XSD's file name,
+    "fmi2" or "fmi3".
+
+    fmpy ships the FMI 2.0, FMI 3.0 and SSP 1.0 schemas; the SSP 2.0 schemas (Modelica
+    Association, 2024), which fmpy does not have, ship with dobsim in ``ssp/schema/ssp2``.
 
     Parameters
     ----------
     name : str
-        File name of an SSP 1.0 XSD (e.g. ``"SystemStructureDescription.xsd"``), or ``"fmi2"``.
+        E.g. ``"SystemStructureDescription.xsd"``, ``"ssp2/SystemStructureDescription.xsd"``,
+        ``"fmi2"``.
 
     Returns
     -------
     pathlib.Path
-        The schema file inside the installed fmpy package.
+        The schema file.
     """
     import fmpy
     base = Path(fmpy.__file__).parent
-    if name == "fmi2":
-        return base / "schema" / "fmi2" / "fmi2ModelDescription.xsd"
+    if name in ("fmi2", "fmi3"):
+        return base / "schema" / name / f"{name}ModelDescription.xsd"
+    if name.startswith("ssp2/"):
+        return Path(__file__).resolve().parent.parent / "ssp" / "schema" / name
     return base / "ssp" / "schema" / name
 
 

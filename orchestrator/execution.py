@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from orchestrator.algorithms import ALGORITHMS, GaussSeidel, dependency_order
-from orchestrator.fmu import FMUError, Instance, Port
+from orchestrator.fmu import FMUError, open_instance
 from orchestrator.observers import Columns, CsvWriter, McapWriter, Observer, Progress, Recorder, Summary
 from orchestrator.problems import SSPError, raise_errors
 from orchestrator.results import Result
@@ -311,32 +311,44 @@ class Watch(Observer):
 
 
 class _Wired:
-    """One component's ports and where they read and write the signals."""
+    """One component's ports and where they read and write the signals.
+
+    ``out``: (Port, destination slots) per declared type; ``inp``: (Port, source slots, factor,
+    offset, pos) where pos says where the wired values go in the port's buffer (None: all of
+    it, in order; an FMI 3.0 array input wired element by element keeps its other elements'
+    bound or start values).
+    """
 
     def __init__(self, inst, system, name, slots, str_slots):
         fmu = inst.fmu_model
         self.inst = inst
         self.out = []      # (Port, destination slots)
         for typ in ("Real", "Integer", "Enumeration", "Boolean", "String"):
-            variables = [v for v in fmu.outputs if v.type == typ]
-            if variables:
+            for ftype in dict.fromkeys(v.fmi_type for v in fmu.outputs if v.type == typ):
+                variables = [v for v in fmu.outputs if v.type == typ and v.fmi_type == ftype]
                 table = str_slots if typ == "String" else slots
-                self.out.append((Port(typ, variables), np.array([table[name, v.name] for v in variables], dtype=int)))
+                self.out.append((inst.port(typ, variables), np.array([table[name, v.name] for v in variables], dtype=int)))
         self.real_out = next((p for p, _ in self.out if p.type == "Real"), None)
-        self.inp = []      # (Port, source slots, factor, offset)
+        self.inp = []      # (Port, source slots, factor, offset, pos)
+        bound = system.components[name].parameters
         by_type = {}
         for v in fmu.inputs:
             w = system.wire_into(name, v.name)
             if w is None:
-                if v.name not in system.components[name].parameters:
+                if v.name not in bound:
                     warnings.warn(f"input {name}.{v.name} is not connected; it keeps its start value {v.start}",
                                   stacklevel=4)
                 continue
             table = str_slots if v.type == "String" else slots
-            by_type.setdefault(v.type, []).append((v, table[w.start, w.output.name], w.factor, w.offset))
-        for typ, items in by_type.items():
-            self.inp.append((Port(typ, [i[0] for i in items]), np.array([i[1] for i in items], dtype=int),
-                             np.array([i[2] for i in items]), np.array([i[3] for i in items])))
+            by_type.setdefault((v.type, v.fmi_type), []).append((v, table[w.start, w.output.name], w.factor, w.offset))
+        for (typ, _), items in by_type.items():
+            wired = {i[0].name for i in items}
+            arrays = {i[0].vr for i in items if i[0].shape}
+            fill = [(v, inst._typed(v, bound.get(v.name, v.start if v.start is not None else 0)))
+                    for v in fmu.inputs if v.vr in arrays and v.name not in wired]
+            port = inst.port(typ, [i[0] for i in items], fill)
+            self.inp.append((port, np.array([i[1] for i in items], dtype=int), np.array([i[2] for i in items]),
+                             np.array([i[3] for i in items]), port.pos))
 
 
 class Execution:
@@ -415,7 +427,7 @@ class Execution:
         self.sig = np.zeros(len(self.names))
         self.strings = [""] * len(self.string_names)
         for i, (name, comp) in enumerate(system.components.items()):
-            inst = Instance(name, comp.fmu, self.workdir / "fmus" / f"{i:03d}")
+            inst = open_instance(name, comp.fmu, self.workdir / "fmus" / f"{i:03d}")
             self.instances[name] = inst
         self.wired = {n: _Wired(inst, system, n, slots, str_slots) for n, inst in self.instances.items()}
         self.watchers.append(Watch(s.divergence_limit))
@@ -424,7 +436,8 @@ class Execution:
             from orchestrator import kernel
             why = kernel.UNAVAILABLE or ("String signals are carried by the Python kernel only"
                                          if self.string_names or any(p.type == "String" for w in self.wired.values()
-                                                                     for p, *_ in w.inp) else None)
+                                                                     for p, *_ in w.inp) else None) or \
+                kernel.unsupported(self)
             if why:
                 self.kernel = "python"
                 self.notes.append(why)
@@ -458,15 +471,21 @@ class Execution:
         """
         w = self.wired[name]
         zero = k == 0 and self.settings.zero_first_inputs
-        for port, src, fac, off in w.inp:
+        for port, src, fac, off, pos in w.inp:
+            at = slice(None) if pos is None else pos
             if port.type == "String":
-                port.values[:] = ["" if zero else self.strings[i] for i in src]
+                new = ["" if zero else self.strings[i] for i in src]
+                if pos is None:
+                    port.values[:] = new
+                else:
+                    for i, value in zip(pos, new):
+                        port.values[i] = value
             elif zero:
-                port.values[:] = 0
+                port.values[at] = 0
             elif port.type == "Real":
-                port.values[:] = self.sig[src] * fac + off
+                port.values[at] = self.sig[src] * fac + off
             else:
-                port.values[:] = self.sig[src]
+                port.values[at] = self.sig[src]
             w.inst.write(port)
 
     def do_step(self, name, t, h):

@@ -1,10 +1,11 @@
-"""One FMI 2.0 co-simulation instance: the one place where dobsim calls into an FMU.
+"""One FMI 2.0 or FMI 3.0 co-simulation instance: the one place where dobsim calls into an FMU.
 
 Every call goes through :meth:`Instance.call` (or, in the stepping loop, through the same
-status check on pre-bound functions): a status above fmi2Warning raises :class:`FMUError`
-naming the component, the function, the status and the FMU's last log lines. The FMU's archive
-is unpacked into an ASCII-only folder (component names are Unicode in SSP; some FMUs cannot
-handle a resource path that is not ASCII).
+status check on pre-bound functions): a status above Warning raises :class:`FMUError` naming
+the component, the function, the status and the FMU's last log lines. The FMU's archive is
+unpacked into an ASCII-only folder (component names are Unicode in SSP; some FMUs cannot
+handle a resource path that is not ASCII). :func:`open_instance` picks :class:`Instance`
+(FMI 2.0) or :class:`Instance3` (FMI 3.0) by the FMU's fmiVersion; both offer the same methods.
 """
 from __future__ import annotations
 
@@ -17,6 +18,8 @@ from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFr
                        fmi2Fatal, fmi2FMUstate, fmi2OK, fmi2Pending, fmi2Terminated, fmi2True,
                        fmi2Warning, calloc, free)
 
+from fmpy.fmi3 import FMU3Slave, fmi3FMUState
+
 from orchestrator import archive
 from orchestrator.problems import SSPError
 
@@ -27,6 +30,11 @@ C_TYPES = {"Real": ctypes.c_double, "Integer": ctypes.c_int, "Enumeration": ctyp
 SETTERS = {"Real": "fmi2SetReal", "Integer": "fmi2SetInteger", "Enumeration": "fmi2SetInteger",
            "Boolean": "fmi2SetBoolean", "String": "fmi2SetString"}
 GETTERS = {k: v.replace("Set", "Get") for k, v in SETTERS.items()}
+# FMI 3.0: one C type per declared type; fmi3Boolean is C99 bool, Enumeration values are Int64
+C3_TYPES = {"Float64": ctypes.c_double, "Float32": ctypes.c_float, "Boolean": ctypes.c_bool,
+            "Enumeration": ctypes.c_int64,
+            **{f"{u}Int{n}": getattr(ctypes, f"c_{u.lower()}int{n}") for u in ("", "U") for n in (8, 16, 32, 64)}}
+PYTHON = {"Real": float, "Boolean": bool, "String": str, "Integer": int, "Enumeration": int}
 
 
 class FMUError(RuntimeError):
@@ -36,19 +44,50 @@ class FMUError(RuntimeError):
 class Port:
     """Variables of one type read or written together: value references and a value buffer.
 
-    ``values`` is a numpy view of the ctypes buffer (float64 for Real, int32 otherwise); String
-    ports keep a Python list.
+    ``values`` is a numpy view of the ctypes buffer (FMI 2.0: float64 for Real, int32 otherwise;
+    FMI 3.0: the declared type's C type); String ports keep a Python list. FMI 3.0 reads and
+    writes an array whole, under one value reference: the buffer holds every element of each
+    array a variable belongs to, ``pos[i]`` is where ``variables[i]`` sits in it (None when the
+    variables are the buffer, in order), and ``fill`` gives the values of the elements that are
+    in the buffer but not among ``variables`` (an array input wired element by element).
+
+    Parameters
+    ----------
+    type_ : str
+        The kind of value (Real, Integer, Enumeration, Boolean, String).
+    variables : sequence of Variable
+        The variables (FMI 3.0: of one declared type).
+    fmi3 : bool, optional
+        Lay the buffer out for FMI 3.0 get/set functions.
+    fill : sequence of (Variable, value), optional
+        FMI 3.0: values of the other elements of the arrays of ``variables``.
     """
 
-    def __init__(self, type_, variables):
+    def __init__(self, type_, variables, fmi3=False, fill=()):
         self.type, self.variables, self.n = type_, list(variables), len(variables)
-        self.vr = (ctypes.c_uint * self.n)(*[v.vr for v in variables])
-        if type_ == "String":
-            self.values = [""] * self.n
-            self.buffer = (ctypes.c_char_p * self.n)()
+        self.fmi_type = self.variables[0].fmi_type if self.variables else type_
+        self.pos = None
+        if not fmi3:
+            vrs, total = [v.vr for v in self.variables], self.n
         else:
-            self.buffer = (C_TYPES[type_] * self.n)()
-            self.values = np.ctypeslib.as_array(self.buffer) if self.n else np.zeros(0)
+            vrs = list(dict.fromkeys(v.vr for v in self.variables))
+            offset, total = {}, 0
+            for v in self.variables:
+                if v.vr not in offset:
+                    offset[v.vr], total = total, total + v.size
+            pos = [offset[v.vr] + v.index for v in self.variables]
+            if pos != list(range(total)):
+                self.pos = np.array(pos, dtype=np.intp)
+        self.nvr, self.total = len(vrs), total
+        self.vr = (ctypes.c_uint * self.nvr)(*vrs)
+        if type_ == "String":
+            self.values = [""] * total
+            self.buffer = (ctypes.c_char_p * total)()
+        else:
+            self.buffer = ((C3_TYPES[self.fmi_type] if fmi3 else C_TYPES[type_]) * total)()
+            self.values = np.ctypeslib.as_array(self.buffer) if total else np.zeros(0)
+        for v, value in fill:
+            self.values[offset[v.vr] + v.index] = value
 
 
 class Instance:
@@ -70,17 +109,17 @@ class Instance:
         self.alive = self.fatal = False
         self.dir = archive.safe_extract(fmu.path, folder, fmu.label)
         try:
-            self.slave = FMU2Slave(guid=fmu.guid, unzipDirectory=str(self.dir),
-                                   modelIdentifier=fmu.model_identifier, instanceName=name)
+            self.slave = self.SLAVE(guid=fmu.guid, unzipDirectory=str(self.dir),
+                                    modelIdentifier=fmu.model_identifier, instanceName=name)
         except Exception as err:  # fmpy: "Cannot find shared library", OSError from dlopen
             raise SSPError(f"component {name!r}: cannot load the binary of {fmu.label}: "
                            f"{str(err).splitlines()[0]}") from None
         self._fn = self.slave._functions
+        self.c = None
         self._callbacks = fmi2CallbackFunctions()
         self._callbacks.logger = fmi2CallbackLoggerTYPE(self._logger)
         self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        self.c = None
 
     def _logger(self, env, instance, status, category, message):
         self.log.append(message.decode(errors="replace") if message else "")
@@ -89,8 +128,33 @@ class Instance:
     def _fail(self, what, status):
         self.fatal = self.fatal or status == fmi2Fatal
         tail = " | ".join(m for m in self.log[-3:] if m)
-        raise FMUError(f"component {self.name!r}: {what} returned {STATUS.get(status, status)}"
-                       + (f": {tail}" if tail else ""))
+        name = STATUS.get(status, status) if isinstance(status, int) else status
+        if isinstance(name, str) and self.fmi3:
+            name = name.replace("fmi2", "fmi3")
+        raise FMUError(f"component {self.name!r}: {what} returned {name}" + (f": {tail}" if tail else ""))
+
+    fmi3, SLAVE = False, FMU2Slave
+    STATE = dict(type=fmi2FMUstate, get="fmi2GetFMUstate", set="fmi2SetFMUstate", free="fmi2FreeFMUstate",
+                 size="fmi2SerializedFMUstateSize", serialize="fmi2SerializeFMUstate",
+                 deserialize="fmi2DeSerializeFMUstate", byte=ctypes.c_char)
+
+    def port(self, type_, variables, fill=()):
+        """A :class:`Port` laid out for this instance's FMI version.
+
+        Parameters
+        ----------
+        type_ : str
+            The kind of value.
+        variables : sequence of Variable
+            The variables read or written together.
+        fill : sequence of (Variable, value), optional
+            FMI 3.0: values of the arrays' other elements.
+
+        Returns
+        -------
+        Port
+        """
+        return Port(type_, variables, self.fmi3, fill)
 
     def call(self, fname, *args, what=None):
         """Call an FMI function on this instance; raise FMUError on a status above fmi2Warning.
@@ -267,17 +331,8 @@ class Instance:
         FMUError
             The FMU refused the value.
         """
-        port = Port(var.type, [var])
-        if var.type == "String":
-            port.values[0] = str(value)
-        elif var.type == "Boolean":
-            port.values[0] = bool(value)
-        elif var.type in ("Integer", "Enumeration"):
-            if float(value) != int(value):
-                raise SSPError(f"component {self.name!r}: {var.name!r} is an {var.type}, got {value!r}")
-            port.values[0] = int(value)
-        else:
-            port.values[0] = float(value)
+        port = self.port(var.type, [var])
+        port.values[0] = self._typed(var, value)
         self.write(port)
 
     def get_value(self, var):
@@ -298,10 +353,17 @@ class Instance:
         FMUError
             The FMU returned a status above fmi2Warning.
         """
-        port = Port(var.type, [var])
+        port = self.port(var.type, [var])
         self.read(port)
-        v = port.values[0]
-        return {"Real": float, "Boolean": bool, "String": str}.get(var.type, int)(v)
+        return PYTHON[var.type](port.values[0])
+
+    def _typed(self, var, value):
+        """value as var's Python type; a non-integral value for an Integer is refused."""
+        if var.type in ("Integer", "Enumeration") and not isinstance(value, str) and float(value) != int(value):
+            raise SSPError(f"component {self.name!r}: {var.name!r} is an {var.type}, got {value!r}")
+        if var.type == "Boolean" and isinstance(value, str):
+            return value in ("true", "1")
+        return PYTHON[var.type](int(value) if var.type in ("Integer", "Enumeration") else value)
 
     # --- FMU state ------------------------------------------------------------------------
     def get_state(self):
@@ -317,17 +379,17 @@ class Instance:
         FMUError
             The FMU cannot get and serialize its state, or a state call failed.
         """
-        m = self.fmu_model
+        m, f = self.fmu_model, self.STATE
         if not (m.can_get_set_state and m.can_serialize_state):
             raise FMUError(f"component {self.name!r} cannot save its state (canGetAndSetFMUstate / "
                            "canSerializeFMUstate is false)")
-        state = fmi2FMUstate()
-        self.call("fmi2GetFMUstate", ctypes.byref(state))
+        state = f["type"]()
+        self.call(f["get"], ctypes.byref(state))
         size = ctypes.c_size_t()
-        self.call("fmi2SerializedFMUstateSize", state, ctypes.byref(size))
-        data = (ctypes.c_char * size.value)()
-        self.call("fmi2SerializeFMUstate", state, data, size)
-        self.call("fmi2FreeFMUstate", ctypes.byref(state))
+        self.call(f["size"], state, ctypes.byref(size))
+        data = (f["byte"] * size.value)()
+        self.call(f["serialize"], state, data, size)
+        self.call(f["free"], ctypes.byref(state))
         return bytes(data)
 
     def set_state(self, data):
@@ -343,8 +405,242 @@ class Instance:
         FMUError
             The FMU returned a status above fmi2Warning.
         """
-        state = fmi2FMUstate()
-        buf = (ctypes.c_char * len(data)).from_buffer_copy(data)
-        self.call("fmi2DeSerializeFMUstate", buf, len(data), ctypes.byref(state))
-        self.call("fmi2SetFMUstate", state)
-        self.call("fmi2FreeFMUstate", ctypes.byref(state))
+        f = self.STATE
+        state = f["type"]()
+        buf = (f["byte"] * len(data)).from_buffer_copy(data)
+        self.call(f["deserialize"], buf, len(data), ctypes.byref(state))
+        self.call(f["set"], state)
+        self.call(f["free"], ctypes.byref(state))
+
+
+class Instance3(Instance):
+    """An FMI 3.0 co-simulation instance (fmi3InstantiateCoSimulation), with the methods of
+    :class:`Instance`.
+
+    Instantiated without event mode and without early return: dobsim's masters step a fixed
+    grid, so an FMU that returns early from fmi3DoStep is a fault. An array is set and got
+    whole (FMI 3.0 has one value reference per array): setting one element sets the array
+    with the values set so far, starting from its start values.
+
+    Parameters
+    ----------
+    name : str
+        The component (instance) name, passed to fmi3InstantiateCoSimulation.
+    fmu : FmuModel
+    folder : Path
+        Where to unpack the FMU (must be new; its name should be ASCII).
+    """
+    fmi3, SLAVE = True, FMU3Slave
+    STATE = dict(type=fmi3FMUState, get="fmi3GetFMUState", set="fmi3SetFMUState", free="fmi3FreeFMUState",
+                 size="fmi3SerializedFMUStateSize", serialize="fmi3SerializeFMUState",
+                 deserialize="fmi3DeserializeFMUState", byte=ctypes.c_ubyte)
+
+    def __init__(self, name, fmu, folder):
+        super().__init__(name, fmu, folder)
+        self._arrays = {}  # vr -> (elements, values set so far) of arrays set element by element
+
+    def _logger3(self, env, status, category, message):
+        self.log.append(message.decode(errors="replace") if message else "")
+        self.errors_logged.value += status >= fmi2Error
+
+    def instantiate(self, start, stop=None):
+        """fmi3InstantiateCoSimulation (no visible UI, logging on, no event mode, no early return).
+
+        Parameters
+        ----------
+        start : float
+            Start time [s], given at fmi3EnterInitializationMode.
+        stop : float, optional
+            Stop time [s]; None leaves it undefined.
+
+        Raises
+        ------
+        FMUError
+            fmi3InstantiateCoSimulation returned NULL.
+        """
+        saved_path = list(sys.path)
+        try:
+            self.slave.instantiate(loggingOn=True, logMessage=self._logger3)
+        except Exception:
+            tail = " | ".join(m for m in self.log[-3:] if m)
+            raise FMUError(f"component {self.name!r}: fmi3InstantiateCoSimulation returned NULL (instantiationToken "
+                           f"{self.fmu_model.guid}, modelIdentifier {self.fmu_model.model_identifier})"
+                           + (f": {tail}" if tail else "")) from None
+        finally:
+            sys.path[:] = saved_path
+        self.c, self.alive = self.slave.component, True
+        self._start, self._stop = float(start), stop
+
+    def enter_initialization(self):
+        """fmi3EnterInitializationMode with the start (and stop) time.
+
+        Raises
+        ------
+        FMUError
+            The FMU returned a status above fmi3Warning.
+        """
+        defined = self._stop is not None
+        self.call("fmi3EnterInitializationMode", False, 0.0, self._start, defined,
+                  float(self._stop) if defined else 0.0)
+
+    def exit_initialization(self):
+        """fmi3ExitInitializationMode (the FMU enters Step Mode).
+
+        Raises
+        ------
+        FMUError
+            The FMU returned a status above fmi3Warning.
+        """
+        self.call("fmi3ExitInitializationMode")
+
+    def do_step(self, t, h):
+        """fmi3DoStep(t, h). Returns False when the FMU ended the simulation (terminateSimulation
+        true and no error-level log message), True after a normal step.
+
+        Parameters
+        ----------
+        t : float
+            Current communication point [s].
+        h : float
+            Communication step size [s].
+
+        Returns
+        -------
+        bool
+            True after a normal step, False when the FMU ended the simulation.
+
+        Raises
+        ------
+        FMUError
+            A status above fmi3Warning (pythonfmu3 reports a failed step as fmi3Discard with
+            terminateSimulation true and an error-level log message), or an early return.
+        """
+        errors_before = self.errors_logged.value
+        event, terminate, early = ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool()
+        last = ctypes.c_double()
+        status = self._fn["fmi3DoStep"](self.c, t, h, True, ctypes.byref(event), ctypes.byref(terminate),
+                                        ctypes.byref(early), ctypes.byref(last))
+        what = f"fmi3DoStep(t={t:.9g}, h={h:g})"
+        if status <= fmi2Discard and terminate.value and self.errors_logged.value == errors_before:
+            return False
+        if status <= fmi2Warning and early.value:
+            self._fail(what, f"earlyReturn at t={last.value:.9g}, which was not allowed")
+        if status <= fmi2Warning and not terminate.value:
+            return True
+        self._fail(what, status)
+
+    def free(self):
+        """fmi3Terminate and fmi3FreeInstance (nothing after fmi3Fatal)."""
+        if self.alive and not self.fatal:
+            self.alive = False
+            self._fn["fmi3Terminate"](self.c)
+            self._fn["fmi3FreeInstance"](self.c)
+
+    def write(self, port):
+        """Set a port's variables (whole arrays) from ``port.values``.
+
+        Parameters
+        ----------
+        port : Port
+            Laid out by :meth:`port`.
+
+        Raises
+        ------
+        FMUError
+            The FMU returned a status above fmi3Warning.
+        """
+        if port.n:
+            if port.type == "String":
+                port.buffer[:] = [s.encode() for s in port.values]
+            self.call(f"fmi3Set{port.fmi_type}", port.vr, port.nvr, port.buffer, port.total)
+
+    def read(self, port):
+        """Get a port's variables (whole arrays) into ``port.values``.
+
+        Parameters
+        ----------
+        port : Port
+            Laid out by :meth:`port`.
+
+        Raises
+        ------
+        FMUError
+            The FMU returned a status above fmi3Warning.
+        """
+        if port.n:
+            self.call(f"fmi3Get{port.fmi_type}", port.vr, port.nvr, port.buffer, port.total)
+            if port.type == "String":
+                port.values[:] = [(b or b"").decode(errors="replace") for b in port.buffer]
+
+    def _array(self, var):
+        """(Port of var's whole array, the port's values so far)."""
+        if var.vr not in self._arrays:
+            elements = [v for v in self.fmu_model.variables if v.vr == var.vr and v.array == var.array]
+            port = self.port(var.type, elements)
+            for k, v in enumerate(elements):
+                port.values[k] = self._typed(v, v.start if v.start is not None else 0)
+            self._arrays[var.vr] = port
+        return self._arrays[var.vr]
+
+    def set_value(self, var, value):
+        """Set one variable or one array element (its array is set whole).
+
+        Parameters
+        ----------
+        var : orchestrator.fmumodel.Variable
+            The variable or element.
+        value : float, int, bool or str
+            The value, converted to the variable's type.
+
+        Raises
+        ------
+        SSPError
+            An Integer or Enumeration variable given a non-integral value.
+        FMUError
+            The FMU refused the value.
+        """
+        if not var.shape:
+            return super().set_value(var, value)
+        port = self._array(var)
+        port.values[var.index] = self._typed(var, value)
+        self.write(port)
+
+    def get_value(self, var):
+        """Get one variable or one array element.
+
+        Parameters
+        ----------
+        var : orchestrator.fmumodel.Variable
+            The variable or element.
+
+        Returns
+        -------
+        float, int, bool or str
+            Its value.
+
+        Raises
+        ------
+        FMUError
+            The FMU returned a status above fmi3Warning.
+        """
+        port = self.port(var.type, [v for v in self.fmu_model.variables if v.vr == var.vr and v.array == var.array])
+        self.read(port)
+        return PYTHON[var.type](port.values[var.index])
+
+
+def open_instance(name, fmu, folder):
+    """The instance class of ``fmu``'s FMI version, loaded.
+
+    Parameters
+    ----------
+    name : str
+        The component (instance) name.
+    fmu : FmuModel
+    folder : Path
+        Where to unpack the FMU.
+
+    Returns
+    -------
+    Instance or Instance3
+    """
+    return (Instance3 if fmu.fmi_version.startswith("3.") else Instance)(name, fmu, folder)

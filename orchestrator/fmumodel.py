@@ -1,26 +1,46 @@
 """What an FMU declares, read once: variables of every type, ModelStructure, capabilities.
 
 :func:`read_fmu` opens the archive (layout and size limits checked), parses modelDescription.xml
-with the safe parser, validates it against the FMI 2.0 schema and reads it with fmpy; every
-problem found on the way is returned, none raised. The result is an immutable :class:`FmuModel`
-that the runner (:mod:`orchestrator.system`, :mod:`orchestrator.execution`) and the checker
-(:mod:`orchestrator.check`) share.
+with the safe parser, validates it against the FMI 2.0 or FMI 3.0 schema and reads it with fmpy;
+every problem found on the way is returned, none raised. The result is an immutable
+:class:`FmuModel` that the runner (:mod:`orchestrator.system`, :mod:`orchestrator.execution`) and
+the checker (:mod:`orchestrator.check`) share.
+
+FMI 3.0 arrays are read as their elements: an array variable ``q`` with ``<Dimension start="4"/>``
+becomes the Variables ``q[1]`` .. ``q[4]`` (``A[1,1]``, ``A[1,2]`` .. for a matrix: 1-based,
+row-major, the names FMI 3.0's structured naming convention gives them), all with ``q``'s value
+reference and each with its ``index`` in the array. The masters, signals and results therefore
+see the same names for an FMI 3.0 FMU as for an FMI 2.0 FMU that flattens its vectors into
+scalars ``q[1]`` .. ``q[4]``.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from orchestrator import _xml, archive
 from orchestrator.problems import Problem, SSPError
 
 TYPES = ("Real", "Integer", "Enumeration", "Boolean", "String")
+VERSIONS = {"2.0": "fmi2", "3.0": "fmi3"}  # fmiVersion -> schema
+# FMI 3.0 type -> the kind of value it carries (an FMI 2.0 type is its own kind)
+KINDS = {"Float64": "Real", "Float32": "Real", "Boolean": "Boolean", "String": "String",
+         "Enumeration": "Enumeration", "Binary": "Binary", "Clock": "Clock",
+         **{f"{s}Int{n}": "Integer" for s in ("", "U") for n in (8, 16, 32, 64)}}
 
 
 @dataclass(frozen=True)
 class Variable:
-    """One ScalarVariable. ``type`` is one of :data:`TYPES`; ``unit`` is the unit of the variable
-    or of its declared type ('' when none)."""
+    """One scalar variable, or one element of an FMI 3.0 array.
+
+    ``type`` is the kind of value, one of :data:`TYPES` (or Binary, Clock); ``fmi_type`` the
+    declared type (FMI 2.0: the same, FMI 3.0: Float64, Int32, ...). An array element has the
+    array's value reference, ``index`` its row-major offset in the array, ``size`` the array's
+    number of elements and ``shape`` its dimensions (a scalar: 0, 1, ()). ``unit`` is the unit
+    of the variable or of its declared type ('' when none).
+    """
     name: str
     vr: int
     type: str
@@ -32,14 +52,20 @@ class Variable:
     description: str = ""
     sourceline: int = 0
     items: tuple = ()         # Enumeration: ((name, value), ...) of its declared type
+    fmi_type: str = ""
+    index: int = 0
+    size: int = 1
+    shape: tuple = ()
+    array: str = ""           # an element: the array variable's name
 
 
 @dataclass(frozen=True)
 class FmuModel:
-    """An FMI 2.0 co-simulation FMU as declared by its modelDescription.xml.
+    """An FMI 2.0 or FMI 3.0 co-simulation FMU as declared by its modelDescription.xml.
 
-    ``feedthrough[output]`` names the inputs the output depends on directly (FMI 2.0: an Unknown
-    without a ``dependencies`` attribute depends on every input). ``root`` is the parsed XML,
+    ``feedthrough[output]`` names the inputs the output depends on directly (an Unknown without a
+    ``dependencies`` attribute depends on every input; an element of an FMI 3.0 array output
+    depends on every element of the arrays it names). ``root`` is the parsed XML,
     kept for the checker's line-level rules; ``md`` is fmpy's reading of it.
     """
     path: Path
@@ -71,12 +97,26 @@ class FmuModel:
         return [v for v in self.variables if v.causality == "output"]
 
 
-def _variable(v):
+def _variables(v):
+    """The Variables of an fmpy ModelVariable: itself, or the elements of an FMI 3.0 array."""
     dt = v.declaredType
     unit = v.unit or (dt.unit if dt is not None else None) or ""
     items = tuple((i.name, int(i.value)) for i in dt.items) if v.type == "Enumeration" and dt is not None else ()
-    return Variable(v.name, int(v.valueReference), v.type, v.causality, v.variability, v.initial,
-                    v.start, unit, v.description or "", v.sourceline or 0, items)
+    kind = KINDS.get(v.type, v.type)
+    common = dict(vr=int(v.valueReference), type=kind, causality=v.causality, variability=v.variability,
+                  initial=v.initial, unit=unit, description=v.description or "", sourceline=v.sourceline or 0,
+                  items=items, fmi_type=v.type)
+    shape = tuple(getattr(v, "shape", None) or ())
+    if not shape:
+        return [Variable(v.name, start=v.start, **common)]
+    size = int(np.prod(shape))
+    starts = v.start.split() if isinstance(v.start, str) else None
+    if starts is not None and len(starts) == 1:  # FMI 3.0: one start value for every element
+        starts = starts * size
+    return [Variable(f"{v.name}[{','.join(str(i + 1) for i in ix)}]",
+                     start=starts[k] if starts and k < len(starts) else None,
+                     index=k, size=size, shape=shape, array=v.name, **common)
+            for k, ix in enumerate(np.ndindex(*shape))]
 
 
 def base_units(units):
@@ -133,12 +173,13 @@ def read_model_description(path, label=None):
         except (_xml.XMLProblem, SSPError) as err:
             return None, P + [Problem(label, "modelDescription.xml", "xml", str(err).split(": ", 1)[-1])]
     version = root.get("fmiVersion")
-    if version != "2.0":
+    if version not in VERSIONS:
         return None, P + [Problem(label, "fmiModelDescription", "fmi-version",
-                                  f'fmiVersion="{version}": dobsim reads FMI 2.0 FMUs')]
+                                  f'fmiVersion="{version}": dobsim reads FMI 2.0 and FMI 3.0 FMUs')]
+    schema = VERSIONS[version]
     P += [Problem(f"{label}:modelDescription.xml", m.split(":")[0], "xsd",
-                  "does not validate against fmi2ModelDescription.xsd: " + m.split(": ", 1)[-1])
-          for m in _xml.schema_problems(root, "fmi2")]
+                  f"does not validate against {schema}ModelDescription.xsd: " + m.split(": ", 1)[-1])
+          for m in _xml.schema_problems(root, schema)]
     return root, P
 
 
@@ -170,13 +211,17 @@ def read_fmu(path, label=None):
         md = fmpy_read(str(path), validate=False)
     except Exception as err:  # fmpy raises plain Exceptions for illegal declarations
         return None, P + [Problem(label, "modelDescription.xml", "fmpy-read", f"fmpy cannot read it: {err}")]
-    variables = tuple(_variable(v) for v in md.modelVariables)
+    variables = tuple(e for v in md.modelVariables for e in _variables(v))
     inputs = tuple(v.name for v in variables if v.causality == "input")
+    elements = {}  # variable name -> its names in `variables` (an array: its elements)
+    for v in variables:
+        elements.setdefault(v.array or v.name, []).append(v.name)
     feedthrough = {}
     for u in md.outputs:
         deps = u.dependencies
-        feedthrough[u.variable.name] = inputs if deps is None else \
-            tuple(d.name for d in deps if d.causality == "input")
+        fed = inputs if deps is None else tuple(e for d in deps if d.causality == "input" for e in elements[d.name])
+        for e in elements.get(u.variable.name, ()):
+            feedthrough[e] = fed
     for v in variables:  # an output missing from ModelStructure: assume the worst
         if v.causality == "output" and v.name not in feedthrough:
             feedthrough[v.name] = inputs

@@ -232,7 +232,7 @@ def components_of(ex, rates=None, out_vr=None):
     for name in names:
         w, inst = ex.wired[name], ex.instances[name]
         ports = {}
-        for port, src, fac, off in w.inp:
+        for port, src, fac, off, _ in w.inp:
             kind = FIELD.get(port.type)
             if kind is None:
                 raise ValueError(f"{name}: {port.type} inputs are not carried by the kernel")
@@ -255,6 +255,24 @@ def components_of(ex, rates=None, out_vr=None):
             error_count=ctypes.addressof(inst.errors_logged),
             **{k: v if k == "real_in" else v[:2] for k, v in ports.items()}))
     return comps, [names.index(n) for n in ex.order]
+
+
+def unsupported(ex):
+    """Why the kernel cannot step this Execution (None when it can).
+
+    Parameters
+    ----------
+    ex : orchestrator.execution.Execution
+
+    Returns
+    -------
+    str or None
+        A one-line note naming the component.
+    """
+    fmi3 = [n for n, inst in ex.instances.items() if inst.fmi3]
+    if fmi3:
+        return f"FMI 3.0 components ({', '.join(fmi3)}) are stepped by the Python kernel"
+    return None
 
 
 def for_execution(ex):

@@ -1,11 +1,20 @@
-"""The System model: an SSP 1.0 system and the FMUs it names, read once, wired and checked.
+"""The System model: an SSP 1.0 or 2.0 system and the FMUs it names, read once, wired and checked.
 
 :func:`read_ssd` reads a SystemStructureDescription (components, connectors, parameter bindings,
 connections, DefaultExperiment and dobsim's ``org.dobsim.master`` annotation) into an
-:class:`Ssd`; :func:`open_system` reads an .ssp archive or an .ssd file and its FMUs
-(:func:`orchestrator.fmumodel.read_fmu`) into a :class:`System` whose connections are resolved
-into :class:`Wire` objects (source output -> sink input, factor/offset, types and units checked).
-Every reader returns its problems instead of raising at the first one.
+:class:`Ssd`; :func:`open_system` reads an .ssp archive or an .ssd file and its FMUs (FMI 2.0
+and FMI 3.0, :func:`orchestrator.fmumodel.read_fmu`) into a :class:`System` whose connections
+are resolved into :class:`Wire` objects (source output -> sink input, factor/offset, types and
+units checked). Every reader returns its problems instead of raising at the first one.
+
+SSP 2.0 (``version="2.0"``, the SSP 1.0 namespaces; validated against the 2.0 schemas) adds
+FMI 3.0 types (``ssc:Float64``, ``ssc:Int32`` ...) and arrays: a connector with
+``ssc:Dimension`` elements names an FMI 3.0 array variable; a connection between two arrays of
+the same shape connects element i to element i, and ``startIndices``/``endIndices`` restrict a
+connection to one element (one 1-based index per dimension, as FMI 3.0's structured names
+count); an array parameter value is a row-major list with ``ssc:Dimension`` elements. Arrays
+are resolved into their elements (``q[1]`` .. ``q[n]``, see :mod:`orchestrator.fmumodel`), so
+every wire joins two scalars.
 """
 from __future__ import annotations
 
@@ -14,10 +23,12 @@ from pathlib import Path, PurePosixPath
 
 from orchestrator import _xml, archive
 from orchestrator._xml import NS, local
-from orchestrator.fmumodel import read_fmu
+import numpy as np
+
+from orchestrator.fmumodel import KINDS, read_fmu
 from orchestrator.problems import Problem, SSPError, raise_errors
 
-CONNECTOR_TYPES = ("Real", "Integer", "Boolean", "String", "Enumeration", "Binary")
+CONNECTOR_TYPES = ("Real", "Integer", "Boolean", "String", "Enumeration", "Binary", "Clock", *KINDS)
 SOURCE_KINDS = ("output",)        # what dobsim's masters can read from
 SINK_KINDS = ("input",)           # and write to, every step
 NUMERIC = ("Real", "Integer", "Enumeration")
@@ -31,11 +42,13 @@ class EnumItem:
 
 @dataclass(frozen=True)
 class Connector:
+    """``shape``: the sizes of its ssc:Dimension elements (None: a size the SSD leaves open)."""
     name: str
     kind: str
     type: str | None
     unit: str | None
     line: int = 0
+    shape: tuple = ()
 
 
 @dataclass(frozen=True)
@@ -58,9 +71,14 @@ class SsdConnection:
     offset: float = 0.0
     transformed: bool = False
     line: int = 0
+    start_indices: tuple = ()  # SSP 2.0: one element of an array connector (1-based)
+    end_indices: tuple = ()
 
     def __str__(self):
-        return f"{self.start_element}.{self.start_connector} -> {self.end_element}.{self.end_connector}"
+        def end(e, c, ix):
+            return f"{e}.{c}" + (f"[{','.join(map(str, ix))}]" if ix else "")
+        return (f"{end(self.start_element, self.start_connector, self.start_indices)} -> "
+                f"{end(self.end_element, self.end_connector, self.end_indices)}")
 
 
 @dataclass(frozen=True)
@@ -149,7 +167,22 @@ class System:
 
 
 # --- SSV / parameter sets ------------------------------------------------------------------------
+def _value(kind, raw):
+    """One SSV value of kind Real/Integer/Boolean/String/Enumeration from its text."""
+    if kind == "Real":
+        return float(raw)
+    if kind == "Integer":
+        return int(raw)
+    if kind == "Boolean":
+        if raw not in ("true", "false", "1", "0"):
+            raise ValueError
+        return raw in ("true", "1")
+    return EnumItem(raw or "") if kind == "Enumeration" else (raw if raw is not None else "")
+
+
 def _parameter_set(ps, label, P):
+    """{name: value} of a ParameterSet; an SSP 2.0 array value gives one entry per element
+    ('A[1,1]', 'A[1,2]' ..., row-major)."""
     values = {}
     for p in ps.iterfind("ssv:Parameters/ssv:Parameter", NS):
         name = p.get("name")
@@ -158,28 +191,35 @@ def _parameter_set(ps, label, P):
         if value_el is None:
             P.append(Problem(label, el, "ssp-parameter-binding", "has no value"))
             continue
-        kind, raw = local(value_el), value_el.get("value")
+        typ, raw = local(value_el), value_el.get("value")
+        kind = KINDS.get(typ, typ)
+        if kind not in ("Real", "Integer", "Boolean", "String", "Enumeration"):
+            P.append(Problem(label, el, "ssp-parameter-binding", f"{typ} values are not supported"))
+            continue
         try:
-            if kind == "Real":
-                values[name] = float(raw)
-            elif kind == "Integer":
-                values[name] = int(raw)
-            elif kind == "Boolean":
-                if raw not in ("true", "false", "1", "0"):
-                    raise ValueError
-                values[name] = raw in ("true", "1")
-            elif kind == "String":
-                values[name] = raw if raw is not None else ""
-            elif kind == "Enumeration":
-                values[name] = EnumItem(raw or "")
-            else:
-                P.append(Problem(label, el, "ssp-parameter-binding", f"{kind} values are not supported"))
+            shape = tuple(int(d.get("size")) for d in p.iterfind("ssc:Dimension", NS))
+        except TypeError:
+            P.append(Problem(label, el, "ssp-parameter-binding", "an ssc:Dimension of a value needs a size"))
+            continue
+        try:
+            if not shape:
+                values[name] = _value(kind, raw)
+                continue
+            items = (raw or "").split()
+            if len(items) != int(np.prod(shape)):
+                P.append(Problem(label, el, "ssp-parameter-binding",
+                                 f"{len(items)} values for an array of shape {shape} ({int(np.prod(shape))} elements)"))
+                continue
+            for ix, item in zip(np.ndindex(*shape), items):
+                values[f"{name}[{','.join(str(i + 1) for i in ix)}]"] = _value(kind, item)
         except (TypeError, ValueError):
-            P.append(Problem(label, el, "ssp-parameter-binding", f"{raw!r} is not a valid {kind}"))
+            P.append(Problem(label, el, "ssp-parameter-binding", f"{raw!r} is not a valid {typ}"))
     return values
 
 
 def _read_xml(path, label, schema, P):
+    """The validated root of an SSD or SSV file (None after a problem); ``schema`` is the SSP
+    1.0 file name, the SSP 2.0 one is used for a root with version="2.0"."""
     try:
         data = Path(path).read_bytes()
     except OSError as err:
@@ -190,6 +230,8 @@ def _read_xml(path, label, schema, P):
     except _xml.XMLProblem as err:
         P.append(Problem(label, "", "ssp-xml", str(err).split(": ", 1)[-1]))
         return None
+    if root.get("version") == "2.0":
+        schema = "ssp2/" + schema
     bad = _xml.schema_problems(root, schema)
     P += [Problem(label, m.split(":")[0], "ssp-xsd", f"does not validate against {schema}: {m.split(': ', 1)[-1]}")
           for m in bad]
@@ -312,9 +354,10 @@ def read_ssd(path, label=None):
         connectors = {}
         for con in comp.iterfind("ssd:Connectors/ssd:Connector", NS):
             typ_el = next((e for e in con if local(e) in CONNECTOR_TYPES), None)
+            shape = tuple(int(d.get("size")) if d.get("size") else None for d in con.iterfind("ssc:Dimension", NS))
             connectors[con.get("name")] = Connector(
                 con.get("name"), con.get("kind"), local(typ_el) if typ_el is not None else None,
-                typ_el.get("unit") if typ_el is not None else None, con.sourceline)
+                typ_el.get("unit") if typ_el is not None else None, con.sourceline, shape)
         source = comp.get("source") or ""
         components[name] = SsdComponent(name, base / PurePosixPath(source), source, connectors,
                                         _bindings(comp, base, label, P), comp.sourceline)
@@ -331,6 +374,9 @@ def read_ssd(path, label=None):
         kw = {}
         if lt is not None:
             kw = dict(factor=float(lt.get("factor", 1)), offset=float(lt.get("offset", 0)), transformed=True)
+        for end in ("start", "end"):
+            if con.get(f"{end}Indices"):
+                kw[f"{end}_indices"] = tuple(int(i) for i in con.get(f"{end}Indices").split())
         connections.append(SsdConnection(con.get("startElement"), con.get("startConnector"),
                                          con.get("endElement"), con.get("endConnector"),
                                          line=con.sourceline, **kw))
@@ -399,21 +445,14 @@ def resolve(ssd, label_of=None):
         fmu = fmus[c.source]
         if fmu is None:
             continue
-        variables = fmu.by_name
+        elements = _elements(fmu)
         for cn in c.connectors.values():
             cel = f'component "{name}" connector "{cn.name}" (line {cn.line})'
-            var = variables.get(cn.name)
-            if var is None:
+            found = elements.get(cn.name)
+            if found is None:
                 P.append(Problem(ssd.label, cel, "ssp-connector", f'no variable named "{cn.name}" in {fmu.path.name}'))
                 continue
-            if cn.kind != var.causality:
-                P.append(Problem(ssd.label, cel, "ssp-connector",
-                                 f'kind="{cn.kind}" but the FMU variable has causality="{var.causality}"'))
-            if cn.type is not None and cn.type != var.type:
-                P.append(Problem(ssd.label, cel, "ssp-connector", f"type {cn.type} but the FMU variable is {var.type}"))
-            if cn.unit and var.unit and cn.unit != var.unit:
-                P.append(Problem(ssd.label, cel, "ssp-connector",
-                                 f'unit "{cn.unit}" but the FMU variable has unit "{var.unit}"'))
+            P += [Problem(ssd.label, cel, "ssp-connector", why) for why in _connector_problems(cn, found)]
         params = {}
         for pname, value in c.parameters.items():
             found, params[pname] = _bind(ssd.label, name, fmu, pname, value)
@@ -425,6 +464,7 @@ def resolve(ssd, label_of=None):
         if f is not None:
             units = {**f.units, **units}
     wires, fed = [], {}
+    elements = {n: _elements(c.fmu) for n, c in comps.items()}
     for con in ssd.connections:
         el = f"connection {con} (line {con.line})"
         if con.start_element is None or con.end_element is None:
@@ -432,54 +472,34 @@ def resolve(ssd, label_of=None):
                              "connections to the system's own connectors are not supported"))
             continue
         ends = []
-        for e, cn in ((con.start_element, con.start_connector), (con.end_element, con.end_connector)):
+        for e, cn, ix in ((con.start_element, con.start_connector, con.start_indices),
+                          (con.end_element, con.end_connector, con.end_indices)):
             if e not in ssd.components:
                 P.append(Problem(ssd.label, el, "ssp-connection", f'no component "{e}"'))
             elif cn not in ssd.components[e].connectors:
                 P.append(Problem(ssd.label, el, "ssp-connection", f'component "{e}" has no connector "{cn}"'))
-            elif e in comps and cn in comps[e].fmu.by_name:
-                ends.append(comps[e].fmu.by_name[cn])
+            elif e in comps and cn in elements[e]:
+                found, why = _select(elements[e][cn], ix)
+                if why:
+                    P.append(Problem(ssd.label, el, "ssp-connection", f"{e}.{cn}: {why}"))
+                else:
+                    ends.append(found)
         if len(ends) != 2:
             continue
         a, b = ends
-        ka, kb = ssd.components[con.start_element].connectors[con.start_connector].kind, \
-            ssd.components[con.end_element].connectors[con.end_connector].kind
-        if ka not in ("output", "calculatedParameter", "parameter") or kb not in ("input", "parameter"):
-            P.append(Problem(ssd.label, el, "ssp-connection", f"must go from an output to an input (is {ka} -> {kb})"))
-            continue
-        if ka not in SOURCE_KINDS or kb not in SINK_KINDS:
-            P.append(Problem(ssd.label, el, "dobsim-unsupported",
-                             f"{ka} -> {kb} connections are not supported (output -> input only)"))
-            continue
-        why = _type_problem(a.type, b.type)
-        if why:
-            P.append(Problem(ssd.label, el, "ssp-connection-type", why))
-            continue
-        if a.type != b.type and b.type == "Real":
-            P.append(Problem(ssd.label, el, "ssp-connection-type", f"{_a(a.type)} output drives a Real input "
-                             "(converted exactly)", "note"))
-        if con.transformed and (a.type not in NUMERIC or b.type not in NUMERIC):
-            P.append(Problem(ssd.label, el, "ssp-connection", f"a LinearTransformation needs numbers, not {a.type}"))
-            continue
-        if con.transformed and b.type != "Real" and (con.factor != 1 or con.offset != 0):
-            P.append(Problem(ssd.label, el, "ssp-connection-type",
-                             f"a LinearTransformation into {_a(b.type)} input would round"))
-            continue
-        ua = ssd.components[con.start_element].connectors[con.start_connector].unit or a.unit
-        ub = ssd.components[con.end_element].connectors[con.end_connector].unit or b.unit
-        if a.type == "Real" and not con.transformed and not _unit_compatible(ua, ub, units):
-            P.append(Problem(ssd.label, el, "ssp-connection-units",
-                             f'units "{ua}" and "{ub}" are not compatible '
-                             "(no LinearTransformation, different SI base units)"))
-            continue
-        key = (con.end_element, b.name)
-        if key in fed:
+        if len(a) != len(b) or (len(a) > 1 and a[0].shape != b[0].shape and not (con.start_indices or con.end_indices)):
+            shape = [x[0].shape if len(x) > 1 else () for x in (a, b)]
             P.append(Problem(ssd.label, el, "ssp-connection",
-                             f"input {con.end_element}.{b.name} is already driven by {fed[key]}"))
+                             f"connects an array of shape {shape[0]} to one of shape {shape[1]} (same shapes, or "
+                             "one element per connection with startIndices/endIndices)"))
             continue
-        wire = Wire(con.start_element, a, con.end_element, b, con.factor, con.offset)
-        fed[key] = str(wire)
-        wires.append(wire)
+        kinds = (ssd.components[con.start_element].connectors[con.start_connector],
+                 ssd.components[con.end_element].connectors[con.end_connector])
+        for va, vb in zip(a, b):
+            wire = _wire(ssd, con, kinds, va, vb, f"{el}, {va.name} -> {vb.name}" if len(a) > 1 else el,
+                         units, fed, P)
+            if wire is not None:
+                wires.append(wire)
     exp = ssd.experiment
     for cname, every in exp.rates.items():
         if cname not in ssd.components or every < 1:
@@ -488,6 +508,89 @@ def resolve(ssd, label_of=None):
     if len(comps) != len(ssd.components):
         return None, P
     return System(ssd.name, ssd.path, ssd.label, comps, tuple(wires), exp, ssd.path.parent), P
+
+
+def _elements(fmu):
+    """{connector name: the Variables it stands for}: a scalar, an FMI 3.0 array's elements,
+    or one element named as such ('q[2]')."""
+    out = {}
+    for v in fmu.variables:
+        out.setdefault(v.array or v.name, []).append(v)
+        if v.array:
+            out[v.name] = [v]
+    return out
+
+
+def _connector_types_match(ctype, var):
+    """An SSP connector type for an FMU variable: the FMI type itself, the SSP 1.0 kind (Real
+    for Float64 ...), or SSP 2.0's Float64/Int32 for an FMI 2.0 Real/Integer."""
+    return ctype in (var.fmi_type, var.type) or (ctype, var.fmi_type) in (("Float64", "Real"), ("Int32", "Integer"))
+
+
+def _connector_problems(cn, variables):
+    """Why connector cn cannot stand for these FMU variables (a scalar or an array's elements)."""
+    var, P = variables[0], []
+    if cn.kind != var.causality:
+        P.append(f'kind="{cn.kind}" but the FMU variable has causality="{var.causality}"')
+    if cn.type is not None and not _connector_types_match(cn.type, var):
+        P.append(f"type {cn.type} but the FMU variable is {var.fmi_type or var.type}")
+    if cn.unit and var.unit and cn.unit != var.unit:
+        P.append(f'unit "{cn.unit}" but the FMU variable has unit "{var.unit}"')
+    shape = var.shape if var.array and cn.name == var.array else ()
+    if len(cn.shape) != len(shape) or any(n is not None and n != m for n, m in zip(cn.shape, shape)):
+        P.append(f"has shape {tuple(cn.shape)} (ssc:Dimension sizes) but the FMU variable has shape {shape}")
+    return P
+
+
+def _select(variables, indices):
+    """(the elements a connection end names, why not): all of them, or the one at the 1-based
+    indices (one per dimension)."""
+    if not indices:
+        return variables, None
+    v = variables[0]
+    shape = v.shape if v.array and len(variables) == v.size else ()
+    if len(indices) != len(shape) or any(not 1 <= i <= n for i, n in zip(indices, shape)):
+        return None, f"indices {' '.join(map(str, indices))} do not name an element of shape {shape} (1-based)"
+    return [variables[int(np.ravel_multi_index(tuple(i - 1 for i in indices), shape))]], None
+
+
+def _wire(ssd, con, connectors, a, b, el, units, fed, P):
+    """The Wire a -> b of connection con (output a, input b), or None with its problems in P."""
+    ka, kb = connectors[0].kind, connectors[1].kind
+    if ka not in ("output", "calculatedParameter", "parameter") or kb not in ("input", "parameter"):
+        P.append(Problem(ssd.label, el, "ssp-connection", f"must go from an output to an input (is {ka} -> {kb})"))
+        return None
+    if ka not in SOURCE_KINDS or kb not in SINK_KINDS:
+        P.append(Problem(ssd.label, el, "dobsim-unsupported",
+                         f"{ka} -> {kb} connections are not supported (output -> input only)"))
+        return None
+    why = _type_problem(a.type, b.type)
+    if why:
+        P.append(Problem(ssd.label, el, "ssp-connection-type", why))
+        return None
+    if a.type != b.type and b.type == "Real":
+        P.append(Problem(ssd.label, el, "ssp-connection-type", f"{_a(a.type)} output drives a Real input "
+                         "(converted exactly)", "note"))
+    if con.transformed and (a.type not in NUMERIC or b.type not in NUMERIC):
+        P.append(Problem(ssd.label, el, "ssp-connection", f"a LinearTransformation needs numbers, not {a.type}"))
+        return None
+    if con.transformed and b.type != "Real" and (con.factor != 1 or con.offset != 0):
+        P.append(Problem(ssd.label, el, "ssp-connection-type",
+                         f"a LinearTransformation into {_a(b.type)} input would round"))
+        return None
+    ua, ub = connectors[0].unit or a.unit, connectors[1].unit or b.unit
+    if a.type == "Real" and not con.transformed and not _unit_compatible(ua, ub, units):
+        P.append(Problem(ssd.label, el, "ssp-connection-units",
+                         f'units "{ua}" and "{ub}" are not compatible '
+                         "(no LinearTransformation, different SI base units)"))
+        return None
+    key = (con.end_element, b.name)
+    if key in fed:
+        P.append(Problem(ssd.label, el, "ssp-connection", f"input {con.end_element}.{b.name} is already driven by {fed[key]}"))
+        return None
+    wire = Wire(con.start_element, a, con.end_element, b, con.factor, con.offset)
+    fed[key] = str(wire)
+    return wire
 
 
 def _bind(label, cname, fmu, name, value):

@@ -331,16 +331,20 @@ class _Wired:
         self.real_out = next((p for p, _ in self.out if p.type == "Real"), None)
         self.inp = []      # (Port, source slots, factor, offset, pos)
         bound = system.components[name].parameters
-        by_type = {}
+        by_type, loose = {}, {}
         for v in fmu.inputs:
             w = system.wire_into(name, v.name)
             if w is None:
                 if v.name not in bound:
-                    warnings.warn(f"input {name}.{v.name} is not connected; it keeps its start value {v.start}",
-                                  stacklevel=4)
+                    loose.setdefault(v.array or v.name, []).append(v)
                 continue
             table = str_slots if v.type == "String" else slots
             by_type.setdefault((v.type, v.fmi_type), []).append((v, table[w.start, w.output.name], w.factor, w.offset))
+        for var, elements in loose.items():  # one warning per input (an array: per array)
+            starts = " ".join(str(v.start) for v in elements)
+            what = f"input {name}.{var}" + (f" ({len(elements)} elements)" if elements[0].array else "")
+            warnings.warn(f"{what} is not connected; it keeps its start value{'s' if len(elements) > 1 else ''} {starts}",
+                          stacklevel=4)
         for (typ, _), items in by_type.items():
             wired = {i[0].name for i in items}
             arrays = {i[0].vr for i in items if i[0].shape}

@@ -159,6 +159,8 @@ def _validate(root, version, schema, what):
 
 
 def _serialize(root):
+    # declare ssc on the root (an .ssv's Dimension elements would otherwise get "ns0:")
+    etree.cleanup_namespaces(root, top_nsmap=NS if root.tag.startswith(f"{{{SSD}}}") else {"ssv": SSV, "ssc": SSC})
     etree.indent(root, space="  ")
     return etree.tostring(root, xml_declaration=True, encoding="UTF-8", pretty_print=True)
 

@@ -1,0 +1,216 @@
+"""The orchestrator hosts FMI 3.0 co-simulation FMUs: the FMI 3.0 build of every paper system
+(build/ssp3: SSP 1.0 where every port is a scalar, SSP 2.0 with array connectors elsewhere)
+gives the FMI 2.0 build's results bit for bit, and so do systems that mix FMI 2.0 and FMI 3.0
+components, wired array element to scalar.
+"""
+import copy
+import warnings
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from lxml import etree
+
+from orchestrator import SSPError, simulate
+from orchestrator.execution import Execution
+
+SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
+SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
+SSV = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
+NS = {"ssd": SSD, "ssc": SSC, "ssv": SSV}
+STEPS = 1000
+
+
+def _systems(built):
+    return sorted(p.relative_to(built / "ssp") for p in (built / "ssp").glob("*/*.ssp"))
+
+
+def _run(path, steps=STEPS, **options):
+    ex = Execution(path)
+    h, start = ex.settings.step, ex.settings.start
+    ex.close()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # unconnected inputs keep their start values
+        return simulate(path, stop=start + steps * h, **options)
+
+
+def _assert_identical(a, b):
+    assert a.names == b.names
+    assert np.array_equal(a.time, b.time)
+    differ = [n for n in a.names if not np.array_equal(a[n], b[n], equal_nan=True)]
+    assert not differ, f"{len(differ)} signals differ, e.g. {differ[:3]}"
+
+
+def test_every_system_has_an_fmi3_build(built3, built):
+    assert _systems(built3) == _systems(built) and len(_systems(built)) >= 21
+
+
+@pytest.mark.parametrize("master", [None, "jacobi"])
+def test_every_fmi3_system_gives_the_fmi2_results_bit_for_bit(built, built3, master):
+    """Acceptance 2 of issue 14: same master, same step, every recorded signal, 1000 steps."""
+    options = {"master": master} if master else {}
+    for rel in _systems(built):
+        r2, r3 = _run(built / "ssp" / rel, **options), _run(built3 / "ssp3" / rel, **options)
+        assert len(r3.time) == STEPS + 1, rel
+        _assert_identical(r2, r3)
+
+
+def test_an_fmi3_system_reads_as_ssp2_with_array_connectors(built3):
+    root = etree.fromstring(zipfile.ZipFile(built3 / "ssp3" / "qcm" / "s1_dob.ssp").read("SystemStructure.ssd"))
+    assert root.get("version") == "2.0"
+    assert root.find(".//ssd:Connector/ssc:Dimension", NS) is not None
+    ex = Execution(built3 / "ssp3" / "qcm" / "s1_dob.ssp")
+    try:
+        plant = ex.system.components["plant"].fmu
+        assert plant.fmi_version == "3.0" and plant.by_name["q[4]"].shape == (4,)
+        assert {str(w) for w in ex.system.wires} >= {f"plant.q[{i}] -> sum.u1[{i}]" for i in range(1, 5)}
+    finally:
+        ex.close()
+
+
+# --- mixed systems: some components FMI 2.0, the others FMI 3.0 ---------------------------------
+def _local(el):
+    return etree.QName(el).localname
+
+
+def _index(ix):
+    return ",".join(map(str, ix))
+
+
+def _scalars(element, shape_of):
+    """Turn element's array connectors/parameters into FMI 2.0 scalars q[1] .. q[n]."""
+    for con in list(element.iterfind("ssd:Connectors/ssd:Connector", NS)):
+        typ = next(e for e in con if _local(e) != "Dimension")
+        typ.tag = f"{{{SSC}}}{ {'Float64': 'Real', 'Int32': 'Integer'}.get(_local(typ), _local(typ))}"
+        dims = con.findall("ssc:Dimension", NS)
+        if not dims:
+            continue
+        shape = shape_of[con.get("name")] = tuple(int(d.get("size")) for d in dims)
+        for d in dims:
+            con.remove(d)
+        for ix in np.ndindex(*shape):
+            new = copy.deepcopy(con)
+            new.set("name", f"{con.get('name')}[{_index(np.add(ix, 1))}]")
+            con.addprevious(new)
+        con.getparent().remove(con)
+    for par in list(element.iter(f"{{{SSV}}}Parameter")):
+        value = par[0]
+        value.tag = f"{{{SSV}}}{ {'Float64': 'Real', 'Int32': 'Integer'}.get(_local(value), _local(value))}"
+        dims = par.findall("ssc:Dimension", NS)
+        if not dims:
+            continue
+        shape = tuple(int(d.get("size")) for d in dims)
+        for d in dims:
+            par.remove(d)
+        for ix, text in zip(np.ndindex(*shape), value.get("value").split()):
+            new = copy.deepcopy(par)
+            new.set("name", f"{par.get('name')}[{_index(np.add(ix, 1))}]")
+            new[0].set("value", text)
+            par.addprevious(new)
+        par.getparent().remove(par)
+
+
+def mixed(ssp3, fmus2, fmi2_components, out):
+    """A copy of the FMI 3.0 system ssp3 whose fmi2_components use their FMI 2.0 FMUs (from
+    fmus2, under resources/fmi2/): their connectors become scalars, every connection to one of
+    their array connectors one connection per element (startIndices/endIndices on the FMI 3.0
+    side)."""
+    with zipfile.ZipFile(ssp3) as zf:
+        files = {n: zf.read(n) for n in zf.namelist()}
+    root = etree.fromstring(files["SystemStructure.ssd"])
+    root.set("version", "2.0")
+    shapes = {}
+    for comp in root.iter(f"{{{SSD}}}Component"):
+        if comp.get("name") in fmi2_components:
+            name = Path(comp.get("source")).name
+            comp.set("source", f"resources/fmi2/{name}")
+            files[f"resources/fmi2/{name}"] = (Path(fmus2) / name).read_bytes()
+            _scalars(comp, shapes.setdefault(comp.get("name"), {}))
+    for con in list(root.iter(f"{{{SSD}}}Connection")):
+        ends = [(con.get(f"{e}Element"), con.get(f"{e}Connector"), e) for e in ("start", "end")]
+        arrays = [(el, c, e) for el, c, e in ends if c in shapes.get(el, {})]
+        if not arrays:
+            continue
+        for el, c, e in arrays:
+            if con.get(f"{e}Indices"):  # one element already: name it
+                con.set(f"{e}Connector", f"{c}[{con.get(f'{e}Indices').replace(' ', ',')}]")
+                del con.attrib[f"{e}Indices"]
+        if all(con.get(f"{e}Indices") is None and "[" not in con.get(f"{e}Connector") for _, _, e in arrays):
+            el, c, _ = arrays[0]
+            for ix in np.ndindex(*shapes[el][c]):
+                new = copy.deepcopy(con)
+                for el_, c_, e in ends:
+                    if (el_, c_, e) in arrays:
+                        new.set(f"{e}Connector", f"{c_}[{_index(np.add(ix, 1))}]")
+                    else:
+                        new.set(f"{e}Indices", " ".join(str(i + 1) for i in ix))
+                con.addprevious(new)
+            con.getparent().remove(con)
+    files["SystemStructure.ssd"] = etree.tostring(root, xml_declaration=True, encoding="UTF-8")
+    with zipfile.ZipFile(out, "w") as zf:
+        for n, data in files.items():
+            zf.writestr(n, data)
+    return out
+
+
+@pytest.mark.parametrize("system, fmi2", [("oadp/oadp.ssp", ["plant"]), ("qcm/s1_dob.ssp", ["plant", "sum"]),
+                                          ("example/msd_pd.ssp", ["plant"])])
+def test_a_mixed_fmi2_fmi3_system_gives_the_fmi2_results_bit_for_bit(built, built3, tmp_path, system, fmi2):
+    path = mixed(built3 / "ssp3" / system, built / "fmus", fmi2, tmp_path / "mixed.ssp")
+    ex = Execution(path)
+    try:
+        versions = {n: c.fmu.fmi_version for n, c in ex.system.components.items()}
+    finally:
+        ex.close()
+    assert {n for n, v in versions.items() if v == "2.0"} == set(fmi2) and "3.0" in versions.values()
+    for master in ("gauss-seidel", "jacobi"):
+        _assert_identical(_run(built / "ssp" / system, master=master), _run(path, master=master))
+
+
+def test_an_array_connection_between_different_shapes_is_refused_by_name(built3, tmp_path):
+    with zipfile.ZipFile(built3 / "ssp3" / "qcm" / "s1_dob.ssp") as zf:
+        files = {n: zf.read(n) for n in zf.namelist()}
+    text = files["SystemStructure.ssd"].decode()
+    # the tip position (shape 2) into the measurement sum (shape 4)
+    old = 'startElement="plant" startConnector="q" endElement="sum" endConnector="u1"'
+    assert old in text
+    files["SystemStructure.ssd"] = text.replace(old, old.replace('"q"', '"tip"')).encode()
+    bad = tmp_path / "bad.ssp"
+    with zipfile.ZipFile(bad, "w") as zf:
+        for n, data in files.items():
+            zf.writestr(n, data)
+    with pytest.raises(SSPError, match=r"connection plant\.tip -> sum\.u1 .*shape \(2,\) to one of shape \(4,\)"):
+        Execution(bad)
+
+
+def test_an_array_parameter_set_gives_the_fmi2_results(built, built3):
+    """An SSP 2.0 .ssv with array values (ssc:Dimension) sets the FMI 3.0 arrays as the SSP 1.0
+    one sets the FMI 2.0 scalars."""
+    ssv = ["resources/s3_qxi_10.ssv"]
+    r2 = _run(built / "ssp" / "qcm" / "s1_dob.ssp", steps=200, ssv=ssv)
+    r3 = _run(built3 / "ssp3" / "qcm" / "s1_dob.ssp", steps=200, ssv=ssv)
+    assert r3.meta["parameters"]["ekf.Q[12]"] == r2.meta["parameters"]["ekf.Q[12]"]
+    _assert_identical(r2, r3)
+    plain = _run(built3 / "ssp3" / "qcm" / "s1_dob.ssp", steps=200)
+    assert not np.array_equal(plain["ekf.xi_hat[1]"], r3["ekf.xi_hat[1]"])
+
+
+def test_an_fmi3_system_saves_and_restores_its_state(built3):
+    path = built3 / "ssp3" / "oadp" / "oadp.ssp"
+    whole = _run(path, steps=400)
+    h = whole.time[1] - whole.time[0]
+    first = _run(path, steps=400, save_state_at=whole.time[200])
+    second = simulate(path, stop=whole.time[-1], resume_from=first.snapshot)
+    assert np.isclose(second.time[0], whole.time[200], rtol=0, atol=h / 10)
+    assert np.array_equal(second.data, whole.data[200:])
+
+
+def test_an_array_element_is_a_parameter_by_its_name(built3):
+    """One element of an FMI 3.0 array parameter is set by its structured name; the array's
+    other elements keep their values."""
+    qcm = built3 / "ssp3" / "qcm" / "s1_dob.ssp"
+    r = _run(qcm, steps=20, parameters={"plant.q0[2]": 0.05})
+    assert r["plant.q[2]"][0] == 0.05 and r["plant.q[1]"][0] == 0.0
+    with pytest.raises(SSPError, match=r"plant.*no variable \"q0\[5\]\""):
+        _run(qcm, steps=20, parameters={"plant.q0[5]": 0.05})

@@ -1,4 +1,4 @@
-"""dobsim's orchestrator: SSP systems of FMI 2.0 co-simulation FMUs, fixed-step masters.
+"""dobsim's orchestrator: SSP 1.0/2.0 systems of FMI 2.0 and FMI 3.0 co-simulation FMUs, fixed-step masters.
 
 Module map: :mod:`~orchestrator.system` (the System model: SSD + FMUs, wired),
 :mod:`~orchestrator.fmumodel` (what an FMU declares), :mod:`~orchestrator.fmu` (the one place

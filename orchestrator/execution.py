@@ -1,18 +1,20 @@
 """Running a System: options, instances, signals, initialisation, the stepping loop.
 
 An :class:`Execution` turns a :class:`~orchestrator.system.System` into running FMU instances
-(:class:`~orchestrator.fmu.Instance`) wired through one signal vector, and steps it with a
+(:class:`~orchestrator.fmu.Instance` for FMI 2.0, :class:`~orchestrator.fmu.Instance3` for
+FMI 3.0, in any mix) wired through one signal vector, and steps it with a
 master :mod:`algorithm <orchestrator.algorithms>` while :mod:`observers <orchestrator.observers>`
 record. :func:`simulate` is the public entry point.
 
 Signals: every numeric output (Real, Integer, Enumeration, Boolean as 0/1) has one slot in the
 float64 vector ``sig``; String outputs have slots in the list ``strings``. An input fed by a wire
 gets ``sig[slot] * factor + offset`` (Real), the integer or boolean value (Integer, Enumeration,
-Boolean) or the string.
+Boolean) or the string. An FMI 3.0 array is one slot per element (``q[1]`` ..), as the FMI 2.0
+build of the same component has one scalar per element.
 
 Initialisation: parameters (SSD bindings, then .ssv files, then explicit values) are set after
-fmi2Instantiate; in initialization mode, outputs are propagated to inputs in dependency order
-until nothing changes (at most n+1 sweeps); after fmi2ExitInitializationMode every output is read.
+instantiation; in initialization mode, outputs are propagated to inputs in dependency order
+until nothing changes (at most n+1 sweeps); after exiting initialization mode every output is read.
 """
 from __future__ import annotations
 
@@ -493,7 +495,7 @@ class Execution:
             w.inst.write(port)
 
     def do_step(self, name, t, h):
-        """fmi2DoStep of one component; False (and :attr:`ended_by` set) when it ended the run.
+        """The doStep of one component; False (and :attr:`ended_by` set) when it ended the run.
 
         Parameters
         ----------

@@ -214,3 +214,39 @@ def test_an_array_element_is_a_parameter_by_its_name(built3):
     assert r["plant.q[2]"][0] == 0.05 and r["plant.q[1]"][0] == 0.0
     with pytest.raises(SSPError, match=r"plant.*no variable \"q0\[5\]\""):
         _run(qcm, steps=20, parameters={"plant.q0[5]": 0.05})
+
+
+def _single(tmp_path, fmu, name):
+    """An SSP 1.0 .ssd beside fmu with one component and no connections."""
+    ssd = tmp_path / "one.ssd"
+    ssd.write_text(f'''<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription xmlns:ssd="{SSD}" xmlns:ssc="{SSC}" version="1.0" name="one">
+  <ssd:System name="one"><ssd:Elements>
+    <ssd:Component name="{name}" source="{fmu.name}"/>
+  </ssd:Elements></ssd:System>
+  <ssd:DefaultExperiment startTime="0" stopTime="0.01"/>
+</ssd:SystemStructureDescription>''')
+    return ssd
+
+
+def test_a_failing_fmi3_step_stops_the_run_naming_component_call_and_reason(tmp_path):
+    """pythonfmu3 reports a failed step as fmi3Discard with terminateSimulation true and an
+    error-level log message: a fault, not an FMU-requested end; the rows before it are kept."""
+    import importlib.util
+
+    from fmus.build import component_classes
+    from fmus.build3 import build_fmu3
+    from orchestrator import SimulationError
+    from test_fmi3_build import FAILING
+    src = tmp_path / "failing_step.py"
+    src.write_text(FAILING)
+    spec = importlib.util.spec_from_file_location("failing_step", src)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    fmu = build_fmu3("FailingStep", tmp_path, component_classes([mod]))
+    for kernel in ("python", "compiled"):
+        with pytest.raises(SimulationError, match=r"component 'bad': fmi3DoStep\(t=0\.005, h=0\.001\) returned "
+                           r"fmi3Discard: .*injected failure at t=0\.005") as err:
+            simulate(_single(tmp_path, fmu, "bad"), step=1e-3, kernel=kernel)
+        res = err.value.result
+        assert res.time[-1] == pytest.approx(0.005) and res["bad.y"][-1] == pytest.approx(0.005)

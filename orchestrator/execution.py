@@ -350,7 +350,7 @@ class _Wired:
         for (typ, _), items in by_type.items():
             wired = {i[0].name for i in items}
             arrays = {i[0].vr for i in items if i[0].shape}
-            fill = [(v, inst._typed(v, bound.get(v.name, v.start if v.start is not None else 0)))
+            fill = [(v, inst.typed_value(v, bound.get(v.name, v.start if v.start is not None else 0)))
                     for v in fmu.inputs if v.vr in arrays and v.name not in wired]
             port = inst.port(typ, [i[0] for i in items], fill)
             self.inp.append((port, np.array([i[1] for i in items], dtype=int), np.array([i[2] for i in items]),

@@ -332,7 +332,7 @@ class Instance:
             The FMU refused the value.
         """
         port = self.port(var.type, [var])
-        port.values[0] = self._typed(var, value)
+        port.values[0] = self.typed_value(var, value)
         self.write(port)
 
     def get_value(self, var):
@@ -357,8 +357,23 @@ class Instance:
         self.read(port)
         return PYTHON[var.type](port.values[0])
 
-    def _typed(self, var, value):
-        """value as var's Python type; a non-integral value for an Integer is refused."""
+    def typed_value(self, var, value):
+        """``value`` (a number, or a start value's text) as the Python type of ``var``.
+
+        Parameters
+        ----------
+        var : orchestrator.fmumodel.Variable
+        value : float, int, bool or str
+
+        Returns
+        -------
+        float, int, bool or str
+
+        Raises
+        ------
+        SSPError
+            A non-integral value for an Integer or Enumeration.
+        """
         if var.type in ("Integer", "Enumeration") and not isinstance(value, str) and float(value) != int(value):
             raise SSPError(f"component {self.name!r}: {var.name!r} is an {var.type}, got {value!r}")
         if var.type == "Boolean" and isinstance(value, str):
@@ -578,7 +593,7 @@ class Instance3(Instance):
             elements = [v for v in self.fmu_model.variables if v.vr == var.vr and v.array == var.array]
             port = self.port(var.type, elements)
             for k, v in enumerate(elements):
-                port.values[k] = self._typed(v, v.start if v.start is not None else 0)
+                port.values[k] = self.typed_value(v, v.start if v.start is not None else 0)
             self._arrays[var.vr] = port
         return self._arrays[var.vr]
 
@@ -602,7 +617,7 @@ class Instance3(Instance):
         if not var.shape:
             return super().set_value(var, value)
         port = self._array(var)
-        port.values[var.index] = self._typed(var, value)
+        port.values[var.index] = self.typed_value(var, value)
         self.write(port)
 
     def get_value(self, var):

@@ -21,10 +21,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 from pathlib import Path, PurePosixPath
 
-from orchestrator import _xml, archive
-from orchestrator._xml import NS, local
 import numpy as np
 
+from orchestrator import _xml, archive
+from orchestrator._xml import NS, local
 from orchestrator.fmumodel import KINDS, read_fmu
 from orchestrator.problems import Problem, SSPError, raise_errors
 
@@ -586,7 +586,8 @@ def _wire(ssd, con, connectors, a, b, el, units, fed, P):
         return None
     key = (con.end_element, b.name)
     if key in fed:
-        P.append(Problem(ssd.label, el, "ssp-connection", f"input {con.end_element}.{b.name} is already driven by {fed[key]}"))
+        P.append(Problem(ssd.label, el, "ssp-connection",
+                         f"input {con.end_element}.{b.name} is already driven by {fed[key]}"))
         return None
     wire = Wire(con.start_element, a, con.end_element, b, con.factor, con.offset)
     fed[key] = str(wire)

@@ -25,7 +25,6 @@ from pathlib import Path
 
 import fmpy.ssp
 import numpy as np
-from fmpy import read_model_description
 from lxml import etree
 
 SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
@@ -54,22 +53,25 @@ def _split(name):
 
 
 class _Fmu:
-    """Shapes and start values of an FMI 3.0 FMU's variables."""
+    """Shapes and start values of an FMI 3.0 FMU's variables (read by orchestrator.fmumodel)."""
 
     def __init__(self, path):
-        md = read_model_description(str(path))
+        from orchestrator.fmumodel import read_fmu
+        model, problems = read_fmu(path)
+        if model is None:
+            raise SourceError(f"{path}: {'; '.join(map(str, problems))}")
         self.path = path
-        self.variables = {v.name: v for v in md.modelVariables}
+        self.variables = {}  # name -> its Variables (an array: its elements, row-major)
+        for v in model.variables:
+            self.variables.setdefault(v.array or v.name, []).append(v)
 
     def shape(self, name):
         if name not in self.variables:
             raise SourceError(f"{self.path.name} has no variable {name!r}")
-        return tuple(int(d.start) for d in self.variables[name].dimensions)
+        return self.variables[name][0].shape
 
     def start(self, name):
-        v, shape = self.variables[name], self.shape(name)
-        values = v.start.split() if isinstance(v.start, str) else np.ravel(v.start)
-        return np.array([float(x) for x in values]).reshape(shape)
+        return np.array([float(v.start) for v in self.variables[name]]).reshape(self.shape(name))
 
 
 def _value_text(values, integer):

@@ -23,7 +23,6 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-import fmpy.ssp
 import numpy as np
 from lxml import etree
 
@@ -31,7 +30,6 @@ SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
 SSV = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
 NS = {"ssd": SSD, "ssc": SSC, "ssv": SSV}
-SCHEMAS = {"1.0": Path(fmpy.ssp.__file__).parent / "schema", "2.0": Path(__file__).parent / "schema" / "ssp2"}
 _ELEMENT = re.compile(r"^(?P<base>[^\[\]]+)(\[(?P<index>\d+(,\d+)*)\])?$")
 _TYPES = {"Real": "Float64", "Integer": "Int32"}  # SSP 1.0 type element -> FMI 3.0 type
 
@@ -153,11 +151,12 @@ def _connections(system, fmus):
                         con.set(attr, " ".join(map(str, ix)))
 
 
-def _validate(root, version, schema, what):
-    xsd = etree.XMLSchema(etree.parse(str(SCHEMAS[version] / schema), _parser()))
-    if not xsd.validate(root):
-        problems = "; ".join(f"line {e.line}: {e.message}" for e in xsd.error_log)
-        raise SourceError(f"{what}: the SSP {version} file written does not validate against {schema}: {problems}")
+def _validate(root, schema, what):
+    """Raise SourceError unless root validates against the SSP 2.0 schema file ``schema``."""
+    from orchestrator._xml import schema_problems
+    problems = schema_problems(root, "ssp2/" + schema)
+    if problems:
+        raise SourceError(f"{what}: the SSP 2.0 file written does not validate against {schema}: {'; '.join(problems)}")
 
 
 def _serialize(root):
@@ -213,9 +212,9 @@ def fmi3_sources(ssd_path, fmu3_dir):
             pset.set("version", "2.0")
             bound[name].update(_arrays(pset.find("ssv:Parameters", NS), lambda b, f=fmu: (f, b),
                                        lambda b, f=fmu: f.start(b)))
-            _validate(pset, "2.0", "SystemStructureParameterValues.xsd", f"{ssd_path}: component {name!r}")
+            _validate(pset, "SystemStructureParameterValues.xsd", f"{ssd_path}: component {name!r}")
     _connections(system, fmus)
-    _validate(root, "2.0", "SystemStructureDescription.xsd", str(ssd_path))
+    _validate(root, "SystemStructureDescription.xsd", str(ssd_path))
 
     ssvs = {}
     for file, ssv in ssv_roots.items():
@@ -231,6 +230,6 @@ def fmi3_sources(ssd_path, fmu3_dir):
             comp, _, var = full.partition(".")
             return bound[comp].get(var, fmus[comp].start(var))
         _arrays(ssv.find("ssv:Parameters", NS), fmu_of, values_of)
-        _validate(ssv, "2.0", "SystemStructureParameterValues.xsd", str(ssd_path.parent / file))
+        _validate(ssv, "SystemStructureParameterValues.xsd", str(ssd_path.parent / file))
         ssvs[file] = _serialize(ssv)
     return _serialize(root), "2.0", ssvs

@@ -339,7 +339,7 @@ def test_fmi3_system_describes_the_fmi2_system(built3, system):
     """Same components (their FMI 3.0 FMUs), the same element-to-element connections and the
     same bound parameter values; SSP 1.0 when every port is a scalar, else SSP 2.0, valid
     against that version's schema."""
-    from ssp._fmi3 import SCHEMAS
+    from orchestrator._xml import schema_problems
     folder, name = system.split("/")
     source = etree.parse(str(ROOT / "ssp" / folder / f"{name}.ssd")).getroot()
     with zipfile.ZipFile(built3 / "ssp3" / folder / f"{name}.ssp") as z:
@@ -349,8 +349,8 @@ def test_fmi3_system_describes_the_fmi2_system(built3, system):
             assert md.fmiVersion == "3.0", comp.get("source")
     arrays = any("[" in c.get("name") for c in source.iter(f"{{{NS['ssd']}}}Connector"))
     assert root.get("version") == ("2.0" if arrays else "1.0")
-    xsd = etree.XMLSchema(etree.parse(str(SCHEMAS[root.get("version")] / "SystemStructureDescription.xsd")))
-    assert xsd.validate(root), xsd.error_log
+    xsd = "SystemStructureDescription.xsd"
+    assert schema_problems(root, xsd if root.get("version") == "1.0" else "ssp2/" + xsd) == []
     assert _element_connections(root) == _element_connections(source)
     fmi3, fmi2 = _element_parameters(root), _element_parameters(source)
     for comp, values in fmi2.items():

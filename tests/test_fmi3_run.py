@@ -250,3 +250,40 @@ def test_a_failing_fmi3_step_stops_the_run_naming_component_call_and_reason(tmp_
             simulate(_single(tmp_path, fmu, "bad"), step=1e-3, kernel=kernel)
         res = err.value.result
         assert res.time[-1] == pytest.approx(0.005) and res["bad.y"][-1] == pytest.approx(0.005)
+
+
+def _edited(archive, old, new, out):
+    """A copy of archive whose SystemStructure.ssd has old replaced by new (old must be there)."""
+    with zipfile.ZipFile(archive) as zf:
+        files = {n: zf.read(n) for n in zf.namelist()}
+    text = files["SystemStructure.ssd"].decode()
+    assert old in text
+    files["SystemStructure.ssd"] = text.replace(old, new).encode()
+    with zipfile.ZipFile(out, "w") as zf:
+        for n, data in files.items():
+            zf.writestr(n, data)
+    return out
+
+
+@pytest.mark.parametrize("old, new, message", [
+    ('endConnector="u2" endIndices="2"', 'endConnector="u2" endIndices="3"',
+     r'connection xi2\.y -> z\.u2\[3\] \(line \d+\): z\.u2: indices 3 do not name an element of shape \(2,\)'),
+    ('endConnector="u2" endIndices="2"', 'endConnector="u2" endIndices="1 1"',
+     r'z\.u2: indices 1 1 do not name an element of shape \(2,\)'),
+    ('endConnector="u2" endIndices="2"', 'endConnector="u2"',
+     r"connection xi2\.y -> z\.u2 .*connects an array of shape \(\) to one of shape \(2,\)"),
+])
+def test_a_bad_element_connection_is_one_line_naming_it(built3, tmp_path, old, new, message):
+    bad = _edited(built3 / "ssp3" / "liu2024" / "s1.ssp", old, new, tmp_path / "bad.ssp")
+    with pytest.raises(SSPError, match=message):
+        Execution(bad)
+
+
+def test_a_connector_of_the_wrong_shape_is_refused_by_name(built3, tmp_path):
+    old = '''<ssd:Connector name="q" kind="output" description="true coordinates q (rad swivel / 1/m curvature)">
+            <ssc:Float64/>
+            <ssc:Dimension size="4"/>'''
+    bad = _edited(built3 / "ssp3" / "qcm" / "s1_dob.ssp", old, old.replace('size="4"', 'size="3"'), tmp_path / "bad.ssp")
+    with pytest.raises(SSPError, match=r'component "plant" connector "q" \(line \d+\): has shape \(3,\) \(ssc:Dimension '
+                       r'sizes\) but the FMU variable has shape \(4,\)'):
+        Execution(bad)

@@ -89,3 +89,15 @@ def built3(built, tmp_path_factory):
     pack_all(Path(__file__).resolve().parent.parent / "ssp", out / "fmus3", out / "ssp3", progress=lambda msg: None,
              packer=pack3)
     return out
+
+
+@pytest.fixture(scope="session")
+def c_fmus3(tmp_path_factory):
+    """{model name: FMU path} of every third-party-style FMI 3.0 C FMU of tests/cfmu/models3."""
+    import cfmu
+    try:
+        return cfmu.build_all3(tmp_path_factory.mktemp("cfmus3"))
+    except cfmu.BuildError as e:
+        if "no C compiler" in str(e):
+            pytest.skip(str(e))
+        raise

@@ -1,24 +1,18 @@
-"""Third-party-style FMI 2.0 co-simulation FMUs written in C, compiled at test time.
+"""Third-party-style FMI 2.0 and FMI 3.0 co-simulation FMUs written in C, compiled at test time.
 
-Each model is ``models/<Name>.c`` (its variables, start values, get/set and step — the parts
-of a Reference-FMUs model) plus ``models/<Name>.xml`` (its modelDescription.xml, written by
-hand as a third-party tool would ship it); ``fmi2.c`` implements every FMI 2.0 function once
-over the model's descriptor (``cfmu.h``). :func:`build` compiles one model with the system C
-compiler against the FMI 2.0 headers that fmpy ships and zips it into ``<Name>.fmu``.
+Each FMI 2.0 model is ``models/<Name>.c`` (its variables, start values, get/set and step — the
+parts of a Reference-FMUs model) plus ``models/<Name>.xml`` (its modelDescription.xml, written
+by hand as a third-party tool would ship it); ``fmi2.c`` implements every FMI 2.0 function once
+over the model's descriptor (``cfmu.h``). The FMI 3.0 models are ``models3/<Name>.c|xml`` over
+``fmi3.c`` / ``cfmu3.h`` in the same way. :func:`build` / :func:`build3` compile one model with
+the system C compiler against the FMI headers that fmpy ships and zip it into ``<Name>.fmu``.
 
     from cfmu import build, build_all        # in tests/ (pytest puts tests/ on sys.path);
     fmu = build("Counter", tmp_path)         # from the repository root: tests.cfmu
     fmus = build_all(tmp_path)               # {name: Path}; the session fixture is c_fmus
+    fmus3 = build_all3(tmp_path)             # the FMI 3.0 ones; the session fixture is c_fmus3
 
-Every model: FMI 2.0 Co-Simulation (Oscillator also Model Exchange), modelIdentifier = name,
-binaries/linux64/<name>.so; variable-step capable; FMU state get/set/serialise; any number
-of instances; log categories logEvents and logStatusError (errors are always logged, info
-only with debug logging on); a bad call (wrong phase, unknown value reference, fixed
-parameter after initialisation, step size <= 0, wrong GUID ...) returns fmi2Error (NULL from
-fmi2Instantiate) with a log line naming the function and the reason. The time is the
-communication point passed to fmi2DoStep, never accumulated.
-
-Models (value references in brackets; full variable lists in the .xml files):
+FMI 2.0 models (``MODELS``; value references in brackets; full variable lists in the .xml files):
 
 - ``Counter``: Integer output ``count`` [1] (start 0), +1 per doStep; Real parameter ``t_end``
   [2] (start 1). A doStep at a communication point t >= t_end (up to 1e-9 h) returns
@@ -53,6 +47,27 @@ lag.u) close a loop that, with the start values, is negative feedback decaying f
 a non-trivial, stable loop even in a tool that ignores the SSD's parameter bindings.
 DefaultExperiment stepSize: 1 ms for Gain and Lag (benchmarks), 0.01 s NoDeps and Oscillator,
 0.1 s for Counter, Feedthrough, Crash and Hang.
+
+FMI 3.0 models (``MODELS3``): Co-Simulation only, instantiationToken checked,
+binaries/x86_64-linux/<name>.so, value reference 0 is the independent variable ``time``;
+every function of fmi3FunctionTypes.h is exported (Model Exchange, Scheduled Execution, Event
+Mode, clocks, configuration mode and derivatives return fmi3Error, or NULL, with a log line);
+FMU state get/set/serialise; fmi3DoStep sets earlyReturn and eventHandlingNeeded false and
+lastSuccessfulTime; get/set of arrays are row-major copies, nValues checked.
+
+- ``Gain3``: Float64[3] input ``u`` [1] (start 1 -2 3), Float64[3] output ``y`` [2] = k u
+  (dependency on u, visible right after fmi3SetFloat64), parameter ``k`` [3] (2), Int32
+  output ``count`` [4] (+1 per doStep), Boolean output ``positive`` [5] = y[1] > 0,
+  Float64[2, 2] parameter ``M`` [6] (start 1 2 3 4, row-major) and Float64[2] output ``My``
+  [7] = M u[1:2]. DefaultExperiment stop 1, stepSize 0.1.
+- ``Lag3``: input ``u`` [1] (start 1), output ``y`` [2] (start 0, depends on no input),
+  parameter ``T`` [3] (0.5 s, > 0 checked at fmi3ExitInitializationMode); stepped exactly like
+  Lag. DefaultExperiment stop 5, stepSize 0.01.
+- ``Stop3``: Int32 output ``count`` [1] (+1 per doStep); parameters ``t_end`` [2] (1) and
+  Boolean ``fail`` [3] (false). The doStep that reaches t_end (t + h >= t_end up to 1e-9 h) is
+  taken and returns fmi3OK with terminateSimulation true and lastSuccessfulTime t + h (fmpy's
+  run ends at t_end); a further doStep is fmi3Error. With ``fail`` true that step returns
+  fmi3Error with a log line instead. DefaultExperiment stop 2, stepSize 0.1.
 """
 from __future__ import annotations
 
@@ -62,21 +77,38 @@ import shutil
 import subprocess
 import tempfile
 import zipfile
+from dataclasses import dataclass
 from pathlib import Path
 from xml.etree import ElementTree
 
 import fmpy
 
-__all__ = ["MODELS", "BuildError", "build", "build_all"]
+__all__ = ["MODELS", "MODELS3", "BuildError", "build", "build_all", "build3", "build_all3"]
 
 HERE = Path(__file__).resolve().parent
 MODELS = ("Counter", "Feedthrough", "Oscillator", "NoDeps", "Crash", "Hang", "Gain", "Lag")
+MODELS3 = ("Gain3", "Lag3", "Stop3")
 HEADERS = Path(fmpy.__file__).parent / "c-code"
 CFLAGS = ("-fPIC", "-O2", "-Wall", "-Wextra", "-Werror", "-fvisibility=hidden")
 
 
 class BuildError(RuntimeError):
     """A C FMU could not be compiled (the message carries the compiler's output)."""
+
+
+@dataclass(frozen=True)
+class _Standard:
+    """What differs between the FMI 2.0 and FMI 3.0 builds."""
+    layer: str        # the shared FMI layer, fmi2.c / fmi3.c
+    contract: str     # its header with the model, cfmu.h / cfmu3.h
+    headers: str      # glob of fmpy's FMI headers it includes
+    models: tuple     # model names
+    folder: str       # models/ or models3/
+    platform: str     # binaries/<platform>/ in the FMU
+
+
+_FMI2 = _Standard("fmi2.c", "cfmu.h", "fmi2*.h", MODELS, "models", "linux64")
+_FMI3 = _Standard("fmi3.c", "cfmu3.h", "fmi3*.h", MODELS3, "models3", "x86_64-linux")
 
 
 def _compiler():
@@ -92,25 +124,53 @@ def _compile(cmd, what):
         raise BuildError(f"{what}: {' '.join(cmd)} failed:\n{run.stderr}")
 
 
-def _hash(cc, *paths):
+def _hash(cc, std, *paths):
     digest = hashlib.sha256(" ".join((cc, *CFLAGS)).encode())
-    for path in (HERE / "cfmu.h", *sorted(HEADERS.glob("fmi2*.h")), *paths):
+    for path in (HERE / std.contract, *sorted(HEADERS.glob(std.headers)), HERE / std.layer, *paths):
         digest.update(path.name.encode() + b"\0" + path.read_bytes())
     return digest.hexdigest()
 
 
-def _fmi2_object(cc, out_dir):
-    """fmi2.c compiled once per content into out_dir (the bulk of every model's code)."""
-    obj = out_dir / f"fmi2-{_hash(cc, HERE / 'fmi2.c')[:16]}.o"
+def _layer_object(cc, std, out_dir):
+    """The FMI layer compiled once per content into out_dir (the bulk of every model's code)."""
+    obj = out_dir / f"{Path(std.layer).stem}-{_hash(cc, std)[:16]}.o"
     if not obj.is_file():
         part = obj.with_suffix(f".{os.getpid()}.part")
-        _compile([cc, *CFLAGS, "-c", f"-I{HEADERS}", f"-I{HERE}", "-o", str(part), str(HERE / "fmi2.c")], "fmi2.c")
+        _compile([cc, *CFLAGS, "-c", f"-I{HEADERS}", f"-I{HERE}", "-o", str(part), str(HERE / std.layer)], std.layer)
         os.replace(part, obj)
     return obj
 
 
+def _build(std, name, out_dir):
+    if name not in std.models:
+        raise BuildError(f"unknown C FMU {name!r}; known: {', '.join(std.models)}")
+    cc = _compiler()
+    source, xml = HERE / std.folder / f"{name}.c", HERE / std.folder / f"{name}.xml"
+    stamp = _hash(cc, std, source, xml).encode()
+    out_dir = Path(out_dir)
+    fmu = out_dir / f"{name}.fmu"
+    if fmu.is_file():
+        with zipfile.ZipFile(fmu) as z:
+            if z.comment == stamp:
+                return fmu
+    identifier = ElementTree.parse(xml).getroot().find("CoSimulation").get("modelIdentifier")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    obj = _layer_object(cc, std, out_dir)
+    with tempfile.TemporaryDirectory(dir=out_dir) as tmp:
+        so = Path(tmp) / f"{identifier}.so"
+        _compile([cc, "-shared", *CFLAGS, f"-I{HEADERS}", f"-I{HERE}", "-o", str(so), str(source), str(obj), "-lm"],
+                 name)
+        part = Path(tmp) / fmu.name
+        with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as z:
+            z.write(xml, "modelDescription.xml")
+            z.write(so, f"binaries/{std.platform}/{identifier}.so")
+            z.comment = stamp
+        os.replace(part, fmu)  # atomic: a concurrent build never sees half an FMU
+    return fmu
+
+
 def build(name: str, out_dir: str | os.PathLike) -> Path:
-    """Compile the C model ``name`` and zip it into ``out_dir/<name>.fmu``.
+    """Compile the FMI 2.0 C model ``name`` and zip it into ``out_dir/<name>.fmu``.
 
     Parameters
     ----------
@@ -131,33 +191,38 @@ def build(name: str, out_dir: str | os.PathLike) -> Path:
     BuildError
         Unknown model, no compiler, or the compiler failed.
     """
-    if name not in MODELS:
-        raise BuildError(f"unknown C FMU {name!r}; known: {', '.join(MODELS)}")
-    cc = _compiler()
-    source, xml = HERE / "models" / f"{name}.c", HERE / "models" / f"{name}.xml"
-    stamp = _hash(cc, HERE / "fmi2.c", source, xml).encode()
-    out_dir = Path(out_dir)
-    fmu = out_dir / f"{name}.fmu"
-    if fmu.is_file():
-        with zipfile.ZipFile(fmu) as z:
-            if z.comment == stamp:
-                return fmu
-    identifier = ElementTree.parse(xml).getroot().find("CoSimulation").get("modelIdentifier")
-    out_dir.mkdir(parents=True, exist_ok=True)
-    obj = _fmi2_object(cc, out_dir)
-    with tempfile.TemporaryDirectory(dir=out_dir) as tmp:
-        so = Path(tmp) / f"{identifier}.so"
-        _compile([cc, "-shared", *CFLAGS, f"-I{HEADERS}", f"-I{HERE}", "-o", str(so), str(source), str(obj), "-lm"],
-                 name)
-        part = Path(tmp) / fmu.name
-        with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as z:
-            z.write(xml, "modelDescription.xml")
-            z.write(so, f"binaries/linux64/{identifier}.so")
-            z.comment = stamp
-        os.replace(part, fmu)  # atomic: a concurrent build never sees half an FMU
-    return fmu
+    return _build(_FMI2, name, out_dir)
+
+
+def build3(name: str, out_dir: str | os.PathLike) -> Path:
+    """Compile the FMI 3.0 C model ``name`` (``models3/``) into ``out_dir/<name>.fmu``.
+
+    Parameters
+    ----------
+    name : str
+        One of :data:`MODELS3`.
+    out_dir : path-like
+        Folder for the FMU (created if missing).
+
+    Returns
+    -------
+    Path
+        The FMU, with ``binaries/x86_64-linux/<name>.so``; reused as in :func:`build` (the
+        shared layer is ``out_dir/fmi3-<hash>.o``).
+
+    Raises
+    ------
+    BuildError
+        Unknown model, no compiler, or the compiler failed.
+    """
+    return _build(_FMI3, name, out_dir)
 
 
 def build_all(out_dir: str | os.PathLike) -> dict[str, Path]:
     """Build every model of :data:`MODELS` into ``out_dir``; returns {name: FMU path}."""
     return {name: build(name, out_dir) for name in MODELS}
+
+
+def build_all3(out_dir: str | os.PathLike) -> dict[str, Path]:
+    """Build every model of :data:`MODELS3` into ``out_dir``; returns {name: FMU path}."""
+    return {name: build3(name, out_dir) for name in MODELS3}

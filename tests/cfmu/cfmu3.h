@@ -1,0 +1,80 @@
+/* The contract between the shared FMI 3.0 layer (fmi3.c) and one model (models3/<Name>.c).
+ *
+ * The FMI 3.0 counterpart of cfmu.h. A model is (1) its State struct, (2) start values,
+ * (3) a table of its variables -- type, number of elements (the product of its <Dimension>s,
+ * 1 for a scalar), where it lives in the State and when it may be set -- (4) the outputs
+ * computed from inputs and parameters (direct feedthrough) and (5) the co-simulation step.
+ * fmi3.c implements every fmi3* function once over that descriptor: the state machine,
+ * argument checks (a bad call returns fmi3Error with a log message, never crashes), get/set
+ * of scalars and arrays of any type as row-major copies from/to the State, logging through
+ * the host's callback, and FMU-state get/set/serialisation (the State is plain bytes, so a
+ * snapshot is a copy of it). Value reference 0 is the independent variable `time`, served by
+ * fmi3.c.
+ */
+#ifndef CFMU3_H
+#define CFMU3_H
+
+#include <stddef.h>
+
+#include "fmi3Functions.h"
+
+typedef enum {
+    Instantiated = 1 << 0,
+    InitializationMode = 1 << 1,
+    StepMode = 1 << 2,
+    Terminated = 1 << 3
+} Phase;
+
+typedef struct {
+    char *name;
+    fmi3InstanceEnvironment env;
+    fmi3LogMessageCallback log;
+    fmi3Boolean logging;
+    Phase phase;
+    fmi3Float64 time;        /* the current communication point */
+    fmi3Boolean terminated;  /* the model asked to end the simulation (terminateSimulation) */
+    void *state;             /* the model's State struct */
+} Instance;
+
+/* The fixed-size FMI 3.0 types, in the order of their element sizes table in fmi3.c. */
+typedef enum {
+    TFloat32, TFloat64, TInt8, TUInt8, TInt16, TUInt16, TInt32, TUInt32, TInt64, TUInt64, TBoolean
+} VarType;
+
+/* When fmi3Set* may change a variable (FMI 3.0, 2.3.3): parameters and exact start values
+ * only before fmi3ExitInitializationMode, inputs always. */
+typedef enum { SetNever = 0, SetInit, SetAlways } Settable;
+
+typedef struct {
+    fmi3ValueReference vr;
+    VarType type;
+    size_t size;   /* number of elements, row-major */
+    size_t offset; /* offsetof(State, field) */
+    Settable settable;
+} Variable;
+
+typedef struct {
+    const char *token; /* instantiationToken */
+    size_t state_size;
+    const Variable *variables;
+    size_t n_variables;
+
+    void (*start)(void *s); /* start values */
+    /* NULL, or why the parameters are unusable (checked at fmi3ExitInitializationMode). */
+    const char *(*invalid)(const void *s);
+    /* NULL, or compute the outputs that depend directly on inputs and parameters; called
+     * after every successful fmi3Set*, fmi3ExitInitializationMode and fmi3DoStep. */
+    void (*outputs)(void *s);
+    /* Advance the state from communication point t by h > 0. Returns fmi3OK (setting
+     * c->terminated to ask for the end of the simulation) or fmi3Error after a log line. */
+    fmi3Status (*step)(Instance *c, fmi3Float64 t, fmi3Float64 h);
+} Model;
+
+extern const Model MODEL;
+
+/* Log through the host's callback. Messages at fmi3OK are sent only while debug logging is
+ * on; warnings and errors always. The text must not contain '%'. */
+void cfmu_log(const Instance *c, fmi3Status status, const char *category, const char *fmt, ...)
+    __attribute__((format(printf, 4, 5)));
+
+#endif

@@ -8,6 +8,7 @@ test FMU's.
 import ctypes
 import re
 import zipfile
+from pathlib import Path
 
 import fmpy
 import numpy as np
@@ -16,8 +17,12 @@ from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi3 import FMU3Slave, fmi3Error
 from fmpy.validation import validate_fmu
+from lxml import etree
 
 import cfmu
+from cfmu.system import SSC, SSD, SSV, make_ssp
+
+ROOT = Path(__file__).resolve().parent.parent
 
 
 def slave(fmu, messages, token=None):
@@ -208,3 +213,74 @@ def test_stop3_with_fail_returns_fmi3error_and_logs_why(c_fmus3):
                           logger=lambda env, status, cat, msg: messages.append((status, msg.decode())))
     assert e.value.status == fmi3Error
     assert messages == [(fmi3Error, "fmi3DoStep: t_end = 1 reached at t = 1 with fail = true")]
+
+
+# --- SSP 2.0 systems around them (cfmu.system.make_ssp) --------------------------------------
+def ssd(ssp):
+    with zipfile.ZipFile(ssp) as z:
+        return etree.fromstring(z.read("SystemStructure.ssd"))
+
+
+def test_make_ssp_writes_ssp2_array_connectors_element_connections_and_array_parameters(c_fmus, c_fmus3, tmp_path):
+    ssp = make_ssp(tmp_path / "mixed.ssp", {"g": c_fmus3["Gain3"], "lag": c_fmus3["Lag3"], "old": c_fmus["Lag"],
+                                            "g2": c_fmus3["Gain3"]},
+                   [("g.y[2]", "lag.u"), ("lag.y", "old.u"), ("g.y", "g2.u"), ("old.y", "g.u[1]"),
+                    ("g.My[2]", "g.u[3]")],
+                   {"g.M": [[1.0, 2.0], [3.0, 4.0]], "lag.T": 0.2}, version="2.0")
+    root = ssd(ssp)
+    schema = etree.XMLSchema(etree.parse(str(ROOT / "ssp" / "schema" / "ssp2" / "SystemStructureDescription.xsd")))
+    assert schema.validate(root), schema.error_log.last_error
+    assert root.get("version") == "2.0"
+    con = {(c.getparent().getparent().get("name"), c.get("name")): c for c in root.iter(f"{{{SSD}}}Connector")}
+    shape = {k: ([etree.QName(e).localname for e in c if etree.QName(e).localname != "Dimension"],
+                 [e.get("size") for e in c.iter(f"{{{SSC}}}Dimension")]) for k, c in con.items()}
+    assert shape[("g", "u")] == (["Float64"], ["3"]) and shape[("g", "M")] == (["Float64"], ["2", "2"])
+    assert shape[("g", "count")] == (["Int32"], []) and shape[("g", "positive")] == (["Boolean"], [])
+    assert shape[("old", "u")] == (["Real"], [])  # the FMI 2.0 component keeps SSP's Real
+    wires = [(c.get("startElement"), c.get("startConnector"), c.get("startIndices"), c.get("endElement"),
+              c.get("endConnector"), c.get("endIndices")) for c in root.iter(f"{{{SSD}}}Connection")]
+    assert wires == [("g", "y", "2", "lag", "u", None), ("lag", "y", None, "old", "u", None),
+                     ("g", "y", None, "g2", "u", None), ("old", "y", None, "g", "u", "1"),
+                     ("g", "My", "2", "g", "u", "3")]
+    (m,) = [p for p in root.iter(f"{{{SSV}}}Parameter") if p.get("name") == "M"]
+    assert m.find(f"{{{SSV}}}Float64").get("value") == "1.0 2.0 3.0 4.0"  # row-major
+    assert [d.get("size") for d in m.iter(f"{{{SSC}}}Dimension")] == ["2", "2"]
+
+
+@pytest.mark.parametrize("connections, version, message", [
+    ([("g.y", "h.u")], "1.0", "g.y: an FMI 3.0 array; SSP 1.0 has no array connectors"),
+    ([("g.My", "h.u")], "2.0", "'g.My' -> 'h.u': shapes (2,) and (3,) differ"),
+    ([("g.My[3]", "h.u[1]")], "2.0", "'g.My[3]': expected My[i] with 1-based indices within the shape (2,)"),
+    ([("g.count[1]", "h.u[1]")], "2.0", "'g.count[1]': count is not an array"),
+])
+def test_make_ssp_refuses_what_the_ssp_version_cannot_say(c_fmus3, tmp_path, connections, version, message):
+    with pytest.raises(ValueError, match=re.escape(message)):
+        make_ssp(tmp_path / "bad.ssp", {"g": c_fmus3["Gain3"], "h": c_fmus3["Gain3"]}, connections, version=version)
+    assert not (tmp_path / "bad.ssp").exists()
+
+
+def test_ecos_runs_a_mixed_fmi2_fmi3_ssp1_system_of_c_fmus(c_fmus, c_fmus3, tmp_path):
+    """SSP 1.0 around an FMI 3.0 Lag3 and an FMI 2.0 Lag feeding each other: ecos reads both
+    standards, and its Jacobi loop (initial exchange, exchange after each step) gives the
+    two-lag recursion exactly."""
+    try:
+        from ecospy import EcosSimulation
+    except (ImportError, OSError) as err:
+        pytest.skip(f"ecospy unavailable: {err}")
+    ssp = make_ssp(tmp_path / "loop.ssp", {"lag3": c_fmus3["Lag3"], "lag2": c_fmus["Lag"]},
+                   [("lag2.y", "lag3.u"), ("lag3.y", "lag2.u")], stop=1.0)
+    h, n = 0.01, 50
+    with EcosSimulation(ssp_path=str(ssp), step_size=h) as sim:
+        assert sim.init()
+        got = []
+        for _ in range(n):
+            sim.step()
+            got.append((sim.get_real("lag3::y"), sim.get_real("lag2::y")))
+    y3, y2, expected = 0.0, 1.0, []  # start values: Lag3 y 0, T 0.5; Lag y 1, T 1
+    u3, u2 = y2, y3
+    for _ in range(n):
+        y3, y2 = y3 + (u3 - y3) * -np.expm1(-h / 0.5), y2 + (u2 - y2) * -np.expm1(-h / 1.0)
+        u3, u2 = y2, y3
+        expected.append((y3, y2))
+    assert expected[-1][0] > 0.3 and expected[-1][1] < 0.8  # the loop moved both lags
+    assert np.array_equal(np.array(got), np.array(expected))

@@ -1,6 +1,7 @@
 """Which third-party tool runs which dobsim artefact: the table of docs/tools.md, measured.
 
     python benchmarks/tools_table.py [--build build] [--steps 100] [--tools fmpy,ecos,...] [--json out.json]
+    python benchmarks/tools_table.py --build build --write docs/tools.md   # refresh the docs' table
 
 Runs every artefact of a `dobsim build` folder in every tool, for real, and prints the table as
 markdown (a cell: artefacts that passed / artefacts, and the first error line of the first
@@ -15,8 +16,11 @@ components (ssp3/), split into the SSP 1.0 and the SSP 2.0 archives. Tools:
 
 An artefact passes when the tool loads it, initialises it, takes --steps steps of the FMU's
 DefaultExperiment stepSize (the system's dobsim master step; 1 ms if none) on its default start
-values and parameters, and every output it reads is finite. Each run is a process of its own,
-so a crash or a hang (120 s) fails that artefact only.
+values and parameters, and every output it reads is finite. An FMU run in ecos or libcosim must
+also give every float output (each element of an array) equal to fmpy's after the same steps
+(to 1e-9 relative): the FMU alone has no convention to differ in. Systems are not compared (the
+tools' masters differ on purpose: docs/interop.md). Each run is a process of its own, so a
+crash or a hang (120 s) fails that artefact only.
 """
 import argparse
 import json
@@ -33,6 +37,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 MARK = "@@tools_table "
 TIMEOUT = 120.0
+BEGIN, END = "<!-- tools_table.py: begin -->", "<!-- tools_table.py: end -->"
+CELL = 170  # characters of an error line shown in a table cell
 DEFAULT_STEP = 1e-3
 COLUMNS = (
     ("fmi2", "FMI 2.0 FMU"),
@@ -82,6 +88,33 @@ def ssp_outputs(ssp):
             if con.get("kind") == "output" and any(con.find(f"{{*}}{t}") is not None for t in REAL)]
 
 
+def fmpy_reference(fmu, n):
+    """({output name: fmpy's value after n steps (array for an FMI 3.0 array)}, step)."""
+    import fmpy
+    from fmpy import read_model_description
+    md = read_model_description(str(fmu), validate=False)
+    names = [v.name for v in md.modelVariables if v.causality == "output" and v.type in REAL]
+    h = fmu_step(fmu)
+    res = fmpy.simulate_fmu(str(fmu), stop_time=n * h, output_interval=h, output=names)
+    return {name: res[name][-1] for name in names}, h
+
+
+def agree(got, ref):
+    """Raise naming the first output where the tool's value (None: not readable) is not fmpy's."""
+    import numpy as np
+    for name, want in ref.items():
+        value = got.get(name)
+        if value is None:
+            raise RuntimeError(f"output {name} not readable")
+        value, want = np.asarray(value, dtype=float), np.asarray(want, dtype=float)
+        if value.shape != want.shape:
+            raise RuntimeError(f"output {name}: {value.size} value(s) read, {want.size} in the FMU "
+                               f"({np.array2string(value, precision=6)} vs fmpy {np.array2string(want, precision=6)})")
+        if not np.allclose(value, want, rtol=1e-9, atol=1e-9):
+            raise RuntimeError(f"output {name}: {np.array2string(value, precision=9)} vs fmpy "
+                               f"{np.array2string(want, precision=9)}")
+
+
 def finite(values, what):
     import numpy as np
     bad = [name for name, v in values.items() if not np.all(np.isfinite(np.asarray(v, dtype=float)))]
@@ -107,24 +140,25 @@ def fmpy_ssp(ssp, n):
 
 
 def ecos_run(sim, n, h, names):
+    """{name: value} of the named real properties after n steps."""
     if not sim.init():
         raise RuntimeError("EcosSimulation.init returned false")
     sim.step(n)
     if abs(sim.get_time() - n * h) > 1e-9 * n * h:
         raise RuntimeError(f"time {sim.get_time()} after {n} steps of {h}")
-    finite({name: sim.get_real(name) for name in names}, "outputs")
+    values = {name: sim.get_real(name) for name in names}
+    finite(values, "outputs")
+    return values
 
 
 def ecos_fmu(fmu, n):
     from ecospy import EcosSimulation, EcosSimulationStructure
-    from fmpy import read_model_description
-    md = read_model_description(str(fmu), validate=False)
-    names = [f"m::{v.name}" for v in md.modelVariables if v.causality == "output" and v.type in REAL]
+    ref, h = fmpy_reference(fmu, n)
     structure = EcosSimulationStructure()
     structure.add_model("m", str(fmu))
-    h = fmu_step(fmu)
     with EcosSimulation(structure=structure, step_size=h) as sim:
-        ecos_run(sim, n, h, names)
+        got = ecos_run(sim, n, h, [f"m::{name}" for name in ref])  # ecospy reads one value per name
+    agree({name[3:]: value for name, value in got.items()}, ref)
 
 
 def ecos_ssp(ssp, n):
@@ -135,6 +169,7 @@ def ecos_ssp(ssp, n):
 
 
 def libcosim_run(ex, n):
+    """{"slave.variable": value} of every real output after n steps."""
     from libcosimpy.CosimEnums import CosimVariableCausality, CosimVariableType
     from libcosimpy.CosimObserver import CosimObserver
     obs = CosimObserver.create_last_value()
@@ -149,6 +184,7 @@ def libcosim_run(ex, n):
             for v, value in zip(refs, obs.last_real_values(info.index, [v.reference for v in refs])):
                 values[f"{info.name.decode()}.{v.name.decode()}"] = value
     finite(values, "outputs")
+    return values
 
 
 def libcosim_error():
@@ -165,18 +201,20 @@ def libcosim_fmu(fmu, n):
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimSlave import CosimLocalSlave
     quiet_libcosim()
-    ex = CosimExecution.from_step_size(int(round(fmu_step(fmu) * 1e9)))
+    ref, h = fmpy_reference(fmu, n)
+    ex = CosimExecution.from_step_size(round(h * 1e9))
     slave = CosimLocalSlave(fmu_path=str(fmu), instance_name="m")
     if not slave.ptr() or ex.add_local_slave(slave) < 0:
         raise RuntimeError(libcosim_error())
-    libcosim_run(ex, n)
+    got = libcosim_run(ex, n)
+    agree({name[2:]: value for name, value in got.items()}, ref)
 
 
 def libcosim_ssp(ssp, n):
     from libcosimpy.CosimExecution import CosimExecution
     quiet_libcosim()
     try:
-        ex = CosimExecution.from_ssp_file(str(ssp), step_size=int(round(ssp_step(ssp) * 1e9)))
+        ex = CosimExecution.from_ssp_file(str(ssp), step_size=round(ssp_step(ssp) * 1e9))
     except AssertionError:
         raise RuntimeError(libcosim_error()) from None
     libcosim_run(ex, n)
@@ -190,7 +228,7 @@ def fmucheck():
 def fmucheck_fmu(fmu, n):
     with tempfile.TemporaryDirectory() as tmp:
         run = subprocess.run([fmucheck(), "-n", str(n + 1), "-h", repr(fmu_step(fmu)), "-s", repr(n * fmu_step(fmu)),
-                              "-o", os.path.join(tmp, "out.csv"), str(fmu)], capture_output=True, text=True)
+                              "-o", os.path.join(tmp, "out.csv"), str(fmu)], check=False, capture_output=True, text=True)
     if run.returncode != 0:
         raise RuntimeError(next((line for line in (run.stderr + run.stdout).splitlines() if "ERROR" in line),
                                 f"exit {run.returncode}"))
@@ -219,13 +257,15 @@ def first_line(text):
     lines = [s.strip() for s in str(text).splitlines() if s.strip()] or [""]
     line = " ".join(lines[:2]) if lines[0].endswith(":") else lines[0]
     line = re.sub(r"/tmp/[^\s'\"]*/", "", line)  # the tool's unpacking folder
+    line = re.sub(r"\{http://ssp-standard\.org/SSP1/SystemStructure(Description|Common|ParameterValues)\}",
+                  lambda m: {"Description": "ssd:", "Common": "ssc:", "ParameterValues": "ssv:"}[m[1]], line)
     return re.sub(r"(?<![\w:/.])(/[\w.+-]+)+/([\w.+-]+)", r"\2", line)[:300]
 
 
 def run_one(tool, path, n):
     try:
         run = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--child", tool, str(path), "--steps", str(n)],
-                             capture_output=True, text=True, timeout=TIMEOUT, cwd=tempfile.gettempdir())
+                             check=False, capture_output=True, text=True, timeout=TIMEOUT, cwd=tempfile.gettempdir())
     except subprocess.TimeoutExpired:
         return {"ok": False, "error": f"no answer within {TIMEOUT:.0f} s"}
     for line in run.stdout.splitlines():
@@ -242,7 +282,7 @@ def measure(build, tools, n, progress=print):
     for tool in tools:
         for column, _ in COLUMNS:
             if tool == "fmucheck" and (not fmucheck() or column.startswith("ssp")):
-                results[(tool, column)] = "not installed" if not fmucheck() else "FMUs only"
+                results[(tool, column)] = "not installed" if column in ("fmi2", "fmi3") else "(FMUs only)"
                 continue
             rows = []
             for path in files[column]:
@@ -258,11 +298,35 @@ def cell(rows):
     passed = sum(o["ok"] for _, o in rows)
     text = f"{passed}/{len(rows)}"
     fail = next((o["error"] for _, o in rows if not o["ok"]), None)
-    return text if fail is None else f"{text}: `{fail.replace('|', '/')}`"
+    if fail is None:
+        return text
+    short = fail if len(fail) <= CELL else fail[:CELL - 1] + "…"
+    return f"{text}: `{short.replace('|', '/')}`"
+
+
+def pattern(error):
+    """An error line with the artefact's own names and values taken out, to group failures by cause."""
+    error = re.sub(r"[\w-]+\.(fmu|so)\b", r"*.\1", error)
+    if error.startswith("RuntimeError: output "):
+        error = re.sub(r" \(.*$", "", re.sub(r"^RuntimeError: output [^:]+:", "RuntimeError: output *:", error))
+        error = re.sub(r"\b\d+\b", "#", error)
+    return error
+
+
+def versions():
+    from importlib.metadata import PackageNotFoundError, version
+    out = []
+    for package in ("fmpy", "ecospy", "libcosimpy"):
+        try:
+            out.append(f"{package} {version(package)}")
+        except PackageNotFoundError:
+            out.append(f"{package} not installed")
+    return ", ".join(out)
 
 
 def markdown(results, tools, n):
-    lines = [f"| tool | {' | '.join(title for _, title in COLUMNS)} |", "|---" * (len(COLUMNS) + 1) + "|"]
+    lines = [f"{versions()}; {n} steps per artefact.", "",
+             f"| tool | {' | '.join(title for _, title in COLUMNS)} |", "|---" * (len(COLUMNS) + 1) + "|"]
     for tool in tools:
         lines.append(f"| {tool} | " + " | ".join(cell(results[(tool, c)]) for c, _ in COLUMNS) + " |")
     lines += ["", f"Failures ({n} steps each; artefact: first error line):", ""]
@@ -271,11 +335,11 @@ def markdown(results, tools, n):
             rows = results[(tool, column)]
             if isinstance(rows, str):
                 continue
-            errors = Counter(o["error"] for _, o in rows if not o["ok"])
+            errors = Counter(pattern(o["error"]) for _, o in rows if not o["ok"])
             for error, count in errors.most_common():
-                names = [name for name, o in rows if not o["ok"] and o["error"] == error]
-                shown = ", ".join(names[:4]) + (f" and {len(names) - 4} more" if len(names) > 4 else "")
-                lines.append(f"* {tool}, {title}: {count}x `{error}` ({shown})")
+                failed = [(name, o["error"]) for name, o in rows if not o["ok"] and pattern(o["error"]) == error]
+                shown = ", ".join(name for name, _ in failed[:4]) + (f" and {count - 4} more" if count > 4 else "")
+                lines.append(f"* {tool}, {title}: {count}x, e.g. `{failed[0][1]}` ({shown})")
     return "\n".join(lines)
 
 
@@ -285,6 +349,8 @@ def main(argv=None):
     ap.add_argument("--steps", type=int, default=100)
     ap.add_argument("--tools", default=",".join(TOOLS), help=f"comma-separated, of {', '.join(TOOLS)}")
     ap.add_argument("--json", type=Path, help="also write every outcome here")
+    ap.add_argument("--write", type=Path, metavar="MD",
+                    help=f"put the table between the lines {BEGIN!r} and {END!r} of this markdown file")
     ap.add_argument("--child", nargs=2, metavar=("TOOL", "PATH"), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.child:
@@ -298,7 +364,15 @@ def main(argv=None):
     results = measure(args.build, tools, args.steps, progress=lambda msg: print(msg, file=sys.stderr, flush=True))
     if args.json:
         args.json.write_text(json.dumps({f"{t} {c}": r for (t, c), r in results.items()}, indent=1))
-    print(markdown(results, tools, args.steps))
+    table = markdown(results, tools, args.steps)
+    if args.write:
+        text = args.write.read_text()
+        head, begin, rest = text.partition(BEGIN)
+        _, end, tail = rest.partition(END)
+        if not (begin and end):
+            ap.error(f"{args.write}: expected the lines {BEGIN!r} and {END!r} around the table")
+        args.write.write_text(f"{head}{BEGIN}\n{table}\n{END}{tail}")
+    print(table)
 
 
 if __name__ == "__main__":

@@ -75,6 +75,13 @@ def test_fmi3_c_fmu_exports_every_function_of_the_fmi3_headers(c_fmus3, name, tm
     assert [f for f in functions if not hasattr(lib, f)] == []
 
 
+@pytest.mark.parametrize("name, stop, rows", [("Gain3", 1.0, 11), ("Lag3", 5.0, 501), ("Stop3", 1.0, 11)])
+def test_fmi3_c_fmu_runs_in_fmpy_on_its_default_experiment(c_fmus3, name, stop, rows):
+    res = fmpy.simulate_fmu(str(c_fmus3[name]))  # Stop3 ends itself at t_end = 1 of stopTime 2
+    assert len(res) == rows and res["time"][-1] == pytest.approx(stop)
+    assert all(np.all(np.isfinite(res[k].astype(float))) for k in res.dtype.names)
+
+
 def test_gain3_declares_arrays_and_direct_feedthrough(c_fmus3):
     md = read_model_description(str(c_fmus3["Gain3"]))
     by_name = {v.name: v for v in md.modelVariables}

@@ -83,7 +83,7 @@ from xml.etree import ElementTree
 
 import fmpy
 
-__all__ = ["MODELS", "MODELS3", "BuildError", "build", "build_all", "build3", "build_all3"]
+__all__ = ["MODELS", "MODELS3", "BuildError", "build", "build3", "build_all", "build_all3"]
 
 HERE = Path(__file__).resolve().parent
 MODELS = ("Counter", "Feedthrough", "Oscillator", "NoDeps", "Crash", "Hang", "Gain", "Lag")

@@ -13,7 +13,7 @@ array connects to an array of the same shape, ``"comp.var[i]"`` / ``"comp.var[i,
 element (1-based, written as ``startIndices`` / ``endIndices``); an array parameter is bound to
 a row-major value list. SSP 1.0 has scalars only (an FMI 3.0 scalar as ``ssc:Real`` /
 ``ssc:Integer``). The SSD is checked against its version's schema (fmpy's SSP 1.0 XSDs,
-``ssp/schema/ssp2``) before the archive is written.
+``ssp/schema/ssp2``; orchestrator._xml.schema_problems) before the archive is written.
 """
 from __future__ import annotations
 
@@ -24,14 +24,14 @@ from pathlib import Path
 
 import numpy as np
 from fmpy import read_model_description
-from fmpy.ssp.ssd import validate_tree
 from lxml import etree
 
-from ssp._fmi3 import SCHEMAS
+from orchestrator._xml import schema_problems
 from ssp._writer import DOBSIM, NSMAP, SSC, SSD, SSV
 
 __all__ = ["make_ssp"]
 
+_SCHEMA = {"1.0": "SystemStructureDescription.xsd", "2.0": "ssp2/SystemStructureDescription.xsd"}
 _FLOATS = ("Real", "Float64", "Float32")
 _INTEGERS = ("Integer", "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64", "UInt64")
 _BASE_UNITS = (("kg", 0), ("m", 0), ("s", 0), ("A", 0), ("K", 0), ("mol", 0), ("cd", 0), ("rad", 0),
@@ -166,8 +166,8 @@ def make_ssp(path, components, connections=(), parameters=None, stop=None, step=
         an array element in a binding, a connection between different shapes, or two
         different FMU files with the same file name.
     """
-    if version not in SCHEMAS:
-        raise ValueError(f"version {version!r}: expected one of {', '.join(SCHEMAS)}")
+    if version not in _SCHEMA:
+        raise ValueError(f"version {version!r}: expected one of {', '.join(_SCHEMA)}")
     path = Path(path)
     models, resources = {}, {}
     for name, fmu in components.items():
@@ -267,12 +267,9 @@ def make_ssp(path, components, connections=(), parameters=None, stop=None, step=
                 m.set("algorithm", master)
             if step is not None:
                 m.set("step", repr(float(step)))
-    if version == "1.0":
-        validate_tree(root, "SystemStructureDescription.xsd")
-    else:
-        schema = etree.XMLSchema(etree.parse(str(SCHEMAS[version] / "SystemStructureDescription.xsd")))
-        if not schema.validate(root):
-            raise ValueError(f"{path.name}: the SSD written fails the SSP {version} schema: {schema.error_log.last_error}")
+    problems = schema_problems(root, _SCHEMA[version])
+    if problems:
+        raise ValueError(f"{path.name}: the SSD written fails the SSP {version} schema: {problems[0]}")
 
     etree.indent(root, space="  ")
     path.parent.mkdir(parents=True, exist_ok=True)

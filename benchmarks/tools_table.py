@@ -12,7 +12,9 @@ components (ssp3/), split into the SSP 1.0 and the SSP 2.0 archives. Tools:
 * fmpy: ``fmpy.simulate_fmu`` (FMUs), ``fmpy.ssp.simulation.simulate_ssp`` (systems);
 * ecos (ecospy): an FMU as a one-model ``EcosSimulationStructure``, a system from its .ssp;
 * libcosim (libcosimpy): an FMU as a ``CosimLocalSlave``, a system by ``from_ssp_file``;
-* the Modelica FMU Compliance Checker (``fmuCheck.linux64`` on PATH), FMUs only, when installed.
+* the Modelica FMU Compliance Checker (``fmuCheck.linux64`` on PATH), FMUs only, when installed;
+* dobsim itself, for reference: ``orchestrator.simulate`` on the systems (it runs FMUs only
+  inside a system).
 
 An artefact passes when the tool loads it, initialises it, takes --steps steps of the FMU's
 DefaultExperiment stepSize (the system's dobsim master step; 1 ms if none) on its default start
@@ -47,7 +49,7 @@ COLUMNS = (
     ("ssp1-fmi3", "SSP 1.0, FMI 3.0 components"),
     ("ssp2-fmi3", "SSP 2.0, FMI 3.0 components"),
 )
-TOOLS = ("fmpy", "ecos", "libcosim", "fmucheck")
+TOOLS = ("fmpy", "ecos", "libcosim", "fmucheck", "dobsim")
 REAL = ("Real", "Float64", "Float32")
 
 
@@ -234,7 +236,20 @@ def fmucheck_fmu(fmu, n):
                                 f"exit {run.returncode}"))
 
 
-RUNNERS = {("fmpy", "fmu"): fmpy_fmu, ("fmpy", "ssp"): fmpy_ssp, ("ecos", "fmu"): ecos_fmu,
+def dobsim_ssp(ssp, n):
+    import warnings
+
+    from orchestrator import simulate
+    h = ssp_step(ssp)
+    with tempfile.TemporaryDirectory() as out, warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # open inputs and the like are announced; irrelevant here
+        res = simulate(ssp, step=h, stop=n * h, out_dir=out)
+    if len(res.time) != n + 1:
+        raise RuntimeError(f"{len(res.time)} rows, expected {n + 1}")
+    finite({name: res[name] for name in res.names}, "signals")
+
+
+RUNNERS = {("dobsim", "ssp"): dobsim_ssp, ("fmpy", "fmu"): fmpy_fmu, ("fmpy", "ssp"): fmpy_ssp, ("ecos", "fmu"): ecos_fmu,
            ("ecos", "ssp"): ecos_ssp, ("libcosim", "fmu"): libcosim_fmu, ("libcosim", "ssp"): libcosim_ssp,
            ("fmucheck", "fmu"): fmucheck_fmu}
 
@@ -283,6 +298,9 @@ def measure(build, tools, n, progress=print):
         for column, _ in COLUMNS:
             if tool == "fmucheck" and (not fmucheck() or column.startswith("ssp")):
                 results[(tool, column)] = "not installed" if column in ("fmi2", "fmi3") else "(FMUs only)"
+                continue
+            if tool == "dobsim" and not column.startswith("ssp"):
+                results[(tool, column)] = "(systems only)"
                 continue
             rows = []
             for path in files[column]:

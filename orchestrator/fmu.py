@@ -615,7 +615,8 @@ class Instance3(Instance):
             The FMU refused the value.
         """
         if not var.shape:
-            return super().set_value(var, value)
+            super().set_value(var, value)
+            return
         port = self._array(var)
         port.values[var.index] = self.typed_value(var, value)
         self.write(port)

@@ -287,3 +287,48 @@ def test_a_connector_of_the_wrong_shape_is_refused_by_name(built3, tmp_path):
     with pytest.raises(SSPError, match=r'component "plant" connector "q" \(line \d+\): has shape \(3,\) \(ssc:Dimension '
                        r'sizes\) but the FMU variable has shape \(4,\)'):
         Execution(bad)
+
+
+# --- third-party-style FMI 3.0 C FMUs (tests/cfmu/models3) --------------------------------------
+KERNELS = ("python", "compiled")
+
+
+@pytest.mark.parametrize("kernel", KERNELS)
+def test_c_fmi3_arrays_int32_and_boolean_cross_an_ssp2_system(c_fmus, c_fmus3, tmp_path, kernel):
+    """Gain3: y = k u (array, u left at its start 1 -2 3), My = M u[1:2] (2x2 matrix bound
+    row-major); y[2] drives the FMI 3.0 Lag3, whose y drives the FMI 2.0 Lag: both exact lags
+    of a constant input, T = 0.5 s and 1 s."""
+    from cfmu.system import make_ssp
+    path = make_ssp(tmp_path / "arrays.ssp", {"g": c_fmus3["Gain3"], "lag": c_fmus3["Lag3"], "old": c_fmus["Lag"]},
+                    [("g.y[2]", "lag.u"), ("lag.y", "old.u")], {"g.M": [[1, 0], [0, 3]], "g.k": 2.0},
+                    stop=1.0, step=0.01, version="2.0")
+    r = simulate(path, kernel=kernel)
+    t = r.time
+    assert len(t) == 101
+    assert np.all(r["g.y[1]"] == 2.0) and np.all(r["g.y[2]"] == -4.0) and np.all(r["g.y[3]"] == 6.0)
+    assert np.all(r["g.My[1]"] == 1.0) and np.all(r["g.My[2]"] == -6.0)       # M u[1:2], row-major
+    assert np.array_equal(r["g.count"], np.arange(101)) and np.all(r["g.positive"] == 1)
+    np.testing.assert_allclose(r["lag.y"], -4.0 * (1 - np.exp(-t / 0.5)), rtol=0, atol=1e-12)
+    assert r["old.y"][-1] != 0.0
+
+
+@pytest.mark.parametrize("kernel", KERNELS)
+def test_an_fmi3_fmu_asking_to_terminate_ends_the_run(c_fmus3, tmp_path, kernel):
+    """Stop3 returns fmi3OK with terminateSimulation at the step reaching t_end = 0.5 s: the run
+    ends normally at that step's communication point, its rows kept."""
+    from cfmu.system import make_ssp
+    path = make_ssp(tmp_path / "stop.ssp", {"s": c_fmus3["Stop3"]}, (), {"s.t_end": 0.5}, stop=2.0, step=0.1,
+                    version="2.0")
+    r = simulate(path, kernel=kernel)
+    assert r.meta["ended_by"][0] == "s" and r.meta["ended_by"][1] == pytest.approx(0.4)
+    assert r.time[-1] == pytest.approx(0.4) and list(r["s.count"]) == [0, 1, 2, 3, 4]
+
+
+@pytest.mark.parametrize("kernel", KERNELS)
+def test_an_fmi3_error_stops_the_run_with_the_fmus_log(c_fmus3, tmp_path, kernel):
+    from cfmu.system import make_ssp
+    from orchestrator import SimulationError
+    path = make_ssp(tmp_path / "fail.ssp", {"s": c_fmus3["Stop3"]}, (), {"s.t_end": 0.5, "s.fail": True},
+                    stop=2.0, step=0.1, version="2.0")
+    with pytest.raises(SimulationError, match=r"component 's': fmi3DoStep\(t=0\.4, h=0\.1\) returned fmi3Error: .+"):
+        simulate(path, kernel=kernel)

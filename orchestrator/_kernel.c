@@ -1,16 +1,18 @@
-/* Compiled stepping kernel: the fixed-step Jacobi / Gauss-Seidel macro step over FMI 2.0
- * co-simulation FMUs, calling the FMUs' function pointers directly for a whole chunk of steps.
+/* Compiled stepping kernel: the fixed-step Jacobi / Gauss-Seidel macro step over FMI 2.0 and
+ * FMI 3.0 co-simulation FMUs, calling the FMUs' function pointers directly for a whole chunk of
+ * steps.
  *
  * The semantics are those of orchestrator/kernel.py's docstring (the contract the Python
  * reference master implements too); compiled with -ffp-contract=off so that
  * sig[src]*factor + offset rounds exactly as numpy's separate multiply and add do.
  *
- * The GIL stays held: Python-based FMUs (pythonfmu) take it with PyGILState_Ensure, which is a
- * cheap re-entry on the thread that already holds it.
+ * The GIL is released while stepping: Python-based FMUs (pythonfmu, pythonfmu3) take it with
+ * PyGILState_Ensure for each call.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <math.h>
+#include <stdbool.h>
 #include <stdint.h>
 #include <string.h>
 
@@ -32,27 +34,69 @@ typedef fmi2Status (*GetIntFn)(fmi2Component, const fmi2ValueReference *, size_t
 typedef fmi2Status (*DoStepFn)(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean);
 typedef fmi2Status (*GetBoolStatusFn)(fmi2Component, int, fmi2Boolean *);
 
-/* run() return codes (kernel.py names them) */
-enum { K_OK = 0, K_TERMINATED = 1, K_DIVERGED = 2, K_FMI_ERROR = 3 };
+/* FMI 3.0 types (fmi3PlatformTypes.h / fmi3FunctionTypes.h): the status values are those of
+ * FMI 2.0; value references are uint32 like fmi2ValueReference; fmi3Boolean is C99 bool. Every
+ * get/set passes the value references (one per array) and the number of values (whole arrays). */
+typedef void *fmi3Instance;
+typedef uint32_t fmi3ValueReference;
+typedef int32_t fmi3Int32;
+typedef bool fmi3Boolean;
+typedef int fmi3Status;
+typedef fmi3Status (*Set3RealFn)(fmi3Instance, const fmi3ValueReference *, size_t, const double *, size_t);
+typedef fmi3Status (*Set3IntFn)(fmi3Instance, const fmi3ValueReference *, size_t, const fmi3Int32 *, size_t);
+typedef fmi3Status (*Set3BoolFn)(fmi3Instance, const fmi3ValueReference *, size_t, const fmi3Boolean *, size_t);
+typedef fmi3Status (*Get3RealFn)(fmi3Instance, const fmi3ValueReference *, size_t, double *, size_t);
+typedef fmi3Status (*Get3IntFn)(fmi3Instance, const fmi3ValueReference *, size_t, fmi3Int32 *, size_t);
+typedef fmi3Status (*Get3BoolFn)(fmi3Instance, const fmi3ValueReference *, size_t, fmi3Boolean *, size_t);
+typedef fmi3Status (*DoStep3Fn)(fmi3Instance, double, double, fmi3Boolean, fmi3Boolean *, fmi3Boolean *,
+                                fmi3Boolean *, double *);
 
+_Static_assert(sizeof(fmi2Integer) == sizeof(fmi3Int32), "fmi2Integer and fmi3Int32 share a buffer");
+_Static_assert(sizeof(fmi2ValueReference) == sizeof(fmi3ValueReference), "value references share a buffer");
+
+/* run() return codes (kernel.py names them) */
+enum { K_OK = 0, K_TERMINATED = 1, K_DIVERGED = 2, K_FMI_ERROR = 3, K_EARLY_RETURN = 4 };
+enum { REAL = 0, INTEGER = 1, BOOLEAN = 2 }; /* the kinds of value a port carries */
+
+/* One port: n signals (wired inputs, or outputs) in a buffer of `total` values that the FMU's
+ * get/set reads or writes under nvr value references. FMI 2.0: nvr == n == total, signal i
+ * is value i. FMI 3.0: one value reference per array, the buffer holds whole arrays; input
+ * signal i is value pos[i] (pos NULL: value i), the values no signal writes keep their initial
+ * contents for the whole run. */
 typedef struct {
-    size_t n;
+    size_t n, nvr, total;
     fmi2ValueReference *vr;
-    int64_t *idx;    /* src (inputs) or dst (outputs) index into sig */
+    int64_t *idx;    /* src (inputs) or dst (outputs) index into sig, per signal */
+    int64_t *pos;    /* FMI 3.0 inputs: buffer index per signal, or NULL */
     double *factor;  /* real inputs only */
     double *offset;  /* real inputs only */
     double *rval;    /* value buffer (real) */
-    fmi2Integer *ival; /* value buffer (integer / boolean) */
+    fmi2Integer *ival; /* value buffer (integer; FMI 2.0 boolean) */
+    fmi3Boolean *bval; /* value buffer (FMI 3.0 boolean) */
 } Port;
 
 typedef struct {
-    fmi2Component c;
-    SetRealFn set_real;
-    SetIntFn set_integer, set_boolean;
-    GetRealFn get_real;
-    GetIntFn get_integer, get_boolean;
-    DoStepFn do_step;
-    GetBoolStatusFn get_boolean_status;
+    void *c;          /* fmi2Component / fmi3Instance */
+    int fmi3;
+    union {
+        struct {
+            SetRealFn set_real;
+            SetIntFn set_integer, set_boolean;
+            GetRealFn get_real;
+            GetIntFn get_integer, get_boolean;
+            DoStepFn do_step;
+            GetBoolStatusFn get_boolean_status;
+        } f2;
+        struct {
+            Set3RealFn set_float64;
+            Set3IntFn set_int32;
+            Set3BoolFn set_boolean;
+            Get3RealFn get_float64;
+            Get3IntFn get_int32;
+            Get3BoolFn get_boolean;
+            DoStep3Fn do_step;
+        } f3;
+    } fn;
     const volatile int64_t *errors; /* error-level log messages so far (host's logger), or NULL */
     long long rate;
     Port rin, iin, bin, rout, iout, bout; /* out value buffers are the pending buffers */
@@ -136,53 +180,95 @@ static int is_float64(const Py_buffer *b)
     return b->itemsize == 8 && strcmp(f, "d") == 0;
 }
 
-/* A port from (vr, idx[, factor, offset]); real: value buffer of doubles, else of ints. */
-static int make_port(Port *p, PyObject *vr, PyObject *idx, PyObject *fac, PyObject *off, int real,
-                     Py_ssize_t n_sig, const char *what)
+/* A port from the 6-tuple (vr, idx, factor, offset, pos, init) kernel.py builds: factor and
+ * offset for real inputs (else empty); pos and init empty but for FMI 3.0 inputs laid out over
+ * whole arrays (init: the buffer's initial values, as float64). */
+static int make_port(Port *p, PyObject *t, int kind, int input, int fmi3, Py_ssize_t n_sig, const char *what)
 {
     size_t n_idx, n_x;
-    p->vr = copy_array(vr, sizeof(fmi2ValueReference), 'u', &p->n, what);
-    if (p->vr == NULL) return -1;
-    p->idx = copy_array(idx, sizeof(int64_t), 'i', &n_idx, what);
-    if (p->idx == NULL) return -1;
-    if (n_idx != p->n) {
-        PyErr_Format(PyExc_ValueError, "%s: %zu value references but %zu signal indices", what, p->n, n_idx);
+    double *init = NULL;
+    if (!PyTuple_Check(t) || PyTuple_GET_SIZE(t) != 6) {
+        PyErr_Format(PyExc_TypeError, "%s: expected a 6-tuple (vr, idx, factor, offset, pos, init)", what);
         return -1;
     }
+    p->vr = copy_array(PyTuple_GET_ITEM(t, 0), sizeof(fmi2ValueReference), 'u', &p->nvr, what);
+    if (p->vr == NULL) return -1;
+    p->idx = copy_array(PyTuple_GET_ITEM(t, 1), sizeof(int64_t), 'i', &p->n, what);
+    if (p->idx == NULL) return -1;
     if (check_index(p->idx, p->n, n_sig, what) < 0) return -1;
-    if (fac != NULL) {
-        p->factor = copy_array(fac, sizeof(double), 'f', &n_x, what);
+    if (kind == REAL && input) {
+        p->factor = copy_array(PyTuple_GET_ITEM(t, 2), sizeof(double), 'f', &n_x, what);
         if (p->factor == NULL) return -1;
         if (n_x != p->n) {
             PyErr_Format(PyExc_ValueError, "%s: %zu inputs but %zu factors", what, p->n, n_x);
             return -1;
         }
-        p->offset = copy_array(off, sizeof(double), 'f', &n_x, what);
+        p->offset = copy_array(PyTuple_GET_ITEM(t, 3), sizeof(double), 'f', &n_x, what);
         if (p->offset == NULL) return -1;
         if (n_x != p->n) {
             PyErr_Format(PyExc_ValueError, "%s: %zu inputs but %zu offsets", what, p->n, n_x);
             return -1;
         }
     }
-    if (real)
-        p->rval = PyMem_Calloc(p->n ? p->n : 1, sizeof(double));
-    else
-        p->ival = PyMem_Calloc(p->n ? p->n : 1, sizeof(fmi2Integer));
-    if (p->rval == NULL && p->ival == NULL) {
-        PyErr_NoMemory();
-        return -1;
+    p->pos = copy_array(PyTuple_GET_ITEM(t, 4), sizeof(int64_t), 'i', &n_idx, what);
+    if (p->pos == NULL) return -1;
+    init = copy_array(PyTuple_GET_ITEM(t, 5), sizeof(double), 'f', &n_x, what);
+    if (init == NULL) return -1;
+    p->total = n_x ? n_x : p->n;
+    if (n_idx == 0) { /* signal i is value i */
+        PyMem_Free(p->pos);
+        p->pos = NULL;
     }
+    if ((n_idx || n_x) && !(fmi3 && input)) {
+        PyErr_Format(PyExc_ValueError, "%s: only FMI 3.0 inputs have a buffer layout", what);
+        goto fail;
+    }
+    if (fmi3 ? (p->nvr > p->total || (p->n && !p->nvr)) : p->nvr != p->n) {
+        PyErr_Format(PyExc_ValueError, "%s: %zu value references for %zu signals in %zu values",
+                     what, p->nvr, p->n, p->total);
+        goto fail;
+    }
+    if (p->pos == NULL ? p->total != p->n : n_idx != p->n) {
+        PyErr_Format(PyExc_ValueError, "%s: %zu signals but %zu positions in %zu values",
+                     what, p->n, n_idx, p->total);
+        goto fail;
+    }
+    for (size_t i = 0; p->pos != NULL && i < p->n; i++)
+        if (p->pos[i] < 0 || (size_t)p->pos[i] >= p->total) {
+            PyErr_Format(PyExc_ValueError, "%s: position %lld outside the %zu values", what,
+                         (long long)p->pos[i], p->total);
+            goto fail;
+        }
+    size_t m = p->total ? p->total : 1;
+    if (kind == REAL) p->rval = PyMem_Calloc(m, sizeof(double));
+    else if (kind == BOOLEAN && fmi3) p->bval = PyMem_Calloc(m, sizeof(fmi3Boolean));
+    else p->ival = PyMem_Calloc(m, sizeof(fmi2Integer));
+    if (p->rval == NULL && p->ival == NULL && p->bval == NULL) {
+        PyErr_NoMemory();
+        goto fail;
+    }
+    for (size_t i = 0; i < n_x; i++) { /* the exact conversions of numpy's assignment */
+        if (p->rval) p->rval[i] = init[i];
+        else if (p->bval) p->bval[i] = init[i] != 0.0;
+        else p->ival[i] = (fmi2Integer)init[i];
+    }
+    PyMem_Free(init);
     return 0;
+fail:
+    PyMem_Free(init);
+    return -1;
 }
 
 static void free_port(Port *p)
 {
     PyMem_Free(p->vr);
     PyMem_Free(p->idx);
+    PyMem_Free(p->pos);
     PyMem_Free(p->factor);
     PyMem_Free(p->offset);
     PyMem_Free(p->rval);
     PyMem_Free(p->ival);
+    PyMem_Free(p->bval);
 }
 
 static void Kernel_dealloc(Kernel *self)
@@ -202,41 +288,54 @@ static void Kernel_dealloc(Kernel *self)
     Py_TYPE(self)->tp_free((PyObject *)self);
 }
 
-static void *address(PyObject *fns, Py_ssize_t i)
-{
-    void *p = PyLong_AsVoidPtr(PyTuple_GET_ITEM(fns, i));
-    return PyErr_Occurred() ? NULL : p;
-}
-
-/* One component from the 18-tuple kernel.py builds (see its docstring for the layout). */
+/* One component from the 11-tuple kernel.py builds: (component, functions, rate, fmi3,
+ * error_count, real_in, integer_in, boolean_in, real_out, integer_out, boolean_out). */
 static int make_comp(Kernel *self, Comp *c, PyObject *t, Py_ssize_t i)
 {
+    static const char *port_names[] = {"real inputs", "integer inputs", "boolean inputs",
+                                       "real outputs", "integer outputs", "boolean outputs"};
     char what[64];
     PyObject *fns;
-    if (!PyTuple_Check(t) || PyTuple_GET_SIZE(t) != 18) {
-        PyErr_Format(PyExc_TypeError, "component %zd: expected an 18-tuple", i);
+    void *f[8];
+    if (!PyTuple_Check(t) || PyTuple_GET_SIZE(t) != 11) {
+        PyErr_Format(PyExc_TypeError, "component %zd: expected an 11-tuple", i);
         return -1;
     }
     c->c = PyLong_AsVoidPtr(PyTuple_GET_ITEM(t, 0));
     if (PyErr_Occurred()) return -1;
+    c->fmi3 = PyObject_IsTrue(PyTuple_GET_ITEM(t, 3));
+    if (c->fmi3 < 0) return -1;
+    const Py_ssize_t n_fn = c->fmi3 ? 7 : 8;
     fns = PyTuple_GET_ITEM(t, 1);
-    if (!PyTuple_Check(fns) || PyTuple_GET_SIZE(fns) != 8) {
-        PyErr_Format(PyExc_TypeError, "component %zd: expected 8 function addresses", i);
+    if (!PyTuple_Check(fns) || PyTuple_GET_SIZE(fns) != n_fn) {
+        PyErr_Format(PyExc_TypeError, "component %zd: expected %zd function addresses", i, n_fn);
         return -1;
     }
-    c->set_real = (SetRealFn)address(fns, 0);
-    c->set_integer = (SetIntFn)address(fns, 1);
-    c->set_boolean = (SetIntFn)address(fns, 2);
-    c->get_real = (GetRealFn)address(fns, 3);
-    c->get_integer = (GetIntFn)address(fns, 4);
-    c->get_boolean = (GetIntFn)address(fns, 5);
-    c->do_step = (DoStepFn)address(fns, 6);
-    c->get_boolean_status = (GetBoolStatusFn)address(fns, 7); /* may be NULL */
-    if (PyErr_Occurred()) return -1;
-    if (!c->set_real || !c->set_integer || !c->set_boolean || !c->get_real || !c->get_integer ||
-        !c->get_boolean || !c->do_step) {
-        PyErr_Format(PyExc_ValueError, "component %zd: a required FMI function address is 0", i);
-        return -1;
+    for (Py_ssize_t j = 0; j < n_fn; j++) {
+        f[j] = PyLong_AsVoidPtr(PyTuple_GET_ITEM(fns, j));
+        if (PyErr_Occurred()) return -1;
+        if (f[j] == NULL && j < 7) { /* only fmi2GetBooleanStatus may be missing */
+            PyErr_Format(PyExc_ValueError, "component %zd: a required FMI function address is 0", i);
+            return -1;
+        }
+    }
+    if (c->fmi3) {
+        c->fn.f3.set_float64 = (Set3RealFn)f[0];
+        c->fn.f3.set_int32 = (Set3IntFn)f[1];
+        c->fn.f3.set_boolean = (Set3BoolFn)f[2];
+        c->fn.f3.get_float64 = (Get3RealFn)f[3];
+        c->fn.f3.get_int32 = (Get3IntFn)f[4];
+        c->fn.f3.get_boolean = (Get3BoolFn)f[5];
+        c->fn.f3.do_step = (DoStep3Fn)f[6];
+    } else {
+        c->fn.f2.set_real = (SetRealFn)f[0];
+        c->fn.f2.set_integer = (SetIntFn)f[1];
+        c->fn.f2.set_boolean = (SetIntFn)f[2];
+        c->fn.f2.get_real = (GetRealFn)f[3];
+        c->fn.f2.get_integer = (GetIntFn)f[4];
+        c->fn.f2.get_boolean = (GetIntFn)f[5];
+        c->fn.f2.do_step = (DoStepFn)f[6];
+        c->fn.f2.get_boolean_status = (GetBoolStatusFn)f[7]; /* may be NULL */
     }
     c->rate = PyLong_AsLongLong(PyTuple_GET_ITEM(t, 2));
     if (PyErr_Occurred()) return -1;
@@ -244,22 +343,14 @@ static int make_comp(Kernel *self, Comp *c, PyObject *t, Py_ssize_t i)
         PyErr_Format(PyExc_ValueError, "component %zd: rate must be >= 1, got %lld", i, c->rate);
         return -1;
     }
-#define ITEM(j) PyTuple_GET_ITEM(t, j)
-    snprintf(what, sizeof what, "component %zd real inputs", i);
-    if (make_port(&c->rin, ITEM(3), ITEM(4), ITEM(5), ITEM(6), 1, self->n_sig, what) < 0) return -1;
-    snprintf(what, sizeof what, "component %zd integer inputs", i);
-    if (make_port(&c->iin, ITEM(7), ITEM(8), NULL, NULL, 0, self->n_sig, what) < 0) return -1;
-    snprintf(what, sizeof what, "component %zd boolean inputs", i);
-    if (make_port(&c->bin, ITEM(9), ITEM(10), NULL, NULL, 0, self->n_sig, what) < 0) return -1;
-    snprintf(what, sizeof what, "component %zd real outputs", i);
-    if (make_port(&c->rout, ITEM(11), ITEM(12), NULL, NULL, 1, self->n_sig, what) < 0) return -1;
-    snprintf(what, sizeof what, "component %zd integer outputs", i);
-    if (make_port(&c->iout, ITEM(13), ITEM(14), NULL, NULL, 0, self->n_sig, what) < 0) return -1;
-    snprintf(what, sizeof what, "component %zd boolean outputs", i);
-    if (make_port(&c->bout, ITEM(15), ITEM(16), NULL, NULL, 0, self->n_sig, what) < 0) return -1;
-    c->errors = PyLong_AsVoidPtr(ITEM(17));
+    c->errors = PyLong_AsVoidPtr(PyTuple_GET_ITEM(t, 4));
     if (PyErr_Occurred()) return -1;
-#undef ITEM
+    Port *ports[] = {&c->rin, &c->iin, &c->bin, &c->rout, &c->iout, &c->bout};
+    for (int j = 0; j < 6; j++) {
+        snprintf(what, sizeof what, "component %zd %s", i, port_names[j]);
+        if (make_port(ports[j], PyTuple_GET_ITEM(t, 5 + j), j % 3, j < 3, c->fmi3, self->n_sig, what) < 0)
+            return -1;
+    }
     size_t n_out = c->rout.n + c->iout.n + c->bout.n;
     c->undo = PyMem_Calloc(n_out ? n_out : 1, sizeof(double));
     if (c->undo == NULL) {
@@ -340,55 +431,114 @@ static int Kernel_init(Kernel *self, PyObject *args, PyObject *kwds)
         return -1;                                                                \
     } while (0)
 
+/* buffer index of input signal i */
+#define AT(p, i) ((p).pos ? (size_t)(p).pos[i] : (i))
+
 static int set_inputs(Kernel *K, Py_ssize_t ci, int zero, double t, Stop *stop)
 {
     Comp *c = &K->comps[ci];
     const double *sig = K->sig;
-    fmi2Status s;
+    int s;
     size_t i;
     if (c->rin.n) {
         for (i = 0; i < c->rin.n; i++)
-            c->rin.rval[i] = zero ? 0.0 : sig[c->rin.idx[i]] * c->rin.factor[i] + c->rin.offset[i];
-        if ((s = c->set_real(c->c, c->rin.vr, c->rin.n, c->rin.rval)) > fmi2Warning) FAIL("fmi2SetReal", s);
+            c->rin.rval[AT(c->rin, i)] = zero ? 0.0 : sig[c->rin.idx[i]] * c->rin.factor[i] + c->rin.offset[i];
+        if (c->fmi3) {
+            if ((s = c->fn.f3.set_float64(c->c, c->rin.vr, c->rin.nvr, c->rin.rval, c->rin.total)) > fmi2Warning)
+                FAIL("fmi3SetFloat64", s);
+        } else if ((s = c->fn.f2.set_real(c->c, c->rin.vr, c->rin.n, c->rin.rval)) > fmi2Warning)
+            FAIL("fmi2SetReal", s);
     }
     if (c->iin.n) {
         for (i = 0; i < c->iin.n; i++)
-            c->iin.ival[i] = zero ? 0 : (fmi2Integer)sig[c->iin.idx[i]];
-        if ((s = c->set_integer(c->c, c->iin.vr, c->iin.n, c->iin.ival)) > fmi2Warning)
+            c->iin.ival[AT(c->iin, i)] = zero ? 0 : (fmi2Integer)sig[c->iin.idx[i]];
+        if (c->fmi3) {
+            if ((s = c->fn.f3.set_int32(c->c, c->iin.vr, c->iin.nvr, c->iin.ival, c->iin.total)) > fmi2Warning)
+                FAIL("fmi3SetInt32", s);
+        } else if ((s = c->fn.f2.set_integer(c->c, c->iin.vr, c->iin.n, c->iin.ival)) > fmi2Warning)
             FAIL("fmi2SetInteger", s);
     }
     if (c->bin.n) {
-        for (i = 0; i < c->bin.n; i++)
-            c->bin.ival[i] = zero ? 0 : sig[c->bin.idx[i]] != 0.0;
-        if ((s = c->set_boolean(c->c, c->bin.vr, c->bin.n, c->bin.ival)) > fmi2Warning)
-            FAIL("fmi2SetBoolean", s);
+        if (c->fmi3) {
+            for (i = 0; i < c->bin.n; i++)
+                c->bin.bval[AT(c->bin, i)] = zero ? false : sig[c->bin.idx[i]] != 0.0;
+            if ((s = c->fn.f3.set_boolean(c->c, c->bin.vr, c->bin.nvr, c->bin.bval, c->bin.total)) > fmi2Warning)
+                FAIL("fmi3SetBoolean", s);
+        } else {
+            for (i = 0; i < c->bin.n; i++)
+                c->bin.ival[i] = zero ? 0 : sig[c->bin.idx[i]] != 0.0;
+            if ((s = c->fn.f2.set_boolean(c->c, c->bin.vr, c->bin.n, c->bin.ival)) > fmi2Warning)
+                FAIL("fmi2SetBoolean", s);
+        }
     }
     return 0;
+}
+
+/* fmi2DoStep; 0 after a normal step. */
+static int do_step2(Kernel *K, Py_ssize_t ci, double t, Stop *stop)
+{
+    Comp *c = &K->comps[ci];
+    const int64_t errors_before = c->errors ? *c->errors : 0;
+    fmi2Status s = c->fn.f2.do_step(c->c, t, (double)c->rate * K->h, 1);
+    if (s > fmi2Warning) {
+        fmi2Boolean done = 0;
+        /* an end the FMU explains with an error-level log message is a fault (pythonfmu
+         * reports every failed step as fmi2Discard with fmi2Terminated true) */
+        if (s == fmi2Discard && (c->errors == NULL || *c->errors == errors_before) &&
+            c->fn.f2.get_boolean_status != NULL &&
+            c->fn.f2.get_boolean_status(c->c, fmi2Terminated, &done) == fmi2OK && done) {
+            stop->code = K_TERMINATED; stop->comp = ci; stop->t = t;
+            return -1;
+        }
+        FAIL("fmi2DoStep", s);
+    }
+    return 0;
+}
+
+/* fmi3DoStep (noSetFMUStatePriorToCurrentPoint true); 0 after a normal step. Decided as
+ * orchestrator/fmu.py's Instance3.do_step decides. */
+static int do_step3(Kernel *K, Py_ssize_t ci, double t, Stop *stop)
+{
+    Comp *c = &K->comps[ci];
+    const int64_t errors_before = c->errors ? *c->errors : 0;
+    fmi3Boolean event = false, terminate = false, early = false;
+    double last = 0.0;
+    fmi3Status s = c->fn.f3.do_step(c->c, t, (double)c->rate * K->h, true, &event, &terminate, &early, &last);
+    /* an end the FMU explains with an error-level log message is a fault (pythonfmu3 reports
+     * a failed step as fmi3Discard with terminateSimulation true) */
+    if (s <= fmi2Discard && terminate && (c->errors == NULL || *c->errors == errors_before)) {
+        stop->code = K_TERMINATED; stop->comp = ci; stop->t = t;
+        return -1;
+    }
+    if (s <= fmi2Warning && early) { /* instantiated without early return: a fault */
+        stop->code = K_EARLY_RETURN; stop->comp = ci; stop->t = t; stop->value = last;
+        return -1;
+    }
+    if (s <= fmi2Warning && !terminate) return 0;
+    FAIL("fmi3DoStep", s);
 }
 
 /* doStep then get the outputs into the pending buffers. */
 static int step_comp(Kernel *K, Py_ssize_t ci, double t, Stop *stop)
 {
     Comp *c = &K->comps[ci];
-    const int64_t errors_before = c->errors ? *c->errors : 0;
-    fmi2Status s = c->do_step(c->c, t, (double)c->rate * K->h, 1);
-    if (s > fmi2Warning) {
-        fmi2Boolean done = 0;
-        /* an end the FMU explains with an error-level log message is a fault (pythonfmu
-         * reports every failed step as fmi2Discard with fmi2Terminated true) */
-        if (s == fmi2Discard && (c->errors == NULL || *c->errors == errors_before) &&
-            c->get_boolean_status != NULL &&
-            c->get_boolean_status(c->c, fmi2Terminated, &done) == fmi2OK && done) {
-            stop->code = K_TERMINATED; stop->comp = ci; stop->t = t;
-            return -1;
-        }
-        FAIL("fmi2DoStep", s);
+    int s;
+    if (c->fmi3) {
+        if (do_step3(K, ci, t, stop) < 0) return -1;
+        if (c->rout.n && (s = c->fn.f3.get_float64(c->c, c->rout.vr, c->rout.nvr, c->rout.rval, c->rout.n)) > fmi2Warning)
+            FAIL("fmi3GetFloat64", s);
+        if (c->iout.n && (s = c->fn.f3.get_int32(c->c, c->iout.vr, c->iout.nvr, c->iout.ival, c->iout.n)) > fmi2Warning)
+            FAIL("fmi3GetInt32", s);
+        if (c->bout.n && (s = c->fn.f3.get_boolean(c->c, c->bout.vr, c->bout.nvr, c->bout.bval, c->bout.n)) > fmi2Warning)
+            FAIL("fmi3GetBoolean", s);
+        return 0;
     }
-    if (c->rout.n && (s = c->get_real(c->c, c->rout.vr, c->rout.n, c->rout.rval)) > fmi2Warning)
+    if (do_step2(K, ci, t, stop) < 0) return -1;
+    if (c->rout.n && (s = c->fn.f2.get_real(c->c, c->rout.vr, c->rout.n, c->rout.rval)) > fmi2Warning)
         FAIL("fmi2GetReal", s);
-    if (c->iout.n && (s = c->get_integer(c->c, c->iout.vr, c->iout.n, c->iout.ival)) > fmi2Warning)
+    if (c->iout.n && (s = c->fn.f2.get_integer(c->c, c->iout.vr, c->iout.n, c->iout.ival)) > fmi2Warning)
         FAIL("fmi2GetInteger", s);
-    if (c->bout.n && (s = c->get_boolean(c->c, c->bout.vr, c->bout.n, c->bout.ival)) > fmi2Warning)
+    if (c->bout.n && (s = c->fn.f2.get_boolean(c->c, c->bout.vr, c->bout.n, c->bout.ival)) > fmi2Warning)
         FAIL("fmi2GetBoolean", s);
     return 0;
 }
@@ -408,7 +558,10 @@ static int publish(Kernel *K, Py_ssize_t ci, double t, Stop *stop)
         }
     for (i = 0; i < c->rout.n; i++) { *u++ = sig[c->rout.idx[i]]; sig[c->rout.idx[i]] = c->rout.rval[i]; }
     for (i = 0; i < c->iout.n; i++) { *u++ = sig[c->iout.idx[i]]; sig[c->iout.idx[i]] = (double)c->iout.ival[i]; }
-    for (i = 0; i < c->bout.n; i++) { *u++ = sig[c->bout.idx[i]]; sig[c->bout.idx[i]] = c->bout.ival[i] ? 1.0 : 0.0; }
+    for (i = 0; i < c->bout.n; i++) {
+        *u++ = sig[c->bout.idx[i]];
+        sig[c->bout.idx[i]] = (c->fmi3 ? c->bout.bval[i] : c->bout.ival[i] != 0) ? 1.0 : 0.0;
+    }
     c->published = 1;
     return 0;
 }
@@ -523,6 +676,8 @@ static PyObject *Kernel_run(Kernel *self, PyObject *args)
         return Py_BuildValue("(iLnnO)", K_OK, k, n_rows, (Py_ssize_t)-1, Py_None);
     case K_TERMINATED:
         return Py_BuildValue("(iLnnd)", stop.code, k, n_rows, stop.comp, stop.t);
+    case K_EARLY_RETURN:
+        return Py_BuildValue("(iLnn(dd))", stop.code, k, n_rows, stop.comp, stop.t, stop.value);
     case K_DIVERGED:
         return Py_BuildValue("(iLnn(ndd))", stop.code, k, n_rows, stop.comp, stop.index, stop.value, stop.t);
     default:
@@ -540,7 +695,7 @@ static PyTypeObject KernelType = {
     .tp_name = "orchestrator._kernel.Kernel",
     .tp_basicsize = sizeof(Kernel),
     .tp_flags = Py_TPFLAGS_DEFAULT,
-    .tp_doc = "Compiled fixed-step master over FMI 2.0 FMUs (see orchestrator/kernel.py).",
+    .tp_doc = "Compiled fixed-step master over FMI 2.0 and FMI 3.0 FMUs (see orchestrator/kernel.py).",
     .tp_new = PyType_GenericNew,
     .tp_init = (initproc)Kernel_init,
     .tp_dealloc = (destructor)Kernel_dealloc,

@@ -434,10 +434,7 @@ class Execution:
         self.kernel = s.kernel
         if s.kernel == "compiled":
             from orchestrator import kernel
-            why = kernel.UNAVAILABLE or ("String signals are carried by the Python kernel only"
-                                         if self.string_names or any(p.type == "String" for w in self.wired.values()
-                                                                     for p, *_ in w.inp) else None) or \
-                kernel.unsupported(self)
+            why = kernel.UNAVAILABLE or kernel.unsupported(self)
             if why:
                 self.kernel = "python"
                 self.notes.append(why)
@@ -676,8 +673,11 @@ class Execution:
             if code == kernel.DIVERGED:
                 i, value, t = detail
                 raise self.watchers[0].error(names[c], self.wired[names[c]].real_out.variables[i].name, value, t)
-            fname, status, t = detail  # an error-explained fmi2Discard end comes here too
-            inst._fail(f"fmi2DoStep(t={t:.9g}, h={self.h * rate:g})" if fname == "fmi2DoStep" else fname, status)
+            if code == kernel.EARLY_RETURN:
+                t, last = detail
+                inst.early_return(t, self.h * rate, last)
+            fname, status, t = detail  # an error-explained Discard end comes here too
+            inst._fail(f"{fname}(t={t:.9g}, h={self.h * rate:g})" if fname.endswith("DoStep") else fname, status)
         return False
 
     def run(self, observers=(), flush_seconds=1.0, chunk_rows=4096):

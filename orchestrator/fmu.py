@@ -520,14 +520,30 @@ class Instance3(Instance):
         last = ctypes.c_double()
         status = self._fn["fmi3DoStep"](self.c, t, h, True, ctypes.byref(event), ctypes.byref(terminate),
                                         ctypes.byref(early), ctypes.byref(last))
-        what = f"fmi3DoStep(t={t:.9g}, h={h:g})"
         if status <= fmi2Discard and terminate.value and self.errors_logged.value == errors_before:
             return False
         if status <= fmi2Warning and early.value:
-            self._fail(what, f"earlyReturn at t={last.value:.9g}, which was not allowed")
+            self.early_return(t, h, last.value)
         if status <= fmi2Warning and not terminate.value:
             return True
-        self._fail(what, status)
+        self._fail(f"fmi3DoStep(t={t:.9g}, h={h:g})", status)
+
+    def early_return(self, t, h, last):
+        """Raise the fault of an fmi3DoStep(t, h) that returned early at ``last``.
+
+        Parameters
+        ----------
+        t, h : float
+            The step's communication point and size [s].
+        last : float
+            Its lastSuccessfulTime [s].
+
+        Raises
+        ------
+        FMUError
+            Always: dobsim's instances do not allow early return.
+        """
+        self._fail(f"fmi3DoStep(t={t:.9g}, h={h:g})", f"earlyReturn at t={last:.9g}, which was not allowed")
 
     def free(self):
         """fmi3Terminate and fmi3FreeInstance (nothing after fmi3Fatal)."""

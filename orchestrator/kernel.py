@@ -1,7 +1,7 @@
 """Builds the compiled stepping kernel (``orchestrator._kernel``) from plain arrays.
 
-The kernel runs whole chunks of fixed-step macro steps in C, calling the FMUs' FMI 2.0 function
-pointers directly, and returns to Python per chunk or on a fault or an FMU-requested end. The
+The kernel runs whole chunks of fixed-step macro steps in C, calling the FMUs' FMI 2.0 or FMI 3.0
+function pointers directly, and returns to Python per chunk or on a fault or an FMU-requested end. The
 Python master is the reference implementation of the same contract; both give bit-identical
 results (the C file is compiled with ``-ffp-contract=off``).
 
@@ -14,20 +14,34 @@ k runs from t_k = start + k*h (never accumulated) to t_{k+1}; component c with r
 pending outputs reach ``sig``).
 
 Inputs: Real ``value = sig[src]*factor + offset``; Integer ``(fmi2Integer) sig[src]`` (C
-truncation toward zero); Boolean ``sig[src] != 0``. With ``zero_first_inputs`` the inputs of
-the run's first step (k == 0) are 0 / false instead.
+truncation toward zero; FMI 3.0 Int32 alike); Boolean ``sig[src] != 0``. With
+``zero_first_inputs`` the inputs of the run's first step (k == 0) are 0 / false instead.
+Outputs reach sig as doubles: Integer exactly, Boolean as 1.0 (nonzero) / 0.0.
+
+FMI versions: each component is FMI 2.0 (fmi2SetReal/Integer/Boolean, fmi2GetReal/Integer/
+Boolean, fmi2DoStep) or FMI 3.0 (fmi3SetFloat64/Int32/Boolean, fmi3GetFloat64/Int32/Boolean,
+fmi3DoStep; fmi3Boolean is a C bool). FMI 3.0 gets and sets whole arrays under one value
+reference each: an input port's value buffer holds every element of its arrays, input i goes
+to buffer position ``pos[i]``, and the positions no input writes keep their initial values
+(the bound or start values of elements not wired) for the whole run; outputs are whole arrays
+in order. Other FMI 3.0 types (Float32, Int8/16/64, UInt*, Enumeration, String, Binary) are
+not carried: :func:`unsupported` names them and the Python loop runs the system.
 
 * Jacobi: for c in order, if active: set its inputs. Then for c in order, if active:
-  fmi2DoStep(t_k, N_c*h, fmi2True), get its outputs into its pending buffer. Then for c in
-  order, if completes: check and publish pending_c into sig.
+  doStep(t_k, N_c*h) (noSetFMUStatePriorToCurrentPoint true), get its outputs into its pending
+  buffer. Then for c in order, if completes: check and publish pending_c into sig.
 * Gauss-Seidel: for c in order: if active: set inputs, doStep, get outputs into pending_c; if
   completes: check and publish pending_c into sig.
 
 Check on publish: every Real output v must satisfy ``fabs(v) <= limit`` (NaN fails), else the
-run stops with DIVERGED. Any FMI status > fmi2Warning stops it with FMI_ERROR. fmi2Discard from
-fmi2DoStep followed by fmi2GetBooleanStatus(fmi2Terminated) returning fmi2OK and true stops it
-with TERMINATED (unless the FMU logged an error during that doStep, see
-``Component.error_count``): the run ends at t_k. On every stop, ``sig`` is put back to its values at t_k
+run stops with DIVERGED. Any FMI status > Warning stops it with FMI_ERROR. The FMU-requested
+end (TERMINATED, the run ends at t_k) is, unless the FMU logged an error during that doStep
+(see ``Component.error_count``; then it is FMI_ERROR): FMI 2.0, fmi2Discard from fmi2DoStep
+followed by fmi2GetBooleanStatus(fmi2Terminated) returning fmi2OK and true; FMI 3.0,
+terminateSimulation true with a status <= fmi3Discard. An FMI 3.0 earlyReturn with a status
+<= fmi3Warning (and no such end) stops it with EARLY_RETURN (dobsim steps a fixed grid; its
+instances do not allow early return); terminateSimulation with fmi3OK / fmi3Warning and a
+logged error is FMI_ERROR with that status. On every stop, ``sig`` is put back to its values at t_k
 (nothing of the stopped macro step is published, also in Gauss-Seidel) and the components after
 the stopping one do not step. After each completed macro step k -> k+1 a row (t_{k+1},
 sig[record]) is written when (k+1) % record_every == 0 or k+1 == k_stop.
@@ -40,12 +54,13 @@ returns ``(code, k_reached, n_rows, comp, detail)``:
 
 * ``times_out`` float64 (n,), ``rows_out`` float64 (n, len(record)), C-contiguous, written from
   row 0; ``n`` must hold every row of the call (ValueError otherwise);
-* ``code``: OK (k_reached == k_end), TERMINATED, DIVERGED or FMI_ERROR; on a stop
+* ``code``: OK (k_reached == k_end), TERMINATED, DIVERGED, FMI_ERROR or EARLY_RETURN; on a stop
   ``k_reached`` is the macro step that stopped (sig holds t_{k_reached}; its row is not
   written: on TERMINATED the caller appends it, as the run's last row, when it is not there);
 * ``comp``: index into ``components`` (-1 when OK); ``detail``: None (OK); t_k (TERMINATED);
   ``(output_index, value, t_{k+1})`` (DIVERGED; output_index among the component's Real
-  outputs); ``(function_name, status, t_k)`` (FMI_ERROR, e.g. ``("fmi2DoStep", 3, 0.25)``).
+  outputs); ``(function_name, status, t_k)`` (FMI_ERROR, e.g. ``("fmi2DoStep", 3, 0.25)``,
+  ``("fmi3GetFloat64", 4, 0.0)``); ``(t_k, lastSuccessfulTime)`` (EARLY_RETURN).
 
 Multi-rate pending values live in the kernel object between calls (a component active at k
 with N_c > 1 publishes at k + N_c - 1, possibly in a later call), so a snapshot taken between
@@ -69,30 +84,37 @@ except ImportError as err:  # built without a C compiler: dobsim uses its Python
     UNAVAILABLE = (f"the compiled kernel is not built ({err}); using the Python kernel "
                    "(reinstall dobsim on a machine with a C compiler for the faster one)")
 
-OK, TERMINATED, DIVERGED, FMI_ERROR = 0, 1, 2, 3
-CODES = {OK: "ok", TERMINATED: "terminated", DIVERGED: "diverged", FMI_ERROR: "fmi error"}
+OK, TERMINATED, DIVERGED, FMI_ERROR, EARLY_RETURN = 0, 1, 2, 3, 4
+CODES = {OK: "ok", TERMINATED: "terminated", DIVERGED: "diverged", FMI_ERROR: "fmi error",
+         EARLY_RETURN: "early return"}
 FUNCTIONS = ("fmi2SetReal", "fmi2SetInteger", "fmi2SetBoolean", "fmi2GetReal", "fmi2GetInteger",
              "fmi2GetBoolean", "fmi2DoStep", "fmi2GetBooleanStatus")
+FUNCTIONS3 = ("fmi3SetFloat64", "fmi3SetInt32", "fmi3SetBoolean", "fmi3GetFloat64", "fmi3GetInt32",
+              "fmi3GetBoolean", "fmi3DoStep")
+FMI3_TYPES = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean"}  # kind -> the FMI 3.0 type carried
 MASTERS = ("jacobi", "gauss-seidel")
 
 
-def function_addresses(dll):
-    """Addresses of the eight FMI 2.0 functions the kernel calls, from a ctypes library.
+def function_addresses(dll, fmi3=False):
+    """Addresses of the FMI functions the kernel calls, from a ctypes library.
 
-    fmi2GetBooleanStatus may be missing (address 0): fmi2Discard from its doStep is a fault.
+    FMI 2.0: the eight of ``FUNCTIONS``; fmi2GetBooleanStatus may be missing (address 0):
+    fmi2Discard from its doStep is a fault. FMI 3.0: the seven of ``FUNCTIONS3``.
 
     Parameters
     ----------
     dll : ctypes.CDLL
         The FMU's loaded shared library.
+    fmi3 : bool, optional
+        The FMU is an FMI 3.0 FMU.
 
     Returns
     -------
     tuple of int
-        One address per name of ``FUNCTIONS``, in that order (0: not exported).
+        One address per name of ``FUNCTIONS`` (``FUNCTIONS3``), in that order (0: not exported).
     """
     out = []
-    for name in FUNCTIONS:
+    for name in FUNCTIONS3 if fmi3 else FUNCTIONS:
         fn = getattr(dll, name, None)
         out.append(0 if fn is None else ctypes.cast(fn, ctypes.c_void_p).value)
     return tuple(out)
@@ -114,12 +136,16 @@ def _real(values):
 class Component:
     """One FMU instance as the kernel sees it.
 
-    component: the fmi2Component handle (int); functions: ``function_addresses(dll)``; rate:
-    N >= 1. ``real_in = (vr, src, factor, offset)``; ``integer_in``, ``boolean_in`` =
-    ``(vr, src)``; ``*_out = (vr, dst)``; vr: value references, src/dst: indices into sig.
-    error_count: address of an int64 that the host's FMI logger increments on every message of
-    status >= fmi2Error (``ctypes.addressof(c_int64)``), or 0: an fmi2Discard from doStep during
-    which it grew is a fault, not an FMU-requested end.
+    component: the fmi2Component / fmi3Instance handle (int); functions:
+    ``function_addresses(dll, fmi3)``; rate: N >= 1; fmi3: an FMI 3.0 instance.
+    ``real_in = (vr, src, factor, offset)``; ``integer_in``, ``boolean_in`` = ``(vr, src)``;
+    ``*_out = (vr, dst)``; vr: value references, src/dst: indices into sig (one per signal).
+    FMI 3.0: vr has one value reference per array (an array's elements are consecutive signals),
+    and an input may end with ``(pos, values)``: ``pos[i]`` is where input i sits in the value
+    buffer, ``values`` the buffer's initial contents (every element of its arrays; those no
+    input writes keep them). error_count: address of an int64 that the host's FMI logger
+    increments on every message of status >= Error (``ctypes.addressof(c_int64)``), or 0: a
+    doStep end during which it grew is a fault, not an FMU-requested end.
     """
     component: int
     functions: tuple
@@ -131,6 +157,7 @@ class Component:
     integer_out: tuple = ((), ())
     boolean_out: tuple = ((), ())
     error_count: int = 0
+    fmi3: bool = False
 
     def as_tuple(self):
         """The component in the form the extension takes: plain ints and contiguous arrays.
@@ -138,17 +165,18 @@ class Component:
         Returns
         -------
         tuple
-            component, functions, rate, then the ``vr`` (uint32), index (int64) and factor/offset
-            (float64) arrays of the ports in field order, and error_count.
+            component, functions, rate, fmi3, error_count, then per port (real, integer, boolean
+            inputs; real, integer, boolean outputs) ``(vr, index, factor, offset, pos, values)``
+            as uint32, int64, float64, float64, int64, float64 arrays (empty where unused).
         """
-        vr, src, fac, off = self.real_in
+        def port(p, real=False):
+            vr, idx = p[0], p[1]
+            fac, off = (p[2], p[3]) if real else ((), ())
+            pos, values = p[4 if real else 2:] or ((), ())
+            return _vr(vr), _idx(idx), _real(fac), _real(off), _idx(pos), _real(values)
         return (int(self.component), tuple(int(a or 0) for a in self.functions), int(self.rate),
-                _vr(vr), _idx(src), _real(fac), _real(off),
-                _vr(self.integer_in[0]), _idx(self.integer_in[1]),
-                _vr(self.boolean_in[0]), _idx(self.boolean_in[1]),
-                _vr(self.real_out[0]), _idx(self.real_out[1]),
-                _vr(self.integer_out[0]), _idx(self.integer_out[1]),
-                _vr(self.boolean_out[0]), _idx(self.boolean_out[1]), int(self.error_count))
+                bool(self.fmi3), int(self.error_count), port(self.real_in, True), port(self.integer_in),
+                port(self.boolean_in), port(self.real_out), port(self.integer_out), port(self.boolean_out))
 
 
 def build(sig, components, order, master, start, h, limit, zero_first_inputs, record):
@@ -201,6 +229,16 @@ def build(sig, components, order, master, start, h, limit, zero_first_inputs, re
 FIELD = {"Real": "real", "Integer": "integer", "Enumeration": "integer", "Boolean": "boolean"}
 
 
+def _port3(port, src, fac=None, off=None):
+    """An FMI 3.0 port as a Component field: one value reference per array, and for an input
+    whose buffer is not its variables in order, (pos, the buffer's current values)."""
+    vr = list(port.vr)
+    if fac is None:
+        return vr, list(src)
+    layout = () if port.pos is None else (list(port.pos), np.asarray(port.values, dtype=np.float64))
+    return (vr, list(src), list(fac), list(off), *layout) if port.type == "Real" else (vr, list(src), *layout)
+
+
 def components_of(ex, rates=None, out_vr=None):
     """The kernel's :class:`Component` list and order for an :class:`~orchestrator.execution.Execution`
     whose instances are instantiated.
@@ -211,7 +249,8 @@ def components_of(ex, rates=None, out_vr=None):
     Parameters
     ----------
     ex : orchestrator.execution.Execution
-        The execution, its instances instantiated.
+        The execution, its instances instantiated (and initialised: an FMI 3.0 input buffer's
+        elements not wired are taken as they are now).
     rates : dict, optional
         ``{component: N}`` instead of the algorithm's rates.
     out_vr : dict, optional
@@ -225,40 +264,46 @@ def components_of(ex, rates=None, out_vr=None):
     Raises
     ------
     ValueError
-        A String port: the kernel carries numbers only.
+        A port the kernel does not carry (see :func:`unsupported`).
     """
+    why = unsupported(ex)
+    if why:
+        raise ValueError(why)
     names = list(ex.instances)
     comps = []
     for name in names:
         w, inst = ex.wired[name], ex.instances[name]
         ports = {}
         for port, src, fac, off, _ in w.inp:
-            kind = FIELD.get(port.type)
-            if kind is None:
-                raise ValueError(f"{name}: {port.type} inputs are not carried by the kernel")
-            vr, s, f, o = ports.setdefault(kind + "_in", ([], [], [], []))
+            kind = FIELD[port.type] + "_in"
+            if inst.fmi3:
+                ports[kind] = _port3(port, src, fac, off)
+                continue
+            vr, s, f, o = ports.setdefault(kind, ([], [], [], []))
             vr += [v.vr for v in port.variables]
             s += list(src)
             f += list(fac)
             o += list(off)
         for port, dst in w.out:
-            kind = FIELD.get(port.type)
-            if kind is None:
-                raise ValueError(f"{name}: {port.type} outputs are not carried by the kernel")
-            vr, d = ports.setdefault(kind + "_out", ([], []))
+            kind = FIELD[port.type] + "_out"
+            if inst.fmi3:
+                ports[kind] = _port3(port, dst)
+                continue
+            vr, d = ports.setdefault(kind, ([], []))
             vr += [v.vr for v in port.variables]
             d += list(dst)
         if out_vr and name in out_vr:
             ports["real_out"] = (list(out_vr[name]), ports["real_out"][1])
         comps.append(Component(
-            inst.c, function_addresses(inst.slave.dll), (rates or ex.algorithm.rates).get(name, 1),
-            error_count=ctypes.addressof(inst.errors_logged),
-            **{k: v if k == "real_in" else v[:2] for k, v in ports.items()}))
+            inst.c, function_addresses(inst.slave.dll, inst.fmi3), (rates or ex.algorithm.rates).get(name, 1),
+            error_count=ctypes.addressof(inst.errors_logged), fmi3=inst.fmi3,
+            **{k: v if k == "real_in" or inst.fmi3 else v[:2] for k, v in ports.items()}))
     return comps, [names.index(n) for n in ex.order]
 
 
 def unsupported(ex):
-    """Why the kernel cannot step this Execution (None when it can).
+    """Why the kernel cannot step this Execution (None when it can): a signal of a type it
+    does not carry (String; FMI 3.0: any type but Float64, Int32 and Boolean).
 
     Parameters
     ----------
@@ -267,11 +312,18 @@ def unsupported(ex):
     Returns
     -------
     str or None
-        A one-line note naming the component.
+        A one-line note naming the component, the type and a variable.
     """
-    fmi3 = [n for n, inst in ex.instances.items() if inst.fmi3]
-    if fmi3:
-        return f"FMI 3.0 components ({', '.join(fmi3)}) are stepped by the Python kernel"
+    for name, w in ex.wired.items():
+        fmi3 = ex.instances[name].fmi3
+        for port in [p for p, *_ in w.inp] + [p for p, _ in w.out]:
+            if port.type == "String":
+                return f"component {name!r}: String signals ({port.variables[0].name}) are carried by the Python kernel only"
+            if fmi3 and FMI3_TYPES.get(port.type) != port.fmi_type:
+                return (f"component {name!r}: FMI 3.0 {port.fmi_type} signals ({port.variables[0].name}) "
+                        "are carried by the Python kernel only")
+        if fmi3 and any(p.pos is not None for p, _ in w.out):  # the kernel gets outputs as whole arrays
+            return f"component {name!r}: outputs that are not whole arrays in order are stepped by the Python kernel"
     return None
 
 

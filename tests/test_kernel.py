@@ -544,3 +544,98 @@ def test_faults_and_multirate_are_the_same_with_either_kernel(example_ssp, maste
     assert "mass m must be > 0" in err
     res, err = both_kernels(example_ssp, master=master, stop=0.5, rates={"reference": 7, "controller": 3})
     assert err is None and res.rows == 501
+
+
+# --- FMI 3.0 components: whole-array get/set, kernel == Python loop, bit for bit --------------
+
+def fmi3_systems(built3):
+    return sorted((built3 / "ssp3").glob("*/*.ssp"))
+
+
+def stop_after(path, steps):
+    with tempfile.TemporaryDirectory() as tmp:
+        exp = open_system(path, tmp)[0].experiment
+    return (exp.start or 0.0) + steps * exp.step
+
+
+@pytest.mark.parametrize("master", MASTERS)
+def test_kernel_equals_the_python_master_on_every_fmi3_system(built3, master):
+    paths = fmi3_systems(built3)
+    assert len(paths) >= 5
+    differ = []
+    for path in paths:
+        want, _, got, (ref_t, times), stop = kernel_and_master_rows(path, master, 300)
+        if stop[:2] != (kernel.OK, 300) or not (same(times, ref_t) and same(got, want)):
+            differ.append(f"{path.parent.name}/{path.stem}: {stop}")
+    assert not differ, differ
+
+
+@pytest.mark.parametrize("master", MASTERS)
+def test_simulate_steps_fmi3_systems_in_the_compiled_kernel_like_the_python_loop(built3, master):
+    for path in (built3 / "ssp3" / "example" / "msd_pd.ssp", built3 / "ssp3" / "liu2024" / "s4.ssp"):
+        res, err = both_kernels(path, master=master, stop=stop_after(path, 300), record_every=3)
+        assert err is None and res.rows == 101
+
+
+@pytest.mark.parametrize("master", MASTERS)
+def test_array_elements_not_wired_keep_their_bound_values_in_the_compiled_kernel(built3, master):
+    # liu2024/s4: z's inputs u1[1], u1[2], u2[1] are wired, u2[2] and u3 are not; the kernel sets
+    # u2 whole every step, so u2[2] must keep its bound value there too
+    path = built3 / "ssp3" / "liu2024" / "s4.ssp"
+    stop = stop_after(path, 300)
+    bound, _ = both_kernels(path, master=master, stop=stop, parameters={"z.u2[2]": 0.25})
+    plain, _ = both_kernels(path, master=master, stop=stop)
+    assert not np.array_equal(bound.data, plain.data)
+
+
+@pytest.mark.parametrize("master", MASTERS)
+def test_a_divergence_in_an_fmi3_system_stops_both_kernels_alike(built3, master):
+    path = built3 / "ssp3" / "example" / "msd_pd.ssp"
+    res, err = both_kernels(path, master=master, stop=2.0, divergence_limit=1e3,
+                            parameters={"controller.kd": -200.0})
+    assert "exceeds the divergence limit 1000" in err and 1 < res.rows < 2001
+
+
+def test_an_fmi3_type_the_kernel_does_not_carry_keeps_the_python_loop(built3):
+    ex = load(built3 / "ssp3" / "example" / "msd_pd.ssp", "jacobi", 1)
+    try:
+        assert ex.kernel == "compiled" and kernel.unsupported(ex) is None
+        port = ex.wired["plant"].out[0][0]
+        port.fmi_type = "Float32"  # as _Wired lays out a Float32 output
+        why = kernel.unsupported(ex)
+        assert why.startswith("component 'plant': FMI 3.0 Float32 signals (") and "\n" not in why
+        with pytest.raises(ValueError, match="Float32"):
+            components_of(ex)
+    finally:
+        ex.close()
+
+
+@pytest.fixture(scope="module")
+def mixed_ssp(built, built3, tmp_path_factory):
+    """ssp3/example/msd_pd.ssp (SSP 1.0, scalars only) with its plant swapped for the FMI 2.0
+    build: FMI 3.0 controller, reference, noise and sensor around an FMI 2.0 plant."""
+    import zipfile
+    src = built3 / "ssp3" / "example" / "msd_pd.ssp"
+    out = tmp_path_factory.mktemp("mixed") / "msd_pd_mixed.ssp"
+    with zipfile.ZipFile(src) as z, zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as m:
+        for item in z.infolist():
+            data = z.read(item)
+            if item.filename == "resources/MassSpringDamper.fmu":
+                data = (built / "fmus" / "MassSpringDamper.fmu").read_bytes()
+            m.writestr(item, data)
+    return out
+
+
+@pytest.mark.parametrize("master", MASTERS)
+def test_a_mixed_fmi2_fmi3_system_steps_alike_in_both_kernels_and_as_its_fmi2_build(
+        built, mixed_ssp, master):
+    ex = load(mixed_ssp, master, 1)
+    try:
+        assert {n: i.fmi3 for n, i in ex.instances.items()}["plant"] is False
+        assert sum(i.fmi3 for i in ex.instances.values()) == 4 and ex.kernel == "compiled"
+    finally:
+        ex.close()
+    want, _, got, (ref_t, times), stop = kernel_and_master_rows(mixed_ssp, master, 300)
+    assert stop[:2] == (kernel.OK, 300) and same(times, ref_t) and same(got, want)
+    fmi2, _, _, _, _ = kernel_and_master_rows(built / "ssp" / "example" / "msd_pd.ssp", master, 300)
+    assert same(got, fmi2)  # the FMI 3.0 components give the FMI 2.0 build's bits

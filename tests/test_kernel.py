@@ -16,6 +16,7 @@ from orchestrator import kernel
 from orchestrator.kernel import components_of
 from orchestrator import SimulationError, simulate
 from orchestrator.execution import Execution, RunOptions
+from orchestrator.fmu import FMUError
 from orchestrator.system import open_system
 
 pytestmark = pytest.mark.skipif(kernel.UNAVAILABLE is not None, reason=str(kernel.UNAVAILABLE))
@@ -639,3 +640,74 @@ def test_a_mixed_fmi2_fmi3_system_steps_alike_in_both_kernels_and_as_its_fmi2_bu
     assert stop[:2] == (kernel.OK, 300) and same(times, ref_t) and same(got, want)
     fmi2, _, _, _, _ = kernel_and_master_rows(built / "ssp" / "example" / "msd_pd.ssp", master, 300)
     assert same(got, fmi2)  # the FMI 3.0 components give the FMI 2.0 build's bits
+
+
+@pytest.fixture(scope="module")
+def tally_ssp(tmp_path_factory):
+    """Two stock pythonfmu3 Tally FMUs (tests/stockfmu3): a.count (Int32) into b.n_in (Int32) and
+    b.x (Float64), a.odd (Boolean) into b.flag_in; b's outputs back into a."""
+    import stockfmu3
+    from cfmu.system import make_ssp
+    out = tmp_path_factory.mktemp("tally")
+    fmu = stockfmu3.build(out)["Tally"]
+    return make_ssp(out / "tally.ssp", {"a": fmu, "b": fmu},
+                    [("a.count", "b.n_in"), ("a.count", "b.x"), ("a.odd", "b.flag_in"),
+                     ("b.n_out", "a.n_in"), ("b.flag_out", "a.flag_in")], stop=2.0, step=0.1)
+
+
+@pytest.mark.parametrize("master", MASTERS)
+def test_fmi3_int32_and_boolean_signals_are_the_same_in_both_kernels(tally_ssp, master):
+    res, err = both_kernels(tally_ssp, master=master, order=["a", "b"])
+    assert err is None and res.rows == 21
+    count = res["a.count"][1:]
+    assert np.array_equal(count, np.arange(1, 21))
+    seen = count if master == "gauss-seidel" else count - 1  # Jacobi: a's count of t_k
+    assert np.array_equal(res["b.n_out"][1:], seen) and np.array_equal(res["b.y"][1:], seen)
+    assert np.array_equal(res["b.flag_out"][1:], seen % 2 == 1)
+
+
+@pytest.mark.parametrize("master", MASTERS)
+def test_an_fmi3_requested_end_is_the_same_in_both_kernels(tally_ssp, master):
+    res, err = both_kernels(tally_ssp, master=master, order=["a", "b"], parameters={"b.t_end": 0.55})
+    assert err is None and res.rows == 7 and res.time[-1] == pytest.approx(0.6)  # ended at t_6
+
+
+_DOSTEP3 = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_bool,
+                            *[ctypes.POINTER(ctypes.c_bool)] * 3, ctypes.POINTER(ctypes.c_double))
+
+
+def returning_early(inst, t_early):
+    """inst's own fmi3DoStep, reporting earlyReturn (at half the step) from t_early on: pythonfmu3
+    0.3.4 drops a slave's earlyReturn, so the host side reports it for the real FMU."""
+    real = _DOSTEP3(kernel.function_addresses(inst.slave.dll, fmi3=True)[6])
+
+    def do_step(c, t, h, no_set, event, terminate, early, last):
+        status = real(c, t, h, no_set, event, terminate, early, last)
+        if t >= t_early:
+            early[0], last[0] = True, t + h / 2
+        return status
+    return _DOSTEP3(do_step)
+
+
+@pytest.mark.parametrize("master", MASTERS)
+def test_an_fmi3_early_return_is_the_same_fault_in_both_kernels(tally_ssp, master):
+    ref, ex = (load(tally_ssp, master, 20, order=["a", "b"]) for _ in range(2))
+    try:
+        ref.instances["a"]._fn["fmi3DoStep"] = shim = returning_early(ref.instances["a"], 0.35)
+        rows = []
+        with pytest.raises(FMUError) as want:
+            while ref.step():
+                rows.append(ref.sig.copy())
+        comps, order = components_of(ex)
+        comps[0].functions = (*comps[0].functions[:6], ctypes.cast(
+            keep := returning_early(ex.instances["a"], 0.35), ctypes.c_void_p).value)
+        code, k, times, got, comp, (t, last) = run_chunks(build(ex, comps, order), len(ex.sig), 20, chunk=3)
+        assert (code, k, comp) == (kernel.EARLY_RETURN, ref.k, 0) == (kernel.EARLY_RETURN, 4, 0)
+        assert same(got, rows) and same(ex.sig, ref.sig) and (t, last) == (0.4, 0.45)
+        with pytest.raises(FMUError) as err:
+            ex.instances["a"].early_return(t, ex.settings.step, last)
+        assert str(err.value) == str(want.value) and "earlyReturn at t=0.45" in str(err.value)
+    finally:
+        ref.close()
+        ex.close()
+    del shim, keep

@@ -4,8 +4,9 @@
     make_ssp(tmp_path / "loop.ssp", {"gain": fmus["Gain"], "lag": fmus["Lag"]},
              [("gain.y", "lag.u"), ("lag.y", "gain.u")], {"gain.k": -1.0}, stop=5.0)
 
-Connectors are typed from each FMU's modelDescription (fmpy.read_model_description). The
-SSD is checked against fmpy's SSP 1.0 schema before the archive is written.
+Connectors are typed from each FMU's modelDescription (fmpy.read_model_description; an FMI
+3.0 FMU's Float64 / Int32 scalars as Real / Integer). The SSD is checked against fmpy's SSP 1.0
+schema before the archive is written.
 """
 from __future__ import annotations
 
@@ -41,8 +42,16 @@ def _split(ref, models):
     return comp, variable
 
 
+# FMI 3.0 scalar types as SSP 1.0 connector / parameter types
+_SSC_TYPES = {"Float64": "Real", "Int32": "Integer"}
+
+
+def _ssc_type(variable):
+    return _SSC_TYPES.get(variable.type, variable.type)
+
+
 def _fmt(value, variable):
-    vtype = variable.type
+    vtype = _ssc_type(variable)
     if vtype == "Real":
         return repr(float(value))
     if vtype == "Integer":
@@ -57,7 +66,7 @@ def _fmt(value, variable):
 
 def _type_element(parent, variable, units, enums):
     """The ssc type of a connector, collecting the units and enumerations it refers to."""
-    vtype = variable.type
+    vtype = _ssc_type(variable)
     el = etree.SubElement(parent, _q(SSC, vtype))
     if vtype == "Real":
         unit = variable.unit or (variable.declaredType.unit if variable.declaredType else None)
@@ -148,7 +157,7 @@ def make_ssp(path, components, connections=(), parameters=None, stop=None, step=
             params = etree.SubElement(ps, _q(SSV, "Parameters"))
             for v, value in bound[name]:
                 p = etree.SubElement(params, _q(SSV, "Parameter"), name=v.name)
-                el = etree.SubElement(p, _q(SSV, v.type), value=_fmt(value, v))
+                el = etree.SubElement(p, _q(SSV, _ssc_type(v)), value=_fmt(value, v))
                 if v.type == "Enumeration":
                     el.set("name", v.declaredType.name)
     if wired:

@@ -590,6 +590,15 @@ def test_array_elements_not_wired_keep_their_bound_values_in_the_compiled_kernel
 
 
 @pytest.mark.parametrize("master", MASTERS)
+def test_fmi3_zero_first_inputs_and_multirate_are_the_same_in_both_kernels(built3, master):
+    # FMPy's convention zeroes the first step's wired inputs only: z.u2[2] keeps its bound value
+    path = built3 / "ssp3" / "liu2024" / "s4.ssp"
+    res, err = both_kernels(path, master=master, stop=stop_after(path, 120), convention="fmpy",
+                            rates={"ctrl": 3, "z": 2}, parameters={"z.u2[2]": 0.25})
+    assert err is None and res.rows > 120
+
+
+@pytest.mark.parametrize("master", MASTERS)
 def test_a_divergence_in_an_fmi3_system_stops_both_kernels_alike(built3, master):
     path = built3 / "ssp3" / "example" / "msd_pd.ssp"
     res, err = both_kernels(path, master=master, stop=2.0, divergence_limit=1e3,

@@ -675,6 +675,33 @@ def test_fmi3_int32_and_boolean_signals_are_the_same_in_both_kernels(tally_ssp, 
     assert np.array_equal(res["b.flag_out"][1:], seen % 2 == 1)
 
 
+@pytest.fixture(scope="module")
+def tally_arrays_ssp(tally_ssp):
+    """Tally a into elements of b's array inputs: a.count -> b.ns[2], a.odd -> b.flags[1]; the
+    other elements bound (ns[1] = 7, ns[3] = -4, flags[2] = true)."""
+    from cfmu.system import make_ssp
+    fmu = tally_ssp.parent / "Tally.fmu"
+    return make_ssp(tally_ssp.parent / "tally_arrays.ssp", {"a": fmu, "b": fmu},
+                    [("a.count", "b.ns[2]"), ("a.odd", "b.flags[1]")],
+                    {"b.ns[1]": 7, "b.ns[3]": -4, "b.flags[2]": True}, stop=2.0, step=0.1)
+
+
+@pytest.mark.parametrize("master", MASTERS)
+def test_fmi3_int32_and_boolean_array_elements_not_wired_keep_their_bound_values(tally_arrays_ssp, master):
+    ex = load(tally_arrays_ssp, master, 1)
+    try:
+        layouts = {p.fmi_type: (p.nvr, p.total, list(p.pos)) for p, *_ in ex.wired["b"].inp}
+        assert layouts == {"Int32": (1, 3, [1]), "Boolean": (1, 2, [0])} and ex.kernel == "compiled"
+    finally:
+        ex.close()
+    res, err = both_kernels(tally_arrays_ssp, master=master, order=["a", "b"])
+    assert err is None and res.rows == 21
+    count = res["a.count"][1:]
+    seen = count if master == "gauss-seidel" else count - 1
+    assert np.array_equal(res["b.ns_code"][1:], 7 + 10 * seen - 400)
+    assert np.array_equal(res["b.flags_code"][1:], seen % 2 + 2)
+
+
 @pytest.mark.parametrize("master", MASTERS)
 def test_an_fmi3_requested_end_is_the_same_in_both_kernels(tally_ssp, master):
     res, err = both_kernels(tally_ssp, master=master, order=["a", "b"], parameters={"b.t_end": 0.55})

@@ -10,6 +10,7 @@ schema before the archive is written.
 """
 from __future__ import annotations
 
+import copy
 import os
 import tempfile
 import zipfile
@@ -37,6 +38,13 @@ def _split(ref, models):
     if not dot or comp not in models:
         raise ValueError(f"{ref!r}: expected 'component.variable' with a component among {sorted(models)}")
     variable = models[comp]["vars"].get(var)
+    array = models[comp]["vars"].get(var.partition("[")[0]) if var.endswith("]") else None
+    if variable is None and getattr(array, "dimensions", None):  # an FMI 3.0 array element, 'q[2]'
+        if var not in models[comp]["elements"]:
+            element = copy.copy(array)
+            element.name = var
+            models[comp]["elements"][var] = element
+        variable = models[comp]["elements"][var]
     if variable is None:
         raise ValueError(f"{ref!r}: {models[comp]['fmu'].name} has no variable {var!r}")
     return comp, variable
@@ -89,7 +97,8 @@ def make_ssp(path, components, connections=(), parameters=None, stop=None, step=
     components : dict[str, path-like]
         {component name: FMU file}; one FMU may serve several components.
     connections : iterable of (str, str)
-        ("source.output", "sink.input") pairs. Declared connectors are every output (but an
+        ("source.output", "sink.input") pairs (an FMI 3.0 array element as "sink.q[2]", a
+        connector of its own). Declared connectors are every output (but an
         Enumeration output only when connected), every connected input and every bound
         parameter (an input left open is not declared: FMPy's SSP runner would feed a declared
         open input 0 instead of its start value).
@@ -123,7 +132,7 @@ def make_ssp(path, components, connections=(), parameters=None, stop=None, step=
         other = resources.setdefault(fmu.name, fmu)
         if other.resolve() != fmu.resolve() and other.read_bytes() != fmu.read_bytes():
             raise ValueError(f"{fmu} and {other}: two different FMUs named {fmu.name}")
-        models[name] = {"fmu": fmu, "md": md, "vars": {v.name: v for v in md.modelVariables}}
+        models[name] = {"fmu": fmu, "md": md, "vars": {v.name: v for v in md.modelVariables}, "elements": {}}
     wired = [(_split(a, models), _split(b, models)) for a, b in connections]
     bound = {}
     for ref, value in (parameters or {}).items():
@@ -143,7 +152,7 @@ def make_ssp(path, components, connections=(), parameters=None, stop=None, step=
         declared = {v.name for (c, v), _ in wired if c == name} | {v.name for _, (c, v) in wired if c == name}
         declared |= {v.name for v, _ in bound.get(name, ())}
         connectors = etree.SubElement(comp, _q(SSD, "Connectors"))
-        for v in model["md"].modelVariables:
+        for v in [*model["md"].modelVariables, *model["elements"].values()]:
             # libcosim (libcosimpy 0.0.6) aborts on any ssc:Enumeration connector: an
             # Enumeration output is declared only when connected
             if v.name in declared or (v.causality == "output" and v.type != "Enumeration"):

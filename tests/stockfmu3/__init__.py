@@ -2,7 +2,8 @@
 
 - ``Tally``: outputs ``count`` (Int32, +1 per doStep), ``odd`` (Boolean, count is odd),
   ``n_out`` (Int32), ``flag_out`` (Boolean), ``y`` (Float64): the inputs ``n_in``, ``flag_in``,
-  ``x`` of the last doStep; parameters ``t_end``, ``t_early`` (1e9 s): a doStep at t >= t_end
+  ``x`` of the last doStep, and ``ns_code`` = ns[1] + 10 ns[2] + 100 ns[3], ``flags_code`` =
+  flags[1] + 2 flags[2] of the array inputs ``ns`` (Int32[3]) and ``flags`` (Boolean[2]); parameters ``t_end``, ``t_early`` (1e9 s): a doStep at t >= t_end
   returns terminateSimulation (fmi3OK, the FMU ends the run), one at t >= t_early returns
   earlyReturn (fmi3OK). DefaultExperiment: stop 2 s, stepSize 0.1 s.
 

@@ -16,6 +16,7 @@ from orchestrator import kernel
 from orchestrator.kernel import components_of
 from orchestrator import SimulationError, simulate
 from orchestrator.execution import Execution, RunOptions
+from orchestrator.fmu import FMUError
 from orchestrator.system import open_system
 
 pytestmark = pytest.mark.skipif(kernel.UNAVAILABLE is not None, reason=str(kernel.UNAVAILABLE))
@@ -544,3 +545,205 @@ def test_faults_and_multirate_are_the_same_with_either_kernel(example_ssp, maste
     assert "mass m must be > 0" in err
     res, err = both_kernels(example_ssp, master=master, stop=0.5, rates={"reference": 7, "controller": 3})
     assert err is None and res.rows == 501
+
+
+# --- FMI 3.0 components: whole-array get/set, kernel == Python loop, bit for bit --------------
+
+def fmi3_systems(built3):
+    return sorted((built3 / "ssp3").glob("*/*.ssp"))
+
+
+def stop_after(path, steps):
+    with tempfile.TemporaryDirectory() as tmp:
+        exp = open_system(path, tmp)[0].experiment
+    return (exp.start or 0.0) + steps * exp.step
+
+
+@pytest.mark.parametrize("master", MASTERS)
+def test_kernel_equals_the_python_master_on_every_fmi3_system(built3, master):
+    paths = fmi3_systems(built3)
+    assert len(paths) >= 5
+    differ = []
+    for path in paths:
+        want, _, got, (ref_t, times), stop = kernel_and_master_rows(path, master, 300)
+        if stop[:2] != (kernel.OK, 300) or not (same(times, ref_t) and same(got, want)):
+            differ.append(f"{path.parent.name}/{path.stem}: {stop}")
+    assert not differ, differ
+
+
+@pytest.mark.parametrize("master", MASTERS)
+def test_simulate_steps_fmi3_systems_in_the_compiled_kernel_like_the_python_loop(built3, master):
+    for path in (built3 / "ssp3" / "example" / "msd_pd.ssp", built3 / "ssp3" / "liu2024" / "s4.ssp"):
+        res, err = both_kernels(path, master=master, stop=stop_after(path, 300), record_every=3)
+        assert err is None and res.rows == 101
+
+
+@pytest.mark.parametrize("master", MASTERS)
+def test_array_elements_not_wired_keep_their_bound_values_in_the_compiled_kernel(built3, master):
+    # liu2024/s4: z's inputs u1[1], u1[2], u2[1] are wired, u2[2] and u3 are not; the kernel sets
+    # u2 whole every step, so u2[2] must keep its bound value there too
+    path = built3 / "ssp3" / "liu2024" / "s4.ssp"
+    stop = stop_after(path, 300)
+    bound, _ = both_kernels(path, master=master, stop=stop, parameters={"z.u2[2]": 0.25})
+    plain, _ = both_kernels(path, master=master, stop=stop)
+    assert not np.array_equal(bound.data, plain.data)
+
+
+@pytest.mark.parametrize("master", MASTERS)
+def test_fmi3_zero_first_inputs_and_multirate_are_the_same_in_both_kernels(built3, master):
+    # FMPy's convention zeroes the first step's wired inputs only: z.u2[2] keeps its bound value
+    path = built3 / "ssp3" / "liu2024" / "s4.ssp"
+    res, err = both_kernels(path, master=master, stop=stop_after(path, 120), convention="fmpy",
+                            rates={"ctrl": 3, "z": 2}, parameters={"z.u2[2]": 0.25})
+    assert err is None and res.rows > 120
+
+
+@pytest.mark.parametrize("master", MASTERS)
+def test_a_divergence_in_an_fmi3_system_stops_both_kernels_alike(built3, master):
+    path = built3 / "ssp3" / "example" / "msd_pd.ssp"
+    res, err = both_kernels(path, master=master, stop=2.0, divergence_limit=1e3,
+                            parameters={"controller.kd": -200.0})
+    assert "exceeds the divergence limit 1000" in err and 1 < res.rows < 2001
+
+
+def test_an_fmi3_type_the_kernel_does_not_carry_keeps_the_python_loop(built3):
+    ex = load(built3 / "ssp3" / "example" / "msd_pd.ssp", "jacobi", 1)
+    try:
+        assert ex.kernel == "compiled" and kernel.unsupported(ex) is None
+        port = ex.wired["plant"].out[0][0]
+        port.fmi_type = "Float32"  # as _Wired lays out a Float32 output
+        why = kernel.unsupported(ex)
+        assert why.startswith("component 'plant': FMI 3.0 Float32 signals (") and "\n" not in why
+        with pytest.raises(ValueError, match="Float32"):
+            components_of(ex)
+    finally:
+        ex.close()
+
+
+@pytest.fixture(scope="module")
+def mixed_ssp(built, built3, tmp_path_factory):
+    """ssp3/example/msd_pd.ssp (SSP 1.0, scalars only) with its plant swapped for the FMI 2.0
+    build: FMI 3.0 controller, reference, noise and sensor around an FMI 2.0 plant."""
+    import zipfile
+    src = built3 / "ssp3" / "example" / "msd_pd.ssp"
+    out = tmp_path_factory.mktemp("mixed") / "msd_pd_mixed.ssp"
+    with zipfile.ZipFile(src) as z, zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as m:
+        for item in z.infolist():
+            data = z.read(item)
+            if item.filename == "resources/MassSpringDamper.fmu":
+                data = (built / "fmus" / "MassSpringDamper.fmu").read_bytes()
+            m.writestr(item, data)
+    return out
+
+
+@pytest.mark.parametrize("master", MASTERS)
+def test_a_mixed_fmi2_fmi3_system_steps_alike_in_both_kernels_and_as_its_fmi2_build(
+        built, mixed_ssp, master):
+    ex = load(mixed_ssp, master, 1)
+    try:
+        assert {n: i.fmi3 for n, i in ex.instances.items()}["plant"] is False
+        assert sum(i.fmi3 for i in ex.instances.values()) == 4 and ex.kernel == "compiled"
+    finally:
+        ex.close()
+    want, _, got, (ref_t, times), stop = kernel_and_master_rows(mixed_ssp, master, 300)
+    assert stop[:2] == (kernel.OK, 300) and same(times, ref_t) and same(got, want)
+    fmi2, _, _, _, _ = kernel_and_master_rows(built / "ssp" / "example" / "msd_pd.ssp", master, 300)
+    assert same(got, fmi2)  # the FMI 3.0 components give the FMI 2.0 build's bits
+
+
+@pytest.fixture(scope="module")
+def tally_ssp(tmp_path_factory):
+    """Two stock pythonfmu3 Tally FMUs (tests/stockfmu3): a.count (Int32) into b.n_in (Int32) and
+    b.x (Float64), a.odd (Boolean) into b.flag_in; b's outputs back into a."""
+    import stockfmu3
+    from cfmu.system import make_ssp
+    out = tmp_path_factory.mktemp("tally")
+    fmu = stockfmu3.build(out)["Tally"]
+    return make_ssp(out / "tally.ssp", {"a": fmu, "b": fmu},
+                    [("a.count", "b.n_in"), ("a.count", "b.x"), ("a.odd", "b.flag_in"),
+                     ("b.n_out", "a.n_in"), ("b.flag_out", "a.flag_in")], stop=2.0, step=0.1)
+
+
+@pytest.mark.parametrize("master", MASTERS)
+def test_fmi3_int32_and_boolean_signals_are_the_same_in_both_kernels(tally_ssp, master):
+    res, err = both_kernels(tally_ssp, master=master, order=["a", "b"])
+    assert err is None and res.rows == 21
+    count = res["a.count"][1:]
+    assert np.array_equal(count, np.arange(1, 21))
+    seen = count if master == "gauss-seidel" else count - 1  # Jacobi: a's count of t_k
+    assert np.array_equal(res["b.n_out"][1:], seen) and np.array_equal(res["b.y"][1:], seen)
+    assert np.array_equal(res["b.flag_out"][1:], seen % 2 == 1)
+
+
+@pytest.fixture(scope="module")
+def tally_arrays_ssp(tally_ssp):
+    """Tally a into elements of b's array inputs: a.count -> b.ns[2], a.odd -> b.flags[1]; the
+    other elements bound (ns[1] = 7, ns[3] = -4, flags[2] = true)."""
+    from cfmu.system import make_ssp
+    fmu = tally_ssp.parent / "Tally.fmu"
+    return make_ssp(tally_ssp.parent / "tally_arrays.ssp", {"a": fmu, "b": fmu},
+                    [("a.count", "b.ns[2]"), ("a.odd", "b.flags[1]")],
+                    {"b.ns[1]": 7, "b.ns[3]": -4, "b.flags[2]": True}, stop=2.0, step=0.1)
+
+
+@pytest.mark.parametrize("master", MASTERS)
+def test_fmi3_int32_and_boolean_array_elements_not_wired_keep_their_bound_values(tally_arrays_ssp, master):
+    ex = load(tally_arrays_ssp, master, 1)
+    try:
+        layouts = {p.fmi_type: (p.nvr, p.total, list(p.pos)) for p, *_ in ex.wired["b"].inp}
+        assert layouts == {"Int32": (1, 3, [1]), "Boolean": (1, 2, [0])} and ex.kernel == "compiled"
+    finally:
+        ex.close()
+    res, err = both_kernels(tally_arrays_ssp, master=master, order=["a", "b"])
+    assert err is None and res.rows == 21
+    count = res["a.count"][1:]
+    seen = count if master == "gauss-seidel" else count - 1
+    assert np.array_equal(res["b.ns_code"][1:], 7 + 10 * seen - 400)
+    assert np.array_equal(res["b.flags_code"][1:], seen % 2 + 2)
+
+
+@pytest.mark.parametrize("master", MASTERS)
+def test_an_fmi3_requested_end_is_the_same_in_both_kernels(tally_ssp, master):
+    res, err = both_kernels(tally_ssp, master=master, order=["a", "b"], parameters={"b.t_end": 0.55})
+    assert err is None and res.rows == 7 and res.time[-1] == pytest.approx(0.6)  # ended at t_6
+
+
+_DOSTEP3 = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_bool,
+                            *[ctypes.POINTER(ctypes.c_bool)] * 3, ctypes.POINTER(ctypes.c_double))
+
+
+def returning_early(inst, t_early):
+    """inst's own fmi3DoStep, reporting earlyReturn (at half the step) from t_early on: pythonfmu3
+    0.3.4 drops a slave's earlyReturn, so the host side reports it for the real FMU."""
+    real = _DOSTEP3(kernel.function_addresses(inst.slave.dll, fmi3=True)[6])
+
+    def do_step(c, t, h, no_set, event, terminate, early, last):
+        status = real(c, t, h, no_set, event, terminate, early, last)
+        if t >= t_early:
+            early[0], last[0] = True, t + h / 2
+        return status
+    return _DOSTEP3(do_step)
+
+
+@pytest.mark.parametrize("master", MASTERS)
+def test_an_fmi3_early_return_is_the_same_fault_in_both_kernels(tally_ssp, master):
+    ref, ex = (load(tally_ssp, master, 20, order=["a", "b"]) for _ in range(2))
+    try:
+        ref.instances["a"]._fn["fmi3DoStep"] = shim = returning_early(ref.instances["a"], 0.35)
+        rows = []
+        with pytest.raises(FMUError) as want:
+            while ref.step():
+                rows.append(ref.sig.copy())
+        comps, order = components_of(ex)
+        comps[0].functions = (*comps[0].functions[:6], ctypes.cast(
+            keep := returning_early(ex.instances["a"], 0.35), ctypes.c_void_p).value)
+        code, k, times, got, comp, (t, last) = run_chunks(build(ex, comps, order), len(ex.sig), 20, chunk=3)
+        assert (code, k, comp) == (kernel.EARLY_RETURN, ref.k, 0) == (kernel.EARLY_RETURN, 4, 0)
+        assert same(got, rows) and same(ex.sig, ref.sig) and (t, last) == (0.4, 0.45)
+        with pytest.raises(FMUError) as err:
+            ex.instances["a"].early_return(t, ex.settings.step, last)
+        assert str(err.value) == str(want.value) and "earlyReturn at t=0.45" in str(err.value)
+    finally:
+        ref.close()
+        ex.close()
+    del shim, keep

@@ -51,7 +51,7 @@ import tempfile
 from dataclasses import asdict, replace
 from pathlib import Path
 
-from orchestrator import archive, check_report
+from orchestrator import archive, check_fmi3, check_report
 from orchestrator.check_cache import check_cached
 from orchestrator.fmumodel import read_fmu, read_model_description
 from orchestrator.problems import Problem
@@ -115,7 +115,8 @@ def _var_label(sv, line=True):
 
 
 def check_model_description(root, label):
-    """Problems of a parsed modelDescription.xml that fmpy does not find (or not fully).
+    """Problems of a parsed modelDescription.xml that fmpy does not find (or not fully); an FMI
+    3.0 one goes to :func:`orchestrator.check_fmi3.check_model_description`.
 
     Parameters
     ----------
@@ -129,6 +130,8 @@ def check_model_description(root, label):
     list of Problem
         Including the house rule "description" (filtered out unless --strict).
     """
+    if root.get("fmiVersion") == "3.0":
+        return check_fmi3.check_model_description(root, label)
     P = []
 
     def add(element, rule, msg):
@@ -287,16 +290,22 @@ def elf_dynamic(path):
     return defined, undefined, needed
 
 
-def platform_folder():
-    """(binaries/ sub-folder, library suffix) of this platform, e.g. ('linux64', '.so').
+def platform_folder(fmi_version="2.0"):
+    """(binaries/ sub-folder, library suffix) of this platform, e.g. ('linux64', '.so') for FMI
+    2.0, ('x86_64-linux', '.so') for FMI 3.0 (its platform tuple).
+
+    Parameters
+    ----------
+    fmi_version : str, optional
+        ``"2.0"`` or ``"3.0"``.
 
     Returns
     -------
     (str, str)
-        fmpy's platform name and shared-library extension.
+        fmpy's platform name (FMI 3.0: platform tuple) and shared-library extension.
     """
-    from fmpy import platform as fmpy_platform, sharedLibraryExtension
-    return fmpy_platform, sharedLibraryExtension
+    from fmpy import platform as fmpy_platform, platform_tuple, sharedLibraryExtension
+    return (platform_tuple if fmi_version == "3.0" else fmpy_platform), sharedLibraryExtension
 
 
 def check_binary(fmu):
@@ -310,10 +319,12 @@ def check_binary(fmu):
     Returns
     -------
     list of Problem
-        A missing or unreadable binary, missing FMI 2.0 co-simulation functions, or (.so) use of
+        A missing or unreadable binary, missing FMI 2.0 / 3.0 co-simulation functions, or (.so) use of
         the Python C API without libpython as a dependency; empty when fine.
     """
-    folder, ext = platform_folder()
+    folder, ext = platform_folder(fmu.fmi_version)
+    version, functions = ("3.0", check_fmi3.FMI3_CS_FUNCTIONS) if fmu.fmi_version == "3.0" else \
+        ("2.0", FMI2_CS_FUNCTIONS)
     entry = f"binaries/{folder}/{fmu.model_identifier}{ext}"
     with archive.open_zip(fmu.path, fmu.label) as zf:
         if entry not in zf.namelist():
@@ -328,10 +339,11 @@ def check_binary(fmu):
             except Exception as err:  # pyelftools raises ELFError and struct errors on junk
                 return [Problem(fmu.label, entry, "binary", f"cannot read the binary's symbol table: {err}")]
     P = []
-    missing = [f for f in FMI2_CS_FUNCTIONS if f not in defined]
+    missing = [f for f in functions if f not in defined]
     if missing:
         P.append(Problem(fmu.label, entry, "binary-functions",
-                         f"does not export {len(missing)} FMI 2.0 co-simulation function(s): {', '.join(missing)}"))
+                         f"does not export {len(missing)} FMI {version} co-simulation function(s): "
+                         f"{', '.join(missing)}"))
     if any(s.startswith(("Py_", "_Py", "PyObject")) for s in undefined) and \
             not any(n.startswith("libpython") for n in needed):
         P.append(Problem(fmu.label, entry, "binary-native-host",

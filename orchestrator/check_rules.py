@@ -14,29 +14,39 @@ RULES = {
     "archive-limits": "the archive's entries stay within the size and count limits (DOBSIM_MAX_*)",
     "xml": "modelDescription.xml is well-formed XML without a DOCTYPE",
     "fmpy-read": "fmpy can read the model description",
-    "xsd": "modelDescription.xml validates against the FMI 2.0 XSD",
-    "fmi-version": "the FMU declares fmiVersion=\"2.0\" (the only version checked)",
+    "xsd": "modelDescription.xml validates against the FMI 2.0 or FMI 3.0 XSD (fmpy's copies)",
+    "fmi-version": "the FMU declares fmiVersion=\"2.0\" or \"3.0\" (the versions checked)",
     "fmpy-validate": "fmpy.validation.validate_fmu reports nothing",
     "description": "(house rule, --strict) the model and every variable have a description",
     "units": "every unit a type or variable references is defined in UnitDefinitions",
     "types": "every declaredType is defined in TypeDefinitions",
-    "causality-variability": "the causality/variability combination is legal (FMI 2.0 section 2.2.7)",
-    "causality-variability-initial": "initial is legal for the causality/variability (FMI 2.0 section 2.2.7)",
+    "causality-variability": "the causality/variability combination is legal (FMI 2.0 section 2.2.7, "
+                             "FMI 3.0 section 2.4.7.4)",
+    "causality-variability-initial": "initial is legal for the causality/variability (FMI 2.0 section 2.2.7, "
+                                     "FMI 3.0 section 2.4.7.5)",
+    "variability-type": "(FMI 3.0) only Float32 and Float64 variables have variability=\"continuous\"",
+    "independent": "(FMI 3.0) exactly one variable has causality=\"independent\", a Float32 or Float64",
+    "value-references": "(FMI 3.0) every variable has a value reference of its own",
+    "dimensions": "(FMI 3.0) every Dimension has a positive start or references a UInt64 structural parameter "
+                  "or constant with a positive start, no structural parameter or Clock is an array, and an "
+                  "array has one start value or one per element",
     "start": "a start value is present exactly where causality and initial require one",
-    "model-structure-outputs": "ModelStructure/Outputs lists every output once, in order, depending on "
-                               "inputs only",
-    "model-structure-initial-unknowns": "ModelStructure/InitialUnknowns lists exactly the initial unknowns, "
-                                        "in order, with legal dependencies",
-    "co-simulation": "the FMU offers FMI 2.0 co-simulation (a CoSimulation element)",
+    "model-structure-outputs": "ModelStructure lists every output once (FMI 2.0: Outputs/Unknown, in order, "
+                               "depending on inputs only; FMI 3.0: Output, depending on inputs, states, "
+                               "parameters or the independent variable, by existing value references)",
+    "model-structure-initial-unknowns": "ModelStructure lists exactly the initial unknowns (FMI 2.0: "
+                                        "InitialUnknowns/Unknown, in order; FMI 3.0: InitialUnknown), once each, "
+                                        "with legal dependencies",
+    "co-simulation": "the FMU offers co-simulation (a CoSimulation element)",
     "binary": "a binary for this platform named after the modelIdentifier exists and is readable",
-    "binary-functions": "the binary exports every FMI 2.0 co-simulation function",
+    "binary-functions": "the binary exports every FMI 2.0 (or FMI 3.0: common and co-simulation) function",
     "binary-native-host": "(house rule, --strict) a binary that uses the Python C API lists libpython "
                           "as a dependency, so that it loads in a native host",
     # FMU smoke run
-    "dynamic-status": "every FMI call of the smoke run (instantiate .. doStep .. free) returns fmi2OK",
-    "dynamic-finite": "every Real output of the smoke run is finite",
+    "dynamic-status": "every FMI call of the smoke run (instantiate .. doStep .. free) returns fmi2OK / fmi3OK",
+    "dynamic-finite": "every Real (FMI 3.0: Float32/Float64) output of the smoke run is finite",
     "dynamic-repeat": "a second instance in the same process reproduces the first run",
-    "dynamic-fmu-state": "stepping again after fmi2SetFMUstate reproduces the original step",
+    "dynamic-fmu-state": "stepping again after fmi2SetFMUstate / fmi3SetFMUState reproduces the original step",
     "dynamic-crash": "the smoke run does not crash or hang the host process",
     # SSP
     "ssp-archive": "the SSP is a readable zip with SystemStructure.ssd at its root and safe, "

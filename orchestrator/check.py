@@ -1,4 +1,4 @@
-"""``dobsim check PATH...``: FMI 2.0 co-simulation FMU and SSP 1.0 compliance checks.
+"""``dobsim check PATH...``: FMI 2.0 / FMI 3.0 co-simulation FMU and SSP 1.0 / 2.0 compliance checks.
 
 One line per problem, in the style of ``fmpy validate``::
 
@@ -9,31 +9,33 @@ PATH may be an .fmu, an .ssp, or a folder (searched recursively for both). Exit 
 ``--format json|junit|github`` reports; ``--list-rules`` names every rule). A valid FMU or SSP
 gives no message at all.
 
-Two levels. The FMI 2.0 and SSP 1.0 rules (always): what the standards require. dobsim's house
-rules (``--strict``, which CI applies to what ``dobsim build`` produces): a description on the
-model and on every variable, and binaries that load in a native host (a pythonfmu binary lists
-libpython as a dependency).
+Two levels. The FMI and SSP rules (always): what the standards require. dobsim's house rules
+(``--strict``, which CI applies to what ``dobsim build`` produces): a description on the model
+and on every variable, and binaries that load in a native host (a pythonfmu binary lists
+libpython as a dependency); FMI 2.0 and FMI 3.0 alike.
 
 FMU (static, over :func:`orchestrator.fmumodel.read_fmu`'s model): archive layout and size
-limits; the FMI 2.0 XSD (fmpy's copy); ``fmpy.validation.validate_fmu`` must report nothing; the
-binary for this platform exists and exports every FMI 2.0 co-simulation function (its ELF
-dynamic symbol table, read with pyelftools, not by loading it); every causality / variability /
-initial combination and start value is legal (FMI 2.0 section 2.2.7); ModelStructure/Outputs
-lists every output exactly once, in order, with dependencies on inputs only; InitialUnknowns
-lists exactly what FMI 2.0 section 2.2.8 requires (outputs with initial approx/calculated,
-calculated parameters and, for Model Exchange, the states and state derivatives with initial
-approx/calculated), in order, with legal dependencies; every unit used is defined.
+limits; the FMI 2.0 or FMI 3.0 XSD (fmpy's copies); ``fmpy.validation.validate_fmu`` must report
+nothing; the binary for this platform (FMI 2.0: ``binaries/linux64``, FMI 3.0: the platform
+tuple, ``binaries/x86_64-linux``) exists and exports every co-simulation function of its
+standard (its ELF dynamic symbol table, read with pyelftools, not by loading it). FMI 2.0: every
+causality / variability / initial combination and start value is legal (FMI 2.0 section 2.2.7);
+ModelStructure/Outputs lists every output exactly once, in order, with dependencies on inputs
+only; InitialUnknowns lists exactly what FMI 2.0 section 2.2.8 requires (outputs with initial
+approx/calculated, calculated parameters and, for Model Exchange, the states and state
+derivatives with initial approx/calculated), in order, with legal dependencies; every unit used
+is defined. FMI 3.0: the same in FMI 3.0's terms, and its Dimensions (:mod:`orchestrator.check_fmi3`).
 
 FMU (dynamic, in a subprocess so a crashing FMU cannot take the checker down; through
-:class:`orchestrator.fmu.Instance`, the runner's own FMU interface): twice in one process:
+:func:`orchestrator.fmu.open_instance`, the runner's own FMU interface): twice in one process:
 instantiate, inputs at their start values, enter/exit initialization, N doSteps at the default
-step (an FMU may end the run early, as FMI 2.0 allows), terminate, free; every status must be
-fmi2OK, every Real output finite, and the second run must reproduce the first; with
-canGetAndSetFMUstate, getting the state, stepping, setting it back and stepping again must
-reproduce the same step.
+step (an FMU may end the run early, as FMI allows), terminate, free; every status must be
+OK (fmi2OK / fmi3OK), every floating-point output finite, and the second run must reproduce the
+first; with canGetAndSetFMUstate, getting the state, stepping, setting it back and stepping again
+must reproduce the same step.
 
 SSP (over :func:`orchestrator.system.open_system`'s model): archive layout, the SSD and every
-.ssv against the SSP 1.0 XSDs, every component's FMU present and checked as above, every
+.ssv against the SSP 1.0 or 2.0 XSDs, every component's FMU present and checked as above, every
 connector matching its FMU variable (name, causality, type, unit), every connection between
 existing connectors from an output to an input, of compatible types and units, no input driven
 twice, every parameter binding naming an existing, settable variable of matching type.

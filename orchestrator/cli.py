@@ -1,7 +1,8 @@
 """The ``dobsim`` command line: a thin shell over the Python API.
 
-    dobsim build [--out DIR] [NAME ...]       FMUs into DIR/fmus, SSP archives into DIR/ssp
-                                              (--fmi3: also FMI 3.0 into DIR/fmus3, DIR/ssp3)
+    dobsim build [--out DIR] [--fmi 2|3] [NAME ...]
+                                              FMI 2.0 FMUs into DIR/fmus, SSP archives into DIR/ssp,
+                                              FMI 3.0 into DIR/fmus3, DIR/ssp3 (--fmi: only one)
     dobsim run SYSTEM.ssp [options]           co-simulate, write CSV + MCAP, print a summary
     dobsim sweep SYSTEM.ssp [design] [options] parameter sweep / Monte-Carlo campaign on Dask
     dobsim plot RESULT.csv [SIGNAL ...]       PNG of recorded signals (cases.parquet: --x, --y)
@@ -38,9 +39,9 @@ def _rate(text):
     return name, int(every)
 
 
-def build(out="build", names=(), progress=print, fmi3=False):
-    """Build FMUs into OUT/fmus and, when no names are given, pack every system into OUT/ssp;
-    fmi3: also the FMI 3.0 FMUs into OUT/fmus3 and their systems into OUT/ssp3.
+def build(out="build", names=(), progress=print, fmi=("2", "3")):
+    """Build the FMI 2.0 FMUs into OUT/fmus and the FMI 3.0 FMUs into OUT/fmus3 and, when no names
+    are given, pack every system with each into OUT/ssp and OUT/ssp3.
 
     Parameters
     ----------
@@ -50,8 +51,8 @@ def build(out="build", names=(), progress=print, fmi3=False):
         FMU model names to build (default: all, and pack every system).
     progress : callable, optional
         Called with one message per built file.
-    fmi3 : bool, optional
-        Also build the FMI 3.0 FMUs and systems.
+    fmi : sequence of str, optional
+        The FMI versions to build, ``"2"`` and/or ``"3"`` (default: both).
 
     Returns
     -------
@@ -59,19 +60,22 @@ def build(out="build", names=(), progress=print, fmi3=False):
         Paths of the built FMUs and of the packed SSP archives.
     """
     from fmus.build import build_all
-    from orchestrator.pack import pack3, pack_all
+    from fmus.build3 import build_all3
+    from orchestrator.pack import pack, pack3, pack_all
+    if not fmi or set(fmi) - {"2", "3"}:
+        raise ValueError(f"fmi={fmi!r}: expected FMI versions among '2' and '3'")
     out = Path(out)
-    fmus = build_all(out / "fmus", names, progress=progress)
-    ssps = [] if names else pack_all(ROOT / "ssp", out / "fmus", out / "ssp", progress=progress)
-    if fmi3:
-        from fmus.build3 import build_all3
-        fmus += build_all3(out / "fmus3", names, progress=progress)
-        ssps += [] if names else pack_all(ROOT / "ssp", out / "fmus3", out / "ssp3", progress=progress, packer=pack3)
+    fmus, ssps = [], []
+    for version, builder, packer, suffix in (("2", build_all, pack, ""), ("3", build_all3, pack3, "3")):
+        if version in fmi:
+            fmus += builder(out / f"fmus{suffix}", names, progress=progress)
+            ssps += [] if names else pack_all(ROOT / "ssp", out / f"fmus{suffix}", out / f"ssp{suffix}",
+                                              progress=progress, packer=packer)
     return fmus, ssps
 
 
 def _cmd_build(args):
-    fmus, ssps = build(args.out, args.names, fmi3=args.fmi3)
+    fmus, ssps = build(args.out, args.names, fmi=[args.fmi] if args.fmi else ("2", "3"))
     print(f"{len(fmus)} FMUs, {len(ssps)} SSP archives in {args.out}")
 
 
@@ -185,7 +189,8 @@ def main(argv=None):
     b = sub.add_parser("build", help="build FMUs and pack SSP archives")
     b.add_argument("--out", default="build", help="output folder (default: build)")
     b.add_argument("names", nargs="*", help="FMU model names (default: all, and pack every system)")
-    b.add_argument("--fmi3", action="store_true", help="also FMI 3.0 FMUs (DIR/fmus3) and systems (DIR/ssp3)")
+    b.add_argument("--fmi", choices=["2", "3"],
+                   help="build only FMI 2.0 (DIR/fmus, DIR/ssp) or only FMI 3.0 (DIR/fmus3, DIR/ssp3); default: both")
     b.set_defaults(fn=_cmd_build)
 
     r = sub.add_parser("run", help="co-simulate an SSP system")

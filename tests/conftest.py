@@ -15,10 +15,15 @@ import fmus.build  # noqa: F401  (the host's own packages, before any FMU runs i
 
 @pytest.fixture(scope="session")
 def built(tmp_path_factory):
-    """Folder with fmus/<Model>.fmu and ssp/<folder>/<system>.ssp, built by `dobsim build`."""
+    """Folder made by `dobsim build`: fmus/<Model>.fmu and ssp/<folder>/<system>.ssp (FMI 2.0),
+    fmus3/<Model>.fmu and ssp3/<folder>/<system>.ssp (FMI 3.0)."""
     from orchestrator.cli import build
     if os.environ.get("DOBSIM_BUILD_DIR"):
-        return Path(os.environ["DOBSIM_BUILD_DIR"])
+        out = Path(os.environ["DOBSIM_BUILD_DIR"])
+        missing = [d for d in ("fmus", "ssp", "fmus3", "ssp3") if not (out / d).is_dir()]
+        if missing:
+            pytest.exit(f"DOBSIM_BUILD_DIR={out} has no {', '.join(missing)}: make it with dobsim build --out {out}")
+        return out
     out = tmp_path_factory.mktemp("build")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -75,17 +80,6 @@ def stock_fmus(tmp_path_factory):
 
 
 @pytest.fixture(scope="session")
-def built3(built, tmp_path_factory):
-    """Folder with fmus3/<Model>.fmu, the FMI 3.0 FMUs: those of `built` when it has them, else
-    built now (FMI 3.0 systems: ssp3/<folder>/<system>.ssp, packed from them)."""
-    from fmus.build3 import build_all3
-    from orchestrator.pack import pack3, pack_all
-    if (built / "fmus3").is_dir():
-        return built
-    out = tmp_path_factory.mktemp("build3")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        build_all3(out / "fmus3", progress=lambda msg: None)
-    pack_all(Path(__file__).resolve().parent.parent / "ssp", out / "fmus3", out / "ssp3", progress=lambda msg: None,
-             packer=pack3)
-    return out
+def built3(built):
+    """The same folder as `built` (it has the FMI 3.0 FMUs in fmus3/ and systems in ssp3/)."""
+    return built

@@ -385,13 +385,12 @@ def check_fmu_static(path, label=None):
 
 # --- FMU: dynamic (runs in a child process) -------------------------------------------------
 def _dynamic_one(path):
-    """The smoke run of one FMU in this process, through Instance; returns Problem dicts."""
+    """The smoke run of one FMU in this process, through open_instance; returns Problem dicts."""
     import ctypes
 
     import numpy as np
-    from fmpy.fmi2 import fmi2FMUstate
 
-    from orchestrator.fmu import FMUError, Instance, Port
+    from orchestrator.fmu import FMUError, open_instance
     fmu, _ = read_fmu(path)
     label, P = str(path), []
     exp = fmu.md.defaultExperiment
@@ -404,17 +403,23 @@ def _dynamic_one(path):
     def run_once(run):
         inst = None
         try:
-            inst = Instance(f"check{run}", fmu, tmp / f"run{run}")
+            inst = open_instance(f"check{run}", fmu, tmp / f"run{run}")
             inst.instantiate(start)
             for v in ins:
-                inst.set_value(v, v.start if v.type != "Boolean" else v.start in (True, "true", "1"))
+                inst.set_value(v, v.start)
             inst.enter_initialization()
             inst.exit_initialization()
-            port = Port("Real", outs)
+            # one port per declared type (FMI 3.0: Float32 and Float64 are read apart)
+            groups = {}
+            for i, v in enumerate(outs):
+                groups.setdefault(v.fmi_type or v.type, []).append(i)
+            ports = [(idx, inst.port("Real", [outs[i] for i in idx])) for idx in groups.values()]
 
             def get(t):
-                inst.read(port)
-                y = np.array(port.values)
+                y = np.empty(len(outs))
+                for idx, port in ports:
+                    inst.read(port)
+                    y[idx] = port.values if port.pos is None else port.values[port.pos]
                 bad = np.flatnonzero(~np.isfinite(y))
                 if len(bad):
                     P.append(Problem(label, f'output "{outs[bad[0]].name}"', "dynamic-finite",
@@ -431,20 +436,21 @@ def _dynamic_one(path):
             if rows[-1] is None:
                 return None
             if run == 1 and fmu.can_get_set_state:
-                state = fmi2FMUstate()
-                inst.call("fmi2GetFMUstate", ctypes.byref(state))
+                f = inst.STATE  # the FMI version's FMU-state type and function names
+                state = f["type"]()
+                inst.call(f["get"], ctypes.byref(state))
                 first = get(t + step) if inst.do_step(t, step) else None
-                inst.call("fmi2SetFMUstate", state)
+                inst.call(f["set"], state)
                 again = get(t + step) if inst.do_step(t, step) else None
-                inst.call("fmi2FreeFMUstate", ctypes.byref(state))
+                inst.call(f["free"], ctypes.byref(state))
                 if first is not None and again is not None and not np.array_equal(first, again):
                     i = int(np.flatnonzero(first != again)[0])
                     P.append(Problem(label, f'output "{outs[i].name}"', "dynamic-fmu-state",
-                                     f"the step after fmi2SetFMUstate gives {again[i]!r}, the original step "
-                                     f"gave {first[i]!r}"))
+                                     f"the step after {f['set']} gives {float(again[i])!r}, the original step "
+                                     f"gave {float(first[i])!r}"))
             return np.array(rows)
         except FMUError as err:
-            P.append(Problem(label, "", "dynamic-status", f"run {run}: {err}"))
+            P.append(Problem(label, "", "dynamic-status", f"run {run}: " + " ".join(str(err).splitlines())))
             return None
         finally:
             if inst is not None:
@@ -458,8 +464,8 @@ def _dynamic_one(path):
     if second is not None and first.shape == second.shape and not np.array_equal(first, second):
         k, i = map(int, np.argwhere(first != second)[0])
         P.append(Problem(label, f'output "{outs[i].name}"', "dynamic-repeat",
-                         f"a second instance in the same process gives {second[k, i]!r} at step {k}, "
-                         f"the first gave {first[k, i]!r}"))
+                         f"a second instance in the same process gives {float(second[k, i])!r} at step {k}, "
+                         f"the first gave {float(first[k, i])!r}"))
     return [asdict(p) for p in P]
 
 

@@ -53,9 +53,10 @@ RULES = {
                    "stored/deflated entries",
     "ssp-archive-limits": "the SSP's entries stay within the size and count limits (DOBSIM_MAX_*)",
     "ssp-xml": "the SSD and every .ssv are well-formed XML without a DOCTYPE",
-    "ssp-xsd": "the SSD and every .ssv validate against the SSP 1.0 XSDs",
+    "ssp-xsd": "the SSD and every .ssv validate against the SSP 1.0 or SSP 2.0 XSDs (by their version)",
     "ssp-component": "every component is an FMU component whose source is a readable FMU in the archive",
-    "ssp-connector": "every connector matches its FMU variable (name, causality, type, unit)",
+    "ssp-connector": "every connector matches its FMU variable (name, causality, type, unit; SSP 2.0: "
+                     "array shape)",
     "ssp-connection": "every connection joins existing connectors, from an output to an input",
     "ssp-connection-units": "connected connectors have the same unit or the same SI base-unit exponents",
     "ssp-connection-type": "an output drives an input of its type (Integer/Enumeration may drive Real), "

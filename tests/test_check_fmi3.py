@@ -2,6 +2,9 @@
 and hand-edited copies of a real one (build/fmus3/EkfDob4.fmu: array parameters, inputs and
 outputs, InitialUnknowns with dependencies) are reported under exactly the rules they break.
 
+Broken SSP 2.0 systems (build/ssp3/oadp/oadp.ssp: array connectors of FMI 3.0 components) are
+reported by the reader the runner uses (orchestrator.system.open_system), as SSP 1.0 ones are.
+
 Where fmpy's own validation sees the fault too, its ``fmpy-validate`` line is part of the
 expected set; where it does not (a dependency on a value reference that names no variable, a
 Dimension that does not fit its start values), only dobsim's rule is.
@@ -60,11 +63,14 @@ def ekf(built):
     return path
 
 
-def test_every_built_fmi3_fmu_passes_also_strict(built):
-    """Issue 14, acceptance 1: static rules, fmpy's validation and the smoke run, all silent."""
+def test_every_built_fmi3_fmu_and_system_passes_also_strict(built):
+    """Issue 14, acceptance 1: static rules, fmpy's validation and the smoke run, all silent on
+    build/fmus3 and on the systems of build/ssp3 (SSP 1.0 and 2.0)."""
     fmus = sorted((built / "fmus3").glob("*.fmu"))
-    assert len(fmus) > 40
-    problems = check.check_paths(fmus, strict=True)
+    systems = sorted((built / "ssp3").rglob("*.ssp"))
+    assert len(fmus) > 40 and len(systems) > 20
+    assert any(b'version="2.0"' in zipfile.ZipFile(s).read("SystemStructure.ssd")[:1000] for s in systems)
+    problems = check.check_paths(fmus + systems, strict=True)
     assert problems == [], report(problems)
 
 
@@ -193,3 +199,112 @@ def test_fmi3_binary_without_libpython_is_flagged_under_strict(ekf, tmp_path):
     assert check.check_paths([bad], dynamic=False) == []  # valid FMI 3.0: only the house rule objects
     problems = check.check_paths([bad], dynamic=False, strict=True)
     assert [(p.rule, p.element) for p in problems] == [("binary-native-host", BINARY)], report(problems)
+
+
+# --- the smoke run: small pythonfmu3 FMUs that misbehave, built at test time -------------------
+TINY_FMU3 = '''
+import math
+from pythonfmu3 import Fmi3Causality, Fmi3Slave, Float64
+
+INSTANCES = []  # module state, shared by every instance in one process
+
+
+class {name}(Fmi3Slave):
+    author = "dobsim tests"
+    description = "misbehaves: {mode}"
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.time = 0.0
+        self.y = 0.0
+        self.n = 0  # not a registered variable: pythonfmu3's FMU state does not hold it
+        INSTANCES.append(self)
+        self.register_variable(Float64("time", causality=Fmi3Causality.independent, description="time"))
+        self.register_variable(Float64("y", causality=Fmi3Causality.output, description="output"))
+
+    def do_step(self, current_time, step_size):
+        self.n += 1
+        if "{mode}" == "state":
+            self.y = float(self.n)
+        if "{mode}" == "repeat":
+            self.y = float(len(INSTANCES))
+        if self.n == 3 and "{mode}" == "nan":
+            self.y = math.nan
+        if self.n == 3 and "{mode}" == "error":
+            raise ValueError("the step failed on purpose")
+        return True
+'''
+
+
+@pytest.fixture(scope="module")
+def tiny3(tmp_path_factory):
+    """{mode: FMU}: FMI 3.0 FMUs whose step fails, whose output turns NaN, whose FMU state
+    misses a counter, whose second instance sees the first (module state)."""
+    from pythonfmu3.builder import FmuBuilder
+    out = tmp_path_factory.mktemp("tiny3")
+    fmus = {}
+    for mode in ("error", "nan", "state", "repeat"):
+        script = out / f"Tiny3_{mode}.py"
+        script.write_text(TINY_FMU3.format(name=script.stem, mode=mode))
+        fmus[mode] = Path(FmuBuilder.build_FMU(script, dest=out, canGetAndSetFMUState=mode == "state"))
+    return fmus
+
+
+@pytest.mark.parametrize("mode, rule, words", [
+    ("error", "dynamic-status", ("fmi3DoStep(t=0.002", "returned fmi3", "the step failed on purpose")),
+    ("nan", "dynamic-finite", ('output "y"', "not finite (nan) at t=0.003")),
+    ("state", "dynamic-fmu-state", ('output "y"', "after fmi3SetFMUState gives 12.0", "gave 11.0")),
+    ("repeat", "dynamic-repeat", ('output "y"', "second instance", "gives 2.0 at step 1, the first gave 1.0")),
+])
+def test_smoke_run_of_a_misbehaving_fmi3_fmu(tiny3, mode, rule, words):
+    problems = check.check_paths([tiny3[mode]])
+    assert [p.rule for p in problems] == [rule], report(problems)
+    assert all(w in str(problems[0]) for w in words) and "\n" not in str(problems[0]), report(problems)
+
+
+# --- SSP 2.0: a built system with FMI 3.0 components and array connectors, edited ------------
+@pytest.fixture(scope="module")
+def oadp3(built):
+    path = built / "ssp3" / "oadp" / "oadp.ssp"
+    assert b'version="2.0"' in zipfile.ZipFile(path).read("SystemStructure.ssd")[:1000]
+    return path
+
+
+def edit_ssd(src, dst, fn):
+    def edit(data):
+        root = etree.fromstring(data)
+        fn(root)
+        return etree.tostring(root, xml_declaration=True, encoding="UTF-8")
+    return rewrite(src, dst, "SystemStructure.ssd", edit)
+
+
+def connector(root, comp, name):
+    from orchestrator._xml import NS
+    (el,) = root.xpath(f'//ssd:Component[@name="{comp}"]/ssd:Connectors/ssd:Connector[@name="{name}"]',
+                       namespaces=NS)
+    return el
+
+
+def test_ssp2_connector_shape_disagrees_with_the_fmi3_array(oadp3, tmp_path):
+    def edit(root):
+        (dim,) = [c for c in connector(root, "plant", "q") if etree.QName(c).localname == "Dimension"]
+        dim.set("size", "3")
+    bad = edit_ssd(oadp3, tmp_path / "oadp.ssp", edit)
+    problems = check.check_paths([bad], dynamic=False)
+    assert [p.rule for p in problems] == ["ssp-connector"], report(problems)
+    assert all(w in str(problems[0]) for w in (f"{bad}:SystemStructure.ssd", 'connector "q"', "(3,)", "(2,)"))
+
+
+def test_ssp2_schema_violation_names_the_ssp2_schema(oadp3, tmp_path):
+    bad = edit_ssd(oadp3, tmp_path / "oadp.ssp", lambda r: connector(r, "plant", "q").set("kind", "sideways"))
+    problems = check.check_paths([bad], dynamic=False)
+    assert {p.rule for p in problems} == {"ssp-xsd"}, report(problems)
+    assert any("ssp2/SystemStructureDescription.xsd" in str(p) and "kind" in str(p) for p in problems)
+
+
+def test_ssp2_connector_naming_no_fmi3_variable(oadp3, tmp_path):
+    bad = edit_ssd(oadp3, tmp_path / "oadp.ssp", lambda r: connector(r, "plant", "tau").set("name", "tua"))
+    problems = check.check_paths([bad], dynamic=False)
+    assert sorted(p.rule for p in problems) == ["ssp-connection", "ssp-connector"], report(problems)
+    assert any(p.rule == "ssp-connector" and 'no variable named "tua" in PlanarArm2.fmu' in p.message
+               for p in problems), report(problems)

@@ -306,7 +306,8 @@ def platform_folder(fmi_version="2.0"):
     (str, str)
         fmpy's platform name (FMI 3.0: platform tuple) and shared-library extension.
     """
-    from fmpy import platform as fmpy_platform, platform_tuple, sharedLibraryExtension
+    from fmpy import platform as fmpy_platform
+    from fmpy import platform_tuple, sharedLibraryExtension
     return (platform_tuple if fmi_version == "3.0" else fmpy_platform), sharedLibraryExtension
 
 

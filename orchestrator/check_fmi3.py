@@ -76,8 +76,19 @@ def legal_initial(causality, variability):
 
 
 def variability_of(var):
-    """The variability of an FMI 3.0 variable element, its default when absent (fixed for
-    parameters, continuous for Float32/Float64, discrete otherwise, as FMI 3.0.1 and fmpy)."""
+    """The variability of an FMI 3.0 variable element, its default when absent.
+
+    Parameters
+    ----------
+    var : lxml element
+        A variable element of ModelVariables (``Float64``, ``Int32``, ...).
+
+    Returns
+    -------
+    str
+        Its ``variability``; when absent: fixed for parameters, continuous for Float32/Float64,
+        discrete otherwise (FMI 3.0.1, and fmpy).
+    """
     if var.get("variability"):
         return var.get("variability")
     if var.get("causality", "local") in PARAMETERS:
@@ -86,7 +97,19 @@ def variability_of(var):
 
 
 def effective_initial(var):
-    """initial of a variable element, its default when absent; None for an illegal pair."""
+    """The initial of an FMI 3.0 variable element, its default when absent.
+
+    Parameters
+    ----------
+    var : lxml element
+        A variable element of ModelVariables.
+
+    Returns
+    -------
+    str or None
+        ``exact``, ``approx`` or ``calculated``; None for the independent variable and for an
+        illegal causality/variability pair.
+    """
     caus, vari = var.get("causality", "local"), variability_of(var)
     if vari not in VARIABILITIES.get(caus, set()):
         return None
@@ -139,8 +162,7 @@ def check_model_description(root, label):
 
     if not (root.get("description") or "").strip():
         add("fmiModelDescription", "description", "the model has no description")
-    mv = root.find("ModelVariables")
-    variables = [v for v in (mv if mv is not None else ()) if isinstance(v.tag, str) and v.tag in VARIABLE_TYPES]
+    variables = [v for v in root.findall("ModelVariables/*") if v.tag in VARIABLE_TYPES]
     by_vr = {}
     for v in variables:
         vr = _uint(v.get("valueReference"))
@@ -150,12 +172,12 @@ def check_model_description(root, label):
         else:
             by_vr[vr] = v
     units = {u.get("name") for u in root.findall("UnitDefinitions/Unit")}
-    types = {t.get("name"): t for t in (root.find("TypeDefinitions") if root.find("TypeDefinitions") is not None
-                                        else ()) if isinstance(t.tag, str)}
+    types = {t.get("name"): t for t in root.findall("TypeDefinitions/*")}
     for t in types.values():
         u = t.get("unit")
         if u and u not in units:
-            add(f'type "{t.get("name")}" (line {t.sourceline})', "units", f'unit "{u}" is not defined in UnitDefinitions')
+            add(f'type "{t.get("name")}" (line {t.sourceline})', "units",
+                f'unit "{u}" is not defined in UnitDefinitions')
 
     independent = [v for v in variables if v.get("causality") == "independent"]
     if len(independent) != 1:

@@ -58,6 +58,11 @@ def build(out="build", names=(), progress=print, fmi=("2", "3")):
     -------
     (list, list)
         Paths of the built FMUs and of the packed SSP archives.
+
+    Raises
+    ------
+    ValueError
+        ``fmi`` names no FMI version, or one other than "2" and "3".
     """
     from fmus.build import build_all
     from fmus.build3 import build_all3

@@ -116,12 +116,14 @@ EDITS = {  # what is edited: (edit, the exact set of rules reported, words of on
                                            ('variable "qd_hat"', "listed 0 times as ModelStructure/Output")),
     "dependency on an unknown value reference": (_depends("Output", "q_hat", None), {"model-structure-outputs"},
         ('ModelStructure/Output "q_hat"', "dependency 999 (no such variable)")),
-    "output depending on an output": (_depends("Output", "q_hat", "flag"), {"model-structure-outputs"}, ('ModelStructure/Output "q_hat"', "(flag) is not an input, state, parameter")),
+    "output depending on an output": (_depends("Output", "q_hat", "flag"), {"model-structure-outputs"},
+                                      ('ModelStructure/Output "q_hat"', "(flag) is not an input, state, parameter")),
     "initial unknown missing": (_drop("InitialUnknown", "xi_hat"),
                                 {"model-structure-initial-unknowns", "fmpy-validate"},
                                 ('variable "xi_hat"', "missing from ModelStructure/InitialUnknown")),
     "initial unknown depending on an output": (_depends("InitialUnknown", "q_hat", "xi_hat"),
-                                               {"model-structure-initial-unknowns"}, ('InitialUnknown "q_hat"', "(xi_hat) is not an input")),
+                                               {"model-structure-initial-unknowns"},
+                                               ('InitialUnknown "q_hat"', "(xi_hat) is not an input")),
     "no independent variable": (lambda r: var(r, "time").set("causality", "local"), {"independent", "fmpy-validate"},
                                 ("ModelVariables", "0 variables have causality=\"independent\"")),
     "Dimension smaller than the start values": (lambda r: var(r, "R").find("Dimension").set("start", "3"),
@@ -158,7 +160,7 @@ def test_descriptions_are_a_house_rule_for_fmi3_too(ekf, tmp_path):
 def _fmi3_functions():
     """Every function fmpy's c-code/fmi3Functions.h exports (FMI3_Export ... fmi3Name;)."""
     header = (Path(fmpy.__file__).parent / "c-code" / "fmi3Functions.h").read_text()
-    return re.findall(r"^FMI3_Export\s+\w+TYPE\s+(fmi3\w+);", header, flags=re.M)
+    return re.findall(r"^FMI3_Export\s+\w+TYPE\s+(fmi3\w+);", header, flags=re.MULTILINE)
 
 
 def test_binary_missing_fmi3_dostep(ekf, tmp_path):

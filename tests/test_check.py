@@ -61,8 +61,8 @@ def msd(built):
     return built / "fmus" / "MassSpringDamper.fmu"
 
 
-def test_everything_built_passes(built):
-    problems = check.check_paths([built])
+def test_everything_built_for_fmi2_passes(built):  # FMI 3.0: tests/test_check_fmi3.py (also --strict)
+    problems = check.check_paths([built / "fmus", built / "ssp"])
     assert problems == [], "\n".join(messages(problems))
 
 

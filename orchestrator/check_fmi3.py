@@ -64,7 +64,7 @@ def legal_initial(causality, variability):
     -------
     (set of str, str or None)
         The values ``initial`` may take, and its default (None: ``initial`` must be absent),
-        FMI 3.0 section 2.4.7.5, table "Definition of initial".
+        FMI 3.0 section 2.4.7.4, table "Definition of initial".
     """
     if causality == "independent":
         return set(), None
@@ -227,7 +227,7 @@ def check_model_description(root, label):
 
 
 def _dimension_problems(v, by_vr, label):
-    """Problems of one variable's <Dimension> elements (FMI 3.0 section 2.4.7.2)."""
+    """Problems of one variable's <Dimension> elements (FMI 3.0, "Array variables")."""
     P = []
     dims = v.findall("Dimension")
     if not dims:
@@ -272,7 +272,7 @@ def _dimension_problems(v, by_vr, label):
 
 
 def _model_structure_problems(root, variables, by_vr, label):
-    """Problems of <ModelStructure>: Outputs and InitialUnknowns (FMI 3.0 section 2.4.8)."""
+    """Problems of <ModelStructure>: Outputs and InitialUnknowns (FMI 3.0, "Model Structure")."""
     P = []
 
     def add(element, rule, msg):
@@ -325,7 +325,7 @@ def _model_structure_problems(root, variables, by_vr, label):
         dependencies(u, "Output", output_known, "an input, state, parameter or the independent variable",
                      "model-structure-outputs")
 
-    # FMI 3.0 2.4.8: non-clocked outputs with initial approx/calculated, calculated parameters,
+    # FMI 3.0 <InitialUnknown>: non-clocked outputs with initial approx/calculated, calculated parameters,
     # continuous states and their derivatives with initial approx/calculated; clocked variables
     # the FMU initializes may be listed too
     continuous = [vr for vr in sorted({_uint(d.get("valueReference")) for d in derivs if d is not None} | states)

@@ -23,7 +23,7 @@ RULES = {
     "causality-variability": "the causality/variability combination is legal (FMI 2.0 section 2.2.7, "
                              "FMI 3.0 section 2.4.7.4)",
     "causality-variability-initial": "initial is legal for the causality/variability (FMI 2.0 section 2.2.7, "
-                                     "FMI 3.0 section 2.4.7.5)",
+                                     "FMI 3.0 section 2.4.7.4)",
     "variability-type": "(FMI 3.0) only Float32 and Float64 variables have variability=\"continuous\"",
     "independent": "(FMI 3.0) exactly one variable has causality=\"independent\", a Float32 or Float64",
     "value-references": "(FMI 3.0) every variable has a value reference of its own",

@@ -428,15 +428,18 @@ def _dynamic_one(path):
                                      + (f" (and {len(bad) - 1} more outputs)" if len(bad) > 1 else "")))
                     return None
                 return y
-            rows, t = [get(start)], start
+            rows, t, ended = [get(start)], start, False
             for k in range(DYNAMIC_STEPS):
-                if rows[-1] is None or not inst.do_step(t, step):
-                    break  # not finite (reported) or the FMU ended the simulation
+                if rows[-1] is None:
+                    break  # not finite (reported)
+                if not inst.do_step(t, step):
+                    ended = True  # the FMU ended the simulation: no further step to compare
+                    break
                 t = start + (k + 1) * step
                 rows.append(get(t))
             if rows[-1] is None:
                 return None
-            if run == 1 and fmu.can_get_set_state:
+            if run == 1 and fmu.can_get_set_state and not ended:
                 f = inst.STATE  # the FMI version's FMU-state type and function names
                 state = f["type"]()
                 inst.call(f["get"], ctypes.byref(state))

@@ -206,7 +206,7 @@ def test_fmi3_binary_without_libpython_is_flagged_under_strict(ekf, tmp_path):
 # --- the smoke run: small pythonfmu3 FMUs that misbehave, built at test time -------------------
 TINY_FMU3 = '''
 import math
-from pythonfmu3 import Fmi3Causality, Fmi3Slave, Float64
+from pythonfmu3 import Fmi3Causality, Fmi3Slave, Fmi3StepResult, Float64
 
 INSTANCES = []  # module state, shared by every instance in one process
 
@@ -234,6 +234,10 @@ class {name}(Fmi3Slave):
             self.y = math.nan
         if self.n == 3 and "{mode}" == "error":
             raise ValueError("the step failed on purpose")
+        if "{mode}" == "ends":  # ends the simulation at its 5th step, as FMI 3.0 allows
+            if self.n > 5:
+                raise ValueError("stepped after the FMU ended the simulation")
+            return Fmi3StepResult(terminateSimulation=self.n == 5)
         return True
 '''
 
@@ -241,14 +245,15 @@ class {name}(Fmi3Slave):
 @pytest.fixture(scope="module")
 def tiny3(tmp_path_factory):
     """{mode: FMU}: FMI 3.0 FMUs whose step fails, whose output turns NaN, whose FMU state
-    misses a counter, whose second instance sees the first (module state)."""
+    misses a counter, whose second instance sees the first (module state), and one that ends
+    the simulation early (terminateSimulation) and fails if stepped again."""
     from pythonfmu3.builder import FmuBuilder
     out = tmp_path_factory.mktemp("tiny3")
     fmus = {}
-    for mode in ("error", "nan", "state", "repeat"):
+    for mode in ("error", "nan", "state", "repeat", "ends"):
         script = out / f"Tiny3_{mode}.py"
         script.write_text(TINY_FMU3.format(name=script.stem, mode=mode))
-        fmus[mode] = Path(FmuBuilder.build_FMU(script, dest=out, canGetAndSetFMUState=mode == "state"))
+        fmus[mode] = Path(FmuBuilder.build_FMU(script, dest=out, canGetAndSetFMUState=mode in ("state", "ends")))
     return fmus
 
 
@@ -310,3 +315,10 @@ def test_ssp2_connector_naming_no_fmi3_variable(oadp3, tmp_path):
     assert sorted(p.rule for p in problems) == ["ssp-connection", "ssp-connector"], report(problems)
     assert any(p.rule == "ssp-connector" and 'no variable named "tua" in PlanarArm2.fmu' in p.message
                for p in problems), report(problems)
+
+
+def test_fmi3_fmu_ending_the_simulation_early_passes(tiny3):
+    """terminateSimulation at the 5th of the 10 smoke-run steps is legal: no further step is
+    taken (also not to compare the FMU state, which needs one)."""
+    problems = check.check_paths([tiny3["ends"]])
+    assert problems == [], report(problems)

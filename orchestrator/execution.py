@@ -1,18 +1,20 @@
 """Running a System: options, instances, signals, initialisation, the stepping loop.
 
 An :class:`Execution` turns a :class:`~orchestrator.system.System` into running FMU instances
-(:class:`~orchestrator.fmu.Instance`) wired through one signal vector, and steps it with a
+(:class:`~orchestrator.fmu.Instance` for FMI 2.0, :class:`~orchestrator.fmu.Instance3` for
+FMI 3.0, in any mix) wired through one signal vector, and steps it with a
 master :mod:`algorithm <orchestrator.algorithms>` while :mod:`observers <orchestrator.observers>`
 record. :func:`simulate` is the public entry point.
 
 Signals: every numeric output (Real, Integer, Enumeration, Boolean as 0/1) has one slot in the
 float64 vector ``sig``; String outputs have slots in the list ``strings``. An input fed by a wire
 gets ``sig[slot] * factor + offset`` (Real), the integer or boolean value (Integer, Enumeration,
-Boolean) or the string.
+Boolean) or the string. An FMI 3.0 array is one slot per element (``q[1]`` ..), as the FMI 2.0
+build of the same component has one scalar per element.
 
 Initialisation: parameters (SSD bindings, then .ssv files, then explicit values) are set after
-fmi2Instantiate; in initialization mode, outputs are propagated to inputs in dependency order
-until nothing changes (at most n+1 sweeps); after fmi2ExitInitializationMode every output is read.
+instantiation; in initialization mode, outputs are propagated to inputs in dependency order
+until nothing changes (at most n+1 sweeps); after exiting initialization mode every output is read.
 """
 from __future__ import annotations
 
@@ -331,20 +333,24 @@ class _Wired:
         self.real_out = next((p for p, _ in self.out if p.type == "Real"), None)
         self.inp = []      # (Port, source slots, factor, offset, pos)
         bound = system.components[name].parameters
-        by_type = {}
+        by_type, loose = {}, {}
         for v in fmu.inputs:
             w = system.wire_into(name, v.name)
             if w is None:
                 if v.name not in bound:
-                    warnings.warn(f"input {name}.{v.name} is not connected; it keeps its start value {v.start}",
-                                  stacklevel=4)
+                    loose.setdefault(v.array or v.name, []).append(v)
                 continue
             table = str_slots if v.type == "String" else slots
             by_type.setdefault((v.type, v.fmi_type), []).append((v, table[w.start, w.output.name], w.factor, w.offset))
+        for var, elements in loose.items():  # one warning per input (an array: per array)
+            starts = " ".join(str(v.start) for v in elements)
+            what = f"input {name}.{var}" + (f" ({len(elements)} elements)" if elements[0].array else "")
+            warnings.warn(f"{what} is not connected; it keeps its start value{'s' if len(elements) > 1 else ''} {starts}",
+                          stacklevel=4)
         for (typ, _), items in by_type.items():
             wired = {i[0].name for i in items}
             arrays = {i[0].vr for i in items if i[0].shape}
-            fill = [(v, inst._typed(v, bound.get(v.name, v.start if v.start is not None else 0)))
+            fill = [(v, inst.typed_value(v, bound.get(v.name, v.start if v.start is not None else 0)))
                     for v in fmu.inputs if v.vr in arrays and v.name not in wired]
             port = inst.port(typ, [i[0] for i in items], fill)
             self.inp.append((port, np.array([i[1] for i in items], dtype=int), np.array([i[2] for i in items]),
@@ -489,7 +495,7 @@ class Execution:
             w.inst.write(port)
 
     def do_step(self, name, t, h):
-        """fmi2DoStep of one component; False (and :attr:`ended_by` set) when it ended the run.
+        """The doStep of one component; False (and :attr:`ended_by` set) when it ended the run.
 
         Parameters
         ----------

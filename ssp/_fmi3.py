@@ -23,16 +23,13 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-import fmpy.ssp
 import numpy as np
-from fmpy import read_model_description
 from lxml import etree
 
 SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
 SSV = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
 NS = {"ssd": SSD, "ssc": SSC, "ssv": SSV}
-SCHEMAS = {"1.0": Path(fmpy.ssp.__file__).parent / "schema", "2.0": Path(__file__).parent / "schema" / "ssp2"}
 _ELEMENT = re.compile(r"^(?P<base>[^\[\]]+)(\[(?P<index>\d+(,\d+)*)\])?$")
 _TYPES = {"Real": "Float64", "Integer": "Int32"}  # SSP 1.0 type element -> FMI 3.0 type
 
@@ -54,22 +51,25 @@ def _split(name):
 
 
 class _Fmu:
-    """Shapes and start values of an FMI 3.0 FMU's variables."""
+    """Shapes and start values of an FMI 3.0 FMU's variables (read by orchestrator.fmumodel)."""
 
     def __init__(self, path):
-        md = read_model_description(str(path))
+        from orchestrator.fmumodel import read_fmu
+        model, problems = read_fmu(path)
+        if model is None:
+            raise SourceError(f"{path}: {'; '.join(map(str, problems))}")
         self.path = path
-        self.variables = {v.name: v for v in md.modelVariables}
+        self.variables = {}  # name -> its Variables (an array: its elements, row-major)
+        for v in model.variables:
+            self.variables.setdefault(v.array or v.name, []).append(v)
 
     def shape(self, name):
         if name not in self.variables:
             raise SourceError(f"{self.path.name} has no variable {name!r}")
-        return tuple(int(d.start) for d in self.variables[name].dimensions)
+        return self.variables[name][0].shape
 
     def start(self, name):
-        v, shape = self.variables[name], self.shape(name)
-        values = v.start.split() if isinstance(v.start, str) else np.ravel(v.start)
-        return np.array([float(x) for x in values]).reshape(shape)
+        return np.array([float(v.start) for v in self.variables[name]]).reshape(self.shape(name))
 
 
 def _value_text(values, integer):
@@ -151,14 +151,17 @@ def _connections(system, fmus):
                         con.set(attr, " ".join(map(str, ix)))
 
 
-def _validate(root, version, schema, what):
-    xsd = etree.XMLSchema(etree.parse(str(SCHEMAS[version] / schema), _parser()))
-    if not xsd.validate(root):
-        problems = "; ".join(f"line {e.line}: {e.message}" for e in xsd.error_log)
-        raise SourceError(f"{what}: the SSP {version} file written does not validate against {schema}: {problems}")
+def _validate(root, schema, what):
+    """Raise SourceError unless root validates against the SSP 2.0 schema file ``schema``."""
+    from orchestrator._xml import schema_problems
+    problems = schema_problems(root, "ssp2/" + schema)
+    if problems:
+        raise SourceError(f"{what}: the SSP 2.0 file written does not validate against {schema}: {'; '.join(problems)}")
 
 
 def _serialize(root):
+    # declare ssc on the root (an .ssv's Dimension elements would otherwise get "ns0:")
+    etree.cleanup_namespaces(root, top_nsmap=NS if root.tag.startswith(f"{{{SSD}}}") else {"ssv": SSV, "ssc": SSC})
     etree.indent(root, space="  ")
     return etree.tostring(root, xml_declaration=True, encoding="UTF-8", pretty_print=True)
 
@@ -209,9 +212,9 @@ def fmi3_sources(ssd_path, fmu3_dir):
             pset.set("version", "2.0")
             bound[name].update(_arrays(pset.find("ssv:Parameters", NS), lambda b, f=fmu: (f, b),
                                        lambda b, f=fmu: f.start(b)))
-            _validate(pset, "2.0", "SystemStructureParameterValues.xsd", f"{ssd_path}: component {name!r}")
+            _validate(pset, "SystemStructureParameterValues.xsd", f"{ssd_path}: component {name!r}")
     _connections(system, fmus)
-    _validate(root, "2.0", "SystemStructureDescription.xsd", str(ssd_path))
+    _validate(root, "SystemStructureDescription.xsd", str(ssd_path))
 
     ssvs = {}
     for file, ssv in ssv_roots.items():
@@ -227,6 +230,6 @@ def fmi3_sources(ssd_path, fmu3_dir):
             comp, _, var = full.partition(".")
             return bound[comp].get(var, fmus[comp].start(var))
         _arrays(ssv.find("ssv:Parameters", NS), fmu_of, values_of)
-        _validate(ssv, "2.0", "SystemStructureParameterValues.xsd", str(ssd_path.parent / file))
+        _validate(ssv, "SystemStructureParameterValues.xsd", str(ssd_path.parent / file))
         ssvs[file] = _serialize(ssv)
     return _serialize(root), "2.0", ssvs

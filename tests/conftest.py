@@ -83,3 +83,15 @@ def stock_fmus(tmp_path_factory):
 def built3(built):
     """The same folder as `built` (it has the FMI 3.0 FMUs in fmus3/ and systems in ssp3/)."""
     return built
+
+
+@pytest.fixture(scope="session")
+def c_fmus3(tmp_path_factory):
+    """{model name: FMU path} of every third-party-style FMI 3.0 C FMU of tests/cfmu/models3."""
+    import cfmu
+    try:
+        return cfmu.build_all3(tmp_path_factory.mktemp("cfmus3"))
+    except cfmu.BuildError as e:
+        if "no C compiler" in str(e):
+            pytest.skip(str(e))
+        raise

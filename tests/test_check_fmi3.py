@@ -322,3 +322,10 @@ def test_fmi3_fmu_ending_the_simulation_early_passes(tiny3):
     taken (also not to compare the FMU state, which needs one)."""
     problems = check.check_paths([tiny3["ends"]])
     assert problems == [], report(problems)
+
+
+def test_third_party_style_c_fmi3_fmus_pass_also_strict(c_fmus3):
+    """The C FMI 3.0 FMUs of tests/cfmu (Int32 and Boolean arrays, a matrix, no Python; Stop3
+    ends the simulation at t_end and returns fmi3Error on any further step) check clean."""
+    problems = check.check_paths(sorted(c_fmus3.values()), strict=True)
+    assert problems == [], report(problems)

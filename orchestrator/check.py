@@ -1,4 +1,4 @@
-"""``dobsim check PATH...``: FMI 2.0 co-simulation FMU and SSP 1.0 compliance checks.
+"""``dobsim check PATH...``: FMI 2.0 / FMI 3.0 co-simulation FMU and SSP 1.0 / 2.0 compliance checks.
 
 One line per problem, in the style of ``fmpy validate``::
 
@@ -9,31 +9,33 @@ PATH may be an .fmu, an .ssp, or a folder (searched recursively for both). Exit 
 ``--format json|junit|github`` reports; ``--list-rules`` names every rule). A valid FMU or SSP
 gives no message at all.
 
-Two levels. The FMI 2.0 and SSP 1.0 rules (always): what the standards require. dobsim's house
-rules (``--strict``, which CI applies to what ``dobsim build`` produces): a description on the
-model and on every variable, and binaries that load in a native host (a pythonfmu binary lists
-libpython as a dependency).
+Two levels. The FMI and SSP rules (always): what the standards require. dobsim's house rules
+(``--strict``, which CI applies to what ``dobsim build`` produces): a description on the model
+and on every variable, and binaries that load in a native host (a pythonfmu binary lists
+libpython as a dependency); FMI 2.0 and FMI 3.0 alike.
 
 FMU (static, over :func:`orchestrator.fmumodel.read_fmu`'s model): archive layout and size
-limits; the FMI 2.0 XSD (fmpy's copy); ``fmpy.validation.validate_fmu`` must report nothing; the
-binary for this platform exists and exports every FMI 2.0 co-simulation function (its ELF
-dynamic symbol table, read with pyelftools, not by loading it); every causality / variability /
-initial combination and start value is legal (FMI 2.0 section 2.2.7); ModelStructure/Outputs
-lists every output exactly once, in order, with dependencies on inputs only; InitialUnknowns
-lists exactly what FMI 2.0 section 2.2.8 requires (outputs with initial approx/calculated,
-calculated parameters and, for Model Exchange, the states and state derivatives with initial
-approx/calculated), in order, with legal dependencies; every unit used is defined.
+limits; the FMI 2.0 or FMI 3.0 XSD (fmpy's copies); ``fmpy.validation.validate_fmu`` must report
+nothing; the binary for this platform (FMI 2.0: ``binaries/linux64``, FMI 3.0: the platform
+tuple, ``binaries/x86_64-linux``) exists and exports every co-simulation function of its
+standard (its ELF dynamic symbol table, read with pyelftools, not by loading it). FMI 2.0: every
+causality / variability / initial combination and start value is legal (FMI 2.0 section 2.2.7);
+ModelStructure/Outputs lists every output exactly once, in order, with dependencies on inputs
+only; InitialUnknowns lists exactly what FMI 2.0 section 2.2.8 requires (outputs with initial
+approx/calculated, calculated parameters and, for Model Exchange, the states and state
+derivatives with initial approx/calculated), in order, with legal dependencies; every unit used
+is defined. FMI 3.0: the same in FMI 3.0's terms, and its Dimensions (:mod:`orchestrator.check_fmi3`).
 
 FMU (dynamic, in a subprocess so a crashing FMU cannot take the checker down; through
-:class:`orchestrator.fmu.Instance`, the runner's own FMU interface): twice in one process:
+:func:`orchestrator.fmu.open_instance`, the runner's own FMU interface): twice in one process:
 instantiate, inputs at their start values, enter/exit initialization, N doSteps at the default
-step (an FMU may end the run early, as FMI 2.0 allows), terminate, free; every status must be
-fmi2OK, every Real output finite, and the second run must reproduce the first; with
-canGetAndSetFMUstate, getting the state, stepping, setting it back and stepping again must
-reproduce the same step.
+step (an FMU may end the run early, as FMI allows), terminate, free; every status must be
+OK (fmi2OK / fmi3OK), every floating-point output finite, and the second run must reproduce the
+first; with canGetAndSetFMUstate, getting the state, stepping, setting it back and stepping again
+must reproduce the same step.
 
 SSP (over :func:`orchestrator.system.open_system`'s model): archive layout, the SSD and every
-.ssv against the SSP 1.0 XSDs, every component's FMU present and checked as above, every
+.ssv against the SSP 1.0 or 2.0 XSDs, every component's FMU present and checked as above, every
 connector matching its FMU variable (name, causality, type, unit), every connection between
 existing connectors from an output to an input, of compatible types and units, no input driven
 twice, every parameter binding naming an existing, settable variable of matching type.
@@ -51,7 +53,7 @@ import tempfile
 from dataclasses import asdict, replace
 from pathlib import Path
 
-from orchestrator import archive, check_report
+from orchestrator import archive, check_fmi3, check_report
 from orchestrator.check_cache import check_cached
 from orchestrator.fmumodel import read_fmu, read_model_description
 from orchestrator.problems import Problem
@@ -115,7 +117,8 @@ def _var_label(sv, line=True):
 
 
 def check_model_description(root, label):
-    """Problems of a parsed modelDescription.xml that fmpy does not find (or not fully).
+    """Problems of a parsed modelDescription.xml that fmpy does not find (or not fully); an FMI
+    3.0 one goes to :func:`orchestrator.check_fmi3.check_model_description`.
 
     Parameters
     ----------
@@ -129,6 +132,8 @@ def check_model_description(root, label):
     list of Problem
         Including the house rule "description" (filtered out unless --strict).
     """
+    if root.get("fmiVersion") == "3.0":
+        return check_fmi3.check_model_description(root, label)
     P = []
 
     def add(element, rule, msg):
@@ -287,16 +292,23 @@ def elf_dynamic(path):
     return defined, undefined, needed
 
 
-def platform_folder():
-    """(binaries/ sub-folder, library suffix) of this platform, e.g. ('linux64', '.so').
+def platform_folder(fmi_version="2.0"):
+    """(binaries/ sub-folder, library suffix) of this platform, e.g. ('linux64', '.so') for FMI
+    2.0, ('x86_64-linux', '.so') for FMI 3.0 (its platform tuple).
+
+    Parameters
+    ----------
+    fmi_version : str, optional
+        ``"2.0"`` or ``"3.0"``.
 
     Returns
     -------
     (str, str)
-        fmpy's platform name and shared-library extension.
+        fmpy's platform name (FMI 3.0: platform tuple) and shared-library extension.
     """
-    from fmpy import platform as fmpy_platform, sharedLibraryExtension
-    return fmpy_platform, sharedLibraryExtension
+    from fmpy import platform as fmpy_platform
+    from fmpy import platform_tuple, sharedLibraryExtension
+    return (platform_tuple if fmi_version == "3.0" else fmpy_platform), sharedLibraryExtension
 
 
 def check_binary(fmu):
@@ -310,10 +322,12 @@ def check_binary(fmu):
     Returns
     -------
     list of Problem
-        A missing or unreadable binary, missing FMI 2.0 co-simulation functions, or (.so) use of
+        A missing or unreadable binary, missing FMI 2.0 / 3.0 co-simulation functions, or (.so) use of
         the Python C API without libpython as a dependency; empty when fine.
     """
-    folder, ext = platform_folder()
+    folder, ext = platform_folder(fmu.fmi_version)
+    version, functions = ("3.0", check_fmi3.FMI3_CS_FUNCTIONS) if fmu.fmi_version == "3.0" else \
+        ("2.0", FMI2_CS_FUNCTIONS)
     entry = f"binaries/{folder}/{fmu.model_identifier}{ext}"
     with archive.open_zip(fmu.path, fmu.label) as zf:
         if entry not in zf.namelist():
@@ -328,10 +342,11 @@ def check_binary(fmu):
             except Exception as err:  # pyelftools raises ELFError and struct errors on junk
                 return [Problem(fmu.label, entry, "binary", f"cannot read the binary's symbol table: {err}")]
     P = []
-    missing = [f for f in FMI2_CS_FUNCTIONS if f not in defined]
+    missing = [f for f in functions if f not in defined]
     if missing:
         P.append(Problem(fmu.label, entry, "binary-functions",
-                         f"does not export {len(missing)} FMI 2.0 co-simulation function(s): {', '.join(missing)}"))
+                         f"does not export {len(missing)} FMI {version} co-simulation function(s): "
+                         f"{', '.join(missing)}"))
     if any(s.startswith(("Py_", "_Py", "PyObject")) for s in undefined) and \
             not any(n.startswith("libpython") for n in needed):
         P.append(Problem(fmu.label, entry, "binary-native-host",
@@ -371,13 +386,12 @@ def check_fmu_static(path, label=None):
 
 # --- FMU: dynamic (runs in a child process) -------------------------------------------------
 def _dynamic_one(path):
-    """The smoke run of one FMU in this process, through Instance; returns Problem dicts."""
+    """The smoke run of one FMU in this process, through open_instance; returns Problem dicts."""
     import ctypes
 
     import numpy as np
-    from fmpy.fmi2 import fmi2FMUstate
 
-    from orchestrator.fmu import FMUError, Instance, Port
+    from orchestrator.fmu import FMUError, open_instance
     fmu, _ = read_fmu(path)
     label, P = str(path), []
     exp = fmu.md.defaultExperiment
@@ -390,17 +404,23 @@ def _dynamic_one(path):
     def run_once(run):
         inst = None
         try:
-            inst = Instance(f"check{run}", fmu, tmp / f"run{run}")
+            inst = open_instance(f"check{run}", fmu, tmp / f"run{run}")
             inst.instantiate(start)
             for v in ins:
-                inst.set_value(v, v.start if v.type != "Boolean" else v.start in (True, "true", "1"))
+                inst.set_value(v, v.start)
             inst.enter_initialization()
             inst.exit_initialization()
-            port = Port("Real", outs)
+            # one port per declared type (FMI 3.0: Float32 and Float64 are read apart)
+            groups = {}
+            for i, v in enumerate(outs):
+                groups.setdefault(v.fmi_type or v.type, []).append(i)
+            ports = [(idx, inst.port("Real", [outs[i] for i in idx])) for idx in groups.values()]
 
             def get(t):
-                inst.read(port)
-                y = np.array(port.values)
+                y = np.empty(len(outs))
+                for idx, port in ports:
+                    inst.read(port)
+                    y[idx] = port.values if port.pos is None else port.values[port.pos]
                 bad = np.flatnonzero(~np.isfinite(y))
                 if len(bad):
                     P.append(Problem(label, f'output "{outs[bad[0]].name}"', "dynamic-finite",
@@ -408,29 +428,33 @@ def _dynamic_one(path):
                                      + (f" (and {len(bad) - 1} more outputs)" if len(bad) > 1 else "")))
                     return None
                 return y
-            rows, t = [get(start)], start
+            rows, t, ended = [get(start)], start, False
             for k in range(DYNAMIC_STEPS):
-                if rows[-1] is None or not inst.do_step(t, step):
-                    break  # not finite (reported) or the FMU ended the simulation
+                if rows[-1] is None:
+                    break  # not finite (reported)
+                if not inst.do_step(t, step):
+                    ended = True  # the FMU ended the simulation: no further step to compare
+                    break
                 t = start + (k + 1) * step
                 rows.append(get(t))
             if rows[-1] is None:
                 return None
-            if run == 1 and fmu.can_get_set_state:
-                state = fmi2FMUstate()
-                inst.call("fmi2GetFMUstate", ctypes.byref(state))
+            if run == 1 and fmu.can_get_set_state and not ended:
+                f = inst.STATE  # the FMI version's FMU-state type and function names
+                state = f["type"]()
+                inst.call(f["get"], ctypes.byref(state))
                 first = get(t + step) if inst.do_step(t, step) else None
-                inst.call("fmi2SetFMUstate", state)
+                inst.call(f["set"], state)
                 again = get(t + step) if inst.do_step(t, step) else None
-                inst.call("fmi2FreeFMUstate", ctypes.byref(state))
+                inst.call(f["free"], ctypes.byref(state))
                 if first is not None and again is not None and not np.array_equal(first, again):
                     i = int(np.flatnonzero(first != again)[0])
                     P.append(Problem(label, f'output "{outs[i].name}"', "dynamic-fmu-state",
-                                     f"the step after fmi2SetFMUstate gives {again[i]!r}, the original step "
-                                     f"gave {first[i]!r}"))
+                                     f"the step after {f['set']} gives {float(again[i])!r}, the original step "
+                                     f"gave {float(first[i])!r}"))
             return np.array(rows)
         except FMUError as err:
-            P.append(Problem(label, "", "dynamic-status", f"run {run}: {err}"))
+            P.append(Problem(label, "", "dynamic-status", f"run {run}: " + " ".join(str(err).splitlines())))
             return None
         finally:
             if inst is not None:
@@ -444,8 +468,8 @@ def _dynamic_one(path):
     if second is not None and first.shape == second.shape and not np.array_equal(first, second):
         k, i = map(int, np.argwhere(first != second)[0])
         P.append(Problem(label, f'output "{outs[i].name}"', "dynamic-repeat",
-                         f"a second instance in the same process gives {second[k, i]!r} at step {k}, "
-                         f"the first gave {first[k, i]!r}"))
+                         f"a second instance in the same process gives {float(second[k, i])!r} at step {k}, "
+                         f"the first gave {float(first[k, i])!r}"))
     return [asdict(p) for p in P]
 
 

@@ -683,7 +683,7 @@ def tally_arrays_ssp(tally_ssp):
     fmu = tally_ssp.parent / "Tally.fmu"
     return make_ssp(tally_ssp.parent / "tally_arrays.ssp", {"a": fmu, "b": fmu},
                     [("a.count", "b.ns[2]"), ("a.odd", "b.flags[1]")],
-                    {"b.ns[1]": 7, "b.ns[3]": -4, "b.flags[2]": True}, stop=2.0, step=0.1)
+                    {"b.ns": [7, 0, -4], "b.flags": [False, True]}, stop=2.0, step=0.1, version="2.0")
 
 
 @pytest.mark.parametrize("master", MASTERS)

@@ -118,6 +118,9 @@ typedef struct {
     int zero_first_inputs;
     int64_t *record;
     Py_ssize_t n_record;
+    Py_ssize_t ending;  /* FMI 3.0: a component that completed this macro step's doStep and asked
+                           to end (terminateSimulation with fmi3OK/Warning), or -1 */
+    double ending_t;    /* its t + N h */
 } Kernel;
 
 /* fault details filled by the stepping code */
@@ -376,6 +379,7 @@ static int Kernel_init(Kernel *self, PyObject *args, PyObject *kwds)
                                      &zero_first, &record))
         return -1;
     self->jacobi = jacobi;
+    self->ending = -1;
     self->zero_first_inputs = zero_first;
     if (PyObject_GetBuffer(sig, &self->sig_buf, PyBUF_C_CONTIGUOUS | PyBUF_WRITABLE | PyBUF_FORMAT) < 0)
         return -1;
@@ -495,26 +499,33 @@ static int do_step2(Kernel *K, Py_ssize_t ci, double t, Stop *stop)
     return 0;
 }
 
-/* fmi3DoStep (noSetFMUStatePriorToCurrentPoint true); 0 after a normal step. Decided as
- * orchestrator/fmu.py's Instance3.do_step decides. */
+/* fmi3DoStep (noSetFMUStatePriorToCurrentPoint true); 0 after a completed step. Decided as
+ * orchestrator/fmu.py's Instance3.do_step decides: a completed step with terminateSimulation
+ * marks the kernel's `ending` (the macro step finishes, then the run stops); an uncompleted
+ * one (fmi3Discard) stops it at t. */
 static int do_step3(Kernel *K, Py_ssize_t ci, double t, Stop *stop)
 {
     Comp *c = &K->comps[ci];
     const int64_t errors_before = c->errors ? *c->errors : 0;
+    const double h = (double)c->rate * K->h;
     fmi3Boolean event = false, terminate = false, early = false;
     double last = 0.0;
-    fmi3Status s = c->fn.f3.do_step(c->c, t, (double)c->rate * K->h, true, &event, &terminate, &early, &last);
+    fmi3Status s = c->fn.f3.do_step(c->c, t, h, true, &event, &terminate, &early, &last);
     /* an end the FMU explains with an error-level log message is a fault (pythonfmu3 reports
      * a failed step as fmi3Discard with terminateSimulation true) */
-    if (s <= fmi2Discard && terminate && (c->errors == NULL || *c->errors == errors_before)) {
-        stop->code = K_TERMINATED; stop->comp = ci; stop->t = t;
-        return -1;
-    }
+    const int quiet = c->errors == NULL || *c->errors == errors_before;
     if (s <= fmi2Warning && early) { /* instantiated without early return: a fault */
         stop->code = K_EARLY_RETURN; stop->comp = ci; stop->t = t; stop->value = last;
         return -1;
     }
-    if (s <= fmi2Warning && !terminate) return 0;
+    if (s <= fmi2Warning && terminate && quiet && K->ending < 0) {
+        K->ending = ci; K->ending_t = t + h;
+    }
+    if (s <= fmi2Warning && (quiet || !terminate)) return 0;
+    if (s == fmi2Discard && terminate && quiet) {
+        stop->code = K_TERMINATED; stop->comp = ci; stop->t = t;
+        return -1;
+    }
     FAIL("fmi3DoStep", s);
 }
 
@@ -590,6 +601,7 @@ static int macro_step(Kernel *K, long long k, Stop *stop)
     Py_ssize_t j, ci;
     int rc = 0;
     for (j = 0; j < K->n_order; j++) K->comps[K->order[j]].published = 0;
+    K->ending = -1;
     if (K->jacobi) {
         for (j = 0; j < K->n_order && rc == 0; j++)
             if (k % K->comps[ci = K->order[j]].rate == 0) rc = set_inputs(K, ci, zero, t, stop);
@@ -666,6 +678,11 @@ static PyObject *Kernel_run(Kernel *self, PyObject *args)
             double *row = rows + n_rows * self->n_record;
             for (r = 0; r < self->n_record; r++) row[r] = self->sig[self->record[r]];
             n_rows++;
+        }
+        if (self->ending >= 0) { /* the macro step is done and published: end at t_{k+1} */
+            stop.code = K_TERMINATED; stop.comp = self->ending; stop.t = self->ending_t;
+            k = kn;
+            break;
         }
     }
     Py_END_ALLOW_THREADS

@@ -437,6 +437,9 @@ def _dynamic_one(path):
                     break
                 t = start + (k + 1) * step
                 rows.append(get(t))
+                if inst.ended_at is not None:  # FMI 3.0: it completed the step and asked to end
+                    ended = True
+                    break
             if rows[-1] is None:
                 return None
             if run == 1 and fmu.can_get_set_state and not ended:

@@ -492,7 +492,10 @@ class Execution:
             w.inst.write(port)
 
     def do_step(self, name, t, h):
-        """The doStep of one component; False (and :attr:`ended_by` set) when it ended the run.
+        """The doStep of one component; False (and :attr:`ended_by` set) when it ended the run
+        at t. A component that completed the step and asked to end after it (FMI 3.0
+        terminateSimulation) sets :attr:`ended_by` to ``(name, t + h)`` and returns True: the
+        macro step is finished and recorded, then the run ends.
 
         Parameters
         ----------
@@ -508,7 +511,10 @@ class Execution:
         bool
             True when the step completed.
         """
-        if self.wired[name].inst.do_step(t, h):
+        inst = self.wired[name].inst
+        if inst.do_step(t, h):
+            if inst.ended_at is not None and self.ended_by is None:
+                self.ended_by = (name, inst.ended_at)
             return True
         self.ended_by = (name, t)
         return False
@@ -649,6 +655,8 @@ class Execution:
             if self.k % every == 0 or self.k == stop_k:
                 keep(self.t)
                 due()
+            if self.ended_by is not None:  # completed, and a component asked to end here
+                return True
         return False
 
     def _compiled_loop(self, stop_k, every, keep_block, due):

@@ -107,6 +107,7 @@ class Instance:
         # error-level messages so far; a C int64 so that the compiled kernel reads it per doStep
         self.log, self.errors_logged = [], ctypes.c_int64(0)
         self.alive = self.fatal = False
+        self.ended_at = None  # FMI 3.0: the FMU completed a step and asked to end there [s]
         self.dir = archive.safe_extract(fmu.path, folder, fmu.label)
         try:
             self.slave = self.SLAVE(guid=fmu.guid, unzipDirectory=str(self.dir),
@@ -509,8 +510,11 @@ class Instance3(Instance):
         self.call("fmi3ExitInitializationMode")
 
     def do_step(self, t, h):
-        """fmi3DoStep(t, h). Returns False when the FMU ended the simulation (terminateSimulation
-        true and no error-level log message), True after a normal step.
+        """fmi3DoStep(t, h). True after a completed step, False when the FMU ended the
+        simulation without completing it (fmi3Discard with terminateSimulation true and no
+        error-level log message). A completed step with terminateSimulation true (fmi3OK or
+        fmi3Warning) returns True and sets :attr:`ended_at` to t + h: the FMU's outputs there
+        are valid, and it asks that the simulation end there.
 
         Parameters
         ----------
@@ -522,7 +526,7 @@ class Instance3(Instance):
         Returns
         -------
         bool
-            True after a normal step, False when the FMU ended the simulation.
+            True after a completed step, False when the FMU ended the simulation at t.
 
         Raises
         ------
@@ -535,12 +539,15 @@ class Instance3(Instance):
         last = ctypes.c_double()
         status = self._fn["fmi3DoStep"](self.c, t, h, True, ctypes.byref(event), ctypes.byref(terminate),
                                         ctypes.byref(early), ctypes.byref(last))
-        if status <= fmi2Discard and terminate.value and self.errors_logged.value == errors_before:
-            return False
+        quiet = self.errors_logged.value == errors_before
         if status <= fmi2Warning and early.value:
             self.early_return(t, h, last.value)
-        if status <= fmi2Warning and not terminate.value:
+        if status <= fmi2Warning and terminate.value and quiet:
+            self.ended_at = t + h
+        if status <= fmi2Warning and (quiet or not terminate.value):
             return True
+        if status == fmi2Discard and terminate.value and quiet:
+            return False
         self._fail(f"fmi3DoStep(t={t:.9g}, h={h:g})", status)
 
     def early_return(self, t, h, last):

@@ -34,17 +34,23 @@ not carried: :func:`unsupported` names them and the Python loop runs the system.
   completes: check and publish pending_c into sig.
 
 Check on publish: every Real output v must satisfy ``fabs(v) <= limit`` (NaN fails), else the
-run stops with DIVERGED. Any FMI status > Warning stops it with FMI_ERROR. The FMU-requested
-end (TERMINATED, the run ends at t_k) is, unless the FMU logged an error during that doStep
-(see ``Component.error_count``; then it is FMI_ERROR): FMI 2.0, fmi2Discard from fmi2DoStep
-followed by fmi2GetBooleanStatus(fmi2Terminated) returning fmi2OK and true; FMI 3.0,
-terminateSimulation true with a status <= fmi3Discard. An FMI 3.0 earlyReturn with a status
-<= fmi3Warning (and no such end) stops it with EARLY_RETURN (dobsim steps a fixed grid; its
-instances do not allow early return); terminateSimulation with fmi3OK / fmi3Warning and a
-logged error is FMI_ERROR with that status. On every stop, ``sig`` is put back to its values at t_k
-(nothing of the stopped macro step is published, also in Gauss-Seidel) and the components after
-the stopping one do not step. After each completed macro step k -> k+1 a row (t_{k+1},
-sig[record]) is written when (k+1) % record_every == 0 or k+1 == k_stop.
+run stops with DIVERGED. Any FMI status > Warning stops it with FMI_ERROR. An FMU-requested end
+is TERMINATED unless the FMU logged an error during that doStep (see ``Component.error_count``;
+then it is FMI_ERROR), in two kinds:
+
+* the step not done, the run ends at t_k: FMI 2.0 fmi2Discard from fmi2DoStep followed by
+  fmi2GetBooleanStatus(fmi2Terminated) returning fmi2OK and true; FMI 3.0 fmi3Discard with
+  terminateSimulation true;
+* the step done, the run ends at t_{k+1}: FMI 3.0 fmi3OK / fmi3Warning with terminateSimulation
+  true. The macro step is finished by every component and published, its row written as any
+  other (when due), then the run stops (``k_reached`` = k + 1, detail: t_k + N_c h).
+
+An FMI 3.0 earlyReturn with a status <= fmi3Warning stops it with EARLY_RETURN (dobsim steps a
+fixed grid; its instances do not allow early return). On every other stop, ``sig`` is put
+back to its values at t_k (nothing of the stopped macro step is published, also in
+Gauss-Seidel) and the components after the stopping one do not step. After each completed
+macro step k -> k+1 a row (t_{k+1}, sig[record]) is written when (k+1) % record_every == 0 or
+k+1 == k_stop.
 
 API
 ---
@@ -57,7 +63,7 @@ returns ``(code, k_reached, n_rows, comp, detail)``:
 * ``code``: OK (k_reached == k_end), TERMINATED, DIVERGED, FMI_ERROR or EARLY_RETURN; on a stop
   ``k_reached`` is the macro step that stopped (sig holds t_{k_reached}; its row is not
   written: on TERMINATED the caller appends it, as the run's last row, when it is not there);
-* ``comp``: index into ``components`` (-1 when OK); ``detail``: None (OK); t_k (TERMINATED);
+* ``comp``: index into ``components`` (-1 when OK); ``detail``: None (OK); the end time (TERMINATED);
   ``(output_index, value, t_{k+1})`` (DIVERGED; output_index among the component's Real
   outputs); ``(function_name, status, t_k)`` (FMI_ERROR, e.g. ``("fmi2DoStep", 3, 0.25)``,
   ``("fmi3GetFloat64", 4, 0.0)``); ``(t_k, lastSuccessfulTime)`` (EARLY_RETURN).

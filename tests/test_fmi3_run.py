@@ -314,14 +314,17 @@ def test_c_fmi3_arrays_int32_and_boolean_cross_an_ssp2_system(c_fmus, c_fmus3, t
 
 @pytest.mark.parametrize("kernel", KERNELS)
 def test_an_fmi3_fmu_asking_to_terminate_ends_the_run(c_fmus3, tmp_path, kernel):
-    """Stop3 returns fmi3OK with terminateSimulation at the step reaching t_end = 0.5 s: the run
-    ends normally at that step's communication point, its rows kept."""
+    """Stop3 completes the step reaching t_end = 0.5 s and returns fmi3OK with
+    terminateSimulation: that macro step is finished and recorded, and the run ends there."""
     from cfmu.system import make_ssp
     path = make_ssp(tmp_path / "stop.ssp", {"s": c_fmus3["Stop3"]}, (), {"s.t_end": 0.5}, stop=2.0, step=0.1,
                     version="2.0")
     r = simulate(path, kernel=kernel)
-    assert r.meta["ended_by"][0] == "s" and r.meta["ended_by"][1] == pytest.approx(0.4)
-    assert r.time[-1] == pytest.approx(0.4) and list(r["s.count"]) == [0, 1, 2, 3, 4]
+    assert r.meta["ended_by"][0] == "s" and r.meta["ended_by"][1] == pytest.approx(0.5)
+    assert r.time[-1] == pytest.approx(0.5) and list(r["s.count"]) == [0, 1, 2, 3, 4, 5]
+    sparse = simulate(path, kernel=kernel, record_every=3)  # the last row is kept off the grid too
+    np.testing.assert_allclose(sparse.time, [0.0, 0.3, 0.5])
+    assert list(sparse["s.count"]) == [0, 3, 5]
 
 
 @pytest.mark.parametrize("kernel", KERNELS)

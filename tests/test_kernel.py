@@ -524,6 +524,7 @@ def both_kernels(path, **kw):
     assert b.meta["kernel"] == "compiled" and a.meta["kernel"] == "python"
     assert ea == eb, (ea, eb)
     assert a.names == b.names and np.array_equal(a.time, b.time) and np.array_equal(a.data, b.data)
+    assert a.meta.get("ended_by") == b.meta.get("ended_by")
     return a, ea
 
 
@@ -705,7 +706,9 @@ def test_fmi3_int32_and_boolean_array_elements_not_wired_keep_their_bound_values
 @pytest.mark.parametrize("master", MASTERS)
 def test_an_fmi3_requested_end_is_the_same_in_both_kernels(tally_ssp, master):
     res, err = both_kernels(tally_ssp, master=master, order=["a", "b"], parameters={"b.t_end": 0.55})
-    assert err is None and res.rows == 7 and res.time[-1] == pytest.approx(0.6)  # ended at t_6
+    # b asks to end in the step from t_6 = 0.6, which it completes: the run ends at t_7
+    assert err is None and res.rows == 8 and res.time[-1] == pytest.approx(0.7)
+    assert res.meta["ended_by"][0] == "b" and res.meta["ended_by"][1] == pytest.approx(0.7)
 
 
 _DOSTEP3 = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_bool,

@@ -139,6 +139,14 @@ class Instance:
                  size="fmi2SerializedFMUstateSize", serialize="fmi2SerializeFMUstate",
                  deserialize="fmi2DeSerializeFMUstate", byte=ctypes.c_char)
 
+    def _function(self, verb, port):
+        """The name of the FMI function that gets ("Get") or sets ("Set") a port's values."""
+        return (SETTERS if verb == "Set" else GETTERS)[port.type]
+
+    def _values(self, port):
+        """The arguments after the instance of that function: value references, count, values."""
+        return port.vr, port.n, port.buffer
+
     def port(self, type_, variables, fill=()):
         """A :class:`Port` laid out for this instance's FMI version.
 
@@ -280,7 +288,7 @@ class Instance:
 
     # --- values ---------------------------------------------------------------------------
     def write(self, port):
-        """Set a port's variables from ``port.values``.
+        """Set a port's variables from ``port.values`` (FMI 3.0: whole arrays).
 
         Parameters
         ----------
@@ -295,10 +303,10 @@ class Instance:
         if port.n:
             if port.type == "String":
                 port.buffer[:] = [s.encode() for s in port.values]
-            self.call(SETTERS[port.type], port.vr, port.n, port.buffer)
+            self.call(self._function("Set", port), *self._values(port))
 
     def read(self, port):
-        """Get a port's variables into ``port.values``.
+        """Get a port's variables into ``port.values`` (FMI 3.0: whole arrays).
 
         Parameters
         ----------
@@ -311,7 +319,7 @@ class Instance:
             The FMU returned a status above fmi2Warning.
         """
         if port.n:
-            self.call(GETTERS[port.type], port.vr, port.n, port.buffer)
+            self.call(self._function("Get", port), *self._values(port))
             if port.type == "String":
                 port.values[:] = [(b or b"").decode(errors="replace") for b in port.buffer]
 
@@ -574,41 +582,11 @@ class Instance3(Instance):
             self._fn["fmi3Terminate"](self.c)
             self._fn["fmi3FreeInstance"](self.c)
 
-    def write(self, port):
-        """Set a port's variables (whole arrays) from ``port.values``.
+    def _function(self, verb, port):
+        return f"fmi3{verb}{port.fmi_type}"
 
-        Parameters
-        ----------
-        port : Port
-            Laid out by :meth:`port`.
-
-        Raises
-        ------
-        FMUError
-            The FMU returned a status above fmi3Warning.
-        """
-        if port.n:
-            if port.type == "String":
-                port.buffer[:] = [s.encode() for s in port.values]
-            self.call(f"fmi3Set{port.fmi_type}", port.vr, port.nvr, port.buffer, port.total)
-
-    def read(self, port):
-        """Get a port's variables (whole arrays) into ``port.values``.
-
-        Parameters
-        ----------
-        port : Port
-            Laid out by :meth:`port`.
-
-        Raises
-        ------
-        FMUError
-            The FMU returned a status above fmi3Warning.
-        """
-        if port.n:
-            self.call(f"fmi3Get{port.fmi_type}", port.vr, port.nvr, port.buffer, port.total)
-            if port.type == "String":
-                port.values[:] = [(b or b"").decode(errors="replace") for b in port.buffer]
+    def _values(self, port):
+        return port.vr, port.nvr, port.buffer, port.total
 
     def _array(self, var):
         """(Port of var's whole array, the port's values so far)."""

@@ -10,24 +10,30 @@ from pathlib import Path
 
 import pytest
 
-import fmus.build  # noqa: F401  (the host's own packages, before any FMU runs in-process)
+# the host's own packages and every wrapper module, before any FMU runs in-process: a Python FMU
+# brings its own copies (pythonfmu, pythonfmu3, fmus.<wrapper>) and, imported first, they would
+# stay in sys.modules after its folder is gone
+import fmus.build
+import fmus.build3  # noqa: F401
+
+fmus.build.component_classes()
 
 
 @pytest.fixture(scope="session")
 def built(tmp_path_factory):
     """Folder made by `dobsim build`: fmus/<Model>.fmu and ssp/<folder>/<system>.ssp (FMI 2.0),
     fmus3/<Model>.fmu and ssp3/<folder>/<system>.ssp (FMI 3.0)."""
-    from orchestrator.cli import build
     if os.environ.get("DOBSIM_BUILD_DIR"):
         out = Path(os.environ["DOBSIM_BUILD_DIR"])
         missing = [d for d in ("fmus", "ssp", "fmus3", "ssp3") if not (out / d).is_dir()]
         if missing:
             pytest.exit(f"DOBSIM_BUILD_DIR={out} has no {', '.join(missing)}: make it with dobsim build --out {out}")
         return out
+    from studies._harness import ensure_build  # `dobsim build`, plus the source stamp `dobsim reproduce` reuses
     out = tmp_path_factory.mktemp("build")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        build(out, progress=lambda msg: None)
+        ensure_build(out, progress=lambda msg: None)
     return Path(out)
 
 

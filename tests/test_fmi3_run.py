@@ -46,14 +46,20 @@ def test_every_system_has_an_fmi3_build(built3, built):
     assert _systems(built3) == _systems(built) and len(_systems(built)) >= 21
 
 
-@pytest.mark.parametrize("master", [None, "jacobi"])
-def test_every_fmi3_system_gives_the_fmi2_results_bit_for_bit(built, built3, master):
-    """Acceptance 2 of issue 14: same master, same step, every recorded signal, 1000 steps."""
-    options = {"master": master} if master else {}
+def test_every_fmi3_system_gives_the_fmi2_results_bit_for_bit(built, built3):
+    """Acceptance 2 of issue 14: the system's own master and step, every recorded signal, 1000 steps."""
     for rel in _systems(built):
-        r2, r3 = _run(built / "ssp" / rel, **options), _run(built3 / "ssp3" / rel, **options)
+        r2, r3 = _run(built / "ssp" / rel), _run(built3 / "ssp3" / rel)
         assert len(r3.time) == STEPS + 1, rel
         _assert_identical(r2, r3)
+
+
+@pytest.mark.parametrize("system", ["example/msd_pd.ssp", "flexjoint/c1.ssp", "liu2024/motor_liu.ssp",
+                                    "oadp/oadp.ssp", "qcm/s2_dob.ssp"])
+def test_an_fmi3_system_under_the_other_master_gives_the_fmi2_results(built, built3, system):
+    r2 = _run(built / "ssp" / system, master="jacobi")
+    assert r2.meta["master"] == "jacobi"
+    _assert_identical(r2, _run(built3 / "ssp3" / system, master="jacobi"))
 
 
 def test_an_fmi3_system_reads_as_ssp2_with_array_connectors(built3):

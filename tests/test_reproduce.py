@@ -11,8 +11,12 @@ from studies._harness import Report, Tol, ensure_build, select, source_hash
 
 
 @pytest.fixture(scope="module")
-def study_build(tmp_path_factory):
-    """A build folder of the current sources, with its source stamp (built once for this module)."""
+def study_build(built, tmp_path_factory):
+    """A build folder of the current sources with its source stamp: the session's build when it
+    has one (it is made by ensure_build), else one built here."""
+    stamp = built / _harness.STAMP
+    if stamp.is_file() and stamp.read_text().strip() == source_hash():
+        return built
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         return ensure_build(tmp_path_factory.mktemp("study_build"), progress=lambda m: None)

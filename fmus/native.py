@@ -29,9 +29,8 @@ without any environment variable:
    once from different threads start Python (see :data:`THREAD_STATE_SOURCE`).
 
 pythonfmu3's ``binaries/x86_64-linux/<model>.so`` (FMI 3.0, built from the same C++) gets
-steps 2-5 without the entry library (which speaks FMI 2.0): the binary stays ``<model>.so``,
-its run path also holds the building libpython's folder and the shim sets the building
-Python as program name, so native hosts load it on the building machine.
+the same five steps: the entry library speaks FMI 3.0 there (see :mod:`fmus.loader`), and its
+shim also ignores pythonfmu3's own program name (:data:`PROGRAM_NAME_SOURCE`).
 
 The Windows binary is left untouched.
 """
@@ -85,6 +84,19 @@ void Py_Initialize(void) {
     initialize();
     after_python_started();
 }
+"""
+
+
+# FMI 3.0 only: pythonfmu3 (PyState.hpp, not pythonfmu 0.7) calls Py_SetProgramName(L"./PythonFMU")
+# right before Py_Initialize
+PROGRAM_NAME_SOURCE = r"""
+/* --- pythonfmu3: keep the program name -------------------------------------------------------
+ * pythonfmu3 names the program "./PythonFMU" right before it starts Python, which would undo the
+ * name the entry library chose (the interpreter would look for its standard library from the
+ * working directory). Its call binds here, before libpython, and is ignored: Py_Initialize above
+ * then starts the Python that was chosen (or, chosen by nobody, the building one). In a Python
+ * host, Python is running and pythonfmu3 makes no such call. */
+void Py_SetProgramName(const wchar_t *name) { (void)name; }
 """
 
 
@@ -261,13 +273,16 @@ def shim_name(model):
     return f"lib{model}_pyhome.so"
 
 
-def _make_shim(model, out_path):
-    libdir, soname = python_library()
+def _make_shim(model, out_path, fmi_version):
+    """Compile the shim of ``model`` (FMI ``fmi_version``) to out_path; returns libpython's soname."""
+    soname = python_library()[1]
     # sys.executable of a venv is <venv>/bin/python (a symlink): keep it unresolved, the
     # interpreter finds pyvenv.cfg next to it.
     program = os.path.abspath(sys.executable)
     src = SHIM_SOURCE % dict(model=model, libpython=_c_array(os.fsencode(soname)),
                              program=_c_array(ord(c) for c in program))
+    if fmi_version == "3.0":
+        src += PROGRAM_NAME_SOURCE
     src += THREAD_STATE_SOURCE
     c_file = out_path.with_suffix(".c")
     c_file.write_text(src)
@@ -275,7 +290,7 @@ def _make_shim(model, out_path):
     subprocess.run([cc, "-shared", "-fPIC", "-O2", "-Wall", "-o", str(out_path), str(c_file),
                     "-ldl", "-lpthread", f"-Wl,-soname,{out_path.name}"],
                    check=True, capture_output=True, text=True)
-    return libdir, soname
+    return soname
 
 
 UNLOAD_HOOK = "_ZN12_GLOBAL__N_115onLibraryUnloadEv"  # pythonfmu's anonymous-namespace onLibraryUnload()
@@ -337,16 +352,15 @@ def drop_unload_hook(so_path):
     return False
 
 
-LINUX64_DIRS = ("binaries/linux64/", "binaries/x86_64-linux/")  # FMI 2.0, FMI 3.0
+FMI_VERSIONS = {"binaries/linux64": "2.0", "binaries/x86_64-linux": "3.0"}  # linux64 binaries
+LINUX64_DIRS = tuple(f"{folder}/" for folder in FMI_VERSIONS)
 
 
 def add_shim(fmu_path):
     """Make the FMU's linux64 binary loadable by native hosts (in place): pythonfmu's binary
     becomes ``<model>_pythonfmu.so`` (with the shim and libpython's soname in DT_NEEDED, run
-    path ``$ORIGIN``), the entry library of :mod:`fmus.loader` takes its place as
-    ``<model>.so``. A binary of another FMI version (``x86_64-linux``: FMI 3.0) has no entry
-    library yet: it is patched in place, with the building libpython's folder in its run path
-    and the building Python as program name (native hosts on the building machine only).
+    path ``$ORIGIN``), the entry library of :mod:`fmus.loader` for the FMU's FMI version
+    (``linux64``: FMI 2.0, ``x86_64-linux``: FMI 3.0) takes its place as ``<model>.so``.
 
     Does nothing (with a warning) where it cannot be done; Python hosts work either way.
     Returns the FMU path.
@@ -365,9 +379,9 @@ def add_shim(fmu_path):
             return fmu_path
         model = Path(so_name).stem
         folder = Path(so_name).parent.as_posix()
-        with_loader = folder == "binaries/linux64"  # the entry library speaks FMI 2.0
+        fmi_version = FMI_VERSIONS[folder]
         shim_entry = f"{folder}/{shim_name(model)}"
-        real_entry = f"{folder}/{loader.real_name(model)}" if with_loader else so_name
+        real_entry = f"{folder}/{loader.real_name(model)}"
         if shim_entry in names:
             return fmu_path  # already done
         with tempfile.TemporaryDirectory(prefix="dobsim_shim_") as tmp:
@@ -377,16 +391,14 @@ def add_shim(fmu_path):
             shim = tmp / shim_name(model)
             entry = tmp / f"{model}.so"
             try:
-                libdir, soname = _make_shim(model, shim)
-                if with_loader:
-                    loader.compile_loader(model, entry)
+                soname = _make_shim(model, shim, fmi_version)
+                loader.compile_loader(model, entry, fmi_version)
                 if not drop_unload_hook(so):
                     warnings.warn(f"{fmu_path.name}: pythonfmu's onLibraryUnload not found in "
                                   f"{so_name}; a native host may abort at exit")
-                # with the entry library, libpython's soname binds to the one it opened
-                rpath = "$ORIGIN" if with_loader else f"$ORIGIN:{libdir}"
+                # libpython's soname binds to the one the entry library opened
                 subprocess.run([patchelf_executable(), "--add-needed", shim.name,
-                                "--add-needed", soname, "--set-rpath", rpath,
+                                "--add-needed", soname, "--set-rpath", "$ORIGIN",
                                 str(so)], check=True, capture_output=True, text=True)
             except subprocess.CalledProcessError as err:
                 warnings.warn(f"{fmu_path.name}: native-host shim not made: {err.stderr.strip()}")
@@ -398,7 +410,7 @@ def add_shim(fmu_path):
                     if item.filename != so_name:
                         zout.writestr(item, z.read(item.filename))
                         continue
-                    zout.writestr(item, entry.read_bytes() if with_loader else added.pop(real_entry))
+                    zout.writestr(item, entry.read_bytes())
                     for name, data in added.items():
                         info = zipfile.ZipInfo(name, date_time=item.date_time)
                         info.external_attr = item.external_attr

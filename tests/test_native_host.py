@@ -6,6 +6,7 @@ tests/native_host.c (FMI 2.0) and tests/native_host3.c (FMI 3.0), compiled once 
 a co-simulation tool loads several. Its outputs must equal, bit for bit, the same call
 sequence run in-process through fmpy (a Python host): same code, same interpreter.
 """
+import ctypes
 import os
 import shutil
 import subprocess
@@ -20,6 +21,8 @@ from fmpy.fmi2 import FMU2Slave
 from fmpy.fmi3 import FMU3Slave
 
 from fmus import loader, native
+from orchestrator.check import elf_dynamic
+from orchestrator.check_fmi3 import FMI3_CS_FUNCTIONS
 
 STEP, NSTEPS = 1e-3, 5
 
@@ -126,14 +129,14 @@ def run_fmpy3(d, md, vrs, steps=NSTEPS):
     return np.array(rows)
 
 
-def test_every_fmu_carries_the_loader_and_the_shim(unpacked):
+def assert_loader_and_shim(unpacked, folder):
     """<model>.so is the entry library (no libpython in DT_NEEDED: it finds one at run time);
     pythonfmu's binary beside it needs the shim first, then libpython by soname, found through
     the run path $ORIGIN only (no path of the building machine)."""
     patchelf = native.patchelf_executable()
     for d, md, _ in unpacked:
         model = md.coSimulation.modelIdentifier
-        lib = d / "binaries" / "linux64"
+        lib = d / "binaries" / folder
         entry = subprocess.run([patchelf, "--print-needed", str(lib / f"{model}.so")],
                                capture_output=True, text=True, check=True).stdout.split()
         assert not [n for n in entry if n.startswith("libpython")], (model, entry)
@@ -145,6 +148,10 @@ def test_every_fmu_carries_the_loader_and_the_shim(unpacked):
                                capture_output=True, text=True, check=True).stdout.strip()
         assert rpath == "$ORIGIN", (model, rpath)
         assert (lib / native.shim_name(model)).exists(), model
+
+
+def test_every_fmu_carries_the_loader_and_the_shim(unpacked):
+    assert_loader_and_shim(unpacked, "linux64")
 
 
 def test_every_fmu_runs_in_a_native_host_with_a_clean_environment(native_host, unpacked):
@@ -160,20 +167,35 @@ def test_every_fmu_runs_in_a_native_host_with_a_clean_environment(native_host, u
         np.testing.assert_array_equal(got[model], expected, err_msg=model)
 
 
-def test_every_fmi3_fmu_carries_the_shim(unpacked3):
-    """No entry library (it speaks FMI 2.0): pythonfmu3's binary itself needs the shim first,
-    then libpython, found through $ORIGIN and the building libpython's folder."""
-    patchelf = native.patchelf_executable()
+def test_every_fmi3_fmu_carries_the_loader_and_the_shim(unpacked3):
+    """The same for FMI 3.0: the entry library speaks FMI 3.0, pythonfmu3's binary is beside it."""
+    assert_loader_and_shim(unpacked3, "x86_64-linux")
+
+
+def test_the_fmi3_entry_library_exports_what_pythonfmu3s_binary_exports(unpacked3):
+    """Every fmi3 function of pythonfmu3's binary (fmpy resolves them all on opening an FMU),
+    the co-simulation ones `dobsim check` requires among them."""
     for d, md, _ in unpacked3:
         model = md.coSimulation.modelIdentifier
-        so = d / "binaries" / "x86_64-linux" / f"{model}.so"
-        needed = subprocess.run([patchelf, "--print-needed", str(so)],
-                                capture_output=True, text=True, check=True).stdout.split()
-        assert needed[:2] == [native.shim_name(model), native.python_library()[1]], (model, needed)
-        rpath = subprocess.run([patchelf, "--print-rpath", str(so)],
-                               capture_output=True, text=True, check=True).stdout.strip()
-        assert rpath == f"$ORIGIN:{native.python_library()[0]}", (model, rpath)
-        assert (so.parent / native.shim_name(model)).exists(), model
+        lib = d / "binaries" / "x86_64-linux"
+        entry, real = ({n for n in elf_dynamic(so)[0] if n.startswith("fmi")}
+                       for so in (lib / f"{model}.so", lib / loader.real_name(model)))
+        assert entry == real, (model, sorted(entry ^ real))
+        assert set(FMI3_CS_FUNCTIONS) <= entry, (model, sorted(set(FMI3_CS_FUNCTIONS) - entry))
+
+
+def test_every_fmi3_call_on_a_null_instance_is_an_error(unpacked3):
+    """As for FMI 2.0: a host that ignores a NULL from fmi3InstantiateCoSimulation gets
+    fmi3Error from every call, not a crash (the entry library loads nothing for that)."""
+    d, md, _ = unpacked3[0]
+    entry = ctypes.CDLL(str(d / "binaries" / "x86_64-linux" / f"{md.coSimulation.modelIdentifier}.so"))
+    forwarded = loader.fmi3_functions()[1]
+    assert {"fmi3DoStep", "fmi3GetFloat64", "fmi3SetFMUState"} <= {n for n, _, _ in forwarded}
+    for name, params, _ in forwarded:
+        function = getattr(entry, name)
+        function.restype = ctypes.c_int
+        function.argtypes = [ctypes.c_void_p] * (1 + (params.count(",") + 1 if params else 0))
+        assert function(*[None] * len(function.argtypes)) == 3, name  # fmi3Error
 
 
 def test_every_fmi3_fmu_runs_in_a_native_host_with_a_clean_environment(native_host3, unpacked3):

@@ -7,7 +7,8 @@ namespace (``unshare -m``, needs root), and a copy of the base installation at a
 ``pip --target``) is the only Python there. The C host tests/native_host.c runs the example's
 FMUs in that namespace under ``env -i``: found on PATH, or through DOBSIM_PYTHON, they give
 the same outputs bit for bit as on the building machine; with no Python to be found each FMU
-says so through the FMI logger and fmi2Instantiate returns NULL; the host exits normally.
+says so through the FMI logger and fmi2Instantiate returns NULL; the host exits normally. The
+same holds for their FMI 3.0 builds in tests/native_host3.c (fmi3InstantiateCoSimulation).
 """
 import shlex
 import shutil
@@ -22,6 +23,7 @@ import pytest
 from fmpy import read_model_description
 
 from fmus import native
+from test_native_host import n_values
 
 EXAMPLE = ("SineSum", "WhiteNoise", "Sum", "MassSpringDamper", "PdController")
 VERSION = f"{sys.version_info.major}.{sys.version_info.minor}"
@@ -63,24 +65,42 @@ def other_prefix(tmp_path_factory):
     return exe
 
 
-@pytest.fixture(scope="module")
-def example_fmus(built, tmp_path_factory):
-    root = tmp_path_factory.mktemp("portable_fmus")
+def _unpack(fmu_dir, root, real_type):
     out = []
     for model in EXAMPLE:
-        fmu = built / "fmus" / f"{model}.fmu"
+        fmu = fmu_dir / f"{model}.fmu"
         with zipfile.ZipFile(fmu) as z:
             z.extractall(root / model)
         md = read_model_description(str(fmu))
-        vrs = [v.valueReference for v in md.modelVariables if v.causality == "output" and v.type == "Real"]
+        vrs = [v.valueReference for v in md.modelVariables if v.causality == "output" and v.type == real_type]
         out.append((root / model, md, vrs))
     return out
+
+
+@pytest.fixture(scope="module")
+def example_fmus(built, tmp_path_factory):
+    return _unpack(built / "fmus", tmp_path_factory.mktemp("portable_fmus"), "Real")
+
+
+@pytest.fixture(scope="module")
+def example_fmus3(built3, tmp_path_factory):
+    """The example's FMI 3.0 FMUs (Float64 outputs; an array is one VR)."""
+    return _unpack(built3 / "fmus3", tmp_path_factory.mktemp("portable_fmus3"), "Float64")
 
 
 def host_args(exe, fmus):
     args = [str(exe), "1e-3", "20"]
     for d, md, vrs in fmus:
         args += [str(d), md.coSimulation.modelIdentifier, md.guid, str(len(vrs)), *map(str, vrs)]
+    return args
+
+
+def host3_args(exe, fmus):
+    """tests/native_host3.c's arguments: each FMU also says how many values its VRs hold."""
+    args = [str(exe), "1e-3", "20"]
+    for d, md, vrs in fmus:
+        args += [str(d), md.coSimulation.modelIdentifier, md.guid, str(n_values(md, vrs)), str(len(vrs)),
+                 *map(str, vrs)]
     return args
 
 
@@ -126,3 +146,37 @@ def test_no_python_is_an_fmi_error_with_a_message(native_host, example_fmus, tmp
                 in proc.stderr), proc.stderr[-3000:]
         assert f"native_host: {model}: fmi2Instantiate returned NULL" in proc.stderr
     assert "DOBSIM_PYTHON" in proc.stderr and "resources/requirements.txt" in proc.stderr
+
+
+@pytest.fixture(scope="module")
+def here3(native_host3, example_fmus3):
+    """The FMI 3.0 native host's output on the building machine."""
+    proc = subprocess.run(["env", "-i", *host3_args(native_host3, example_fmus3)], capture_output=True,
+                          text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    return proc.stdout
+
+
+def test_fmi3_found_on_path_at_another_prefix(native_host3, example_fmus3, other_prefix, here3, tmp_path):
+    proc = on_another_machine(host3_args(native_host3, example_fmus3), {"PATH": other_prefix.parent}, tmp_path)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert proc.stdout == here3
+
+
+def test_fmi3_found_through_dobsim_python(native_host3, example_fmus3, other_prefix, here3, tmp_path):
+    proc = on_another_machine(host3_args(native_host3, example_fmus3), {"DOBSIM_PYTHON": other_prefix},
+                              tmp_path)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert proc.stdout == here3
+
+
+def test_fmi3_no_python_is_an_fmi_error_with_a_message(native_host3, example_fmus3, tmp_path):
+    proc = on_another_machine(host3_args(native_host3, example_fmus3), {"PATH": "/nonexistent"}, tmp_path)
+    assert proc.returncode == 6, (proc.returncode, proc.stderr[-3000:])  # NULL instance, no signal
+    for _, md, _ in example_fmus3:
+        model = md.coSimulation.modelIdentifier
+        assert (f"[{model}] logStatusError status=3: {model}.fmu: no usable Python {VERSION} "
+                in proc.stderr), proc.stderr[-3000:]
+        assert f"native_host3: {model}: fmi3InstantiateCoSimulation returned NULL" in proc.stderr
+    assert "DOBSIM_PYTHON" in proc.stderr and "resources/requirements.txt" in proc.stderr
+    assert "pythonfmu3 deploy -f" in proc.stderr

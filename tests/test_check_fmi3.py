@@ -194,8 +194,8 @@ def test_fmi3_binary_without_libpython_is_flagged_under_strict(ekf, tmp_path):
     from fmus import native
     if native.supported():
         pytest.skip(native.supported())
-    so = tmp_path / "EkfDob4.so"
-    so.write_bytes(zipfile.ZipFile(ekf).read(BINARY))
+    so = tmp_path / "EkfDob4.so"  # pythonfmu3's binary (behind dobsim's entry library) as the entry
+    so.write_bytes(zipfile.ZipFile(ekf).read("binaries/x86_64-linux/EkfDob4_pythonfmu.so"))
     subprocess.run([native.patchelf_executable(), "--remove-needed", native.python_library()[1], str(so)], check=True)
     bad = rewrite(ekf, tmp_path / "EkfDob4.fmu", BINARY, lambda _: so.read_bytes())
     assert check.check_paths([bad], dynamic=False) == []  # valid FMI 3.0: only the house rule objects

@@ -9,7 +9,10 @@ character), ``canHandleVariableCommunicationStepSize`` (pythonfmu3 copies anothe
 value into it), and a ModelStructure whose ``Output`` and ``InitialUnknown`` elements list
 their true dependencies (pythonfmu3 writes none). Every FMU bundles what the FMI 2.0 FMU
 bundles, plus ``fmus/_fmi3.py`` and pythonfmu's Python sources (the wrappers' base class
-imports pythonfmu); the native-host shim is added as for FMI 2.0.
+imports pythonfmu); the native-host entry library and shim are added as for FMI 2.0. The entry
+module pythonfmu3 loads only imports the implementation module and defers any exception of that
+import (a missing requirement, say) to the slave's creation, where pythonfmu3 logs it and
+fmi3Instantiate* returns NULL: pythonfmu3 0.3.4 crashes the host on an exception at import.
 """
 from __future__ import annotations
 
@@ -26,14 +29,28 @@ from pythonfmu3.builder import FmuBuilder
 from fmus import build, native
 from fmus.build import BASE_UNITS, ROOT, build_all, component_classes, stage_project
 
-FMI3_TAIL = '''
+IMPL_TAIL = '''
 
 # --- FMI 3.0: the wrapper above as an FMI 3.0 co-simulation slave (fmus/_fmi3.py) ---
-from pythonfmu3 import Fmi3Slave
-
 from fmus._fmi3 import fmi3_class
 
 _Slave = fmi3_class({model})
+'''
+
+ENTRY = '''"""{model} FMU (FMI 3.0): the wrapper {source}, as written by dobsim build."""
+from pythonfmu3 import Fmi3Slave
+
+try:
+    from {model}_fmi3_impl import _Slave
+except Exception as _err:
+    # e.g. a missing requirement (the message names it and resources/requirements.txt): raised
+    # when the slave is made, where pythonfmu3 logs it and fmi3Instantiate* returns NULL; an
+    # exception while pythonfmu3 imports this module would crash the host (pythonfmu3 0.3.4)
+    _message = str(_err) if isinstance(_err, ImportError) else f"{{type(_err).__name__}}: {{_err}}"
+
+    class _Slave:
+        def __init__(self, *args, **kwargs):
+            raise ImportError(_message)
 
 
 # pythonfmu3 finds the FMU class by a regex on this file that wants Fmi3Slave among its bases
@@ -43,17 +60,21 @@ class {model}(_Slave, Fmi3Slave):
 
 
 def _entry_script(model, source_path, cls, args, stage, needed):
-    """The module pythonfmu3 loads: the FMI 2.0 entry module (the wrapper's source), then the
-    FMI 3.0 class made from its wrapper class, defined in this file for pythonfmu3 to find.
+    """The module pythonfmu3 loads, ``<model>_fmi3.py``, and the module it imports,
+    ``<model>_fmi3_impl.py``: the FMI 2.0 entry module (the wrapper's source behind the
+    requirement check) plus the FMI 3.0 class made from its wrapper class.
 
-    It is named <model>_fmi3 (pythonfmu3 imports it by that name, the FMU keeps the model
-    identifier): a process that loads both FMUs of a model must not find one's module cached
-    in sys.modules under the other's name."""
+    Both are named after the model with a suffix (the FMU keeps the model identifier): a
+    process that loads both FMUs of a model must not find one's module cached in sys.modules
+    under the other's name. Returns (entry script, implementation module)."""
     script = build._entry_script(model, source_path, cls, args, stage, needed)
-    fmi3_script = script.with_name(f"{model}_fmi3.py")
-    fmi3_script.write_text(script.read_text() + FMI3_TAIL.format(model=model, source=source_path.name))
+    impl = script.with_name(f"{model}_fmi3_impl.py")
+    impl.write_text(script.read_text().replace("(pythonfmu deploy -f", "(pythonfmu3 deploy -f")
+                    + IMPL_TAIL.format(model=model))
     script.unlink()
-    return fmi3_script
+    entry = stage / f"{model}_fmi3.py"
+    entry.write_text(ENTRY.format(model=model, source=source_path.name))
+    return entry, impl
 
 
 def build_fmu3(model, out_dir, classes=None):
@@ -72,8 +93,8 @@ def build_fmu3(model, out_dir, classes=None):
         for src in Path(pythonfmu.__file__).parent.glob("*.py"):
             shutil.copy2(src, stage / "pkg" / "pythonfmu" / src.name)
         files.append(stage / "pkg" / "pythonfmu")
-        script = _entry_script(model, source_path, cls, args, stage, needed)
-        built = FmuBuilder.build_FMU(script, dest=stage / "out", project_files=files,
+        script, impl = _entry_script(model, source_path, cls, args, stage, needed)
+        built = FmuBuilder.build_FMU(script, dest=stage / "out", project_files=[*files, impl],
                                      canGetAndSetFMUState=True, canSerializeFMUState=True,
                                      canHandleVariableCommunicationStepSize=True)
         target = out_dir / f"{model}.fmu"

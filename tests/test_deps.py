@@ -10,6 +10,7 @@ the environment's interpreter with DOBSIM_PYTHON, and ecos (ecospy, in-process).
 """
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -122,7 +123,7 @@ def run_c_host(exe, python, fmus, steps=5):
 def assert_names_missing(log, model, package):
     lines = [ln for ln in log.splitlines() if f"{model}.fmu needs the Python package {package}" in ln]
     assert lines, f"{model}: no log line naming {package}:\n{log[-3000:]}"
-    assert "resources/requirements.txt" in lines[0] and "pythonfmu deploy" in lines[0], lines[0]
+    assert "resources/requirements.txt" in lines[0] and re.search(r"pythonfmu3? deploy -f", lines[0]), lines[0]
 
 
 def test_without_numpy_every_fmu_fails_instantiation_with_a_message_in_the_c_host(venvs, fmu_dirs, native_host):
@@ -252,3 +253,17 @@ def test_any_exception_at_import_is_an_fmi_error_with_its_message(fmu_dirs, nati
     proc = run_c_host(native_host, sys.executable, [(broken, md)], steps=1)
     assert proc.returncode == 6, (proc.returncode, proc.stderr[-3000:])
     assert "RuntimeError('broken on purpose')" in proc.stderr, proc.stderr[-3000:]
+
+
+def test_without_numpy_every_fmi3_fmu_fails_instantiation_with_a_message_in_the_c_host(venvs, built, native_host3,
+                                                                                      tmp_path):
+    """The FMI 3.0 builds say the same (pythonfmu3 0.3.4 would crash the host on an exception
+    while it imports the entry module: the entry module defers it to the slave's creation)."""
+    from test_portable import _unpack, host3_args
+    fmus = _unpack(built / "fmus3", tmp_path, "Float64")
+    proc = subprocess.run(["env", "-i", f"DOBSIM_PYTHON={venvs['bare']}", *host3_args(native_host3, fmus)],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 6, (proc.returncode, proc.stderr[-3000:])  # NULL instance, not a signal
+    for model in EXAMPLE:
+        assert_names_missing(proc.stderr, model, pinned("numpy"))
+        assert f"native_host3: {model}: fmi3InstantiateCoSimulation returned NULL" in proc.stderr

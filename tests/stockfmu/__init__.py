@@ -30,27 +30,31 @@ HERE = Path(__file__).resolve().parent
 MODELS = ("FirstOrderPlant", "PController")
 
 
-def build(out_dir: str | os.PathLike) -> dict[str, Path]:
-    """Build both stock FMUs with pythonfmu's ``FmuBuilder`` into ``out_dir``.
+def build(out_dir: str | os.PathLike, models=MODELS, here=HERE, package=pythonfmu) -> dict[str, Path]:
+    """Build stock FMUs with a pythonfmu package's ``FmuBuilder`` into ``out_dir``.
 
     Parameters
     ----------
     out_dir : path-like
         Folder for ``<Model>.fmu`` (created if missing).
+    models, here, package : optional
+        The model scripts ``here/<model>.py`` and the builder's package (default: this
+        folder's FMI 2.0 models, pythonfmu; tests/stockfmu3 passes its own and pythonfmu3).
 
     Returns
     -------
     dict[str, Path]
         {model name: FMU}. An FMU whose zip comment carries the same content hash (script and
-        pythonfmu version) is reused, so a session builds each once.
+        package version) is reused, so a session builds each once.
     """
-    from pythonfmu.builder import FmuBuilder
+    from importlib import import_module
+    FmuBuilder = import_module(f"{package.__name__}.builder").FmuBuilder
 
     out_dir = Path(out_dir)
     fmus = {}
-    for name in MODELS:
-        script = HERE / f"{name}.py"
-        stamp = hashlib.sha256(pythonfmu.__version__.encode() + b"\0" + script.read_bytes()).hexdigest().encode()
+    for name in models:
+        script = here / f"{name}.py"
+        stamp = hashlib.sha256(package.__version__.encode() + b"\0" + script.read_bytes()).hexdigest().encode()
         fmu = out_dir / f"{name}.fmu"
         if fmu.is_file():
             with zipfile.ZipFile(fmu) as z:

@@ -12,12 +12,12 @@
 """
 from __future__ import annotations
 
-import hashlib
 import os
-import zipfile
 from pathlib import Path
 
 import pythonfmu3
+
+import stockfmu
 
 __all__ = ["MODELS", "build"]
 
@@ -26,7 +26,8 @@ MODELS = ("Tally",)
 
 
 def build(out_dir: str | os.PathLike) -> dict[str, Path]:
-    """Build the stock FMI 3.0 FMUs with pythonfmu3's ``FmuBuilder`` into ``out_dir``.
+    """Build the stock FMI 3.0 FMUs with pythonfmu3's ``FmuBuilder`` into ``out_dir``
+    (:func:`stockfmu.build`, reusing an FMU built from the same script and pythonfmu3).
 
     Parameters
     ----------
@@ -36,24 +37,6 @@ def build(out_dir: str | os.PathLike) -> dict[str, Path]:
     Returns
     -------
     dict[str, Path]
-        {model name: FMU}. An FMU whose zip comment carries the same content hash (script and
-        pythonfmu3 version) is reused, so a session builds each once.
+        {model name: FMU}.
     """
-    from pythonfmu3.builder import FmuBuilder
-
-    out_dir = Path(out_dir)
-    fmus = {}
-    for name in MODELS:
-        script = HERE / f"{name}.py"
-        stamp = hashlib.sha256(pythonfmu3.__version__.encode() + b"\0" + script.read_bytes()).hexdigest().encode()
-        fmu = out_dir / f"{name}.fmu"
-        if fmu.is_file():
-            with zipfile.ZipFile(fmu) as z:
-                if z.comment == stamp:
-                    fmus[name] = fmu
-                    continue
-        built = Path(FmuBuilder.build_FMU(script, dest=out_dir))
-        with zipfile.ZipFile(built, "a") as z:
-            z.comment = stamp
-        fmus[name] = built
-    return fmus
+    return stockfmu.build(out_dir, MODELS, HERE, pythonfmu3)

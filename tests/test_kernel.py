@@ -528,8 +528,9 @@ def both_kernels(path, **kw):
     return a, ea
 
 
-@pytest.mark.parametrize("system", sorted(f"{p.parent.name}/{p.stem}" for p in
-                                          __import__("pathlib").Path(__file__).parent.parent.glob("ssp/*/*.ssd")))
+# through simulate() on one system per paper (every packed system is compared step by step above;
+# each run keeps its FMUs' libraries loaded, and the session's process has a memory-map limit)
+@pytest.mark.parametrize("system", ["example/msd_pd", "flexjoint/c3", "liu2024/s2", "oadp/oadp", "qcm/s1_dob"])
 @pytest.mark.parametrize("master", MASTERS)
 def test_simulate_gives_the_same_rows_with_either_kernel(built, system, master):
     path = built / "ssp" / f"{system}.ssp"

@@ -610,6 +610,11 @@ def _binding_problems(label, cname, fmu, name, value):
     var = fmu.by_name.get(name)
     el = f'parameter "{cname}.{name}"'
     if var is None:
+        elements = [v.name for v in fmu.variables if v.array == name]
+        if elements:  # an FMI 3.0 array named whole where one value was given
+            return [Problem(label, el, "ssp-parameter-binding",
+                            f'"{name}" is an array of shape {fmu.by_name[elements[0]].shape}: bind its elements '
+                            f'({elements[0]} .. {elements[-1]}) or give all its values in an SSP 2.0 .ssv')]
         return [Problem(label, el, "ssp-parameter-binding", f'component "{cname}" has no variable "{name}" to bind')]
     settable = var.causality in ("parameter", "input") or (var.causality == "local" and var.initial in ("exact", "approx"))
     if not settable or var.variability == "constant":

@@ -220,6 +220,8 @@ def test_an_array_element_is_a_parameter_by_its_name(built3):
     assert r["plant.q[2]"][0] == 0.05 and r["plant.q[1]"][0] == 0.0
     with pytest.raises(SSPError, match=r"plant.*no variable \"q0\[5\]\""):
         _run(qcm, steps=20, parameters={"plant.q0[5]": 0.05})
+    with pytest.raises(SSPError, match=r'"q0" is an array of shape \(4,\): bind its elements \(q0\[1\] \.\. q0\[4\]\)'):
+        _run(qcm, steps=20, parameters={"plant.q0": 0.05})
 
 
 def _single(tmp_path, fmu, name):

@@ -344,9 +344,14 @@ class _Wired:
             by_type.setdefault((v.type, v.fmi_type), []).append((v, table[w.start, w.output.name], w.factor, w.offset))
         for var, elements in loose.items():  # one warning per input (an array: per array)
             starts = " ".join(str(v.start) for v in elements)
-            what = f"input {name}.{var}" + (f" ({len(elements)} elements)" if elements[0].array else "")
-            warnings.warn(f"{what} is not connected; it keeps its start value{'s' if len(elements) > 1 else ''} {starts}",
-                          stacklevel=4)
+            whole = elements[0].array and len(elements) == elements[0].size
+            if whole or len(elements) == 1:
+                what = f"input {name}.{var if whole else elements[0].name}" + (f" ({len(elements)} element{'s' * (len(elements) > 1)})" if whole else "")
+                what += f" is not connected; it keeps its start value{'s' * (len(elements) > 1)}"
+            else:  # some elements of an array are wired, these are not
+                what = "inputs " + ", ".join(f"{name}.{v.name}" for v in elements)
+                what += " are not connected; they keep their start values"
+            warnings.warn(f"{what} {starts}", stacklevel=4)
         for (typ, _), items in by_type.items():
             wired = {i[0].name for i in items}
             arrays = {i[0].vr for i in items if i[0].shape}

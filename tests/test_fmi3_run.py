@@ -310,7 +310,8 @@ def test_c_fmi3_arrays_int32_and_boolean_cross_an_ssp2_system(c_fmus, c_fmus3, t
     path = make_ssp(tmp_path / "arrays.ssp", {"g": c_fmus3["Gain3"], "lag": c_fmus3["Lag3"], "old": c_fmus["Lag"]},
                     [("g.y[2]", "lag.u"), ("lag.y", "old.u")], {"g.M": [[1, 0], [0, 3]], "g.k": 2.0},
                     stop=1.0, step=0.01, version="2.0")
-    r = simulate(path, kernel=kernel)
+    with pytest.warns(UserWarning, match=r"^input g\.u \(3 elements\) is not connected; it keeps its start values 1 -2 3$"):
+        r = simulate(path, kernel=kernel)
     t = r.time
     assert len(t) == 101
     assert np.all(r["g.y[1]"] == 2.0) and np.all(r["g.y[2]"] == -4.0) and np.all(r["g.y[3]"] == 6.0)
@@ -318,6 +319,18 @@ def test_c_fmi3_arrays_int32_and_boolean_cross_an_ssp2_system(c_fmus, c_fmus3, t
     assert np.array_equal(r["g.count"], np.arange(101)) and np.all(r["g.positive"] == 1)
     np.testing.assert_allclose(r["lag.y"], -4.0 * (1 - np.exp(-t / 0.5)), rtol=0, atol=1e-12)
     assert r["old.y"][-1] != 0.0
+
+
+def test_the_unwired_elements_of_a_partly_wired_array_are_named(c_fmus3, tmp_path):
+    from cfmu.system import make_ssp
+    path = make_ssp(tmp_path / "part.ssp", {"g": c_fmus3["Gain3"], "lag": c_fmus3["Lag3"]}, [("lag.y", "g.u[2]")],
+                    {"g.M": [[1, 0], [0, 3]]}, stop=0.1, step=0.01, version="2.0")
+    with pytest.warns(UserWarning) as caught:
+        r = simulate(path)
+    said = [str(w.message) for w in caught]
+    assert "inputs g.u[1], g.u[3] are not connected; they keep their start values 1 3" in said
+    assert not any(m.startswith("input g.u ") for m in said)
+    assert np.all(r["g.y[1]"] == r["g.y[1]"][0]) and np.all(r["g.y[3]"] == 3 * r["g.y[1]"])  # k u at u = 1, 3
 
 
 @pytest.mark.parametrize("kernel", KERNELS)

@@ -80,32 +80,37 @@ def test_a_signal_stops_the_run_cleanly(built, tmp_path, sig, code):
 
 def test_sigkill_loses_at_most_the_last_second(built, tmp_path):
     out = tmp_path / "out"
+    files = [out / "results.csv", out / "results.mcap"]
     p = start("run", built / "ssp" / "oadp" / "oadp.ssp", "--out", out, "-q", tmpdir=tmp_path)
     deadline = time.monotonic() + 120
-    while not (out / "results.csv").exists() or (out / "results.csv").stat().st_size < 20000:
+    while not files[0].exists() or files[0].stat().st_size < 20000:
         assert time.monotonic() < deadline and p.poll() is None
         time.sleep(0.2)
-    sizes, t0 = [], time.monotonic()  # rows reach the disk at least once a second
+    sizes, t0 = [], time.monotonic()  # rows reach both files at least once a second
     while time.monotonic() - t0 < 4.0:
-        sizes.append((time.monotonic(), (out / "results.csv").stat().st_size))
+        sizes.append((time.monotonic(), [f.stat().st_size for f in files]))
         time.sleep(0.1)
     p.kill()
-    grew = [t for (t, n), (_, m) in zip(sizes, sizes[1:]) if m > n]
-    gaps = [b - a for a, b in zip([t0] + grew, grew + [sizes[-1][0]])]
-    assert max(gaps) < 2.0, f"the CSV grew only after {max(gaps):.2f} s"  # 1 s plus scheduling slack
     p.wait()
-    rows = (out / "results.csv").read_text().splitlines()
-    t_csv = float(rows[-1].split(",")[0])
+    for j, f in enumerate(files):
+        grew = [t for (t, n), (_, m) in zip(sizes, sizes[1:]) if m[j] > n[j]]
+        gaps = [b - a for a, b in zip([t0] + grew, grew + [sizes[-1][0]])]
+        assert max(gaps) < 2.0, f"{f.name} grew only after {max(gaps):.2f} s"  # 1 s plus scheduling slack
+    rows = files[0].read_text().splitlines()
+    assert all(len(r.split(",")) == len(rows[0].split(",")) for r in rows)  # whole rows only
+    t_csv = [float(r.split(",")[0]) for r in rows[1:]]
     times = []
-    with open(out / "results.mcap", "rb") as f:  # no footer: a streaming read recovers the chunks
+    with open(files[1], "rb") as f:  # no footer: a streaming read recovers the chunks
         try:
             for r in StreamReader(f, skip_magic=False).records:
                 if isinstance(r, Message):
-                    times.append(json.loads(r.data)["time"])
+                    times.append((r.channel_id, json.loads(r.data)["time"]))
         except EndOfFile:
             pass
-    assert times and max(times) == t_csv  # both flushed together, whole rows only
-    assert all(len(r.split(",")) == len(rows[0].split(",")) for r in rows)
+    # the files are written one after the other, so the kill may fall between them: the MCAP
+    # holds the CSV's rows, up to the CSV's last block at most
+    times = [t for c, t in times if c == times[0][0]]  # one channel: one message per row
+    assert times and times == t_csv[:len(times)]
 
 
 def test_a_second_run_on_the_same_folder_is_refused_while_the_first_runs(built, tmp_path):

@@ -1,8 +1,11 @@
-"""The compiled stepping kernel (orchestrator/_kernel.c); everything else is in pyproject.toml.
+"""The compiled extensions (orchestrator/_kernel.c, the stepping kernel; orchestrator/_rowtext.c,
+recorded rows as text); everything else is in pyproject.toml.
 
 optional=True: on a machine without a C compiler the install still succeeds and dobsim runs
-with its Python kernel."""
+with its Python kernel and the reference text formatting."""
 from setuptools import Extension, setup
 
 setup(ext_modules=[Extension("orchestrator._kernel", ["orchestrator/_kernel.c"],
-                             extra_compile_args=["-O2", "-ffp-contract=off"], optional=True)])
+                             extra_compile_args=["-O2", "-ffp-contract=off"], optional=True),
+                   Extension("orchestrator._rowtext", ["orchestrator/_rowtext.c"], extra_compile_args=["-O2"],
+                             optional=True)])

@@ -23,7 +23,9 @@ from pathlib import Path
 
 import numpy as np
 
+from orchestrator.mcapfile import McapFile
 from orchestrator.results import Result
+from orchestrator.rowtext import MessageLayout, csv_rows, json_messages
 
 
 @dataclass(frozen=True)
@@ -171,15 +173,14 @@ class CsvWriter(Observer):
         """
         if not len(times):
             return
-        block = np.column_stack([times, data])
-        text = io.StringIO()
         if not self._strings:
-            np.savetxt(text, block, delimiter=",", fmt="%.17g")
-        else:
-            w = csv.writer(text, quoting=csv.QUOTE_MINIMAL, lineterminator="\n")
-            cols = [strings[n] for n in self._strings]
-            for i, row in enumerate(block):
-                w.writerow([f"{v:.17g}" for v in row] + [c[i] for c in cols])
+            self._write(csv_rows(times, data))
+            return
+        text = io.StringIO()
+        w = csv.writer(text, quoting=csv.QUOTE_MINIMAL, lineterminator="\n")
+        cols = [strings[n] for n in self._strings]
+        for i, row in enumerate(np.column_stack([times, data])):
+            w.writerow([f"{v:.17g}" for v in row] + [c[i] for c in cols])
         self._write(text.getvalue().encode())
 
     def finished(self, status, message=""):
@@ -211,41 +212,34 @@ class McapWriter(Observer):
         columns, meta
             As in :class:`Observer`.
         """
-        from mcap.writer import Writer
-        self._f = open(self.path, "wb")
-        self._w = Writer(self._f)
-        self._w.start(profile="", library="dobsim")
+        self._f = open(self.path, "wb", buffering=0)
+        self._mcap = McapFile(self._f, library="dobsim")
         self._channels = []
         for comp, fields in columns.groups:
             schema = {"type": "object", "title": comp,
                       "properties": {"time": {"type": "number", "description": "simulation time [s]"},
                                      **{v: {"type": self.JSON_TYPES[t]} for v, t, _ in fields}}}
-            sid = self._w.register_schema(name=comp, encoding="jsonschema", data=json.dumps(schema).encode())
-            cid = self._w.register_channel(topic=f"/{comp}", message_encoding="json", schema_id=sid)
-            convert = [(v, {"Real": float, "Boolean": bool, "String": str}.get(t, int), key) for v, t, key in fields]
-            self._channels.append((cid, convert))
-        self._w.add_metadata("dobsim", {k: v if isinstance(v, str) else json.dumps(v) for k, v in meta.items()})
+            sid = self._mcap.schema(comp, "jsonschema", json.dumps(schema).encode())
+            cid = self._mcap.channel(f"/{comp}", "json", sid)
+            self._channels.append((cid, MessageLayout.of(fields)))
+        self._mcap.metadata("dobsim", {k: v if isinstance(v, str) else json.dumps(v) for k, v in meta.items()})
         self._seq = 0
 
     def recorded(self, times, data, strings, k):
-        """One message per component and row (log_time in ns), then flush the chunk.
+        """One message per component and row (log_time in ns), written as whole chunks.
 
         Parameters
         ----------
         times, data, strings, k
             As in :class:`Observer`.
         """
-        for i, t in enumerate(times):
-            ns = int(round(t * 1e9))
-            row = data[i]
-            for cid, convert in self._channels:
-                msg = {"time": float(t)}
-                for v, conv, key in convert:
-                    msg[v] = strings[key][i] if isinstance(key, str) else conv(row[key])
-                self._w.add_message(channel_id=cid, log_time=ns, publish_time=ns,
-                                    data=json.dumps(msg).encode(), sequence=self._seq)
-            self._seq += 1
-        self._w.flush()  # a complete chunk on disk: a streaming reader recovers it after SIGKILL
+        n = len(times)
+        if not n:
+            return
+        times = np.asarray(times, dtype=float)
+        messages = [(cid, json_messages(times, data, strings, layout)) for cid, layout in self._channels]
+        self._mcap.rows(np.rint(times * 1e9).astype(np.uint64), np.arange(self._seq, self._seq + n), messages)
+        self._seq += n
 
     def finished(self, status, message=""):
         """Finish and close results.mcap.
@@ -257,7 +251,7 @@ class McapWriter(Observer):
         """
         if self._f is not None:
             try:
-                self._w.finish()
+                self._mcap.finish()
             finally:
                 self._f.close()
                 self._f = None

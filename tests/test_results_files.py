@@ -1,0 +1,175 @@
+"""The result files' writers: the compiled row text against its plain-Python definition, and
+dobsim's block MCAP writer against the mcap package's reader and its Writer."""
+import io
+import json
+import struct
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+from mcap.records import Chunk, Message, MessageIndex
+from mcap.stream_reader import StreamReader
+from mcap.writer import Writer
+
+from orchestrator import rowtext, simulate
+from orchestrator.mcapfile import McapFile
+from orchestrator.rowtext import MessageLayout
+
+SPECIAL = [0.0, -0.0, 1.0, -1.5, 0.1, 1 / 3, 1e16, 1e-7, 5e-324, 2.2250738585072014e-308, 1.7976931348623157e308,
+           123456789.123456789, np.nan, np.inf, -np.inf, 42.0, -7.0, 2.0 ** 53]
+
+
+def block(n=400, m=12, seed=3):
+    """Rows mixing random doubles over many magnitudes with the special values."""
+    rng = np.random.default_rng(seed)
+    data = rng.standard_normal((n, m)) * 10.0 ** rng.integers(-300, 300, (n, m))
+    data.flat[:len(SPECIAL) * 3:3] = SPECIAL
+    data[:, 1] = rng.integers(-2 ** 31, 2 ** 31, n)      # an Int32 column
+    data[:, 2] = rng.integers(0, 2, n)                     # a Boolean column
+    return np.cumsum(rng.random(n)) * 1e-3, data
+
+
+def test_the_compiled_csv_rows_equal_numpys_savetxt():
+    if rowtext._rowtext is None:
+        pytest.skip("orchestrator._rowtext is not built here")
+    t, data = block()
+    fast = rowtext.csv_rows(t, data)
+    assert fast == rowtext._reference_csv_rows(t, data)
+    back = np.loadtxt(io.BytesIO(fast), delimiter=",")
+    np.testing.assert_array_equal(back, np.column_stack([t, data]))  # %.17g round-trips, NaN included
+
+
+LAYOUT = MessageLayout(names=("x", "n", "on", 'q"1', "100%", "ü", "e"),
+                       kinds=("Real", "Integer", "Boolean", "Real", "Real", "Enumeration", "Real"),
+                       keys=(0, 1, 2, 3, 4, 1, 5))
+
+
+def test_json_messages_are_what_json_dumps_writes():
+    t, data = block()
+    expected = []
+    for i in range(len(t)):
+        msg = {"time": float(t[i]), "x": float(data[i, 0]), "n": int(data[i, 1]), "on": bool(data[i, 2]),
+               'q"1': float(data[i, 3]), "100%": float(data[i, 4]), "ü": int(data[i, 1]), "e": float(data[i, 5])}
+        expected.append(json.dumps(msg).encode())
+    assert rowtext._reference_json_messages(t, data, {}, LAYOUT) == expected
+    assert rowtext.json_messages(t, data, {}, LAYOUT) == expected   # the compiled path where built
+
+
+def test_string_fields_take_the_reference_path():
+    layout = MessageLayout(names=("x", "s"), kinds=("Real", "String"), keys=(0, "c.s"))
+    t, data = np.array([0.0, 0.5]), np.array([[1.0], [np.nan]])
+    out = rowtext.json_messages(t, data, {"c.s": ['a "quoted"', "ü\n"]}, layout)
+    assert out == [json.dumps({"time": 0.0, "x": 1.0, "s": 'a "quoted"'}).encode(),
+                   json.dumps({"time": 0.5, "x": float("nan"), "s": "ü\n"}).encode()]
+
+
+def write_both(channels, rows, chunk_bytes):
+    """The same file content through McapFile and through mcap's Writer."""
+    ours, theirs = io.BytesIO(), io.BytesIO()
+    f = McapFile(ours, library="test", chunk_bytes=chunk_bytes)
+    w = Writer(theirs, chunk_size=chunk_bytes)
+    w.start(profile="", library="test")
+    ids = []
+    for name in channels:
+        sid = f.schema(name, "jsonschema", b'{"type": "object"}')
+        assert sid == w.register_schema(name, "jsonschema", b'{"type": "object"}')
+        ids.append(f.channel(f"/{name}", "json", sid))
+        assert ids[-1] == w.register_channel(f"/{name}", "json", sid)
+    f.metadata("m", {"k": "v"})
+    w.add_metadata("m", {"k": "v"})
+    for times, seqs, messages in rows:
+        f.rows(times, seqs, list(zip(ids, messages)))
+        for i, (t, s) in enumerate(zip(times.tolist(), seqs.tolist())):
+            for cid, data in zip(ids, messages):
+                w.add_message(channel_id=cid, log_time=t, publish_time=t, data=data[i], sequence=s)
+        w.flush()
+    f.finish()
+    w.finish()
+    return ours.getvalue(), theirs.getvalue()
+
+
+def decoded(raw):
+    reader = make_reader(io.BytesIO(raw), validate_crcs=True)
+    summary = reader.get_summary()
+    messages = [(c.topic, m.log_time, m.publish_time, m.sequence, m.data) for _, c, m in reader.iter_messages()]
+    streamed = [(r.channel_id, r.log_time, r.data) for r in StreamReader(io.BytesIO(raw), skip_magic=False).records
+                if isinstance(r, Message)]
+    meta = [(m.name, m.metadata) for m in reader.iter_metadata()]
+    stats = summary.statistics
+    return dict(messages=messages, streamed=streamed, meta=meta,
+                counts=(stats.message_count, dict(stats.channel_message_counts), stats.message_start_time,
+                        stats.message_end_time, stats.channel_count, stats.schema_count, stats.metadata_count),
+                schemas=[(s.id, s.name, s.data) for s in summary.schemas.values()],
+                channels=[(c.id, c.topic, c.schema_id) for c in summary.channels.values()],
+                chunks=stats.chunk_count)
+
+
+@pytest.mark.parametrize("chunk_bytes", [300, 1 << 20])
+def test_mcapfile_reads_back_as_mcaps_own_writer_does(chunk_bytes):
+    rng = np.random.default_rng(0)
+    rows, seq = [], 0
+    for n in (1, 37, 250):  # blocks of rows, as recorded() receives them
+        times = (np.arange(seq, seq + n) * 1_000_000).astype(np.uint64)
+        messages = [[json.dumps({"time": t * 1e-9, "v": rng.random()}).encode() * int(rng.integers(1, 4))
+                     for t in times.tolist()] for _ in range(3)]
+        rows.append((times, np.arange(seq, seq + n), messages))
+        seq += n
+    ours, theirs = write_both(["a", "b", "c"], rows, chunk_bytes)
+    got, want = decoded(ours), decoded(theirs)
+    assert got["messages"] == want["messages"] and got["streamed"] == want["streamed"]
+    assert len(got["messages"]) == 3 * 288
+    for key in ("meta", "counts", "schemas", "channels"):
+        assert got[key] == want[key], key
+    assert got["chunks"] > 3 if chunk_bytes == 300 else got["chunks"] == 3
+    assert_message_indexes_point_at_their_messages(ours)
+
+
+def assert_message_indexes_point_at_their_messages(raw):
+    """Each MessageIndex entry after a chunk is the offset of a message of its channel and log
+    time in that chunk's records (readers that seek use them; reading whole chunks does not)."""
+    import zstandard
+    chunk, seen = None, 0
+    for r in StreamReader(io.BytesIO(raw), skip_magic=False, emit_chunks=True).records:
+        if isinstance(r, Chunk):
+            chunk = zstandard.ZstdDecompressor().decompress(r.data, max_output_size=r.uncompressed_size)
+        elif isinstance(r, MessageIndex):
+            for t, off in r.records:
+                opcode, _, channel, _, log_time = struct.unpack_from("<BQHIQ", chunk, off)
+                assert (opcode, channel, log_time) == (0x05, r.channel_id, t)
+                seen += 1
+    assert seen > 0
+    for index in make_reader(io.BytesIO(raw)).get_summary().chunk_indexes:
+        at = index.chunk_start_offset + index.chunk_length
+        assert struct.unpack_from("<B", raw, index.chunk_start_offset) == (0x06,)
+        for cid, off in index.message_index_offsets.items():
+            assert struct.unpack_from("<BQH", raw, off)[::2] == (0x07, cid) and at <= off
+        assert off + struct.unpack_from("<Q", raw, off + 1)[0] + 9 == at + index.message_index_length
+
+
+def test_a_runs_mcap_holds_every_recorded_value(built, tmp_path):
+    """A real run with Real, Integer and Boolean outputs (the example and the C Counter FMU are
+    covered elsewhere): every message decodes to the row the CSV holds."""
+    out = tmp_path / "out"
+    r = simulate(built / "ssp" / "example" / "msd_pd.ssp", out_dir=out, stop=2.0)
+    with open(out / "results.mcap", "rb") as f:
+        reader = make_reader(f, validate_crcs=True)
+        by_topic = {}
+        for _, channel, m in reader.iter_messages():
+            by_topic.setdefault(channel.topic[1:], []).append((m.log_time, json.loads(m.data)))
+    assert set(by_topic) == {n.split(".")[0] for n in r.names}
+    for comp, msgs in by_topic.items():
+        assert [t for t, _ in msgs] == [round(x * 1e9) for x in r.time]
+        for name in (n for n in r.names if n.startswith(comp + ".")):
+            assert [d[name[len(comp) + 1:]] for _, d in msgs] == r[name].tolist(), name
+
+
+def test_without_the_compiled_row_text_a_run_writes_the_same_files(built, tmp_path, monkeypatch):
+    if rowtext._rowtext is None:
+        pytest.skip("orchestrator._rowtext is not built here")
+    ssp = built / "ssp" / "oadp" / "oadp.ssp"
+    simulate(ssp, out_dir=tmp_path / "fast", stop=0.5)
+    monkeypatch.setattr(rowtext, "_rowtext", None)
+    simulate(ssp, out_dir=tmp_path / "plain", stop=0.5)
+    assert (tmp_path / "fast" / "results.csv").read_bytes() == (tmp_path / "plain" / "results.csv").read_bytes()
+    got, want = (decoded((tmp_path / d / "results.mcap").read_bytes()) for d in ("fast", "plain"))
+    assert got["messages"] == want["messages"] and len(got["messages"]) == 7 * 501

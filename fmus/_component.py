@@ -170,6 +170,7 @@ class Component(Fmi2Slave):
 
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
         self.time = float(start_time)
+        self._stale_setup = True  # setup() may depend on the start time
 
     def _mark(self, vrs):
         kind = self._kind

@@ -6,7 +6,9 @@ A wrapper declares its ports once, as a :class:`fmus._component.Component`;
 refreshing, stepping, error reporting and FMU state, so both standards compute the same
 numbers. Only the FMI face differs:
 
-* value reference 0 is the independent variable ``time`` (FMI 3.0 requires one);
+* value reference 0 is the independent variable ``time`` (FMI 3.0 requires one); the FMU's
+  entry library sets it to fmi3EnterInitializationMode's startTime, which pythonfmu3 does
+  not pass on;
 * every port or parameter is one variable, value references 1.. in declaration order
   (parameters, inputs, outputs); a vector or matrix is an FMI 3.0 array (one value
   reference, one ``<Dimension>`` per axis, values row-major as numpy stores them);
@@ -100,7 +102,11 @@ class Component3(Fmi3Slave):
     def set_float64(self, vrs, values):
         vrs = tuple(vrs)
         if TIME_VR in vrs:
-            raise TypeError(f"{self.instance_name}: time (value reference 0) cannot be set")
+            if vrs != (TIME_VR,) or self._initialized:
+                raise TypeError(f"{self.instance_name}: time (value reference 0) cannot be set")
+            # the entry library's way of passing fmi3EnterInitializationMode's startTime on
+            self.setup_experiment(values[0])
+            return
         self.set_real(self._indices(vrs, True), values)
 
     def get_int32(self, vrs):

@@ -24,7 +24,8 @@ class WhiteNoise(Component):
     locals().update(ports(1))
 
     def setup(self):
-        self.noise = BandLimitedWhiteNoise(self.p["power"], float(self.p["Ts"]), int(self.p["seed"]), self.n)
+        self.noise = BandLimitedWhiteNoise(self.p["power"], float(self.p["Ts"]), int(self.p["seed"]), self.n,
+                                           t0=self.time)
 
     def output(self):
         v = self.noise(self.time)

@@ -9,7 +9,8 @@ that), and ``finished(status, message)`` once, also after a fault or an interrup
   String columns quoted) and ``results.units.csv`` (the header, then one row of units).
 * :class:`McapWriter`: ``results.mcap`` — one topic per component (``/component``), JSON
   messages holding the simulation ``time`` and that component's outputs (numbers, integers,
-  booleans, strings as their types), log_time in ns, and a ``dobsim`` metadata record.
+  booleans, strings as their types), log_time in ns (of time - start when the start time is
+  negative: MCAP times are unsigned), and a ``dobsim`` metadata record.
 * :class:`Progress`: a progress bar over macro steps.
 * :class:`Summary`: only the row count and the last time (bounded memory for any run length).
 """
@@ -224,6 +225,7 @@ class McapWriter(Observer):
             self._channels.append((cid, MessageLayout.of(fields)))
         self._mcap.metadata("dobsim", {k: v if isinstance(v, str) else json.dumps(v) for k, v in meta.items()})
         self._seq = 0
+        self._origin = min(0.0, float(meta.get("start", 0.0)))  # MCAP times are unsigned
 
     def recorded(self, times, data, strings, k):
         """One message per component and row (log_time in ns), written as whole chunks.
@@ -238,7 +240,7 @@ class McapWriter(Observer):
             return
         times = np.asarray(times, dtype=float)
         messages = [(cid, json_messages(times, data, strings, layout)) for cid, layout in self._channels]
-        self._mcap.rows(np.rint(times * 1e9).astype(np.uint64), np.arange(self._seq, self._seq + n), messages)
+        self._mcap.rows(np.rint((times - self._origin) * 1e9).astype(np.uint64), np.arange(self._seq, self._seq + n), messages)
         self._seq += n
 
     def finished(self, status, message=""):

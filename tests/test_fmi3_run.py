@@ -26,13 +26,13 @@ def _systems(built):
     return sorted(p.relative_to(built / "ssp") for p in (built / "ssp").glob("*/*.ssp"))
 
 
-def _run(path, steps=STEPS, **options):
+def _run(path, steps=STEPS, start=None, **options):
     ex = Execution(path)
-    h, start = ex.settings.step, ex.settings.start
+    h, start = ex.settings.step, ex.settings.start if start is None else start
     ex.close()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # unconnected inputs keep their start values
-        return simulate(path, stop=start + steps * h, **options)
+        return simulate(path, start=start, stop=start + steps * h, **options)
 
 
 def _assert_identical(a, b):
@@ -60,6 +60,23 @@ def test_an_fmi3_system_under_the_other_master_gives_the_fmi2_results(built, bui
     r2 = _run(built / "ssp" / system, master="jacobi")
     assert r2.meta["master"] == "jacobi"
     _assert_identical(r2, _run(built3 / "ssp3" / system, master="jacobi"))
+
+
+@pytest.mark.parametrize("start", [-1.0, 2.5])
+@pytest.mark.parametrize("system", ["example/msd_pd.ssp", "liu2024/s2.ssp"])
+def test_a_run_from_another_start_time_gives_the_fmi2_results(built, built3, system, start):
+    """pythonfmu3 does not pass fmi3EnterInitializationMode's startTime to the slave; the
+    entry library does. The sources' first row is that of t = start (the noise's first sample
+    is the one holding at the start; the step reference is on from its time on)."""
+    from plants.signals import BandLimitedWhiteNoise
+    r2 = _run(built / "ssp" / system, steps=300, start=start)
+    r3 = _run(built3 / "ssp3" / system, steps=300, start=start)
+    assert r2.time[0] == start
+    _assert_identical(r2, r3)
+    if system.startswith("example"):
+        p = r2.meta["parameters"]
+        noise = BandLimitedWhiteNoise(p.get("noise.power", 0.0), p["noise.Ts"], p["noise.seed"], t0=start)
+        assert r2["noise.y"][0] == noise(start)[0] != 0.0
 
 
 def test_an_fmi3_system_reads_as_ssp2_with_array_connectors(built3):

@@ -173,3 +173,11 @@ def test_without_the_compiled_row_text_a_run_writes_the_same_files(built, tmp_pa
     assert (tmp_path / "fast" / "results.csv").read_bytes() == (tmp_path / "plain" / "results.csv").read_bytes()
     got, want = (decoded((tmp_path / d / "results.mcap").read_bytes()) for d in ("fast", "plain"))
     assert got["messages"] == want["messages"] and len(got["messages"]) == 7 * 501
+
+
+def test_a_negative_start_time_shifts_mcap_log_times_to_start_at_zero(built, tmp_path):
+    out = tmp_path / "out"
+    r = simulate(built / "ssp" / "example" / "msd_pd.ssp", out_dir=out, start=-0.5, stop=0.0)
+    with open(out / "results.mcap", "rb") as f:
+        msgs = [(m.log_time, json.loads(m.data)["time"]) for _, _, m in make_reader(f).iter_messages(topics=["/plant"])]
+    assert msgs[0] == (0, -0.5) and msgs[-1] == (500_000_000, 0.0) and len(msgs) == r.rows

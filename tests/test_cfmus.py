@@ -380,3 +380,28 @@ def test_stock_plant_and_controller_follow_their_equations(stock_fmus):
     np.testing.assert_allclose(plant["y"], 1 - (1 - 1e-3 / 0.5) ** n, rtol=0, atol=1e-12)
     ctrl = fmpy.simulate_fmu(str(stock_fmus["PController"]), start_values={"y": 0.25}, stop_time=0.01)
     assert ctrl["u"][0] == 0.0 and set(ctrl["u"][1:]) == {2.0 * (1.0 - 0.25)}
+
+
+def test_once_refuses_a_second_instance_from_the_same_library(c_fmus):
+    md = read_model_description(str(c_fmus["Once"]))
+    folder = fmpy.extract(str(c_fmus["Once"]))
+    first = FMU2Slave(guid=md.guid, unzipDirectory=folder, modelIdentifier="Once", instanceName="a")
+    first.instantiate()
+    second = FMU2Slave(guid=md.guid, unzipDirectory=folder, modelIdentifier="Once", instanceName="b")
+    with pytest.raises(Exception, match="Failed to instantiate"):
+        second.instantiate()
+    first.freeInstance()
+
+
+@pytest.mark.parametrize("kernel", ["compiled", "python"])
+def test_an_fmu_instantiable_once_per_process_serves_two_components(c_fmus, tmp_path, kernel):
+    """Each component loads its own unpacked copy of the FMU's library, so two instances of a
+    canBeInstantiatedOnlyOncePerProcess FMU live side by side in one run."""
+    from orchestrator import simulate
+    path = make_ssp(tmp_path / "once.ssp", {"lag": c_fmus["Lag"], "a": c_fmus["Once"], "b": c_fmus["Once"]},
+                    [("lag.y", "a.u"), ("a.y", "b.u")], {"a.k": 2.0, "b.k": -3.0}, stop=0.1, step=0.01,
+                    master="gauss-seidel")
+    r = simulate(path, kernel=kernel)
+    assert r.rows == 11 and r["lag.y"][0] == 1.0
+    np.testing.assert_array_equal(r["a.y"], 2.0 * r["lag.y"])
+    np.testing.assert_array_equal(r["b.y"], -3.0 * r["a.y"])

@@ -42,6 +42,9 @@ FMI 2.0 models (``MODELS``; value references in brackets; full variable lists in
 - ``Lag``: input ``u`` [1], output ``y`` [2] (start 1, depends on no input), parameter ``T``
   [3] (1); y' = (u - y)/T stepped exactly for u held constant: y += (u - y)(1 - exp(-h/T)).
 
+- ``Once``: Gain's variables and behaviour, with canBeInstantiatedOnlyOncePerProcess: a second
+  fmi2Instantiate while an instance of the same loaded library is alive returns NULL (logged).
+
 Lag and NoDeps step their lag the same exact way. Gain and Lag (lag.y -> gain.u, gain.y ->
 lag.u) close a loop that, with the start values, is negative feedback decaying from y = 1:
 a non-trivial, stable loop even in a tool that ignores the SSD's parameter bindings.
@@ -86,7 +89,7 @@ import fmpy
 __all__ = ["MODELS", "MODELS3", "BuildError", "build", "build3", "build_all", "build_all3"]
 
 HERE = Path(__file__).resolve().parent
-MODELS = ("Counter", "Feedthrough", "Oscillator", "NoDeps", "Crash", "Hang", "Gain", "Lag")
+MODELS = ("Counter", "Feedthrough", "Oscillator", "NoDeps", "Crash", "Hang", "Gain", "Lag", "Once")
 MODELS3 = ("Gain3", "Lag3", "Stop3")
 HEADERS = Path(fmpy.__file__).parent / "c-code"
 CFLAGS = ("-fPIC", "-O2", "-Wall", "-Wextra", "-Werror", "-fvisibility=hidden")

@@ -45,6 +45,8 @@ typedef struct {
     size_t state_size;
     fmi2Boolean model_exchange; /* offers Model Exchange as well as Co-Simulation */
     size_t nx;                  /* number of continuous states (Model Exchange) */
+    fmi2Boolean once;           /* canBeInstantiatedOnlyOncePerProcess: one live instance per
+                                   loaded library, as embedded code with static state allows */
 
     void (*start)(void *s); /* start values */
 

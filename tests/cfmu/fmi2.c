@@ -93,6 +93,8 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nC
     return fmi2OK;
 }
 
+static int live; /* instances of this loaded library not yet freed */
+
 fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
                               fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
                               fmi2Boolean visible, fmi2Boolean loggingOn) {
@@ -114,6 +116,11 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                  fmuType == fmi2ModelExchange ? "Model Exchange" : "such interface");
         return NULL;
     }
+    if (MODEL.once && live > 0) {
+        cfmu_log(&probe, fmi2Error, "logStatusError",
+                 "fmi2Instantiate: canBeInstantiatedOnlyOncePerProcess, and an instance is alive in this process");
+        return NULL;
+    }
     Instance *inst = functions->allocateMemory(1, sizeof(Instance));
     if (!inst) return NULL;
     inst->cb = *functions;
@@ -130,6 +137,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     inst->logging = loggingOn;
     inst->phase = Instantiated;
     MODEL.start(inst->state);
+    live++;
     cfmu_log(inst, fmi2OK, "logEvents", "fmi2Instantiate: %s instance",
              fmuType == fmi2CoSimulation ? "Co-Simulation" : "Model Exchange");
     return inst;
@@ -138,6 +146,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
 void fmi2FreeInstance(fmi2Component c) {
     Instance *inst = (Instance *)c;
     if (!inst) return;
+    live--;
     inst->cb.freeMemory(inst->state);
     inst->cb.freeMemory(inst->name);
     inst->cb.freeMemory(inst);

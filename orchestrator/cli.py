@@ -199,7 +199,7 @@ def main(argv=None):
     b.set_defaults(fn=_cmd_build)
 
     r = sub.add_parser("run", help="co-simulate an SSP system")
-    r.add_argument("system", help=".ssp archive or .ssd file")
+    r.add_argument("system", help=".ssp archive, .ssd file, or one .fmu run on its own")
     r.add_argument("--master", choices=["jacobi", "gauss-seidel"], help="default: the SSD's, else gauss-seidel")
     r.add_argument("--step", type=float,
                    help="communication step [s] (default: the SSD's annotation, else the FMUs' DefaultExperiment)")

@@ -12,6 +12,7 @@ from __future__ import annotations
 import ctypes
 import sys
 
+import fmpy
 import numpy as np
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Discard, fmi2Error,
@@ -113,8 +114,13 @@ class Instance:
             self.slave = self.SLAVE(guid=fmu.guid, unzipDirectory=str(self.dir),
                                     modelIdentifier=fmu.model_identifier, instanceName=name)
         except Exception as err:  # fmpy: "Cannot find shared library", OSError from dlopen
-            raise SSPError(f"component {name!r}: cannot load the binary of {fmu.label}: "
-                           f"{str(err).splitlines()[0]}") from None
+            why = str(err).splitlines()[0]
+            if "Cannot find shared library" in why:
+                has = sorted(p.name for p in (self.dir / "binaries").glob("*") if p.is_dir())
+                why = (f"no binaries/{self.PLATFORM}/{fmu.model_identifier}{fmpy.sharedLibraryExtension} "
+                       "for this platform; the FMU has "
+                       + (f"binaries for {', '.join(has)}" if has else "no binaries"))
+            raise SSPError(f"component {name!r}: cannot load the binary of {fmu.label}: {why}") from None
         self._fn = self.slave._functions
         self.c = None
         self._callbacks = fmi2CallbackFunctions()
@@ -134,7 +140,7 @@ class Instance:
             name = name.replace("fmi2", "fmi3")
         raise FMUError(f"component {self.name!r}: {what} returned {name}" + (f": {tail}" if tail else ""))
 
-    fmi3, SLAVE = False, FMU2Slave
+    fmi3, SLAVE, PLATFORM = False, FMU2Slave, fmpy.platform
     STATE = dict(type=fmi2FMUstate, get="fmi2GetFMUstate", set="fmi2SetFMUstate", free="fmi2FreeFMUstate",
                  size="fmi2SerializedFMUstateSize", serialize="fmi2SerializeFMUstate",
                  deserialize="fmi2DeSerializeFMUstate", byte=ctypes.c_char)
@@ -454,7 +460,7 @@ class Instance3(Instance):
     folder : Path
         Where to unpack the FMU (must be new; its name should be ASCII).
     """
-    fmi3, SLAVE = True, FMU3Slave
+    fmi3, SLAVE, PLATFORM = True, FMU3Slave, fmpy.platform_tuple
     STATE = dict(type=fmi3FMUState, get="fmi3GetFMUState", set="fmi3SetFMUState", free="fmi3FreeFMUState",
                  size="fmi3SerializedFMUStateSize", serialize="fmi3SerializeFMUState",
                  deserialize="fmi3DeserializeFMUState", byte=ctypes.c_ubyte)

@@ -663,13 +663,44 @@ def with_parameters(system, values, where):
     return replace(system, components={n: replace(c, parameters=comps[n]) for n, c in system.components.items()})
 
 
+def single_fmu(path, label=None):
+    """An FMU run on its own: a system of one component, named after the file (``Lag.fmu``:
+    component ``Lag``), with the FMU's DefaultExperiment; inputs keep their start values.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The .fmu file.
+    label : str, optional
+        Name of the file in problems (default: path).
+
+    Returns
+    -------
+    (System or None, list of Problem)
+    """
+    label = label or str(path)
+    comp = SsdComponent(name=path.stem, source=path.resolve(), href=path.name, connectors={}, parameters={})
+    ssd = Ssd(name=path.stem, path=path, label=label, components={path.stem: comp}, connections=(),
+              experiment=Experiment(), units={})
+    system, P = resolve(ssd, lambda c: label)
+    if system is None:
+        return None, P
+    exp = system.components[path.stem].fmu.md.defaultExperiment
+    number = lambda v: float(v) if v not in (None, "") else None  # noqa: E731
+    if exp is not None:
+        system = replace(system, experiment=Experiment(start=number(exp.startTime), stop=number(exp.stopTime),
+                                                       step=number(exp.stepSize)))
+    return system, P
+
+
 def open_system(path, workdir, label=None):
-    """Read an .ssp archive (extracted into workdir/ssp) or an .ssd file, with its FMUs.
+    """Read an .ssp archive (extracted into workdir/ssp) or an .ssd file, with its FMUs, or
+    one .fmu as a system of its own (:func:`single_fmu`).
 
     Parameters
     ----------
     path : str or pathlib.Path
-        The .ssp archive or .ssd file.
+        The .ssp archive, .ssd file or .fmu.
     workdir : str or pathlib.Path
         Folder to extract an archive into.
     label : str, optional
@@ -684,6 +715,8 @@ def open_system(path, workdir, label=None):
     label = label or str(path)
     if not path.exists():
         return None, [Problem(label, "", "path", "no such file")]
+    if path.suffix.lower() == ".fmu":
+        return single_fmu(path, label)
     if path.suffix.lower() != ".ssp":
         ssd, P = read_ssd(path, label)
         if ssd is None:

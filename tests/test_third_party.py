@@ -61,6 +61,10 @@ def test_a_single_fmu_gives_what_fmpy_simulate_fmu_gives(c_fmus, tmp_path, name,
                    stop=stop)
     ours = quiet(simulate, ssp)  # step: the FMU's DefaultExperiment
     assert ours.meta["step"] == float(h)
+    alone = quiet(simulate, fmu, parameters={f"{name}.{k}": v for k, v in start.items()}, stop=stop)
+    assert alone.meta["step"] == float(h) and np.array_equal(alone.time, ours.time)
+    assert alone.names == [n.replace("m.", f"{name}.", 1) for n in ours.names]
+    assert all(np.array_equal(alone[n], ours[m], equal_nan=True) for n, m in zip(alone.names, ours.names))
     if name == "Counter":  # fmpy repeats the last row at fmi2LastSuccessfulTime; dobsim does not
         assert ours.meta["ended_by"] == ["m", pytest.approx(0.5)]
         theirs = theirs[:-1]
@@ -70,6 +74,26 @@ def test_a_single_fmu_gives_what_fmpy_simulate_fmu_gives(c_fmus, tmp_path, name,
         if v.causality == "output" and v.type != "String":
             np.testing.assert_allclose(ours[f"m.{v.name}"], np.asarray(theirs[v.name], dtype=float),
                                        rtol=0, atol=1e-12, err_msg=v.name)
+
+
+def test_dobsim_run_takes_an_fmu_with_its_default_experiment(c_fmus, tmp_path):
+    proc = dobsim("run", c_fmus["Lag"], "--param", "Lag.T=0.5", "--out", tmp_path / "o", "-q")
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.startswith("Lag: gauss-seidel, step 0.001 s, t = 0 .. 10 s, 10001 rows")
+    rows = list(csv.reader(open(tmp_path / "o" / "results.csv")))
+    assert rows[0] == ["time", "Lag.y"] and float(rows[-1][1]) == pytest.approx(np.exp(-10 / 0.5), rel=1e-9)
+
+
+def test_an_fmu_without_a_binary_for_this_platform_says_which_it_has(c_fmus, tmp_path):
+    win = tmp_path / "LagWin.fmu"
+    with zipfile.ZipFile(c_fmus["Lag"]) as src, zipfile.ZipFile(win, "w") as dst:
+        for item in src.infolist():
+            dst.writestr(item.filename.replace("binaries/linux64/Lag.so", "binaries/win64/Lag.dll"),
+                         src.read(item.filename))
+    proc = dobsim("run", win, "--out", tmp_path / "o", "-q")
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert proc.stderr.splitlines()[-1] == (f"error: component 'LagWin': cannot load the binary of {win}: no "
+                                            "binaries/linux64/Lag.so for this platform; the FMU has binaries for win64")
 
 
 def test_counter_ends_the_run_normally_with_its_last_row(c_fmus, tmp_path):

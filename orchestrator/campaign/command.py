@@ -18,7 +18,7 @@ def add_arguments(p):
         The ``sweep`` subparser; design, run-option and engine arguments are added to it.
     """
     from orchestrator.cli import _param, _rate
-    p.add_argument("system", help=".ssp archive (or .ssd file) every case runs")
+    p.add_argument("system", help=".ssp archive (or .ssd file, or one .fmu) every case runs")
     d = p.add_argument_group("design")
     d.add_argument("--design", metavar="FILE.toml", help="the design in a TOML file (same keys)")
     d.add_argument("--grid", action="append", default=[], metavar="COMP.VAR=V1,V2,...")

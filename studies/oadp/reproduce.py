@@ -156,8 +156,9 @@ def evaluate(results, rep, quick, out):
 
     amp = [(A, R.get(k)) for A, k in ((0.3, "A=0.3"), (1.0, "A=1"), (10.0, "default"), (30.0, "A=30"))]
     if any(v is not None for A, v in amp if A != 10.0):
-        rep.section("Probing amplitude", "Parameter error (checked) and max convergence time (shown) for A = 0.3 .. "
-                    "30 N m, against the spec.")
+        rep.section("Probing amplitude", "Parameter error (checked; at A = 1 N m shown, see the note in "
+                    "docs/papers/oadp.md), max convergence time (shown) and the acceptance bounds on tracking and "
+                    "disturbance estimate after 220 s (checked) for A = 0.3 .. 30 N m, against the spec.")
         for A, v in amp:
             if v is None:
                 continue
@@ -166,7 +167,18 @@ def evaluate(results, rep, quick, out):
                 continue
             mm, (sc, sp) = v["metrics"], SPEC_AMPLITUDE[A]
             rep.measure(f"A={A:g}", "max convergence time [s]", float(mm["conv_times"].max()), f"spec {sc} s")
-            rep.check(f"A={A:g}", "||W(200) - W*|| / ||W*||", mm["param_error"], sp, T("param error"))
+            if A == 1.0:
+                # W(200) at A = 1 falls on one of two branches (0.27-1.05 over the seed, the hold of
+                # d0 within a sample, A +-1 %); the spec's own loop gives 1.05: docs/papers/oadp.md
+                rep.measure(f"A={A:g}", "||W(200) - W*|| / ||W*||", mm["param_error"],
+                            f"spec {sp}, not reproducible: changes branch at A = 1 (0.27-1.05 over seed, d0 hold, "
+                            "A +-1 %)")
+            else:
+                rep.check(f"A={A:g}", "||W(200) - W*|| / ||W*||", mm["param_error"], sp, T("param error"))
+            rep.check(f"A={A:g}", "max |e1| for t >= 220 s [rad] (acceptance)", mm["max_e1_after"], 5e-3,
+                      T("accept e1"))
+            rep.check(f"A={A:g}", "RMS ||d_tilde|| for t >= 220 s [N m] (acceptance)", mm["rms_d_tilde"], 0.018,
+                      T("accept d_tilde"))
             rep.measure(f"A={A:g}", "s-block error / max|e1| >= 220 s / RMS d~",
                         f"{mm['s_block_rel_error'].max() * 100:.1f} % / {mm['max_e1_after']:.2e} / {mm['rms_d_tilde']:.4f}")
 

@@ -76,6 +76,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import re
 import shutil
 import subprocess
 import tempfile
@@ -149,7 +150,8 @@ def _build(std, name, out_dir):
         raise BuildError(f"unknown C FMU {name!r}; known: {', '.join(std.models)}")
     cc = _compiler()
     source, xml = HERE / std.folder / f"{name}.c", HERE / std.folder / f"{name}.xml"
-    stamp = _hash(cc, std, source, xml).encode()
+    included = [HERE / std.folder / f for f in re.findall(r'#include "(\w+\.c)"', source.read_text())]
+    stamp = _hash(cc, std, source, *included, xml).encode()
     out_dir = Path(out_dir)
     fmu = out_dir / f"{name}.fmu"
     if fmu.is_file():

@@ -37,8 +37,14 @@ static fmi2Status step(Instance *c, fmi2Real t, fmi2Real h) {
     return fmi2OK;
 }
 
+#ifndef GAIN_GUID /* Once.c builds this model under another GUID, one instance per process */
+#define GAIN_GUID "{0d6f4c1b-7e2a-4f59-b3c8-9a1e5d2f4b07}"
+#define GAIN_ONCE fmi2False
+#endif
+
 const Model MODEL = {
-    .guid = "{0d6f4c1b-7e2a-4f59-b3c8-9a1e5d2f4b07}",
+    .guid = GAIN_GUID,
+    .once = GAIN_ONCE,
     .state_size = sizeof(State),
     .start = start,
     .get_real = get_real,

@@ -1,48 +1,5 @@
-/* Once: y = k u like Gain, from a library that allows one live instance per process (canBeInstantiatedOnlyOncePerProcess). */
-#include "cfmu.h"
-
-enum { VR_U = 1, VR_Y, VR_K };
-
-typedef struct {
-    fmi2Real u, k;
-} State;
-
-static void start(void *s) { *(State *)s = (State){.u = 0.0, .k = -1.0}; }
-
-static VarStatus get_real(const void *s, fmi2ValueReference vr, fmi2Real *value) {
-    const State *st = s;
-    switch (vr) {
-    case VR_U: *value = st->u; return VarOK;
-    case VR_Y: *value = st->k * st->u; return VarOK;
-    case VR_K: *value = st->k; return VarOK;
-    default: return VarUnknown;
-    }
-}
-
-static VarStatus set_real(void *s, fmi2ValueReference vr, fmi2Real value, int initializing) {
-    State *st = s;
-    switch (vr) {
-    case VR_U: st->u = value; return VarOK;
-    case VR_Y: return VarNotSettable;
-    case VR_K:
-        if (!initializing) return VarNotSettable;
-        st->k = value;
-        return VarOK;
-    default: return VarUnknown;
-    }
-}
-
-static fmi2Status step(Instance *c, fmi2Real t, fmi2Real h) {
-    (void)c, (void)t, (void)h; /* memoryless */
-    return fmi2OK;
-}
-
-const Model MODEL = {
-    .guid = "{3b8e2f71-5c4d-4a9e-9f1a-6d7c0e2b5a14}",
-    .state_size = sizeof(State),
-    .start = start,
-    .get_real = get_real,
-    .set_real = set_real,
-    .step = step,
-    .once = fmi2True,
-};
+/* Once: Gain (y = k u) from a library that allows one live instance per process
+ * (canBeInstantiatedOnlyOncePerProcess, as embedded code with static state does). */
+#define GAIN_GUID "{3b8e2f71-5c4d-4a9e-9f1a-6d7c0e2b5a14}"
+#define GAIN_ONCE fmi2True
+#include "Gain.c"

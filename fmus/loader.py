@@ -348,7 +348,8 @@ def source(model, fmi_version="2.0"):
             # pythonfmu3 drops startTime here: hand it to the slave as the time variable (value
             # reference 0, which dobsim's FMI 3.0 slave takes before initialisation only)
             first = ("    const fmi3ValueReference time_vr = 0;\n"
-                     "    if (c && real.fmi3SetFloat64 && real.fmi3SetFloat64(c, &time_vr, 1, &startTime, 1) > fmi3Warning)\n"
+                     "    if (c && real.fmi3SetFloat64 &&\n"
+                     "        real.fmi3SetFloat64(c, &time_vr, 1, &startTime, 1) > fmi3Warning)\n"
                      "        return fmi3Error;\n")
         functions.append(f"{fmi}Status {name}({params}) {{\n{first}"
                          f"    return c && real.{name} ? real.{name}({args}) : {fmi}Error;\n}}")

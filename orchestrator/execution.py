@@ -346,7 +346,8 @@ class _Wired:
             starts = " ".join(str(v.start) for v in elements)
             whole = elements[0].array and len(elements) == elements[0].size
             if whole or len(elements) == 1:
-                what = f"input {name}.{var if whole else elements[0].name}" + (f" ({len(elements)} element{'s' * (len(elements) > 1)})" if whole else "")
+                what = f"input {name}.{var if whole else elements[0].name}"
+                what += f" ({len(elements)} element{'s' * (len(elements) > 1)})" if whole else ""
                 what += f" is not connected; it keeps its start value{'s' * (len(elements) > 1)}"
             else:  # some elements of an array are wired, these are not
                 what = "inputs " + ", ".join(f"{name}.{v.name}" for v in elements)

@@ -240,7 +240,8 @@ class McapWriter(Observer):
             return
         times = np.asarray(times, dtype=float)
         messages = [(cid, json_messages(times, data, strings, layout)) for cid, layout in self._channels]
-        self._mcap.rows(np.rint((times - self._origin) * 1e9).astype(np.uint64), np.arange(self._seq, self._seq + n), messages)
+        log_times = np.rint((times - self._origin) * 1e9).astype(np.uint64)
+        self._mcap.rows(log_times, np.arange(self._seq, self._seq + n), messages)
         self._seq += n
 
     def finished(self, status, message=""):

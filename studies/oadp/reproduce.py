@@ -171,8 +171,8 @@ def evaluate(results, rep, quick, out):
                 # W(200) at A = 1 falls on one of two branches (0.27-1.05 over the seed, the hold of
                 # d0 within a sample, A +-1 %); the spec's own loop gives 1.05: docs/papers/oadp.md
                 rep.measure(f"A={A:g}", "||W(200) - W*|| / ||W*||", mm["param_error"],
-                            f"spec {sp}, not reproducible: changes branch at A = 1 (0.27-1.05 over seed, d0 hold, "
-                            "A +-1 %)")
+                            f"spec {sp}, not reproducible: changes branch at A = 1 "
+                            "(0.27-1.05 over seed, d0 hold, A +-1 %)")
             else:
                 rep.check(f"A={A:g}", "||W(200) - W*|| / ||W*||", mm["param_error"], sp, T("param error"))
             rep.check(f"A={A:g}", "max |e1| for t >= 220 s [rad] (acceptance)", mm["max_e1_after"], 5e-3,

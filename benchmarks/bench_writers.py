@@ -1,44 +1,53 @@
-"""What writing results.csv and results.mcap adds to a run, and the MCAP writer against the
+"""What writing results.csv and results.mcap adds to a run, and dobsim's MCAP writer against the
 mcap package's own Writer (run on demand):
 
-    python benchmarks/bench_writers.py [--build build] [--repeat 3]
+    python benchmarks/bench_writers.py [--build build] [--other DIR] [--stop 10] [--repeat 3]
 
-1. For three systems: µs per recorded row of a run in memory only, of a run writing both files,
-   and of one writing them through the plain-Python row text (what a machine without a C
-   compiler gets); best of --repeat, interleaved, one process.
+1. For three systems, each run in a fresh process pinned to one core (best of --repeat,
+   interleaved): seconds in memory only (no rows kept) and writing both files, for this
+   checkout, for this checkout with the plain-Python row text (what a machine without a C
+   compiler gets), and for --other, another dobsim checkout (e.g. an earlier commit, its
+   compiled extensions built or copied in place).
 2. One block of rows (7 channels of 10 fields) as JSON messages in MCAP: json.dumps per message
-   into ``mcap.writer.Writer`` (how dobsim wrote MCAP before) against dobsim's row text into
-   ``McapFile``; µs per message.
+   into ``mcap.writer.Writer`` against dobsim's row text into ``McapFile``; µs per message.
 """
 import argparse
 import io
 import json
-import tempfile
+import os
+import subprocess
+import sys
 import time
-import warnings
 from pathlib import Path
 
 import numpy as np
 
-from orchestrator import rowtext, simulate
+from orchestrator import rowtext
 from orchestrator.mcapfile import McapFile
 from orchestrator.rowtext import MessageLayout
 
-SYSTEMS = [("example/msd_pd.ssp", 10.0), ("oadp/oadp.ssp", 10.0), ("liu2024/s2.ssp", 1.0)]
+SYSTEMS = ("example/msd_pd.ssp", "oadp/oadp.ssp", "liu2024/s2.ssp")
+CHILD = """
+import sys, tempfile, time, warnings
+warnings.simplefilter("ignore")
+from orchestrator import simulate
+path, stop, files, plain = sys.argv[1], float(sys.argv[2]), sys.argv[3] == "1", sys.argv[4] == "1"
+if plain:
+    from orchestrator import rowtext
+    rowtext._rowtext = None
+with tempfile.TemporaryDirectory() as out:
+    t0 = time.perf_counter()
+    simulate(path, stop=stop, out_dir=out + "/r" if files else None, keep=False)
+    print(time.perf_counter() - t0)
+"""
 
 
-def run(ssp, stop, files, plain):
-    saved = rowtext._rowtext
-    if plain:
-        rowtext._rowtext = None
-    try:
-        with tempfile.TemporaryDirectory() as out, warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            t0 = time.perf_counter()
-            r = simulate(ssp, stop=stop, out_dir=Path(out) / "r" if files else None)
-            return (time.perf_counter() - t0) / r.rows * 1e6
-    finally:
-        rowtext._rowtext = saved
+def run(checkout, ssp, stop, files, plain=False):
+    """Seconds of one run in a fresh process on core 0."""
+    out = subprocess.run(["taskset", "-c", "0", sys.executable, "-c", CHILD, str(ssp), str(stop), str(int(files)),
+                          str(int(plain))], capture_output=True, text=True, check=True, cwd=checkout,
+                         env={**os.environ, "PYTHONPATH": str(checkout)})
+    return float(out.stdout.split()[-1])
 
 
 def messages_block(n=5000, channels=7, fields=10):
@@ -49,7 +58,7 @@ def messages_block(n=5000, channels=7, fields=10):
     return times, data, layouts
 
 
-def per_message_old(times, data, layouts):
+def per_message_mcap_writer(times, data, layouts):
     from mcap.writer import Writer
     t0 = time.perf_counter()
     w = Writer(io.BytesIO())
@@ -65,7 +74,7 @@ def per_message_old(times, data, layouts):
     return (time.perf_counter() - t0) / (len(times) * len(layouts)) * 1e6
 
 
-def per_message_new(times, data, layouts):
+def per_message_mcapfile(times, data, layouts):
     t0 = time.perf_counter()
     f = McapFile(io.BytesIO(), library="bench")
     ids = [f.channel(f"/c{c}", "json", f.schema(f"c{c}", "jsonschema", b"{}")) for c in range(len(layouts))]
@@ -78,21 +87,31 @@ def per_message_new(times, data, layouts):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--build", default="build")
+    ap.add_argument("--other", help="another dobsim checkout to compare with")
+    ap.add_argument("--stop", type=float, default=10.0)
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args()
-    print("µs per recorded row (best of %d)" % args.repeat)
-    print(f"{'system':24} {'in memory':>10} {'files':>10} {'files, plain':>13} {'writing':>9}")
-    for name, stop in SYSTEMS:
-        ssp = Path(args.build) / "ssp" / name
+    here = Path(__file__).resolve().parents[1]
+    variants = [("this", here, False), ("this, plain text", here, True)]
+    if args.other:
+        variants.append(("other", Path(args.other).resolve(), False))
+    print(f"seconds for {args.stop:g} s simulated, in memory / writing both files (best of {args.repeat})")
+    for name in SYSTEMS:
+        ssp = Path(args.build).resolve() / "ssp" / name
         best = {}
         for _ in range(args.repeat):
-            for key, files, plain in (("memory", False, False), ("files", True, False), ("plain", True, True)):
-                best[key] = min(best.get(key, np.inf), run(ssp, stop, files, plain))
-        print(f"{name:24} {best['memory']:10.1f} {best['files']:10.1f} {best['plain']:13.1f} "
-              f"{best['files'] / best['memory'] - 1:8.0%}")
+            for label, checkout, plain in variants:
+                for files in (False, True):
+                    if plain and not files:
+                        continue
+                    key = (label, files)
+                    best[key] = min(best.get(key, np.inf), run(checkout, ssp, args.stop, files, plain))
+        memory = {label: best.get((label, False), best[("this", False)]) for label, _, _ in variants}
+        print(f"{name:20} " + "  ".join(f"{label}: {memory[label]:.2f} / {best[label, True]:.2f} "
+                                        f"({best[label, True] / memory[label] - 1:+.0%})" for label, _, _ in variants))
     block = messages_block()
-    old = min(per_message_old(*block) for _ in range(args.repeat))
-    new = min(per_message_new(*block) for _ in range(args.repeat))
+    old = min(per_message_mcap_writer(*block) for _ in range(args.repeat))
+    new = min(per_message_mcapfile(*block) for _ in range(args.repeat))
     print(f"\nJSON message into MCAP (10 fields): mcap Writer + json.dumps {old:.2f} µs, "
           f"McapFile + row text {new:.2f} µs ({old / new:.1f}× faster)")
 

@@ -4,6 +4,11 @@
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <math.h>
+#include <stdint.h>
+
+#if !defined(__BYTE_ORDER__) || __BYTE_ORDER__ != __ORDER_LITTLE_ENDIAN__
+#error "mcap_messages writes MCAP's little-endian integers as stored: build without it (the Python path)"
+#endif
 #include <string.h>
 
 typedef struct { char *p; Py_ssize_t n, cap; } Buf;
@@ -147,10 +152,67 @@ done:
     return out;
 }
 
+/* mcap_messages(log_times, sequences, channel_ids, messages) -> bytes: the MCAP Message records
+ * of a block, row by row and channel by channel: opcode 0x05, record length, channel id (u16),
+ * sequence (u32), log time and publish time (u64, both log_times[i]), the payload. log_times and
+ * sequences are n little-endian u64 (bytes); messages[j] is the list of n payloads of channel
+ * channel_ids[j]. */
+static PyObject *mcap_messages(PyObject *self, PyObject *args) {
+    const char *tb, *sb;
+    Py_ssize_t tn, sn;
+    PyObject *ids, *messages;
+    if (!PyArg_ParseTuple(args, "y#y#O!O!", &tb, &tn, &sb, &sn, &PyTuple_Type, &ids, &PyTuple_Type, &messages))
+        return NULL;
+    Py_ssize_t n = tn / 8, nc = PyTuple_GET_SIZE(ids);
+    if (tn % 8 || sn != tn || PyTuple_GET_SIZE(messages) != nc) {
+        PyErr_SetString(PyExc_ValueError, "mcap_messages: expected n u64 times and sequences, one list per channel");
+        return NULL;
+    }
+    Py_ssize_t total = 0;
+    for (Py_ssize_t j = 0; j < nc; j++) {
+        PyObject *list = PyTuple_GET_ITEM(messages, j);
+        if (!PyList_Check(list) || PyList_GET_SIZE(list) != n) {
+            PyErr_SetString(PyExc_ValueError, "mcap_messages: each channel needs a list of n payloads");
+            return NULL;
+        }
+        for (Py_ssize_t i = 0; i < n; i++) {
+            PyObject *m = PyList_GET_ITEM(list, i);
+            if (!PyBytes_Check(m)) { PyErr_SetString(PyExc_TypeError, "mcap_messages: payloads must be bytes"); return NULL; }
+            total += 31 + PyBytes_GET_SIZE(m);
+        }
+    }
+    PyObject *out = PyBytes_FromStringAndSize(NULL, total);
+    if (!out) return NULL;
+    unsigned char *p = (unsigned char *)PyBytes_AS_STRING(out);
+    for (Py_ssize_t i = 0; i < n; i++) {
+        uint64_t t, seq;
+        memcpy(&t, tb + 8 * i, 8);
+        memcpy(&seq, sb + 8 * i, 8);
+        for (Py_ssize_t j = 0; j < nc; j++) {
+            PyObject *m = PyList_GET_ITEM(PyTuple_GET_ITEM(messages, j), i);
+            uint64_t len = 22 + (uint64_t)PyBytes_GET_SIZE(m);
+            uint16_t cid = (uint16_t)PyLong_AsUnsignedLong(PyTuple_GET_ITEM(ids, j));
+            uint32_t sq = (uint32_t)seq;
+            *p++ = 0x05;
+            memcpy(p, &len, 8); p += 8;
+            memcpy(p, &cid, 2); p += 2;
+            memcpy(p, &sq, 4); p += 4;
+            memcpy(p, &t, 8); p += 8;
+            memcpy(p, &t, 8); p += 8;
+            memcpy(p, PyBytes_AS_STRING(m), PyBytes_GET_SIZE(m));
+            p += PyBytes_GET_SIZE(m);
+        }
+    }
+    if (PyErr_Occurred()) { Py_DECREF(out); return NULL; }
+    return out;
+}
+
 static PyMethodDef methods[] = {
     {"csv_rows", csv_rows, METH_VARARGS, "csv_rows(times, data, m) -> bytes: CSV rows, %.17g."},
     {"json_messages", json_messages, METH_VARARGS,
      "json_messages(times, data, m, parts, kinds, cols) -> list of bytes: one JSON message per row."},
+    {"mcap_messages", mcap_messages, METH_VARARGS,
+     "mcap_messages(log_times, sequences, channel_ids, messages) -> bytes: a block's MCAP Message records."},
     {NULL, NULL, 0, NULL},
 };
 

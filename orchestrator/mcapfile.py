@@ -22,8 +22,9 @@ from mcap.records import (Channel, Chunk, ChunkIndex, DataEnd, Footer, Header, M
                           Statistics, SummaryOffset)
 from mcap.writer import MCAP0_MAGIC
 
+from orchestrator.rowtext import mcap_messages
+
 CHUNK_BYTES = 1 << 20          # uncompressed bytes per chunk, as mcap's Writer
-_MESSAGE = struct.Struct("<BQHIQQ")  # opcode, record length, channel id, sequence, log time, publish time
 
 
 def _framed(record):
@@ -134,7 +135,7 @@ class McapFile:
         """
         n = len(log_times)
         ids = [cid for cid, _ in messages]
-        sizes = np.array([[len(m) for m in data] for _, data in messages], dtype=np.int64).T + _MESSAGE.size
+        sizes = np.array([[len(m) for m in data] for _, data in messages], dtype=np.int64).T + 31  # + header
         row_end = np.cumsum(sizes.sum(axis=1))   # bytes up to the end of row i
         start = 0
         while start < n:
@@ -145,13 +146,7 @@ class McapFile:
             start = stop
 
     def _chunk(self, ids, log_times, sequences, messages, sizes):
-        parts = []
-        for i, (t, seq) in enumerate(zip(log_times.tolist(), sequences.tolist())):
-            for cid, data in zip(ids, messages):
-                payload = data[i]
-                parts.append(_MESSAGE.pack(Opcode.MESSAGE, len(payload) + 22, cid, seq, t, t))
-                parts.append(payload)
-        body = b"".join(parts)
+        body = mcap_messages(log_times, sequences, ids, messages)
         offsets = np.concatenate([[0], np.cumsum(sizes.ravel())[:-1]]).reshape(sizes.shape)
         first, last = int(log_times[0]), int(log_times[-1])
         packed = zstandard.compress(body)

@@ -1,4 +1,5 @@
-"""Recorded rows as text: CSV rows (``%.17g``) and JSON messages (the text ``json.dumps`` gives).
+"""Recorded rows as text: CSV rows (``%.17g``), JSON messages (the text ``json.dumps`` gives) and
+the MCAP Message records that carry them.
 
 Writing the results was as costly as stepping a 7-component system (every value is formatted
 once per file), so the compiled ``orchestrator._rowtext`` (built at install, optional) does it;
@@ -9,6 +10,7 @@ from __future__ import annotations
 
 import io
 import json
+import struct
 from dataclasses import dataclass
 
 import numpy as np
@@ -133,3 +135,42 @@ def _reference_json_messages(times, data, strings, layout):
         _json_values(strings[key] if kind == "String" else data[:, key], kind)
         for kind, key in zip(layout.kinds, layout.keys)]
     return [(layout._format % row).encode() for row in zip(*cols)]
+
+
+_MESSAGE = struct.Struct("<BQHIQQ")  # opcode, record length, channel id, sequence, log time, publish time
+
+
+def mcap_messages(log_times, sequences, channel_ids, messages):
+    """The MCAP Message records of a block of rows, row by row and channel by channel.
+
+    Parameters
+    ----------
+    log_times : numpy.ndarray of uint64, shape (n,)
+        Log (and publish) time of row i [ns].
+    sequences : numpy.ndarray of int, shape (n,)
+        Sequence number of row i (written modulo 2**32).
+    channel_ids : sequence of int
+        The channels, in the order their messages follow each other within a row.
+    messages : sequence of list of bytes
+        Per channel, its n payloads.
+
+    Returns
+    -------
+    bytes
+        Each record: opcode 0x05, record length (u64), channel id (u16), sequence (u32), log
+        time and publish time (u64), payload; little-endian.
+    """
+    log_times = np.ascontiguousarray(log_times, dtype="<u8")
+    sequences = np.ascontiguousarray(sequences, dtype="<u8")
+    if _rowtext is None:
+        return _reference_mcap_messages(log_times, sequences, channel_ids, messages)
+    return _rowtext.mcap_messages(log_times.tobytes(), sequences.tobytes(), tuple(channel_ids), tuple(messages))
+
+
+def _reference_mcap_messages(log_times, sequences, channel_ids, messages):
+    parts = []
+    for i, (t, seq) in enumerate(zip(log_times.tolist(), sequences.tolist())):
+        for cid, data in zip(channel_ids, messages):
+            parts.append(_MESSAGE.pack(0x05, len(data[i]) + 22, cid, seq & 0xFFFFFFFF, t, t))
+            parts.append(data[i])
+    return b"".join(parts)

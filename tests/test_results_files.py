@@ -6,6 +6,7 @@ import struct
 
 import numpy as np
 import pytest
+from mcap.exceptions import EndOfFile
 from mcap.reader import make_reader
 from mcap.records import Chunk, Message, MessageIndex
 from mcap.stream_reader import StreamReader
@@ -53,6 +54,26 @@ def test_json_messages_are_what_json_dumps_writes():
         expected.append(json.dumps(msg).encode())
     assert rowtext._reference_json_messages(t, data, {}, LAYOUT) == expected
     assert rowtext.json_messages(t, data, {}, LAYOUT) == expected   # the compiled path where built
+
+
+def test_the_compiled_mcap_message_records_equal_their_definition():
+    if rowtext._rowtext is None:
+        pytest.skip("orchestrator._rowtext is not built here")
+    rng = np.random.default_rng(1)
+    n = 300
+    times = np.cumsum(rng.integers(0, 10 ** 9, n)).astype(np.uint64)
+    seqs = np.arange(2 ** 32 - 5, 2 ** 32 - 5 + n)  # past 2**32: sequence is a u32
+    messages = [[bytes(rng.integers(0, 256, int(rng.integers(0, 40))).astype(np.uint8)) for _ in range(n)]
+                for _ in range(3)]
+    fast = rowtext.mcap_messages(times, seqs, (1, 2, 7), messages)
+    assert fast == rowtext._reference_mcap_messages(np.asarray(times, "<u8"), np.asarray(seqs, "<u8"), (1, 2, 7),
+                                                    messages)
+    records = []
+    with pytest.raises(EndOfFile):  # records only: no footer
+        for r in StreamReader(io.BytesIO(fast), skip_magic=True).records:
+            records.append(r)
+    assert [(r.channel_id, r.sequence, r.log_time, r.data) for r in records] == [
+        (cid, int(seqs[i]) % 2 ** 32, int(times[i]), messages[j][i]) for i in range(n) for j, cid in enumerate((1, 2, 7))]
 
 
 def test_string_fields_take_the_reference_path():

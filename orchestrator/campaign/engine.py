@@ -10,6 +10,11 @@ Failure statuses: ``fault`` (SimulationError: an FMU failed, a signal diverged),
 could not start: a bad value, an unreadable .ssv), ``timeout`` (still running after ``timeout``
 seconds; its worker process is then replaced), ``crashed`` (the worker process died running it,
 e.g. a segfault or abort() in an FMU, twice: once more on a fresh worker).
+
+Memory maps: every FMU a worker instantiates keeps its libraries mapped, so each case leaves maps
+behind. A worker whose headroom (reported with each result) would not hold two more cases and a
+margin is replaced by its nanny once it runs no case; the driver submits no case meanwhile, so the
+case that would not have fitted runs on a fresh process and nothing is retried or lost.
 """
 from __future__ import annotations
 
@@ -31,10 +36,12 @@ from urllib.parse import urlparse
 from orchestrator.campaign import store
 from orchestrator.campaign.design import SEEDS, SSV, DesignError, resolve_seeds
 from orchestrator.campaign.metrics import check_signals, parse
+from orchestrator.campaign.worker import map_limit
 
 STATUSES = ("ok", "fault", "error", "timeout", "crashed")
 _MANAGED = ("out_dir", "progress", "save_state_at", "resume_from")  # the campaign decides these
 _ATTEMPTS = 2  # a case that kills its worker runs once more on another, then counts as crashed
+MAP_MARGIN = 256  # memory maps kept free beyond two cases' worth: threads, malloc arenas, imports
 
 
 class CampaignError(ValueError):
@@ -331,8 +338,11 @@ def _client(workers, scheduler):
     n = (os.cpu_count() or 1) if workers is None else int(workers)
     if n < 1:
         raise CampaignError(f"workers: need at least 1, got {workers}")
-    # allowed-failures 0: a task whose worker dies fails at once; the driver decides on a retry
-    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+    # allowed-failures 0: a task whose worker dies fails at once; the driver decides on a retry.
+    # worker-saturation 1: a worker holds one case per thread, none queued behind it (Dask's 1.1
+    # lets a single-threaded worker take a second case that a replacement would then wait for)
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0,
+                          "distributed.scheduler.worker-saturation": 1.0}):
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
                                dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
     client = Client(cluster)
@@ -368,9 +378,56 @@ def _replace_worker(client, address):
     """Stop a worker process (its nanny starts a fresh one); wait until the scheduler drops it."""
     from orchestrator.campaign.worker import stop_process
     client.run(stop_process, workers=[address], wait=False)
-    deadline = time.monotonic() + 30
-    while address in client.nthreads() and time.monotonic() < deadline:
-        time.sleep(0.1)
+    _await_workers(client, {address}, 0)
+
+
+def _await_workers(client, gone, count, timeout=30):
+    """Wait (up to ``timeout`` seconds) until the scheduler lists none of the workers ``gone``
+    and at least ``count`` running workers (a case is only given to a running one)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        workers = client.scheduler_info()["workers"]
+        if not gone & set(workers) and sum(w["status"] == "running" for w in workers.values()) >= count:
+            return
+        time.sleep(0.05)
+
+
+def short_of_maps(maps):
+    """Whether a worker's memory maps would not hold two more cases and :data:`MAP_MARGIN`.
+
+    Parameters
+    ----------
+    maps : dict or None
+        ``used``, ``limit``, ``per_case`` [memory maps] (see
+        :func:`orchestrator.campaign.worker.map_headroom`); None: not known (no /proc).
+
+    Returns
+    -------
+    bool
+        ``limit - used < 2 per_case + MAP_MARGIN``.
+    """
+    return maps is not None and maps["limit"] - maps["used"] < 2 * maps["per_case"] + MAP_MARGIN
+
+
+def _recycle(client, tired):
+    """Restart, through their nannies, the workers of ``tired`` that run no task.
+
+    Returns
+    -------
+    (set, set)
+        The workers still busy (to restart later) and those without a nanny (never restarted).
+    """
+    info = client.scheduler_info()["workers"]
+    tired = {w for w in tired if w in info}  # gone meanwhile (died, replaced): nothing to do
+    no_nanny = {w for w in tired if not info[w].get("nanny")}
+    busy = {w for w, keys in client.processing(sorted(tired - no_nanny)).items() if keys}
+    idle = tired - no_nanny - busy
+    if idle:
+        client.restart_workers(sorted(idle), raise_for_error=False)
+        # it may return while the scheduler still lists an old worker instead of its successor,
+        # and a case submitted then would queue behind a busy worker
+        _await_workers(client, idle, len(info))
+    return busy, no_nanny
 
 
 def run(system, cases, options=None, out="campaign", workers=None, scheduler=None, metrics=(),
@@ -423,6 +480,10 @@ def run(system, cases, options=None, out="campaign", workers=None, scheduler=Non
         raise CampaignError(f"timeout must be > 0 s, got {timeout}")
     if ship not in (None, "path", "bytes"):
         raise CampaignError(f"ship must be 'path' or 'bytes', got {ship!r}")
+    try:
+        map_limit()
+    except ValueError as err:
+        raise CampaignError(str(err)) from None
     todo_cases, info = plan(system, cases, options, metrics)
     metric_names = [parse(m).name for m in metrics]
     out = Path(out)
@@ -469,11 +530,16 @@ def _execute(client, system, todo, options, metrics, keep, timeout, ship, out, p
 
     from orchestrator.campaign.worker import run_case
     ref, ssv_map = _payload(system, todo, ship)
-    if ship == "bytes":
-        (ref,) = client.scatter([ref], broadcast=True, hash=False)  # a list: one future, unique key
+    upload = None
+    if ship == "bytes":  # every worker writes the files before it runs a case, replacements too
+        from orchestrator.campaign.upload import Upload
+        upload = Upload(ref)
+        client.register_plugin(upload)
+        ref = {"sha256": ref["sha256"], "ssv": sorted(ref["ssv"])}
     # on a shared file system the workers write the trajectories themselves, in parallel
     keep = str((out / store.RUNS).resolve()) if keep and ship == "path" else keep
-    queue, running, ac, rows = deque(todo), {}, as_completed(), []
+    queue, running, ac, rows = deque((c, 1) for c in todo), {}, as_completed(), []
+    tired, no_nanny = set(), set()  # workers short of memory maps; those that cannot be replaced
     counts = dict.fromkeys(STATUSES, 0)
     bar = None
     if progress:
@@ -490,22 +556,31 @@ def _execute(client, system, todo, options, metrics, keep, timeout, ship, out, p
     try:
         slots = max(1, sum(client.nthreads().values()))
         while queue or running:
-            while queue and len(running) < slots:
-                submit(queue.popleft(), 1)
+            while queue and len(running) < slots and not tired:  # a tired worker gets no case
+                submit(*queue.popleft())
             finished = []
             for f in ac.next_batch(block=True):
                 case, attempt = running.pop(f.key)
                 r = _outcome(f, attempt)
                 f.release()
                 if r is None:  # its worker died: once more, on another worker
-                    submit(case, attempt + 1)
+                    queue.appendleft((case, attempt + 1))
                     continue
                 if r["status"] == "timeout":
                     _replace_worker(client, r["worker"])
+                elif short_of_maps(r.get("maps")) and r["worker"] not in no_nanny:
+                    tired.add(r["worker"])
                 if r["trajectory"] is not None:
                     store.write_trajectory(out, case.id, *r["trajectory"])
                 finished.append(_row(case, r, attempt))
                 counts[r["status"]] += 1
+            if tired:
+                tired, stuck = _recycle(client, tired)
+                if stuck - no_nanny:
+                    no_nanny |= stuck
+                    print(f"campaign: worker(s) {', '.join(sorted(stuck))} have no nanny and cannot be "
+                          "replaced; they fail cases once out of memory maps (vm.max_map_count)",
+                          file=sys.stderr, flush=True)
             if finished:
                 store.write_cases(out, finished)  # before waiting again: a kill loses only cases in flight
                 rows += finished
@@ -516,6 +591,8 @@ def _execute(client, system, todo, options, metrics, keep, timeout, ship, out, p
     finally:
         if bar is not None:
             bar.close()
+        if upload is not None:
+            client.unregister_worker_plugin(upload.name)
     return rows
 
 

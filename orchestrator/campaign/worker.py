@@ -1,9 +1,14 @@
-"""What runs inside a Dask worker: one case, from a path or from uploaded archive bytes.
+"""What runs inside a Dask worker: one case, from a path or from an uploaded archive.
 
 Nothing but plain data crosses the wire: the worker instantiates the FMUs itself through
 :func:`orchestrator.simulate` (each run extracts its FMUs afresh: pythonfmu FMUs are not safe to
 re-instantiate from one unpacked folder), evaluates the metrics on the Result and returns a dict.
-Uploaded archives are written once per machine into a folder named by their sha256.
+Uploaded archives are written once per machine into a folder named by their sha256 (by
+:class:`orchestrator.campaign.upload.Upload`, on every worker that joins).
+
+An FMU's libraries stay loaded after its instance is freed (unloading a pythonfmu binary crashes
+the host), so each case leaves memory maps behind. Each result reports the process's headroom
+(:func:`map_headroom`) and what a case costs, for the driver to replace the worker in time.
 """
 from __future__ import annotations
 
@@ -16,20 +21,89 @@ import warnings
 from pathlib import Path
 
 
-def _materialize(ref):
-    """(archive path, {ssv key: path}) on this machine for a path or an uploaded payload."""
-    if isinstance(ref, str):
-        return ref, {}
-    folder = Path(tempfile.gettempdir()) / f"dobsim-campaign-{ref['sha256'][:20]}"
-    files = {"system.ssp": ref["ssp"], **{key: data for key, data in ref["ssv"].items()}}
-    for name, data in files.items():
+def _folder(sha256):
+    return Path(tempfile.gettempdir()) / f"dobsim-campaign-{sha256[:20]}"
+
+
+def materialize(payload):
+    """Write an uploaded system (``sha256``, ``ssp`` bytes, ``ssv`` {key: bytes}) into this
+    machine's folder for it, unless it is there already."""
+    folder = _folder(payload["sha256"])
+    for name, data in {"system.ssp": payload["ssp"], **payload["ssv"]}.items():
         path = folder / name
         if not path.is_file():  # several workers of one machine may race: write, then rename
             path.parent.mkdir(parents=True, exist_ok=True)
             tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
             tmp.write_bytes(data)
             os.replace(tmp, path)
+
+
+def _paths(ref):
+    """(archive path, {ssv key: path}) on this machine for a path or an uploaded system."""
+    if isinstance(ref, str):
+        return ref, {}
+    folder = _folder(ref["sha256"])
     return str(folder / "system.ssp"), {key: str(folder / key) for key in ref["ssv"]}
+
+
+_MAPS = Path("/proc/self/maps")
+_MAP_LIMIT = Path("/proc/sys/vm/max_map_count")
+_case_maps = []  # memory maps each case of this process left behind
+
+
+def map_limit():
+    """The per-process limit of memory maps: ``DOBSIM_MAP_LIMIT`` (a test and diagnostic knob)
+    or Linux's ``vm.max_map_count``; None where there is no /proc (macOS, Windows).
+
+    Returns
+    -------
+    int or None
+        Memory maps a process may hold.
+
+    Raises
+    ------
+    ValueError
+        ``DOBSIM_MAP_LIMIT`` is not a positive integer.
+    """
+    text = os.environ.get("DOBSIM_MAP_LIMIT")
+    if text is not None:
+        if not text.strip().isdigit() or int(text) < 1:
+            raise ValueError(f"DOBSIM_MAP_LIMIT: expected a positive integer (memory maps), got {text!r}")
+        return int(text)
+    try:
+        return int(_MAP_LIMIT.read_text())
+    except OSError:
+        return None
+
+
+def maps_in_use():
+    """Memory maps this process holds (lines of /proc/self/maps); None without /proc.
+
+    Returns
+    -------
+    int or None
+    """
+    try:
+        with open(_MAPS, "rb") as f:
+            return sum(1 for _ in f)
+    except OSError:
+        return None
+
+
+def map_headroom():
+    """This process's memory maps: in use, the limit and what one case costs.
+
+    Returns
+    -------
+    dict or None
+        ``used``, ``limit`` and ``per_case`` (the most any case of this process left behind,
+        the first case excepted once there are others: it also loads dobsim's own libraries;
+        0 before any case) [memory maps]; None where there is no /proc.
+    """
+    used, limit = maps_in_use(), map_limit()
+    if used is None or limit is None:
+        return None
+    return {"used": used, "limit": limit, "per_case": max(_case_maps[1:] or _case_maps or [0])}
 
 
 def _worker_name():
@@ -46,7 +120,8 @@ def run_case(ref, case_id, parameters, ssv, options, metric_texts, keep, timeout
     Parameters
     ----------
     ref : str or dict
-        The system: its path, or a payload with its bytes (``sha256``, ``ssp``, ``ssv``).
+        The system: its path, or the ``sha256`` and ``ssv`` keys of one uploaded to every worker
+        (:class:`orchestrator.campaign.upload.Upload`).
     case_id : str
         Id of the case.
     parameters : dict
@@ -66,6 +141,7 @@ def run_case(ref, case_id, parameters, ssv, options, metric_texts, keep, timeout
     -------
     dict
         ``status`` (ok, fault, error, timeout), ``message``, ``wall_time`` [s], ``worker``,
+        ``maps`` (:func:`map_headroom` after the case; None after a timeout or without /proc),
         ``seeds``, ``metrics`` ({name: float}, ok cases only) and ``trajectory``
         ((names, time (K,), data (K, n)) when ``keep`` is True; a fault keeps its rows up to the
         fault). ``keep`` a folder path: the trajectory is written to <keep>/<case_id>.parquet.
@@ -74,8 +150,9 @@ def run_case(ref, case_id, parameters, ssv, options, metric_texts, keep, timeout
     from orchestrator.campaign.metrics import evaluate, parse
 
     t0 = time.perf_counter()
+    before = maps_in_use()
     warnings.simplefilter("ignore")  # the driver's probe already showed the system's warnings
-    path, ssv_paths = _materialize(ref)
+    path, ssv_paths = _paths(ref)
     ssv = [ssv_paths.get(s, s) for s in ssv]
     box = {}
 
@@ -95,8 +172,8 @@ def run_case(ref, case_id, parameters, ssv, options, metric_texts, keep, timeout
         thread.join(timeout)
         if thread.is_alive():
             return {"status": "timeout", "message": f"still running after --timeout {timeout:g} s",
-                    "wall_time": time.perf_counter() - t0, "worker": _worker_name(), "seeds": {},
-                    "metrics": {}, "trajectory": None}
+                    "wall_time": time.perf_counter() - t0, "worker": _worker_name(), "maps": None,
+                    "seeds": {}, "metrics": {}, "trajectory": None}
     else:
         work()
     status, message, res = box["out"]
@@ -114,6 +191,9 @@ def run_case(ref, case_id, parameters, ssv, options, metric_texts, keep, timeout
             write_trajectory(Path(keep).parent, case_id, *traj)
         else:
             out["trajectory"] = traj
+    if before is not None:
+        _case_maps.append(maps_in_use() - before)
+    out["maps"] = map_headroom()
     out["wall_time"] = time.perf_counter() - t0
     return out
 

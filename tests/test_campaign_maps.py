@@ -1,0 +1,76 @@
+"""Campaign workers short of memory maps are replaced before a case would fail: the headroom read
+from the real /proc, and a campaign of the real example on dobsim's LocalCluster whose workers get
+a budget of a few cases (DOBSIM_MAP_LIMIT)."""
+import warnings
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from orchestrator import campaign, simulate
+from orchestrator.campaign import engine, worker
+from orchestrator.cli import main
+
+pytestmark = pytest.mark.skipif(not Path("/proc/self/maps").is_file(), reason="no /proc (not Linux)")
+STOP = 0.2
+
+
+def _maps():
+    return Path("/proc/self/maps").read_text().splitlines()
+
+
+def test_headroom_is_read_from_proc(example_ssp, tmp_path, monkeypatch, capsys):
+    monkeypatch.delenv("DOBSIM_MAP_LIMIT", raising=False)
+    assert worker.map_limit() == int(Path("/proc/sys/vm/max_map_count").read_text())
+    assert abs(worker.maps_in_use() - len(_maps())) <= 2  # reading may itself map a page
+    args = (str(example_ssp), "c", {}, [], {"stop": STOP}, [], False, None)
+    worker.run_case(*args)
+    before = set(_maps())
+    r = worker.run_case(*args)
+    after = _maps()
+    # the libraries of this case's unpacked FMUs, still mapped after the case
+    libraries = [line for line in after if line not in before and "dobsim_run_" in line]
+    assert r["status"] == "ok" and len(libraries) >= 5 * 4  # five FMUs, >= 4 segments each
+    assert r["maps"]["per_case"] >= len(after) - len(before) - 2 >= len(libraries)
+    assert abs(r["maps"]["used"] - len(after)) <= 2 and r["maps"]["limit"] == worker.map_limit()
+
+    monkeypatch.setenv("DOBSIM_MAP_LIMIT", "1234")
+    assert worker.map_limit() == 1234
+    monkeypatch.setenv("DOBSIM_MAP_LIMIT", "lots")
+    assert main(["sweep", str(example_ssp), "--seeds", "1", "--out", str(tmp_path / "c"), "-q"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == "error: DOBSIM_MAP_LIMIT: expected a positive integer (memory maps), got 'lots'"
+
+
+def test_workers_short_of_maps_are_replaced_and_no_case_is_lost(example_ssp, tmp_path, monkeypatch):
+    from distributed import Client, LocalCluster
+    monkeypatch.delenv("DOBSIM_MAP_LIMIT", raising=False)
+    # trajectories come back to the driver (ship bytes): the workers' first case then does not
+    # also load pyarrow's libraries, which would make its estimate dwarf a budget of a few cases
+    args = (str(example_ssp), "c", {"noise.seed": 1}, [], {"stop": STOP}, [], True, None)
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
+            Client(cluster) as client:  # what one case costs in a fresh worker process
+        first, second = (client.submit(worker.run_case, *args, pure=False).result() for _ in range(2))
+    assert first["status"] == second["status"] == "ok"
+    assert second["maps"]["used"] - first["maps"]["used"] >= second["maps"]["per_case"] > 0
+    # room for the first case's estimate (it includes loading dobsim's own libraries) twice and
+    # two steady cases: a worker runs a few cases, then is replaced
+    budget = first["maps"]["used"] + engine.MAP_MARGIN + 2 * first["maps"]["per_case"] \
+        + second["maps"]["per_case"]
+    monkeypatch.setenv("DOBSIM_MAP_LIMIT", str(budget))
+    cases = campaign.seeds(range(1, 17), "noise.seed")
+    table = campaign.run(example_ssp, cases, {"stop": STOP}, tmp_path / "c", workers=2,
+                         metrics=["final(plant.x)"], keep_trajectories=True, progress=False, ship="bytes")
+    f = table.frame
+    assert set(f.status) == {"ok"} and set(f.attempts) == {1}, f.to_string()
+    per_worker = Counter(f.worker)
+    assert len(per_worker) >= 4 and max(per_worker.values()) >= 2, per_worker  # replaced, not per case
+    for case, row in zip(cases, f.itertuples()):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            ref = simulate(example_ssp, stop=STOP, parameters=case)
+        traj = table.trajectory(row.case_id)
+        assert np.array_equal(traj.time.to_numpy(), ref.time)
+        assert all(np.array_equal(traj[n].to_numpy(), ref[n]) for n in ref.names), case
+        assert f["final(plant.x)"][row.Index] == ref["plant.x"][-1]

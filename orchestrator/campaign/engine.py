@@ -374,20 +374,16 @@ def _row(case, r, attempts):
     return row
 
 
-def _replace_worker(client, address):
-    """Stop a worker process (its nanny starts a fresh one); wait until the scheduler drops it."""
+def _replace_workers(client, addresses, count=0, timeout=30):
+    """End worker processes (their nannies start fresh ones); wait (up to ``timeout`` seconds)
+    until the scheduler lists none of them and at least ``count`` running workers (a case is
+    only given to a running one)."""
     from orchestrator.campaign.worker import stop_process
-    client.run(stop_process, workers=[address], wait=False)
-    _await_workers(client, {address}, 0)
-
-
-def _await_workers(client, gone, count, timeout=30):
-    """Wait (up to ``timeout`` seconds) until the scheduler lists none of the workers ``gone``
-    and at least ``count`` running workers (a case is only given to a running one)."""
+    client.run(stop_process, workers=sorted(addresses), wait=False)
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         workers = client.scheduler_info()["workers"]
-        if not gone & set(workers) and sum(w["status"] == "running" for w in workers.values()) >= count:
+        if not addresses & set(workers) and sum(w["status"] == "running" for w in workers.values()) >= count:
             return
         time.sleep(0.05)
 
@@ -410,7 +406,7 @@ def short_of_maps(maps):
 
 
 def _recycle(client, tired):
-    """Restart, through their nannies, the workers of ``tired`` that run no task.
+    """Replace the workers of ``tired`` that have a nanny and run no task by fresh processes.
 
     Returns
     -------
@@ -423,10 +419,10 @@ def _recycle(client, tired):
     busy = {w for w, keys in client.processing(sorted(tired - no_nanny)).items() if keys}
     idle = tired - no_nanny - busy
     if idle:
-        client.restart_workers(sorted(idle), raise_for_error=False)
-        # it may return while the scheduler still lists an old worker instead of its successor,
-        # and a case submitted then would queue behind a busy worker
-        _await_workers(client, idle, len(info))
+        # not client.restart_workers: now and then its nanny does not start a new process and
+        # the call waits 2 minutes (distributed 2026.11); and the driver must wait for the new
+        # worker, else the next case is queued behind a busy one
+        _replace_workers(client, idle, len(info))
     return busy, no_nanny
 
 
@@ -567,7 +563,7 @@ def _execute(client, system, todo, options, metrics, keep, timeout, ship, out, p
                     queue.appendleft((case, attempt + 1))
                     continue
                 if r["status"] == "timeout":
-                    _replace_worker(client, r["worker"])
+                    _replace_workers(client, {r["worker"]})
                 elif short_of_maps(r.get("maps")) and r["worker"] not in no_nanny:
                     tired.add(r["worker"])
                 if r["trajectory"] is not None:

@@ -199,5 +199,6 @@ def run_case(ref, case_id, parameters, ssv, options, metric_texts, keep, timeout
 
 
 async def stop_process():
-    """End this worker process at once (it runs a hung case); its nanny starts a fresh one."""
+    """End this worker process at once (it runs a hung case, or is short of memory maps); its nanny
+    starts a fresh one."""
     os._exit(1)

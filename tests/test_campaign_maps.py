@@ -1,6 +1,9 @@
 """Campaign workers short of memory maps are replaced before a case would fail: the headroom read
 from the real /proc, and a campaign of the real example on dobsim's LocalCluster whose workers get
 a budget of a few cases (DOBSIM_MAP_LIMIT)."""
+import os
+import subprocess
+import sys
 import warnings
 from collections import Counter
 from pathlib import Path
@@ -74,3 +77,32 @@ def test_workers_short_of_maps_are_replaced_and_no_case_is_lost(example_ssp, tmp
         assert np.array_equal(traj.time.to_numpy(), ref.time)
         assert all(np.array_equal(traj[n].to_numpy(), ref[n]) for n in ref.names), case
         assert f["final(plant.x)"][row.Index] == ref["plant.x"][-1]
+
+
+def test_a_worker_without_a_nanny_is_named_and_kept(example_ssp, tmp_path, capfd):
+    """`dask worker --no-nanny`: nothing could start a new process, so the worker stays."""
+    from distributed import Client
+    dask = Path(sys.executable).parent / "dask"
+    sched_file = tmp_path / "scheduler.json"
+    root = str(Path(__file__).resolve().parent.parent)  # the workers import this checkout's dobsim
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([root, os.environ.get("PYTHONPATH", "")])}
+    quiet = dict(cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    procs = [subprocess.Popen([str(dask), "scheduler", "--host", "127.0.0.1", "--port", "0",
+                               "--no-dashboard", "--scheduler-file", str(sched_file)], env=env, **quiet)]
+    try:
+        with Client(scheduler_file=str(sched_file), timeout=60) as client:
+            procs.append(subprocess.Popen([str(dask), "worker", "--scheduler-file", str(sched_file),
+                                           "--nthreads", "1", "--no-nanny", "--no-dashboard"],
+                                          env={**env, "DOBSIM_MAP_LIMIT": "1"}, **quiet))  # always short
+            client.wait_for_workers(1, timeout=60)
+            table = campaign.run(example_ssp, campaign.seeds([1, 2, 3], "noise.seed"), {"stop": STOP},
+                                 tmp_path / "c", scheduler=client, progress=False)
+            client.shutdown()
+    finally:
+        for p in procs:
+            p.terminate()
+            p.wait(timeout=30)
+    assert set(table.frame.status) == {"ok"} and table.frame.worker.nunique() == 1
+    lines = [line for line in capfd.readouterr().err.splitlines() if "no nanny" in line]
+    assert lines == [f"campaign: worker(s) {table.frame.worker[0]} have no nanny and cannot be replaced; "
+                     "they fail cases once out of memory maps (vm.max_map_count)"]

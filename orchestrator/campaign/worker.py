@@ -77,11 +77,12 @@ def map_limit():
 
 
 def maps_in_use():
-    """Memory maps this process holds (lines of /proc/self/maps); None without /proc.
+    """Memory maps this process holds.
 
     Returns
     -------
     int or None
+        Lines of /proc/self/maps; None where there is no /proc.
     """
     try:
         with open(_MAPS, "rb") as f:

@@ -57,8 +57,8 @@ def test_workers_short_of_maps_are_replaced_and_no_case_is_lost(example_ssp, tmp
         first, second = (client.submit(worker.run_case, *args, pure=False).result() for _ in range(2))
     assert first["status"] == second["status"] == "ok"
     assert second["maps"]["used"] - first["maps"]["used"] >= second["maps"]["per_case"] > 0
-    # room for the first case's estimate (it includes loading dobsim's own libraries) twice and
-    # two steady cases: a worker runs a few cases, then is replaced
+    # after its first case a worker needs room for twice that case's cost (it also loaded dobsim's
+    # own libraries) and the margin; one steady case more: it runs a few cases, then is replaced
     budget = first["maps"]["used"] + engine.MAP_MARGIN + 2 * first["maps"]["per_case"] \
         + second["maps"]["per_case"]
     monkeypatch.setenv("DOBSIM_MAP_LIMIT", str(budget))

@@ -26,4 +26,10 @@ class Upload(WorkerPlugin):
         self.name = f"dobsim-upload-{payload['sha256'][:16]}"
 
     def setup(self, worker):
+        """Write the payload on the worker's machine (Dask calls this as the worker joins).
+
+        Parameters
+        ----------
+        worker : distributed.Worker
+        """
         materialize(self.payload)

@@ -26,8 +26,13 @@ def _folder(sha256):
 
 
 def materialize(payload):
-    """Write an uploaded system (``sha256``, ``ssp`` bytes, ``ssv`` {key: bytes}) into this
-    machine's folder for it, unless it is there already."""
+    """Write an uploaded system into this machine's folder for it, unless it is there already.
+
+    Parameters
+    ----------
+    payload : dict
+        ``sha256`` (hex, of the archive), ``ssp`` (its bytes), ``ssv`` ({key: bytes}).
+    """
     folder = _folder(payload["sha256"])
     for name, data in {"system.ssp": payload["ssp"], **payload["ssv"]}.items():
         path = folder / name

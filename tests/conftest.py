@@ -66,16 +66,22 @@ def native_host3(tmp_path_factory):
     return _compile_host(tmp_path_factory, "native_host3.c", f"-I{Path(fmpy.__file__).parent / 'c-code'}")
 
 
-@pytest.fixture(scope="session")
-def c_fmus(tmp_path_factory):
-    """{model name: FMU path} of every third-party-style C FMU of tests/cfmu, compiled once."""
+def _c_models(build, folder):
+    """``build(folder)`` of tests/cfmu; the test is skipped where there is no C compiler."""
     import cfmu
     try:
-        return cfmu.build_all(tmp_path_factory.mktemp("cfmus"))
+        return build(folder)
     except cfmu.BuildError as e:
         if "no C compiler" in str(e):
             pytest.skip(str(e))
         raise
+
+
+@pytest.fixture(scope="session")
+def c_fmus(tmp_path_factory):
+    """{model name: FMU path} of every third-party-style C FMU of tests/cfmu, compiled once."""
+    import cfmu
+    return _c_models(cfmu.build_all, tmp_path_factory.mktemp("cfmus"))
 
 
 @pytest.fixture(scope="session")
@@ -95,9 +101,4 @@ def built3(built):
 def c_fmus3(tmp_path_factory):
     """{model name: FMU path} of every third-party-style FMI 3.0 C FMU of tests/cfmu/models3."""
     import cfmu
-    try:
-        return cfmu.build_all3(tmp_path_factory.mktemp("cfmus3"))
-    except cfmu.BuildError as e:
-        if "no C compiler" in str(e):
-            pytest.skip(str(e))
-        raise
+    return _c_models(cfmu.build_all3, tmp_path_factory.mktemp("cfmus3"))

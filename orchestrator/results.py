@@ -7,6 +7,8 @@ joined on first access.
 from __future__ import annotations
 
 import csv
+import io
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -139,7 +141,12 @@ def read_csv(path):
     """
     path = Path(path)
     with open(path, newline="") as f:
-        rows = list(csv.reader(f))
+        text = f.read()
+    if text and not text.endswith("\n"):  # a kill -9 inside a write may cut the last row
+        text = text[:text.rfind("\n") + 1]
+        warnings.warn(f"{path}: the last line is cut (the run was killed while writing it); "
+                      "it is left out")
+    rows = list(csv.reader(io.StringIO(text, newline="")))
     header, body = rows[0], rows[1:]
     units_path = path.with_name(path.stem + ".units.csv")
     units = [""] * len(header)

@@ -8,6 +8,7 @@ import signal
 import subprocess
 import sys
 import time
+import warnings
 import zipfile
 
 import pytest
@@ -17,6 +18,7 @@ from mcap.records import Message
 from mcap.stream_reader import StreamReader
 
 from cfmu.system import make_ssp
+from orchestrator.results import read_csv
 
 
 def dobsim(*args, env=None, timeout=300):
@@ -96,9 +98,20 @@ def test_sigkill_loses_at_most_the_last_second(built, tmp_path):
         grew = [t for (t, n), (_, m) in zip(sizes, sizes[1:]) if m[j] > n[j]]
         gaps = [b - a for a, b in zip([t0] + grew, grew + [sizes[-1][0]])]
         assert max(gaps) < 2.0, f"{f.name} grew only after {max(gaps):.2f} s"  # 1 s plus scheduling slack
-    rows = files[0].read_text().splitlines()
-    assert all(len(r.split(",")) == len(rows[0].split(",")) for r in rows)  # whole rows only
-    t_csv = [float(r.split(",")[0]) for r in rows[1:]]
+    text = files[0].read_text()
+    # each block is one write(2), but a SIGKILL inside it may cut it at a page: only the last
+    # line can be partial, and read_csv leaves it out with a warning
+    rows = text.splitlines()
+    cut = not text.endswith("\n")
+    whole = rows[:-1] if cut else rows
+    assert all(len(r.split(",")) == len(rows[0].split(",")) for r in whole)
+    t_csv = [float(r.split(",")[0]) for r in whole[1:]]
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        assert list(read_csv(files[0]).time) == t_csv
+    assert [str(w.message) for w in caught] == (
+        [f"{files[0]}: the last line is cut (the run was killed while writing it); it is left out"]
+        if cut else [])
     times = []
     with open(files[1], "rb") as f:  # no footer: a streaming read recovers the chunks
         try:

@@ -13,6 +13,7 @@ from mcap.stream_reader import StreamReader
 from mcap.writer import Writer
 
 from orchestrator import rowtext, simulate
+from orchestrator.results import read_csv
 from orchestrator.mcapfile import McapFile
 from orchestrator.rowtext import MessageLayout
 
@@ -202,3 +203,18 @@ def test_a_negative_start_time_shifts_mcap_log_times_to_start_at_zero(built, tmp
     with open(out / "results.mcap", "rb") as f:
         msgs = [(m.log_time, json.loads(m.data)["time"]) for _, _, m in make_reader(f).iter_messages(topics=["/plant"])]
     assert msgs[0] == (0, -0.5) and msgs[-1] == (500_000_000, 0.0) and len(msgs) == r.rows
+
+
+def test_read_csv_leaves_out_a_last_row_cut_by_a_kill(built, tmp_path):
+    """A SIGKILL inside a write(2) may cut results.csv at a page: the whole rows are read back
+    and the cut line is named, not parsed."""
+    out = tmp_path / "out"
+    r = simulate(built / "ssp" / "example" / "msd_pd.ssp", out_dir=out, stop=1.0)
+    path = out / "results.csv"
+    text = path.read_text()
+    path.write_text(text[:len(text) - 7])  # inside the last row
+    with pytest.warns(UserWarning, match=r"results\.csv: the last line is cut .*; it is left out"):
+        back = read_csv(path)
+    assert back.time.tolist() == r.time[:-1].tolist()
+    for n in r.names:
+        assert back[n].tolist() == r[n][:-1].tolist(), n

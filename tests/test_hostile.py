@@ -1,10 +1,12 @@
 """Faults, signals and hostile archives, tried from the outside as a user or an attacker would:
 `dobsim` in a subprocess, judged by its exit status, its one-line message and the files it
 leaves. The broken inputs are made here from real built archives (nothing binary committed)."""
+import io
 import json
 import os
 import re
 import signal
+import struct
 import subprocess
 import sys
 import time
@@ -112,14 +114,15 @@ def test_sigkill_loses_at_most_the_last_second(built, tmp_path):
     assert [str(w.message) for w in caught] == (
         [f"{files[0]}: the last line is cut (the run was killed while writing it); it is left out"]
         if cut else [])
+    data = files[1].read_bytes()
+    end = 8  # no footer, and the kill may cut the last record: read the whole records
+    while end + 9 <= len(data) and end + 9 + struct.unpack_from("<Q", data, end + 1)[0] <= len(data):
+        end += 9 + struct.unpack_from("<Q", data, end + 1)[0]
     times = []
-    with open(files[1], "rb") as f:  # no footer: a streaming read recovers the chunks
-        try:
-            for r in StreamReader(f, skip_magic=False).records:
-                if isinstance(r, Message):
-                    times.append((r.channel_id, json.loads(r.data)["time"]))
-        except EndOfFile:
-            pass
+    with pytest.raises(EndOfFile):
+        for r in StreamReader(io.BytesIO(data[:end]), skip_magic=False).records:
+            if isinstance(r, Message):
+                times.append((r.channel_id, json.loads(r.data)["time"]))
     # the files are written one after the other, so the kill may fall between them: the MCAP
     # holds the CSV's rows, up to the CSV's last block at most
     times = [t for c, t in times if c == times[0][0]]  # one channel: one message per row

@@ -125,6 +125,14 @@ class Result:
         return self[name][mask]
 
 
+def _ends_inside_a_line(path):
+    with open(path, "rb") as f:
+        if f.seek(0, io.SEEK_END) == 0:
+            return False
+        f.seek(-1, io.SEEK_END)
+        return f.read(1) != b"\n"
+
+
 def read_csv(path):
     """Read a results.csv (and results.units.csv beside it) back as a Result (String columns
     are read as text).
@@ -141,12 +149,11 @@ def read_csv(path):
     """
     path = Path(path)
     with open(path, newline="") as f:
-        text = f.read()
-    if text and not text.endswith("\n"):  # a kill -9 inside a write may cut the last row
-        text = text[:text.rfind("\n") + 1]
+        rows = list(csv.reader(f))
+    if _ends_inside_a_line(path):  # a kill -9 inside a write may cut the last row
+        rows.pop()
         warnings.warn(f"{path}: the last line is cut (the run was killed while writing it); "
                       "it is left out")
-    rows = list(csv.reader(io.StringIO(text, newline="")))
     header, body = rows[0], rows[1:]
     units_path = path.with_name(path.stem + ".units.csv")
     units = [""] * len(header)

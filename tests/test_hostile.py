@@ -116,8 +116,8 @@ def test_sigkill_loses_at_most_the_last_second(built, tmp_path):
         if cut else [])
     data = files[1].read_bytes()
     end = 8  # no footer, and the kill may cut the last record: read the whole records
-    while end + 9 <= len(data) and end + 9 + struct.unpack_from("<Q", data, end + 1)[0] <= len(data):
-        end += 9 + struct.unpack_from("<Q", data, end + 1)[0]
+    while end + 9 <= len(data) and end + 9 + (n := struct.unpack_from("<Q", data, end + 1)[0]) <= len(data):
+        end += 9 + n
     times = []
     with pytest.raises(EndOfFile):
         for r in StreamReader(io.BytesIO(data[:end]), skip_magic=False).records:

@@ -13,8 +13,8 @@ from mcap.stream_reader import StreamReader
 from mcap.writer import Writer
 
 from orchestrator import rowtext, simulate
-from orchestrator.results import read_csv
 from orchestrator.mcapfile import McapFile
+from orchestrator.results import read_csv
 from orchestrator.rowtext import MessageLayout
 
 SPECIAL = [0.0, -0.0, 1.0, -1.5, 0.1, 1 / 3, 1e16, 1e-7, 5e-324, 2.2250738585072014e-308, 1.7976931348623157e308,

@@ -40,14 +40,14 @@ def plot(result_csv, signals=(), out=None, title=None):
     missing = [n for n in names if n not in res]
     if missing:
         raise KeyError(f"{result_csv}: no signal(s) {', '.join(missing)}; recorded: {', '.join(res.names)}")
-    groups = {}
+    groups = {}  # one axis per component; another tool's names may have no "component." part
     for n in names:
-        groups.setdefault(n.split(".", 1)[0], []).append(n)
+        groups.setdefault(n.split(".", 1)[0] if "." in n else "", []).append(n)
     fig, axes = plt.subplots(len(groups), 1, figsize=(9, 2.4 * len(groups) + 0.6), sharex=True, squeeze=False)
     unit = dict(zip(res.names, res.units))
     for ax, (comp, sigs) in zip(axes[:, 0], groups.items()):
         for n in sigs:
-            ax.plot(res.time, res[n], label=n.split(".", 1)[1] + (f" [{unit[n]}]" if unit.get(n) else ""))
+            ax.plot(res.time, res[n], label=n.split(".", 1)[-1] + (f" [{unit[n]}]" if unit.get(n) else ""))
         ax.set_ylabel(comp)
         ax.grid(True, alpha=0.3)
         ax.legend(loc="upper right", fontsize=8, ncol=min(4, len(sigs)))

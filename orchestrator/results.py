@@ -133,6 +133,21 @@ def _ends_inside_a_line(path):
         return f.read(1) != b"\n"
 
 
+def _numbers(path, header, body, cols):
+    """The columns ``cols`` of ``body`` as a (K, len(cols)) float array; ValueError names the
+    first field that is not a number."""
+    try:
+        return np.array([[float(r[j]) for j in cols] for r in body]).reshape(len(body), len(cols))
+    except ValueError:
+        for k, r in enumerate(body, 2):
+            for j in cols:
+                try:
+                    float(r[j])
+                except ValueError:
+                    raise ValueError(f"{path}, line {k}, column {header[j]}: {r[j]!r} is not a number") from None
+        raise
+
+
 def read_csv(path):
     """Read a results.csv (and results.units.csv beside it) back as a Result (String columns
     are read as text).
@@ -140,21 +155,34 @@ def read_csv(path):
     Parameters
     ----------
     path : str or pathlib.Path
-        The results.csv.
+        The results.csv: a header line ``time,<signal>,...`` and one row per time.
 
     Returns
     -------
     Result
         The recorded signals (units from results.units.csv when present; ``meta`` empty).
+
+    Raises
+    ------
+    ValueError
+        The file is not such a table (names the file, and the line and column where it is not).
     """
     path = Path(path)
-    with open(path, newline="") as f:
-        rows = list(csv.reader(f))
+    try:
+        with open(path, newline="") as f:
+            rows = list(csv.reader(f))
+    except (UnicodeDecodeError, csv.Error) as err:
+        raise ValueError(f"{path}: not a results.csv ({err})") from None
     if _ends_inside_a_line(path):  # a kill -9 inside a write may cut the last row
         rows.pop()
         warnings.warn(f"{path}: the last line is cut (the run was killed while writing it); "
                       "it is left out")
+    if not rows or not rows[0]:
+        raise ValueError(f"{path}: no header line; expected time and the signal names")
     header, body = rows[0], rows[1:]
+    for k, r in enumerate(body, 2):
+        if len(r) != len(header):
+            raise ValueError(f"{path}, line {k}: {len(r)} fields, expected {len(header)} as in the header")
     units_path = path.with_name(path.stem + ".units.csv")
     units = [""] * len(header)
     if units_path.exists():
@@ -170,6 +198,6 @@ def read_csv(path):
             strings.append(j)
     res = Result([header[j] for j in numeric], [units[j] for j in numeric], {},
                  string_names=[header[j] for j in strings])
-    data = np.array([[float(r[j]) for j in numeric] for r in body]).reshape(len(body), len(numeric))
-    res.add(np.array([float(r[0]) for r in body]), data, {header[j]: [r[j] for r in body] for j in strings})
+    data = _numbers(path, header, body, [0] + numeric)
+    res.add(data[:, 0], data[:, 1:], {header[j]: [r[j] for r in body] for j in strings})
     return res

@@ -231,3 +231,23 @@ def test_check_names_an_input_driven_twice(built, tmp_path):
     ssp = rewrite(built / "ssp" / "example" / "msd_pd.ssp", tmp_path / "twice.ssp", {"SystemStructure.ssd": twice})
     proc = dobsim("check", "--static", ssp)
     assert proc.returncode == 1 and "input controller.x is already driven by sensor.y -> controller.x" in proc.stdout
+
+
+@pytest.mark.parametrize("content,expected", [
+    (b"", "empty.csv: no header line; expected time and the signal names"),
+    (b"time,a", "empty.csv: no header line"),  # the header itself cut by a kill
+    (b"time,a\n0,1\n0.1,x\n", "empty.csv, line 3, column a: 'x' is not a number"),
+    (b"time,a\n0,1\n0.1\n", "empty.csv, line 3: 1 fields, expected 2 as in the header"),
+    (b"PK\x03\x04\x8f\xff", "empty.csv: not a results.csv ('utf-8' codec can't decode"),
+])
+def test_plot_of_a_broken_csv_is_one_line(tmp_path, content, expected):
+    (tmp_path / "empty.csv").write_bytes(content)
+    p = dobsim("plot", tmp_path / "empty.csv")
+    assert p.returncode == 2 and expected in one_error_line(p)
+    assert not (tmp_path / "empty.png").exists()
+
+
+def test_plot_takes_another_tools_names_without_a_component(tmp_path):
+    (tmp_path / "fmpy.csv").write_text('"time","x","v"\n0,1,0\n0.5,0.8,-0.4\n1,0.5,-0.5\n')
+    p = dobsim("plot", tmp_path / "fmpy.csv")
+    assert p.returncode == 0 and p.stderr == "" and (tmp_path / "fmpy.png").stat().st_size > 0

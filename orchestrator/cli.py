@@ -244,7 +244,8 @@ def main(argv=None):
     try:
         return args.fn(args) or 0
     except (ValueError, KeyError, OSError) as err:  # SSPError is a ValueError
-        print(f"error: {err}", file=sys.stderr)
+        # str() of a KeyError is its repr, in quotes
+        print(f"error: {err.args[0] if isinstance(err, KeyError) and err.args else err}", file=sys.stderr)
         return 2
 
 

@@ -251,3 +251,12 @@ def test_plot_takes_another_tools_names_without_a_component(tmp_path):
     (tmp_path / "fmpy.csv").write_text('"time","x","v"\n0,1,0\n0.5,0.8,-0.4\n1,0.5,-0.5\n')
     p = dobsim("plot", tmp_path / "fmpy.csv")
     assert p.returncode == 0 and p.stderr == "" and (tmp_path / "fmpy.png").stat().st_size > 0
+
+
+def test_plot_of_a_signal_not_recorded_names_it(built, tmp_path):
+    out = tmp_path / "out"
+    assert dobsim("run", built / "ssp" / "example" / "msd_pd.ssp", "--out", out, "-q", "--stop", "0.1").returncode == 0
+    p = dobsim("plot", out / "results.csv", "plant.nope")
+    assert p.returncode == 2
+    assert one_error_line(p) == (f"error: {out / 'results.csv'}: no signal(s) plant.nope; recorded: "
+                                 "reference.y, noise.y, sensor.y, plant.x, plant.v, controller.F")

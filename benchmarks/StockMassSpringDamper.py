@@ -3,7 +3,7 @@ the same arithmetic as dobsim's MassSpringDamper FMU (plants.mass_spring_damper)
 benchmarks/bench_fmu_calls.py to compare the cost of the FMI calls."""
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real
 
-from plants.mass_spring_damper import MassSpringDamper
+from dobsim.plants.mass_spring_damper import MassSpringDamper
 
 
 class StockMassSpringDamper(Fmi2Slave):

@@ -196,7 +196,7 @@ def now():
 
 
 def _dobsim_sim(ssp, h, n, order):
-    from orchestrator.execution import Execution, RunOptions
+    from dobsim.orchestrator.execution import Execution, RunOptions
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         ex = Execution(ssp, RunOptions(master="gauss-seidel", step=h, start=0.0, stop=n * h,
@@ -222,7 +222,7 @@ def run_dobsim_python(spec, n):
 
 def run_dobsim_compiled(spec, n):
     import numpy as np
-    from orchestrator import kernel
+    from dobsim.orchestrator import kernel
     t0 = now()
     sim = _dobsim_sim(spec["ssp"], spec["h"], n, spec.get("order"))
     K = kernel.for_execution(sim)
@@ -311,16 +311,16 @@ def run_direct(spec, n):
         from bench_example import direct
         def fn(): direct(stop, h)
     elif case == "oadp":
-        from ssp.oadp.direct import simulate_direct
+        from dobsim.ssp.oadp.direct import simulate_direct
         def fn(): simulate_direct(stop=stop, h=h)
     elif case == "qcm":
-        from ssp.qcm.direct import run
+        from dobsim.ssp.qcm.direct import run
         def fn(): run("S2", stop=stop)
     elif case == "flexjoint":
-        from ssp.flexjoint.direct import run_case1
+        from dobsim.ssp.flexjoint.direct import run_case1
         def fn(): run_case1(step=h, stop=stop)
     elif case == "liu2024":
-        from ssp.liu2024.direct import arm
+        from dobsim.ssp.liu2024.direct import arm
         def fn(): arm(c0=10.0, mu=5e-3, h=h, stop=stop, noise=True)
     else:
         raise LookupError(f"no direct loop for case {case!r}")
@@ -399,7 +399,7 @@ def run_all(a, build, work):
         plan.append(("(c) 2 C FMUs (Lag+Gain); direct: the FMUs' calls from a bare C loop",
                      {"case": "c", "ssp": ssp, "h": 1e-3, "n": a.steps, "bare": make_bare_c_loop(work)}))
     if "d" in cases:
-        from orchestrator.system import open_system
+        from dobsim.orchestrator.system import open_system
         for case, name in PAPERS.items():
             ssp = build / "ssp" / f"{name}.ssp"
             h = open_system(ssp, work / case)[0].experiment.step

@@ -12,8 +12,8 @@ import argparse
 import warnings
 from pathlib import Path
 
-from controllers.pd import PD
-from plants.mass_spring_damper import MassSpringDamper
+from dobsim.controllers.pd import PD
+from dobsim.plants.mass_spring_damper import MassSpringDamper
 
 
 from timing import best
@@ -40,7 +40,7 @@ def main():
         raise SystemExit(f"{ssp} not found: run `dobsim build --out {a.build}` first")
     warnings.simplefilter("ignore")
     from fmpy.ssp.simulation import simulate_ssp
-    from orchestrator import simulate
+    from dobsim.orchestrator import simulate
     n = int(round(a.stop / a.step))
     rows = [
         ("direct Python (no FMI)", best(lambda: direct(a.stop, a.step), a.repeat)[0]),

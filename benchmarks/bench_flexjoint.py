@@ -12,7 +12,7 @@ import argparse
 import warnings
 from pathlib import Path
 
-from studies.flexjoint import direct
+from dobsim.studies.flexjoint import direct
 
 
 from timing import best
@@ -29,7 +29,7 @@ def main():
     if not ssp.exists():
         raise SystemExit(f"{ssp} not found: run `dobsim build --out {a.build}` first")
     warnings.simplefilter("ignore")
-    from orchestrator import simulate
+    from dobsim.orchestrator import simulate
     n = int(round(a.stop / a.step))
     rows = [("direct Python (no FMI)", *best(lambda: direct.run_case1(step=a.step, stop=a.stop), a.repeat)),
             ("dobsim gauss-seidel", *best(lambda: simulate(ssp, step=a.step, stop=a.stop), a.repeat))]

@@ -40,7 +40,7 @@ def main():
     build = Path(a.build)
     if not (build / "ssp3").is_dir():
         raise SystemExit(f"{build}/ssp3 not found: run `dobsim build --out {build}` first")
-    from orchestrator.system import open_system
+    from dobsim.orchestrator.system import open_system
     print(f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {os.uname().machine}, "
           f"{os.cpu_count()} cores, Python {sys.version.split()[0]}; each run in a fresh process "
           f"on core 0, best of {a.repeat} interleaved runs per build; CPU us per macro step")

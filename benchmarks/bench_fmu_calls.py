@@ -193,7 +193,7 @@ def stock_fmu(tmp):
     """Build the stock pythonfmu FMU (bundling plants/) with the native shim; its path."""
     from pythonfmu.builder import FmuBuilder
 
-    from fmus import native
+    from dobsim.fmus.tooling import native
     built = Path(FmuBuilder.build_FMU(STOCK, dest=tmp, project_files=[ROOT / "plants"]))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from studies.liu2024 import direct
+from dobsim.studies.liu2024 import direct
 
 
 from timing import best
@@ -26,7 +26,7 @@ def main():
     ap.add_argument("--stop", type=float, default=20.0)
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args()
-    from orchestrator import simulate
+    from dobsim.orchestrator import simulate
     ssp = Path(args.build) / "ssp" / "liu2024"
     cases = [("s1", 2e-3, 6, lambda h: direct.arm(h=h, stop=args.stop)),
              ("motor_liu", 2e-3, 17, lambda h: direct.motor(h=h, stop=min(args.stop, 30.0)))]

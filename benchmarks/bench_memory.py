@@ -21,7 +21,7 @@ def peak_rss_mb(ssp, stop):
         script = ("import resource, subprocess, sys; subprocess.run(sys.argv[1:], check=True); "
                   "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)")
         t0 = time.perf_counter()
-        proc = subprocess.run([sys.executable, "-c", script, sys.executable, "-m", "orchestrator.cli", "run",
+        proc = subprocess.run([sys.executable, "-c", script, sys.executable, "-m", "dobsim", "run",
                                str(ssp), "--stop", str(stop), "--out", out, "-q"],
                               capture_output=True, text=True, check=True)
         return int(proc.stdout.split()[-1]) / 1024, time.perf_counter() - t0

@@ -27,8 +27,8 @@ def timed(fn):
 
 def breakdown(ssp, stop):
     """Per component and FMI call: mean wall time per macro step [us]."""
-    import orchestrator.fmu as F
-    from orchestrator import RunOptions as Options, Simulation
+    import dobsim.orchestrator.fmu as F
+    from dobsim.orchestrator import RunOptions as Options, Simulation
     acc = defaultdict(float)
     originals = {m: getattr(F.Instance, m) for m in ("do_step", "get_outputs", "set_inputs")}
 
@@ -65,9 +65,9 @@ def main(argv=None):
     p.add_argument("--build", help="folder to build the FMUs/SSP into (default: a temporary one)")
     p.add_argument("--breakdown-stop", type=float, default=5.0, help="length of the per-call timing run [s]")
     args = p.parse_args(argv)
-    from orchestrator import simulate
-    from studies.oadp.direct import simulate_direct
-    from studies._harness import ensure_build
+    from dobsim.orchestrator import simulate
+    from dobsim.studies.oadp.direct import simulate_direct
+    from dobsim.studies._harness import ensure_build
     out = Path(args.build or tempfile.mkdtemp(prefix="bench_oadp_"))
     ssp = ensure_build(out, progress=lambda m: None) / "ssp" / "oadp" / "oadp.ssp"
     steps = int(round(args.stop / 1e-3))

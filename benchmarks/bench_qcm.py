@@ -20,8 +20,8 @@ import numpy as np
 
 
 def ekf_cost(n, repeat):
-    from controllers.ekf_dob import EkfDob, bench_tuning
-    from plants import qcm
+    from dobsim.controllers.ekf_dob import EkfDob, bench_tuning
+    from dobsim.plants import qcm
     nom = qcm.robot_a_nominal() if n == 4 else qcm.robot_b_nominal()
     model = qcm.QcmModel(nom)
     ekf = EkfDob(model, *bench_tuning(nom.kind[nom.perm]), c_max=0.2 if n == 4 else 1.0)
@@ -58,7 +58,7 @@ def direct_split(stop):
     """Direct S2 loop under cProfile: cumulative seconds per algorithm (profiling inflates all)."""
     import cProfile
     import pstats
-    from studies.qcm import direct
+    from dobsim.studies.qcm import direct
     prof = cProfile.Profile()
     prof.enable()
     direct.run("S2", stop=stop)
@@ -79,9 +79,9 @@ def direct_split(stop):
 
 
 def closed_loop(stop, repeat):
-    from orchestrator import simulate
-    from studies.qcm import direct
-    from studies._harness import ensure_build
+    from dobsim.orchestrator import simulate
+    from dobsim.studies.qcm import direct
+    from dobsim.studies._harness import ensure_build
     t_direct = np.inf
     for _ in range(repeat):
         t0 = time.perf_counter()

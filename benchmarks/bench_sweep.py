@@ -14,7 +14,7 @@ import time
 import warnings
 from pathlib import Path
 
-from orchestrator import campaign, simulate
+from dobsim.orchestrator import campaign, simulate
 
 
 def _campaign(ssp, cases, stop, workers):
@@ -24,7 +24,7 @@ def _campaign(ssp, cases, stop, workers):
                       dashboard_address=None, silence_logs=logging.ERROR) as cluster, \
             Client(cluster) as client:
         started = time.perf_counter() - t0
-        client.run(lambda: __import__("orchestrator.campaign.worker"))  # imports, as in any campaign
+        client.run(lambda: __import__("dobsim.orchestrator.campaign.worker"))  # imports, as in any campaign
         with tempfile.TemporaryDirectory() as out:
             t1 = time.perf_counter()
             table = campaign.run(ssp, cases, {"stop": stop}, out, scheduler=client, progress=False,

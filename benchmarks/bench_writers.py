@@ -22,18 +22,18 @@ from pathlib import Path
 
 import numpy as np
 
-from orchestrator import rowtext
-from orchestrator.mcapfile import McapFile
-from orchestrator.rowtext import MessageLayout
+from dobsim.orchestrator import rowtext
+from dobsim.orchestrator.mcapfile import McapFile
+from dobsim.orchestrator.rowtext import MessageLayout
 
 SYSTEMS = ("example/msd_pd.ssp", "oadp/oadp.ssp", "liu2024/s2.ssp")
 CHILD = """
 import sys, tempfile, time, warnings
 warnings.simplefilter("ignore")
-from orchestrator import simulate
+from dobsim.orchestrator import simulate
 path, stop, files, plain = sys.argv[1], float(sys.argv[2]), sys.argv[3] == "1", sys.argv[4] == "1"
 if plain:
-    from orchestrator import rowtext
+    from dobsim.orchestrator import rowtext
     rowtext._rowtext = None
 with tempfile.TemporaryDirectory() as out:
     t0 = time.perf_counter()

@@ -239,7 +239,7 @@ def fmucheck_fmu(fmu, n):
 def dobsim_ssp(ssp, n):
     import warnings
 
-    from orchestrator import simulate
+    from dobsim.orchestrator import simulate
     h = ssp_step(ssp)
     with tempfile.TemporaryDirectory() as out, warnings.catch_warnings():
         warnings.simplefilter("ignore")  # open inputs and the like are announced; irrelevant here

@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from controllers.oadp import N_WEIGHTS, CriticModel
+from dobsim.controllers.oadp import N_WEIGHTS, CriticModel
 
 
 class AC2NN:

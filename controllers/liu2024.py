@@ -28,8 +28,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import expm
 
-from plants.continuum_arm import as_matrix
-from plants.integrate import hold_discretisation
+from dobsim.plants.continuum_arm import as_matrix
+from dobsim.plants.integrate import hold_discretisation
 
 
 class AssumptionError(ValueError):

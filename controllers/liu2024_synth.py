@@ -26,8 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from controllers.liu2024 import derive
-from plants.continuum_arm import A_EXAMPLE, B_EXAMPLE, D_EXAMPLE, L_EXAMPLE
+from dobsim.controllers.liu2024 import derive
+from dobsim.plants.continuum_arm import A_EXAMPLE, B_EXAMPLE, D_EXAMPLE, L_EXAMPLE
 
 ALPHA_PAPER = 2.0 * math.sqrt(3.0)       # tight bound for psi = sum(x_i + sin x_i) (spec A4)
 C0_PAPER = (0.0, 4.25)                   # spec A3

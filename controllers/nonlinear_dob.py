@@ -19,8 +19,8 @@ import math
 
 import numpy as np
 
-from controllers.oadp import LAMBDA1
-from plants.planar_arm2 import A_NOMINAL, check_parameters, inertia
+from dobsim.controllers.oadp import LAMBDA1
+from dobsim.plants.planar_arm2 import A_NOMINAL, check_parameters, inertia
 
 
 class NonlinearDOB:

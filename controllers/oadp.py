@@ -26,7 +26,7 @@ import math
 
 import numpy as np
 
-from plants.planar_arm2 import A_NOMINAL, check_parameters
+from dobsim.plants.planar_arm2 import A_NOMINAL, check_parameters
 
 LAMBDA1 = ((15.6, 10.6), (10.6, 10.4))
 Q_COST = ((40.0, 2.0, -4.0, 4.0), (2.0, 40.0, 4.0, -6.0), (-4.0, 4.0, 4.0, 0.0), (4.0, -6.0, 0.0, 4.0))

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from controllers.qcm_control import _gain
+from dobsim.controllers.qcm_control import _gain
 
 
 class PidLike:

@@ -23,7 +23,7 @@ import math
 import numpy as np
 from scipy.linalg import expm
 
-from plants.integrate import hold_discretisation
+from dobsim.plants.integrate import hold_discretisation
 
 
 def hurwitz_gains(poles):

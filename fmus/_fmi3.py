@@ -31,7 +31,7 @@ from pythonfmu3 import (
 from pythonfmu3.enums import Fmi3Status
 from pythonfmu3.fmi3slave import Fmi3StepResult
 
-from fmus._component import Component
+from dobsim.fmus._component import Component
 
 TIME_VR = 0
 _CAUSALITY = dict(p=Fmi3Causality.parameter, u=Fmi3Causality.input, y=Fmi3Causality.output)

@@ -3,9 +3,9 @@
 Sampling as in oadp_controller.py: sample k is the evaluation right after the step that ended at
 t_k (k = 0: end of initialization); tau has direct feedthrough; doStep applies sample k's update.
 """
-from fmus._component import Component, Output, Parameter
-from fmus.oadp_controller import MEASURED, critic_setup, inputs_of_learning_controller, learning_parameters
-from controllers.ac2nn import AC2NN
+from dobsim.fmus._component import Component, Output, Parameter
+from dobsim.fmus.oadp_controller import MEASURED, critic_setup, inputs_of_learning_controller, learning_parameters
+from dobsim.controllers.ac2nn import AC2NN
 
 
 class Ac2nnController(Component):

@@ -1,7 +1,7 @@
 """FMU wrapper of controllers.smc_do for paper 001 case 2: DO-based SMC with the adaptive law (7)-(8)."""
 
-from fmus._component import Component, Input, Output, Parameter
-from controllers.smc_do import SampledSmcDo, case2_controller
+from dobsim.fmus._component import Component, Input, Output, Parameter
+from dobsim.controllers.smc_do import SampledSmcDo, case2_controller
 
 
 class AdaptiveSmcDo(Component):

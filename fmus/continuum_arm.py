@@ -1,8 +1,8 @@
 """FMU wrapper of plants.continuum_arm (Liu et al. 2024, eq. (1)-(2), section 5.1 example)."""
 import numpy as np
 
-from fmus._component import Component, Input, Output, Parameter, StepFailed
-from plants.continuum_arm import (A_EXAMPLE, B_EXAMPLE, D_EXAMPLE, L_EXAMPLE, X0_EXAMPLE,
+from dobsim.fmus._component import Component, Input, Output, Parameter, StepFailed
+from dobsim.plants.continuum_arm import (A_EXAMPLE, B_EXAMPLE, D_EXAMPLE, L_EXAMPLE, X0_EXAMPLE,
                                   UncertainLinearPlant)
 
 

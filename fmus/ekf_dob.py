@@ -10,9 +10,9 @@ The model parameters are the controller's NOMINAL ones, never the plant's.
 """
 import numpy as np
 
-from fmus._component import Component, Input, Output, Parameter
-from controllers.ekf_dob import EkfDob, bench_tuning
-from plants import qcm
+from dobsim.fmus._component import Component, Input, Output, Parameter
+from dobsim.controllers.ekf_dob import EkfDob, bench_tuning
+from dobsim.plants import qcm
 
 
 def ports(n):

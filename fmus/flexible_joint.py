@@ -1,6 +1,6 @@
 """FMU wrapper of plants.flexible_joint (paper 001, single link (15), Table I)."""
-from fmus._component import Component, Input, Output, Parameter
-from plants.flexible_joint import TABLE_I, FlexibleJoint as Model
+from dobsim.fmus._component import Component, Input, Output, Parameter
+from dobsim.plants.flexible_joint import TABLE_I, FlexibleJoint as Model
 
 
 class FlexibleJoint(Component):

@@ -2,8 +2,8 @@
 SMC (4) with observers on d2 and d4; variant FlexjointSmc is the plain SMC baseline (no observer)."""
 import numpy as np
 
-from fmus._component import Component, Input, Output, Parameter
-from controllers.smc_do import SampledSmcDo, flexjoint_controller
+from dobsim.fmus._component import Component, Input, Output, Parameter
+from dobsim.controllers.smc_do import SampledSmcDo, flexjoint_controller
 
 RMAX = 4  # largest observer order the FMU offers (the numpy class takes any r)
 

@@ -1,6 +1,6 @@
 """Source FMU: two-channel harmonic signal with derivatives, plants.oadp_signals.harmonic_reference."""
-from fmus._component import Component, Output, Parameter
-from plants.oadp_signals import harmonic_reference
+from dobsim.fmus._component import Component, Output, Parameter
+from dobsim.plants.oadp_signals import harmonic_reference
 
 
 class HarmonicSource2(Component):

@@ -1,10 +1,10 @@
 """FMU wrapper of controllers.liu2024 (noise estimator (13) + control law (22), Liu et al. 2024)."""
 import numpy as np
 
-from fmus._component import Component, Input, Output, Parameter
-from controllers.liu2024 import AntiInterferenceController
-from plants.continuum_arm import A_EXAMPLE, B_EXAMPLE, D_EXAMPLE, L_EXAMPLE
-from plants.stepper_motor import AM, BM
+from dobsim.fmus._component import Component, Input, Output, Parameter
+from dobsim.controllers.liu2024 import AntiInterferenceController
+from dobsim.plants.continuum_arm import A_EXAMPLE, B_EXAMPLE, D_EXAMPLE, L_EXAMPLE
+from dobsim.plants.stepper_motor import AM, BM
 
 
 def ports(m):

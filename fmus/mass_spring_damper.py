@@ -1,6 +1,6 @@
 """FMU wrapper of plants.mass_spring_damper."""
-from fmus._component import Component, Input, Output, Parameter
-from plants.mass_spring_damper import MassSpringDamper as Model
+from dobsim.fmus._component import Component, Input, Output, Parameter
+from dobsim.plants.mass_spring_damper import MassSpringDamper as Model
 
 
 class MassSpringDamper(Component):

@@ -5,10 +5,10 @@ Sample k is the evaluation at communication point t_k made right after the step 
 doStep from t_k updates eta with sample k and the u held at that moment: in dobsim's Gauss-Seidel
 master the observer steps before the controller, so u is the controller's tau_k.
 """
-from fmus._component import Component, Input, Output, Parameter
-from controllers.nonlinear_dob import NonlinearDOB
-from controllers.oadp import LAMBDA1
-from plants.planar_arm2 import A_NOMINAL
+from dobsim.fmus._component import Component, Input, Output, Parameter
+from dobsim.controllers.nonlinear_dob import NonlinearDOB
+from dobsim.controllers.oadp import LAMBDA1
+from dobsim.plants.planar_arm2 import A_NOMINAL
 
 MEASURED = ("q", "qdot", "qd", "qd_dot")
 

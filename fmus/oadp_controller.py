@@ -10,9 +10,9 @@ studies/oadp/direct.py). Under a Jacobi master the inputs are one step old: one 
 """
 import numpy as np
 
-from fmus._component import Component, Input, Output, Parameter
-from controllers.oadp import LAMBDA1, Q_COST, R_COST, W_STAR, OADP, CriticModel, initial_weights
-from plants.planar_arm2 import A_NOMINAL
+from dobsim.fmus._component import Component, Input, Output, Parameter
+from dobsim.controllers.oadp import LAMBDA1, Q_COST, R_COST, W_STAR, OADP, CriticModel, initial_weights
+from dobsim.plants.planar_arm2 import A_NOMINAL
 
 MEASURED = ("q", "qdot", "qd", "qd_dot")
 

@@ -1,6 +1,6 @@
 """Source FMU: probing (persistent-excitation) signal of the OADP study, plants.oadp_signals.probing_signal."""
-from fmus._component import Component, Output, Parameter
-from plants.oadp_signals import probing_signal
+from dobsim.fmus._component import Component, Output, Parameter
+from dobsim.plants.oadp_signals import probing_signal
 
 
 class OadpProbing(Component):

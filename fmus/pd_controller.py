@@ -1,6 +1,6 @@
 """FMU wrapper of controllers.pd."""
-from fmus._component import Component, Input, Output, Parameter
-from controllers.pd import PD
+from dobsim.fmus._component import Component, Input, Output, Parameter
+from dobsim.controllers.pd import PD
 
 
 class PdController(Component):

@@ -4,9 +4,9 @@ from y and the reference); doStep from t_k commits its filter/integrator state. 
 """
 import numpy as np
 
-from fmus._component import Component, Input, Output, Parameter
-from controllers.pid_like import PidLike
-from plants import qcm
+from dobsim.fmus._component import Component, Input, Output, Parameter
+from dobsim.controllers.pid_like import PidLike
+from dobsim.plants import qcm
 
 IN = ("y", "q_des", "qd_des", "qdd_des", "tau_ff")
 

@@ -1,7 +1,7 @@
 """FMU wrapper of plants.planar_arm2 (2-DOF arm, Trinh, Vu & Nguyen 2021, eq. 1)."""
-from fmus._component import Component, Input, Output, Parameter
-from plants.planar_arm2 import A_NOMINAL, FRICTION_FC, FRICTION_FV, FRICTION_K
-from plants.planar_arm2 import PlanarArm2 as Model
+from dobsim.fmus._component import Component, Input, Output, Parameter
+from dobsim.plants.planar_arm2 import A_NOMINAL, FRICTION_FC, FRICTION_FV, FRICTION_K
+from dobsim.plants.planar_arm2 import PlanarArm2 as Model
 
 
 class PlanarArm2(Component):

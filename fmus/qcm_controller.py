@@ -3,9 +3,9 @@ al. 2020, eqs. 16-18; spec section 4). Static: tau = tau^DOB + tau_FF with tau^D
 K_D e') + M^(q^) q''_des + N^(q^) - xi^ from the EKF estimates; tau_dob goes back to the EKF.
 Nominal model parameters only.
 """
-from fmus._component import Component, Input, Output, Parameter
-from controllers.qcm_control import QcmDobControl
-from plants import qcm
+from dobsim.fmus._component import Component, Input, Output, Parameter
+from dobsim.controllers.qcm_control import QcmDobControl
+from dobsim.plants import qcm
 
 IN = ("q_hat", "qd_hat", "xi_hat", "q_des", "qd_des", "qdd_des", "tau_ff")
 

@@ -6,8 +6,8 @@ noise is added in the SSP by WhiteNoise + Sum). RK4 with ``substeps`` sub-steps 
 Variants: QcmPlantA (robot A, n = 4) and QcmPlantB (robot B, n = 7).
 """
 
-from fmus._component import Component, Input, Output, Parameter
-from plants import qcm
+from dobsim.fmus._component import Component, Input, Output, Parameter
+from dobsim.plants import qcm
 
 
 def ports(robot):

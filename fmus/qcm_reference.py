@@ -3,8 +3,8 @@ step sequences (S1) or minimum-jerk moves between waypoints (S2), with q'_des, q
 Variants: QcmReference4 (5 moves, S1 steps by default), QcmReference7 (8 moves, S2 by default).
 """
 
-from fmus._component import Component, Output, Parameter
-from plants import qcm_references as refs
+from dobsim.fmus._component import Component, Output, Parameter
+from dobsim.plants import qcm_references as refs
 
 
 def ports(args):

@@ -1,6 +1,6 @@
 """Signal FMU: quantizer y = h round(u / h), plants.signals.quantize."""
-from fmus._component import Component, Input, Output, Parameter
-from plants.signals import quantize
+from dobsim.fmus._component import Component, Input, Output, Parameter
+from dobsim.plants.signals import quantize
 
 
 def ports(n):

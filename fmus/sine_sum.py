@@ -1,6 +1,6 @@
 """Source FMU: sum of sinusoids, plants.signals.sine_sum."""
-from fmus._component import Component, Output, Parameter
-from plants.signals import sine_sum
+from dobsim.fmus._component import Component, Output, Parameter
+from dobsim.plants.signals import sine_sum
 
 TERMS = 6
 

@@ -1,7 +1,7 @@
 """FMU wrapper of controllers.state_feedback (reference [22] law of Liu et al. 2024 section 5.2)."""
-from fmus._component import Component, Input, Output, Parameter
-from controllers.state_feedback import K_REF22, StateFeedback
-from plants.stepper_motor import THETA_REF
+from dobsim.fmus._component import Component, Input, Output, Parameter
+from dobsim.controllers.state_feedback import K_REF22, StateFeedback
+from dobsim.plants.stepper_motor import THETA_REF
 
 
 class StateFeedbackController(Component):

@@ -1,8 +1,8 @@
 """FMU wrapper of plants.stepper_motor (Liu et al. 2024 section 5.2, spec section 8)."""
 import numpy as np
 
-from fmus._component import Component, Input, Output, Parameter, StepFailed
-from plants.stepper_motor import AM, BM, THETA_REF, X0, StepperMotor as Model
+from dobsim.fmus._component import Component, Input, Output, Parameter, StepFailed
+from dobsim.plants.stepper_motor import AM, BM, THETA_REF, X0, StepperMotor as Model
 
 
 class StepperMotor(Component):

@@ -1,6 +1,6 @@
 """FMU wrapper of plants.strict_feedback2 (paper 001, case 2)."""
-from fmus._component import Component, Input, Output, Parameter
-from plants.strict_feedback2 import StrictFeedback2 as Model
+from dobsim.fmus._component import Component, Input, Output, Parameter
+from dobsim.plants.strict_feedback2 import StrictFeedback2 as Model
 
 
 class StrictFeedback2(Component):

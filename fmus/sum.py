@@ -1,5 +1,5 @@
 """Signal FMU: weighted sum y = k1 u1 + k2 u2 + k3 u3 + offset, so signals combine in the SSP."""
-from fmus._component import Component, Input, Output, Parameter
+from dobsim.fmus._component import Component, Input, Output, Parameter
 
 
 def ports(n):

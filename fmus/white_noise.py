@@ -1,6 +1,6 @@
 """Source FMU: band-limited white noise, plants.signals.BandLimitedWhiteNoise."""
-from fmus._component import Component, Output, Parameter
-from plants.signals import BandLimitedWhiteNoise
+from dobsim.fmus._component import Component, Output, Parameter
+from dobsim.plants.signals import BandLimitedWhiteNoise
 
 
 def ports(n):

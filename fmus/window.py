@@ -1,6 +1,6 @@
 """Source FMU: time window (clamp fault, probing switch-off), plants.signals.window."""
-from fmus._component import Component, Input, Output, Parameter
-from plants.signals import window
+from dobsim.fmus._component import Component, Input, Output, Parameter
+from dobsim.plants.signals import window
 
 
 def ports(n):

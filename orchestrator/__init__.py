@@ -7,9 +7,9 @@ that calls FMUs), :mod:`~orchestrator.algorithms` (Jacobi, Gauss-Seidel, multi-r
 :mod:`~orchestrator.observers` (CSV, MCAP, progress, memory), :mod:`~orchestrator.results`,
 :mod:`~orchestrator.check` (compliance rules), :mod:`~orchestrator.cli`.
 """
-from orchestrator.execution import Execution, Interrupted, RunOptions, Simulation, SimulationError, simulate
-from orchestrator.problems import Problem, SSPError
-from orchestrator.results import Result, read_csv
+from dobsim.orchestrator.execution import Execution, Interrupted, RunOptions, Simulation, SimulationError, simulate
+from dobsim.orchestrator.problems import Problem, SSPError
+from dobsim.orchestrator.results import Result, read_csv
 
 __all__ = ["simulate", "RunOptions", "Execution", "Simulation", "SimulationError", "Interrupted", "SSPError", "Problem",
            "Result", "read_csv"]

@@ -8,6 +8,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from lxml import etree
+from dobsim.errors import XMLProblem  # noqa: F401 (raised here)
 
 SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
@@ -15,10 +16,6 @@ SSV = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
 NS = {"ssd": SSD, "ssc": SSC, "ssv": SSV}
 DOBSIM_ANNOTATION = "org.dobsim.master"
 DOBSIM_NS = "https://github.com/dobsim/dobsim/ssp-annotation"
-
-
-class XMLProblem(ValueError):
-    """A document that cannot be parsed; the message names the document."""
 
 
 def _parser():
@@ -79,7 +76,7 @@ def schema_path(name: str) -> Path:
     "fmi2" or "fmi3".
 
     fmpy ships the FMI 2.0, FMI 3.0 and SSP 1.0 schemas; the SSP 2.0 schemas (Modelica
-    Association, 2024), which fmpy does not have, ship with dobsim in ``ssp/schema/ssp2``.
+    Association, 2024), which fmpy does not have, ship with dobsim beside this reader, in ``orchestrator/schema/ssp2``.
 
     Parameters
     ----------
@@ -97,7 +94,7 @@ def schema_path(name: str) -> Path:
     if name in ("fmi2", "fmi3"):
         return base / "schema" / name / f"{name}ModelDescription.xsd"
     if name.startswith("ssp2/"):
-        return Path(__file__).resolve().parent.parent / "ssp" / "schema" / name
+        return Path(__file__).resolve().parent / "schema" / name
     return base / "ssp" / "schema" / name
 
 

@@ -20,7 +20,7 @@ rate 1 this is the plain Jacobi / Gauss-Seidel scheme.
 """
 from __future__ import annotations
 
-from orchestrator.problems import SSPError
+from dobsim.orchestrator.problems import SSPError
 
 
 def dependency_order(system):

@@ -13,7 +13,7 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
 
-from orchestrator.problems import Problem, SSPError
+from dobsim.orchestrator.problems import Problem, SSPError
 
 GiB = 1 << 30
 

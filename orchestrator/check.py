@@ -53,11 +53,11 @@ import tempfile
 from dataclasses import asdict, replace
 from pathlib import Path
 
-from orchestrator import archive, check_fmi3, check_report
-from orchestrator.check_cache import check_cached
-from orchestrator.fmumodel import read_fmu, read_model_description
-from orchestrator.problems import Problem
-from orchestrator.system import open_system
+from dobsim.orchestrator import archive, check_fmi3, check_report
+from dobsim.orchestrator.check_cache import check_cached
+from dobsim.orchestrator.fmumodel import read_fmu, read_model_description
+from dobsim.orchestrator.problems import Problem
+from dobsim.orchestrator.system import open_system
 
 DYNAMIC_STEPS = 10
 DEFAULT_STEP = 1e-3
@@ -391,7 +391,7 @@ def _dynamic_one(path):
 
     import numpy as np
 
-    from orchestrator.fmu import FMUError, open_instance
+    from dobsim.orchestrator.fmu import FMUError, open_instance
     fmu, _ = read_fmu(path)
     label, P = str(path), []
     exp = fmu.md.defaultExperiment
@@ -509,7 +509,7 @@ def check_fmus_dynamic(paths, timeout=600):
 
     def run(batch):
         try:
-            proc = subprocess.run([sys.executable, "-m", "orchestrator.check", "--_dynamic", *batch],
+            proc = subprocess.run([sys.executable, "-m", "dobsim.orchestrator.check", "--_dynamic", *batch],
                                   capture_output=True, text=True, timeout=timeout, env=env)
         except subprocess.TimeoutExpired:
             return f"did not finish within {timeout} s"

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 
-from orchestrator.problems import Problem
+from dobsim.orchestrator.problems import Problem
 
 FLOATS = ("Float32", "Float64")
 VARIABLE_TYPES = (*FLOATS, "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64", "UInt64",

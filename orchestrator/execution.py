@@ -29,12 +29,13 @@ from pathlib import Path
 
 import numpy as np
 
-from orchestrator.algorithms import ALGORITHMS, GaussSeidel, dependency_order
-from orchestrator.fmu import FMUError, open_instance
-from orchestrator.observers import Columns, CsvWriter, McapWriter, Observer, Progress, Recorder, Summary
-from orchestrator.problems import SSPError, raise_errors
-from orchestrator.results import Result
-from orchestrator.system import open_system, read_ssv, with_parameters
+from dobsim.orchestrator.algorithms import ALGORITHMS, GaussSeidel, dependency_order
+from dobsim.orchestrator.fmu import FMUError, open_instance
+from dobsim.orchestrator.observers import Columns, CsvWriter, McapWriter, Observer, Progress, Recorder, Summary
+from dobsim.orchestrator.problems import SSPError, raise_errors
+from dobsim.orchestrator.results import Result
+from dobsim.orchestrator.system import open_system, read_ssv, with_parameters
+from dobsim.errors import Interrupted, OutputError, SimulationError  # noqa: F401 (raised here)
 
 # Each convention is the option group with which dobsim reproduces that tool's run bit for bit
 # (README, "Use in other FMI tools"); explicit options override it.
@@ -46,32 +47,6 @@ CONVENTIONS = {
 }
 DEFAULT_DIVERGENCE_LIMIT = 1e8
 NUMERIC = ("Real", "Integer", "Enumeration", "Boolean")
-
-
-class SimulationError(RuntimeError):
-    """A run stopped by a failing FMU, a non-finite or diverging signal, or results that could
-    not be written.
-
-    ``result`` holds every row computed before the fault (None when the run kept no rows in
-    memory); files written so far stay readable.
-    """
-
-    def __init__(self, message, result=None):
-        super().__init__(message)
-        self.result = result
-
-
-class Interrupted(SimulationError):
-    """A run stopped by a signal (SIGINT, SIGTERM); ``signum`` names it. Every row computed
-    was handed to the observers and the files are finalised."""
-
-    def __init__(self, message, result=None, signum=None):
-        super().__init__(message, result)
-        self.signum = signum
-
-
-class OutputError(RuntimeError):
-    """An observer could not write its results (e.g. a full disk); the message names the file."""
 
 
 _STOP = {"signal": None}
@@ -445,7 +420,7 @@ class Execution:
         self.watchers.append(Watch(s.divergence_limit))
         self.kernel = s.kernel
         if s.kernel == "compiled":
-            from orchestrator import kernel
+            from dobsim.orchestrator import kernel
             why = kernel.UNAVAILABLE or kernel.unsupported(self)
             if why:
                 self.kernel = "python"
@@ -668,7 +643,7 @@ class Execution:
     def _compiled_loop(self, stop_k, every, keep_block, due):
         """The same loop in compiled code (:mod:`orchestrator.kernel`), a chunk of steps per call
         (sized to take about 0.1 s, so rows still reach the observers every second)."""
-        from orchestrator import kernel
+        from dobsim.orchestrator import kernel
         K = kernel.for_execution(self)
         insts = list(self.instances.values())
         names = list(self.instances)

@@ -21,8 +21,9 @@ from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFr
 
 from fmpy.fmi3 import FMU3Slave, fmi3FMUState
 
-from orchestrator import archive
-from orchestrator.problems import SSPError
+from dobsim.orchestrator import archive
+from dobsim.orchestrator.problems import SSPError
+from dobsim.errors import FMUError  # noqa: F401 (raised here)
 
 STATUS = {fmi2OK: "fmi2OK", fmi2Warning: "fmi2Warning", fmi2Discard: "fmi2Discard",
           fmi2Error: "fmi2Error", fmi2Fatal: "fmi2Fatal", fmi2Pending: "fmi2Pending"}
@@ -36,10 +37,6 @@ C3_TYPES = {"Float64": ctypes.c_double, "Float32": ctypes.c_float, "Boolean": ct
             "Enumeration": ctypes.c_int64,
             **{f"{u}Int{n}": getattr(ctypes, f"c_{u.lower()}int{n}") for u in ("", "U") for n in (8, 16, 32, 64)}}
 PYTHON = {"Real": float, "Boolean": bool, "String": str, "Integer": int, "Enumeration": int}
-
-
-class FMUError(RuntimeError):
-    """An FMU call failed; the message names the component, the call, the status and the log."""
 
 
 class Port:

@@ -20,8 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-from orchestrator import _xml, archive
-from orchestrator.problems import Problem, SSPError
+from dobsim.orchestrator import _xml, archive
+from dobsim.orchestrator.problems import Problem, SSPError
 
 TYPES = ("Real", "Integer", "Enumeration", "Boolean", "String")
 VERSIONS = {"2.0": "fmi2", "3.0": "fmi3"}  # fmiVersion -> schema

@@ -83,7 +83,7 @@ from dataclasses import dataclass
 import numpy as np
 
 try:
-    from orchestrator import _kernel
+    from dobsim.orchestrator import _kernel
     UNAVAILABLE = None
 except ImportError as err:  # built without a C compiler: dobsim uses its Python kernel
     _kernel = None

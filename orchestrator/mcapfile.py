@@ -22,7 +22,7 @@ from mcap.records import (Channel, Chunk, ChunkIndex, DataEnd, Footer, Header, M
                           Statistics, SummaryOffset)
 from mcap.writer import MCAP0_MAGIC
 
-from orchestrator.rowtext import mcap_messages
+from dobsim.orchestrator.rowtext import mcap_messages
 
 CHUNK_BYTES = 1 << 20          # uncompressed bytes per chunk, as mcap's Writer
 

@@ -24,9 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
-from orchestrator.mcapfile import McapFile
-from orchestrator.results import Result
-from orchestrator.rowtext import MessageLayout, csv_rows, json_messages
+from dobsim.orchestrator.mcapfile import McapFile
+from dobsim.orchestrator.results import Result
+from dobsim.orchestrator.rowtext import MessageLayout, csv_rows, json_messages
 
 
 @dataclass(frozen=True)

@@ -8,8 +8,8 @@ from __future__ import annotations
 import zipfile
 from pathlib import Path
 
-from orchestrator.problems import SSPError, raise_errors
-from orchestrator.system import read_ssd
+from dobsim.orchestrator.problems import SSPError, raise_errors
+from dobsim.orchestrator.system import read_ssd
 
 
 def pack(ssd_path, fmu_dir, out_path):
@@ -54,50 +54,10 @@ def pack(ssd_path, fmu_dir, out_path):
     return out_path
 
 
-def pack3(ssd_path, fmu3_dir, out_path):
-    """Write out_path (.ssp) from ssd_path with the FMI 3.0 FMUs of fmu3_dir: SSP 1.0 as the
-    source is where every port is a scalar, else SSP 2.0 with array connectors (ssp._fmi3).
-
-    Parameters
-    ----------
-    ssd_path : str or pathlib.Path
-        The SSD source (SSP 1.0, FMI 2.0 components).
-    fmu3_dir : str or pathlib.Path
-        Folder of the built FMI 3.0 FMUs.
-    out_path : str or pathlib.Path
-        The .ssp to write (folders made as needed).
-
-    Returns
-    -------
-    pathlib.Path
-        out_path.
-
-    Raises
-    ------
-    SSPError
-        The SSD has errors, or its FMI 3.0 sources cannot be made.
-    """
-    from ssp._fmi3 import SourceError, fmi3_sources
-    ssd_path, fmu3_dir, out_path = Path(ssd_path), Path(fmu3_dir), Path(out_path)
-    system, problems = read_ssd(ssd_path)  # the source validates against SSP 1.0
-    raise_errors(problems)
-    try:
-        ssd, _, ssvs = fmi3_sources(ssd_path, fmu3_dir)
-    except (SourceError, OSError) as err:
-        raise SSPError(f"{ssd_path}: FMI 3.0 system: {err}") from None
-    out_path.parent.mkdir(parents=True, exist_ok=True)
-    with zipfile.ZipFile(out_path, "w", zipfile.ZIP_DEFLATED) as zf:
-        zf.writestr("SystemStructure.ssd", ssd)
-        for rel in sorted({comp.source.relative_to(ssd_path.parent) for comp in system.components.values()}):
-            zf.write(fmu3_dir / rel.name, rel.as_posix())
-        for name, data in ssvs.items():
-            zf.writestr(f"resources/{name}", data)
-    return out_path
-
-
 def pack_all(ssp_root, fmu_dir, out_root, progress=print, packer=pack):
     """Pack every ssp_root/<folder>/<system>.ssd into out_root/<folder>/<system>.ssp
-    (packer=pack3: with FMI 3.0 components).
+    (packer: another packer with pack's signature, e.g.
+    :func:`dobsim.fmus.tooling.ssp3.pack3`).
 
     Parameters
     ----------
@@ -110,7 +70,7 @@ def pack_all(ssp_root, fmu_dir, out_root, progress=print, packer=pack):
     progress : callable, optional
         Called with one message per archive.
     packer : callable, optional
-        :func:`pack` or :func:`pack3`.
+        :func:`pack` (default) or another with its signature.
 
     Returns
     -------

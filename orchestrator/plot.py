@@ -4,7 +4,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from orchestrator.results import read_csv
+from dobsim.orchestrator.results import read_csv
 
 
 def plot(result_csv, signals=(), out=None, title=None):
@@ -90,7 +90,7 @@ def plot_cases(cases, x, y, out=None):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from orchestrator.campaign import load_cases
+    from dobsim.orchestrator.campaign import load_cases
     frame = load_cases(cases)
     x = list(x)
     if not 1 <= len(x) <= 2 or not y:

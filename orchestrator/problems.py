@@ -6,17 +6,7 @@ one :class:`SSPError` for the runner, while ``dobsim check`` reports them all.
 from __future__ import annotations
 
 from dataclasses import dataclass
-
-
-class SSPError(ValueError):
-    """A system or FMU that cannot be used; the message names the file, element and rule.
-
-    ``problems`` holds every :class:`Problem` found (at least one).
-    """
-
-    def __init__(self, message, problems=()):
-        super().__init__(message)
-        self.problems = list(problems)
+from dobsim.errors import SSPError  # noqa: F401 (raised here)
 
 
 @dataclass(frozen=True)

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 try:
-    from orchestrator import _rowtext
+    from dobsim.orchestrator import _rowtext
 except ImportError:  # no C compiler at install: the reference path
     _rowtext = None
 

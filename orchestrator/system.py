@@ -23,10 +23,10 @@ from pathlib import Path, PurePosixPath
 
 import numpy as np
 
-from orchestrator import _xml, archive
-from orchestrator._xml import NS, local
-from orchestrator.fmumodel import KINDS, read_fmu
-from orchestrator.problems import Problem, SSPError, raise_errors
+from dobsim.orchestrator import _xml, archive
+from dobsim.orchestrator._xml import NS, local
+from dobsim.orchestrator.fmumodel import KINDS, read_fmu
+from dobsim.orchestrator.problems import Problem, SSPError, raise_errors
 
 CONNECTOR_TYPES = ("Real", "Integer", "Boolean", "String", "Enumeration", "Binary", "Clock", *KINDS)
 SOURCE_KINDS = ("output",)        # what dobsim's masters can read from

@@ -23,7 +23,7 @@ from operator import mul
 
 import numpy as np
 
-from plants.integrate import rk4
+from dobsim.plants.integrate import rk4
 
 # Section 5.1 example (spec section 3)
 A_EXAMPLE = np.array([[-3.0, 1.0, 0.0], [-3.0, 0.0, 1.0], [-1.0, 0.0, 0.0]])

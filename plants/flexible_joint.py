@@ -23,7 +23,7 @@ import math
 
 import numpy as np
 
-from plants.integrate import rk4
+from dobsim.plants.integrate import rk4
 
 # Table I
 TABLE_I = dict(I=1.0, J=2.0, M=1.0, g=10.0, L=2.0, K=100.0)

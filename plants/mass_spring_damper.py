@@ -8,7 +8,7 @@ its FMU runs wherever numpy does.
 """
 import numpy as np
 
-from plants.integrate import hold_discretisation
+from dobsim.plants.integrate import hold_discretisation
 
 
 def expm(a):

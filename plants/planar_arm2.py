@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from plants.integrate import rk4
+from dobsim.plants.integrate import rk4
 
 GRAVITY = 9.81
 A_NOMINAL = (5.0, 1.0, 1.0, 1.2 * GRAVITY, GRAVITY)

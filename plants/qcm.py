@@ -24,7 +24,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.linalg.lapack import dposv
 
-from plants.integrate import rk4
+from dobsim.plants.integrate import rk4
 
 SWIVEL, CONTINUUM = 0, 1
 

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from plants.continuum_arm import UncertainLinearPlant
+from dobsim.plants.continuum_arm import UncertainLinearPlant
 
 A31 = -0.5  # sign lost in the extraction; spec section 8 (+0.5 is also Hurwitz)
 AM = np.array([[0.0, 1.0, 0.0], [-0.9, -1.625, -0.5], [A31, 0.0, -5.1635]])

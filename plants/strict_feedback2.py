@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from plants.integrate import rk4
+from dobsim.plants.integrate import rk4
 
 
 class StrictFeedback2:

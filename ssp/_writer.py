@@ -16,9 +16,9 @@ from pathlib import Path
 import numpy as np
 from lxml import etree
 
-from fmus._component import indices
+from dobsim.fmus._component import indices
 
-from orchestrator._xml import DOBSIM_ANNOTATION, NS as NSMAP, SSC, SSD, SSV, DOBSIM_NS as DOBSIM
+from dobsim.orchestrator._xml import DOBSIM_ANNOTATION, NS as NSMAP, SSC, SSD, SSV, DOBSIM_NS as DOBSIM
 
 _classes = None
 
@@ -26,7 +26,7 @@ _classes = None
 def _component_class(model):
     global _classes
     if _classes is None:
-        from fmus.build import component_classes
+        from dobsim.fmus.tooling.fmi2 import component_classes
         _classes = component_classes()
     try:
         return _classes[model][1]

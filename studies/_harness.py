@@ -73,7 +73,7 @@ class Case:
 
 def _result(names, time, data, step, seeds):
     """An orchestrator Result from a campaign trajectory (what a Case's reduce reads)."""
-    from orchestrator.results import Result
+    from dobsim.orchestrator.results import Result
     res = Result(names, [""] * len(names), {"step": step, "seeds": seeds})
     res.add(time, data)
     return res
@@ -81,7 +81,7 @@ def _result(names, time, data, step, seeds):
 
 def _run_group(client, path, options, group, store, ship):
     """One campaign: the cases of one archive that share step, stop and divergence limit."""
-    from orchestrator import campaign
+    from dobsim.orchestrator import campaign
     design = [{**c.parameters, "ssv": tuple(f"resources/{s}" for s in c.ssv)} for c in group]
     t0 = time.perf_counter()
     table = campaign.run(path, design, options, out=store, scheduler=client, keep_trajectories=True,
@@ -276,7 +276,7 @@ def ensure_build(build_dir, progress=print):
     pathlib.Path
         The build folder.
     """
-    from orchestrator.cli import build
+    from dobsim.fmus.tooling import build
     build_dir = Path(build_dir)
     digest = source_hash()
     stamp = build_dir / STAMP
@@ -650,7 +650,7 @@ def study(paper):
     """
     if paper not in PAPERS:
         raise SystemExit(f"dobsim reproduce: no reproduce for {paper!r} (papers: {', '.join(PAPERS)})")
-    return importlib.import_module(f"studies.{paper}.reproduce")
+    return importlib.import_module(f"dobsim.studies.{paper}.reproduce")
 
 
 def select(cases, only):

@@ -13,8 +13,8 @@ import pytest
 # the host's own packages and every wrapper module, before any FMU runs in-process: a Python FMU
 # brings its own copies (pythonfmu, pythonfmu3, fmus.<wrapper>) and, imported first, they would
 # stay in sys.modules after its folder is gone
-import fmus.build
-import fmus.build3  # noqa: F401
+import dobsim.fmus.tooling.fmi2
+import dobsim.fmus.tooling.fmi3  # noqa: F401
 
 fmus.build.component_classes()
 
@@ -29,7 +29,7 @@ def built(tmp_path_factory):
         if missing:
             pytest.exit(f"DOBSIM_BUILD_DIR={out} has no {', '.join(missing)}: make it with dobsim build --out {out}")
         return out
-    from studies._harness import ensure_build  # `dobsim build`, plus the source stamp `dobsim reproduce` reuses
+    from dobsim.studies._harness import ensure_build  # `dobsim build`, plus the source stamp `dobsim reproduce` reuses
     out = tmp_path_factory.mktemp("build")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

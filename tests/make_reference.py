@@ -10,8 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
-from orchestrator import simulate
-from orchestrator.system import open_system
+from dobsim.orchestrator import simulate
+from dobsim.orchestrator.system import open_system
 
 STEPS = 200
 OUT = Path(__file__).parent / "data" / "reference_200.json"

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 from lxml import etree
 
-from orchestrator import SimulationError, SSPError, read_csv, simulate
-from orchestrator._xml import NS
-from orchestrator.archive import safe_extract
+from dobsim.orchestrator import SimulationError, SSPError, read_csv, simulate
+from dobsim.orchestrator._xml import NS
+from dobsim.orchestrator.archive import safe_extract
 
 SSD = "SystemStructure.ssd"
 
@@ -200,7 +200,7 @@ def test_fmu_error_during_initialisation_names_the_component(example_ssp):
 
 
 FAILING = '''
-from fmus._component import Component, Output, Parameter, StepFailed
+from dobsim.fmus._component import Component, Output, Parameter, StepFailed
 
 
 class FailingStep(Component):
@@ -233,7 +233,7 @@ ONE_COMPONENT_SSD = '''<?xml version="1.0" encoding="UTF-8"?>
 
 def test_fmu_error_during_the_run_stops_it_and_keeps_the_results(tmp_path):
     import importlib.util
-    from fmus.build import build_fmu, component_classes
+    from dobsim.fmus.tooling.fmi2 import build_fmu, component_classes
     src = tmp_path / "failing_step.py"
     src.write_text(FAILING)
     spec = importlib.util.spec_from_file_location("failing_step", src)

@@ -7,7 +7,7 @@ import fmpy
 import pytest
 from fmpy.validation import validate_fmu
 
-from fmus.build import component_classes
+from dobsim.fmus.tooling.fmi2 import component_classes
 
 
 def test_every_component_is_built(built):
@@ -58,7 +58,7 @@ def test_fmus_bundle_only_the_code_they_import_and_its_requirements(built):
 
 def test_requirements_follow_imports_in_functions_too(tmp_path, monkeypatch):
     """An import inside a function counts (the code may run); a project module is followed."""
-    from fmus import deps
+    from dobsim.fmus.tooling import deps
     (tmp_path / "pkg").mkdir()
     (tmp_path / "pkg" / "__init__.py").write_text("")
     (tmp_path / "pkg" / "helper.py").write_text("import json\n\ndef f():\n    import scipy.linalg\n")

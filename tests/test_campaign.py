@@ -16,9 +16,9 @@ import pandas as pd
 import pytest
 
 from cfmu.system import make_ssp
-from orchestrator import SimulationError, campaign, simulate
-from orchestrator.campaign import design, metrics
-from orchestrator.cli import main
+from dobsim.orchestrator import SimulationError, campaign, simulate
+from dobsim.orchestrator.campaign import design, metrics
+from dobsim.cli import main
 
 ROOT = Path(__file__).resolve().parent.parent
 DASK = Path(sys.executable).parent / "dask"
@@ -145,7 +145,7 @@ def test_fault_crash_and_hang_are_recorded_and_the_others_finish(faulty_ssp, tmp
 
 
 def test_resume_after_sigkill_runs_only_the_missing_cases(example_ssp, dask_cluster, tmp_path):
-    argv = [sys.executable, "-m", "orchestrator.cli", "sweep", str(example_ssp), "--seeds", "1-10",
+    argv = [sys.executable, "-m", "dobsim", "sweep", str(example_ssp), "--seeds", "1-10",
             "--stop", "0.3", "--metric", "maxabs(plant.x)", "--scheduler", dask_cluster, "-q"]
     out = tmp_path / "killed"
     driver = subprocess.Popen(argv + ["--out", str(out)], env=ENV, start_new_session=True,

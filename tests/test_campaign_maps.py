@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestrator import campaign, simulate
-from orchestrator.campaign import engine, worker
-from orchestrator.cli import main
+from dobsim.orchestrator import campaign, simulate
+from dobsim.orchestrator.campaign import engine, worker
+from dobsim.cli import main
 
 pytestmark = pytest.mark.skipif(not Path("/proc/self/maps").is_file(), reason="no /proc (not Linux)")
 STOP = 0.2

@@ -397,7 +397,7 @@ def test_once_refuses_a_second_instance_from_the_same_library(c_fmus):
 def test_an_fmu_instantiable_once_per_process_serves_two_components(c_fmus, tmp_path, kernel):
     """Each component loads its own unpacked copy of the FMU's library, so two instances of a
     canBeInstantiatedOnlyOncePerProcess FMU live side by side in one run."""
-    from orchestrator import simulate
+    from dobsim.orchestrator import simulate
     path = make_ssp(tmp_path / "once.ssp", {"lag": c_fmus["Lag"], "a": c_fmus["Once"], "b": c_fmus["Once"]},
                     [("lag.y", "a.u"), ("a.y", "b.u")], {"a.k": 2.0, "b.k": -3.0}, stop=0.1, step=0.01,
                     master="gauss-seidel")

@@ -235,7 +235,7 @@ def test_make_ssp_writes_ssp2_array_connectors_element_connections_and_array_par
                     ("g.My[2]", "g.u[3]")],
                    {"g.M": [[1.0, 2.0], [3.0, 4.0]], "lag.T": 0.2}, version="2.0")
     root = ssd(ssp)
-    schema = etree.XMLSchema(etree.parse(str(ROOT / "ssp" / "schema" / "ssp2" / "SystemStructureDescription.xsd")))
+    schema = etree.XMLSchema(etree.parse(str(ROOT / "orchestrator" / "schema" / "ssp2" / "SystemStructureDescription.xsd")))
     assert schema.validate(root), schema.error_log.last_error
     assert root.get("version") == "2.0"
     con = {(c.getparent().getparent().get("name"), c.get("name")): c for c in root.iter(f"{{{SSD}}}Connector")}

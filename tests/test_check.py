@@ -12,9 +12,9 @@ from pathlib import Path
 import pytest
 from lxml import etree
 
-from orchestrator import check
+from dobsim.orchestrator import check
 
-from orchestrator._xml import NS  # noqa: E402
+from dobsim.orchestrator._xml import NS  # noqa: E402
 
 
 def rewrite(src, dst, member, edit, extra=()):
@@ -181,7 +181,7 @@ def test_binary_for_another_model_name(msd, tmp_path):
 
 
 def test_pythonfmu_binary_without_libpython_is_flagged(msd, tmp_path):
-    from fmus import native
+    from dobsim.fmus.tooling import native
     if native.supported():
         pytest.skip(native.supported())
     work = tmp_path / "so"
@@ -227,7 +227,7 @@ class {name}(Fmi2Slave):
 @pytest.fixture(scope="module")
 def tiny_fmus(tmp_path_factory):
     from pythonfmu.builder import FmuBuilder
-    from fmus import native
+    from dobsim.fmus.tooling import native
     out = tmp_path_factory.mktemp("tiny")
     fmus = {}
     for name, mode in (("StepError", "error"), ("TurnsNaN", "nan"), ("Crashes", "crash")):

@@ -19,7 +19,7 @@ import fmpy
 import pytest
 from lxml import etree
 
-from orchestrator import check
+from dobsim.orchestrator import check
 
 BINARY = "binaries/x86_64-linux/EkfDob4.so"
 
@@ -191,7 +191,7 @@ def test_binary_in_the_fmi2_platform_folder_only(ekf, tmp_path):
 
 
 def test_fmi3_binary_without_libpython_is_flagged_under_strict(ekf, tmp_path):
-    from fmus import native
+    from dobsim.fmus.tooling import native
     if native.supported():
         pytest.skip(native.supported())
     so = tmp_path / "EkfDob4.so"  # pythonfmu3's binary (behind dobsim's entry library) as the entry
@@ -286,7 +286,7 @@ def edit_ssd(src, dst, fn):
 
 
 def connector(root, comp, name):
-    from orchestrator._xml import NS
+    from dobsim.orchestrator._xml import NS
     (el,) = root.xpath(f'//ssd:Component[@name="{comp}"]/ssd:Connectors/ssd:Connector[@name="{name}"]',
                        namespaces=NS)
     return el

@@ -17,9 +17,9 @@ from pathlib import Path
 import pytest
 from junitparser import Error, Failure, JUnitXml
 
-from orchestrator import check
-from orchestrator.check_cache import check_cached
-from orchestrator.check_rules import RULES
+from dobsim.orchestrator import check
+from dobsim.orchestrator.check_cache import check_cached
+from dobsim.orchestrator.check_rules import RULES
 
 ROOT = Path(__file__).resolve().parent.parent
 DOBSIM = shutil.which("dobsim", path=str(Path(sys.executable).parent))

@@ -3,8 +3,8 @@ import warnings
 
 import pytest
 
-from orchestrator.cli import main
-from orchestrator.results import read_csv
+from dobsim.cli import main
+from dobsim.orchestrator.results import read_csv
 
 
 def run_cli(*argv):

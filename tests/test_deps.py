@@ -21,7 +21,7 @@ from importlib import metadata
 import pytest
 from fmpy import read_model_description
 
-from fmus import native
+from dobsim.fmus.tooling import native
 
 pytestmark = [pytest.mark.skipif(bool(native.supported()), reason=native.supported() or ""),
               pytest.mark.slow]  # ~1.5 min, most of it making the three environments

@@ -2,7 +2,7 @@ import warnings
 
 import numpy as np
 
-from orchestrator import simulate
+from dobsim.orchestrator import simulate
 
 
 def test_example_runs_to_the_pd_steady_state(example_ssp):

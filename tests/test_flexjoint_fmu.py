@@ -21,8 +21,8 @@ import warnings
 import numpy as np
 import pytest
 
-from orchestrator import SimulationError, simulate
-from studies.flexjoint import direct, metrics
+from dobsim.orchestrator import SimulationError, simulate
+from dobsim.studies.flexjoint import direct, metrics
 
 _runs = {}
 

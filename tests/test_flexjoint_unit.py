@@ -5,11 +5,11 @@ import math
 import numpy as np
 import pytest
 
-from controllers.smc_do import (DisturbanceObserver, SampledSmcDo, SmcDo, case2_controller,
+from dobsim.controllers.smc_do import (DisturbanceObserver, SampledSmcDo, SmcDo, case2_controller,
                                 flexjoint_controller, observer_gains, sat, surface_gains)
-from plants.flexible_joint import FlexibleJoint
-from plants.strict_feedback2 import StrictFeedback2
-from studies.flexjoint import direct, metrics
+from dobsim.plants.flexible_joint import FlexibleJoint
+from dobsim.plants.strict_feedback2 import StrictFeedback2
+from dobsim.studies.flexjoint import direct, metrics
 
 
 def test_gains_from_poles():

@@ -19,7 +19,7 @@ from fmpy.fmi3 import FMU3Slave
 from fmpy.validation import validate_fmu
 from lxml import etree
 
-from fmus.build import component_classes
+from dobsim.fmus.tooling.fmi2 import component_classes
 
 STEP = 1e-3
 
@@ -236,7 +236,7 @@ def test_oadp_fmi3_state_save_and_restore_reproduce_the_unbroken_run(built3, oad
 
 
 FAILING = '''
-from fmus._component import Component, Output, Parameter, StepFailed
+from dobsim.fmus._component import Component, Output, Parameter, StepFailed
 
 
 class FailingStep(Component):
@@ -258,7 +258,7 @@ def test_a_failing_fmi3_step_discards_asks_to_terminate_and_logs_why(tmp_path):
     terminateSimulation = true and lastSuccessfulTime = the step's start, logged with status error."""
     import importlib.util
 
-    from fmus.build3 import build_fmu3
+    from dobsim.fmus.tooling.fmi3 import build_fmu3
     src = tmp_path / "failing_step.py"
     src.write_text(FAILING)
     spec = importlib.util.spec_from_file_location("failing_step", src)
@@ -339,7 +339,7 @@ def test_fmi3_system_describes_the_fmi2_system(built3, system):
     """Same components (their FMI 3.0 FMUs), the same element-to-element connections and the
     same bound parameter values; SSP 1.0 when every port is a scalar, else SSP 2.0, valid
     against that version's schema."""
-    from orchestrator._xml import schema_problems
+    from dobsim.orchestrator._xml import schema_problems
     folder, name = system.split("/")
     source = etree.parse(str(ROOT / "ssp" / folder / f"{name}.ssd")).getroot()
     with zipfile.ZipFile(built3 / "ssp3" / folder / f"{name}.ssp") as z:

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 from lxml import etree
 
-from orchestrator import SSPError, simulate
-from orchestrator.execution import Execution
+from dobsim.orchestrator import SSPError, simulate
+from dobsim.orchestrator.execution import Execution
 
 SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
@@ -68,7 +68,7 @@ def test_a_run_from_another_start_time_gives_the_fmi2_results(built, built3, sys
     """pythonfmu3 does not pass fmi3EnterInitializationMode's startTime to the slave; the
     entry library does. The sources' first row is that of t = start (the noise's first sample
     is the one holding at the start; the step reference is on from its time on)."""
-    from plants.signals import BandLimitedWhiteNoise
+    from dobsim.plants.signals import BandLimitedWhiteNoise
     r2 = _run(built / "ssp" / system, steps=300, start=start)
     r3 = _run(built3 / "ssp3" / system, steps=300, start=start)
     assert r2.time[0] == start
@@ -259,9 +259,9 @@ def test_a_failing_fmi3_step_stops_the_run_naming_component_call_and_reason(tmp_
     error-level log message: a fault, not an FMU-requested end; the rows before it are kept."""
     import importlib.util
 
-    from fmus.build import component_classes
-    from fmus.build3 import build_fmu3
-    from orchestrator import SimulationError
+    from dobsim.fmus.tooling.fmi2 import component_classes
+    from dobsim.fmus.tooling.fmi3 import build_fmu3
+    from dobsim.orchestrator import SimulationError
     from test_fmi3_build import FAILING
     src = tmp_path / "failing_step.py"
     src.write_text(FAILING)
@@ -368,7 +368,7 @@ def test_an_fmi3_fmu_asking_to_terminate_ends_the_run(c_fmus3, tmp_path, kernel)
 @pytest.mark.parametrize("kernel", KERNELS)
 def test_an_fmi3_error_stops_the_run_with_the_fmus_log(c_fmus3, tmp_path, kernel):
     from cfmu.system import make_ssp
-    from orchestrator import SimulationError
+    from dobsim.orchestrator import SimulationError
     path = make_ssp(tmp_path / "fail.ssp", {"s": c_fmus3["Stop3"]}, (), {"s.t_end": 0.5, "s.fail": True},
                     stop=2.0, step=0.1, version="2.0")
     with pytest.raises(SimulationError, match=r"component 's': fmi3DoStep\(t=0\.4, h=0\.1\) returned fmi3Error: .+"):

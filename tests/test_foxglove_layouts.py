@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from orchestrator import simulate
+from dobsim.orchestrator import simulate
 
 LAYOUTS = sorted((Path(__file__).resolve().parent.parent / "ssp").glob("*/*.foxglove.json"))
 PATH = re.compile(r'^/(?P<comp>[A-Za-z_]\w*)\."(?P<var>[^"]+)"$')

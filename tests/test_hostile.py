@@ -20,16 +20,16 @@ from mcap.records import Message
 from mcap.stream_reader import StreamReader
 
 from cfmu.system import make_ssp
-from orchestrator.results import read_csv
+from dobsim.orchestrator.results import read_csv
 
 
 def dobsim(*args, env=None, timeout=300):
-    return subprocess.run([sys.executable, "-m", "orchestrator.cli", *map(str, args)], capture_output=True,
+    return subprocess.run([sys.executable, "-m", "dobsim", *map(str, args)], capture_output=True,
                           text=True, timeout=timeout, env={**os.environ, **(env or {})})
 
 
 def start(*args, tmpdir):
-    return subprocess.Popen([sys.executable, "-m", "orchestrator.cli", *map(str, args)], stdout=subprocess.PIPE,
+    return subprocess.Popen([sys.executable, "-m", "dobsim", *map(str, args)], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, env={**os.environ, "TMPDIR": str(tmpdir)})
 
 

@@ -1,11 +1,11 @@
-"""plants.integrate: the RK4 helper against hand-computed steps, the hold discretisation against
+"""dobsim.plants.integrate: the RK4 helper against hand-computed steps, the hold discretisation against
 closed forms."""
 import math
 
 import numpy as np
 from scipy.linalg import expm
 
-from plants.integrate import hold_discretisation, rk4
+from dobsim.plants.integrate import hold_discretisation, rk4
 
 
 def test_rk4_one_step_of_x_dot_equals_x_is_the_fourth_order_taylor_polynomial():

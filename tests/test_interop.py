@@ -50,8 +50,8 @@ import pytest
 from fmpy import read_model_description
 from lxml import etree
 
-from orchestrator import simulate
-from orchestrator.system import open_system
+from dobsim.orchestrator import simulate
+from dobsim.orchestrator.system import open_system
 
 ROOT = Path(__file__).resolve().parent.parent
 SYSTEMS = sorted(f"{p.parent.name}/{p.stem}" for p in (ROOT / "ssp").glob("*/*.ssd"))

@@ -12,12 +12,12 @@ import warnings
 import numpy as np
 import pytest
 
-from orchestrator import kernel
-from orchestrator.kernel import components_of
-from orchestrator import SimulationError, simulate
-from orchestrator.execution import Execution, RunOptions
-from orchestrator.fmu import FMUError
-from orchestrator.system import open_system
+from dobsim.orchestrator import kernel
+from dobsim.orchestrator.kernel import components_of
+from dobsim.orchestrator import SimulationError, simulate
+from dobsim.orchestrator.execution import Execution, RunOptions
+from dobsim.orchestrator.fmu import FMUError
+from dobsim.orchestrator.system import open_system
 
 pytestmark = pytest.mark.skipif(kernel.UNAVAILABLE is not None, reason=str(kernel.UNAVAILABLE))
 

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from controllers.liu2024 import AntiInterferenceController, AssumptionError, derive
-from controllers.state_feedback import K_REF22, StateFeedback
-from plants.continuum_arm import A_EXAMPLE, B_EXAMPLE, D_EXAMPLE, L_EXAMPLE, continuum_arm, psi_sum
-from plants.stepper_motor import AM, BM, StepperMotor
+from dobsim.controllers.liu2024 import AntiInterferenceController, AssumptionError, derive
+from dobsim.controllers.state_feedback import K_REF22, StateFeedback
+from dobsim.plants.continuum_arm import A_EXAMPLE, B_EXAMPLE, D_EXAMPLE, L_EXAMPLE, continuum_arm, psi_sum
+from dobsim.plants.stepper_motor import AM, BM, StepperMotor
 
 EX = (A_EXAMPLE, B_EXAMPLE, D_EXAMPLE, L_EXAMPLE)
 

@@ -16,8 +16,8 @@ import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
-from orchestrator import SimulationError, simulate
-from studies.liu2024 import direct
+from dobsim.orchestrator import SimulationError, simulate
+from dobsim.studies.liu2024 import direct
 
 K = 2 / 4.04
 

@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 from scipy.linalg import block_diag
 
-from controllers import liu2024_synth as syn
-from studies.liu2024.synth import main as synth_main
-from controllers.liu2024 import AntiInterferenceController
-from plants.continuum_arm import A_EXAMPLE, B_EXAMPLE, D_EXAMPLE, L_EXAMPLE
+from dobsim.controllers import liu2024_synth as syn
+from dobsim.studies.liu2024.synth import main as synth_main
+from dobsim.controllers.liu2024 import AntiInterferenceController
+from dobsim.plants.continuum_arm import A_EXAMPLE, B_EXAMPLE, D_EXAMPLE, L_EXAMPLE
 
 GRID = syn.MU_GRID   # logspace(-6, 0, 25), the spec's grid
 

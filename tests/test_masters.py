@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from orchestrator import simulate
+from dobsim.orchestrator import simulate
 
 M, C, K, KP, KD = 1.0, 0.4, 4.0, 16.0, 4.0
 A = np.array([[0.0, 1.0], [-(K + KP) / M, -(C + KD) / M]])
@@ -58,7 +58,7 @@ def test_halving_the_step_halves_the_jacobi_error(errors):
 
 
 def test_gauss_seidel_order_puts_the_feedthrough_controller_after_its_sources(example_ssp):
-    from orchestrator import Simulation
+    from dobsim.orchestrator import Simulation
     sim = Simulation(example_ssp)
     try:
         order = sim.order

@@ -1,10 +1,10 @@
-"""studies.metrics against values computed by hand."""
+"""dobsim.studies.metrics against values computed by hand."""
 import math
 
 import numpy as np
 import pytest
 
-from studies.metrics import (CONTINUUM, SWIVEL, convergence_times, error_stats, errors, group_errors, improvement,
+from dobsim.studies.metrics import (CONTINUUM, SWIVEL, convergence_times, error_stats, errors, group_errors, improvement,
                              max_abs, rms_norm, settle_time, total_variation_rate, window)
 
 T = np.arange(11) * 0.5          # 0, 0.5, ..., 5 s

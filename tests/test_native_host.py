@@ -20,9 +20,9 @@ from fmpy import read_model_description
 from fmpy.fmi2 import FMU2Slave
 from fmpy.fmi3 import FMU3Slave
 
-from fmus import loader, native
-from orchestrator.check import elf_dynamic
-from orchestrator.check_fmi3 import FMI3_CS_FUNCTIONS
+from dobsim.fmus.tooling import loader, native
+from dobsim.orchestrator.check import elf_dynamic
+from dobsim.orchestrator.check_fmi3 import FMI3_CS_FUNCTIONS
 
 STEP, NSTEPS = 1e-3, 5
 

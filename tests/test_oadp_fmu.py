@@ -6,11 +6,11 @@ import warnings
 import numpy as np
 import pytest
 
-from controllers.oadp import W_STAR
-from orchestrator import Simulation, SimulationError, simulate
-from orchestrator import RunOptions as Options
-from studies.oadp.direct import simulate_direct
-from studies.oadp.metrics import score
+from dobsim.controllers.oadp import W_STAR
+from dobsim.orchestrator import Simulation, SimulationError, simulate
+from dobsim.orchestrator import RunOptions as Options
+from dobsim.studies.oadp.direct import simulate_direct
+from dobsim.studies.oadp.metrics import score
 
 T_SPLIT = 150.0
 

@@ -3,14 +3,14 @@ plant properties, observer dynamics, bad input. Fast (no FMUs)."""
 import numpy as np
 import pytest
 
-from controllers.ac2nn import AC2NN
-from controllers.nonlinear_dob import NonlinearDOB
-from controllers.oadp import (LAMBDA1, OADP, P_OPT, Q_COST, R_COST, W_STAR, CriticModel, basis,
+from dobsim.controllers.ac2nn import AC2NN
+from dobsim.controllers.nonlinear_dob import NonlinearDOB
+from dobsim.controllers.oadp import (LAMBDA1, OADP, P_OPT, Q_COST, R_COST, W_STAR, CriticModel, basis,
                               basis_jacobian, basis_time_derivative, error_state, initial_weights)
-from plants.oadp_signals import harmonic_reference, probing_beta, probing_signal
-from plants.planar_arm2 import A_NOMINAL, PlanarArm2, coriolis, inertia, lumped_disturbance
-from studies.oadp.direct import simulate_direct
-from studies.oadp.metrics import convergence_times
+from dobsim.plants.oadp_signals import harmonic_reference, probing_beta, probing_signal
+from dobsim.plants.planar_arm2 import A_NOMINAL, PlanarArm2, coriolis, inertia, lumped_disturbance
+from dobsim.studies.oadp.direct import simulate_direct
+from dobsim.studies.oadp.metrics import convergence_times
 
 RNG = np.random.default_rng(2021)
 

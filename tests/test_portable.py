@@ -22,7 +22,7 @@ from pathlib import Path
 import pytest
 from fmpy import read_model_description
 
-from fmus import native
+from dobsim.fmus.tooling import native
 from test_native_host import n_values
 
 EXAMPLE = ("SineSum", "WhiteNoise", "Sum", "MassSpringDamper", "PdController")

@@ -6,10 +6,10 @@ import warnings
 import numpy as np
 import pytest
 
-from orchestrator import SimulationError, simulate
-from studies.qcm import direct
-from studies.metrics import errors, group_errors, improvement
-from studies.qcm.reproduce import DIVERGENCE_LIMIT
+from dobsim.orchestrator import SimulationError, simulate
+from dobsim.studies.qcm import direct
+from dobsim.studies.metrics import errors, group_errors, improvement
+from dobsim.studies.qcm.reproduce import DIVERGENCE_LIMIT
 
 KIND_A = np.ones(4)
 KIND_B = np.array([0, 0, 0, 1, 1, 1, 1])
@@ -58,8 +58,8 @@ def test_s1_full_length_matches_spec(s1_dob):
 
 
 def test_s1_dob_beats_pid_like_with_identical_pd_gains(s1_dob, s1_pid20):
-    from fmus.pid_like import PidLike4
-    from fmus.qcm_controller import QcmController4
+    from dobsim.fmus.pid_like import PidLike4
+    from dobsim.fmus.qcm_controller import QcmController4
     gains = lambda cls: {p.name: p.start for p in cls.parameters if p.name in ("KP", "KD")}
     assert gains(QcmController4) == gains(PidLike4) == {"KP": [400.0] * 4, "KD": [40.0] * 4}
     assert not any(k.startswith("controller.K") for k in s1_dob.meta["parameters"])

@@ -4,11 +4,11 @@ energy conservation; bad parameters; the FMU loop's algorithms against a direct 
 import numpy as np
 import pytest
 
-from controllers.ekf_dob import EkfDob, bench_tuning, paper_tuning
-from controllers.pid_like import PidLike
-from controllers.qcm_control import QcmDobControl
-from plants import qcm
-from plants import qcm_references as refs
+from dobsim.controllers.ekf_dob import EkfDob, bench_tuning, paper_tuning
+from dobsim.controllers.pid_like import PidLike
+from dobsim.controllers.qcm_control import QcmDobControl
+from dobsim.plants import qcm
+from dobsim.plants import qcm_references as refs
 
 H = 1e-6
 

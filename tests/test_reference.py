@@ -7,8 +7,8 @@ import warnings
 import pytest
 
 from make_reference import OUT, STEPS, column_hash
-from orchestrator import simulate
-from orchestrator.system import open_system
+from dobsim.orchestrator import simulate
+from dobsim.orchestrator.system import open_system
 
 REFERENCE = json.loads(OUT.read_text())
 

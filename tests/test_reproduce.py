@@ -5,9 +5,9 @@ import warnings
 
 import pytest
 
-from orchestrator.cli import main
-from studies import _harness
-from studies._harness import Report, Tol, ensure_build, select, source_hash
+from dobsim.cli import main
+from dobsim.studies import _harness
+from dobsim.studies._harness import Report, Tol, ensure_build, select, source_hash
 
 
 @pytest.fixture(scope="module")
@@ -45,7 +45,7 @@ def test_quick_exits_0_and_writes_the_report(paper, study_build, tmp_path):
 
 
 def test_a_tightened_tolerance_fails_the_run(study_build, tmp_path, monkeypatch):
-    from studies.liu2024 import reproduce as liu
+    from dobsim.studies.liu2024 import reproduce as liu
     monkeypatch.setitem(liu.TOL, "S1", Tol("rel", 1e-9))
     assert reproduce("liu2024", "--quick", "--only", "S1", "--build", study_build, "--out", tmp_path) == 1
     doc = json.loads((tmp_path / "report.json").read_text())
@@ -59,7 +59,7 @@ def test_the_build_is_reused_until_a_source_changes(study_build, tmp_path, monke
     assert ensure_build(study_build, progress=told.append) == study_build and not told
     assert (study_build / "sources.sha256").read_text().strip() == source_hash()
     monkeypatch.setattr(_harness, "source_hash", lambda root=None: "0" * 64)
-    monkeypatch.setattr("orchestrator.cli.build", lambda out, progress=None: told.append(f"built {out}"))
+    monkeypatch.setattr("dobsim.fmus.tooling.build", lambda out, progress=None: told.append(f"built {out}"))
     ensure_build(tmp_path, progress=told.append)
     assert told[-1] == f"built {tmp_path}" and (tmp_path / "sources.sha256").read_text().strip() == "0" * 64
 

@@ -12,10 +12,10 @@ from mcap.records import Chunk, Message, MessageIndex
 from mcap.stream_reader import StreamReader
 from mcap.writer import Writer
 
-from orchestrator import rowtext, simulate
-from orchestrator.mcapfile import McapFile
-from orchestrator.results import read_csv
-from orchestrator.rowtext import MessageLayout
+from dobsim.orchestrator import rowtext, simulate
+from dobsim.orchestrator.mcapfile import McapFile
+from dobsim.orchestrator.results import read_csv
+from dobsim.orchestrator.rowtext import MessageLayout
 
 SPECIAL = [0.0, -0.0, 1.0, -1.5, 0.1, 1 / 3, 1e16, 1e-7, 5e-324, 2.2250738585072014e-308, 1.7976931348623157e308,
            123456789.123456789, np.nan, np.inf, -np.inf, 42.0, -7.0, 2.0 ** 53]
@@ -33,7 +33,7 @@ def block(n=400, m=12, seed=3):
 
 def test_the_compiled_csv_rows_equal_numpys_savetxt():
     if rowtext._rowtext is None:
-        pytest.skip("orchestrator._rowtext is not built here")
+        pytest.skip("dobsim.orchestrator._rowtext is not built here")
     t, data = block()
     fast = rowtext.csv_rows(t, data)
     assert fast == rowtext._reference_csv_rows(t, data)
@@ -59,7 +59,7 @@ def test_json_messages_are_what_json_dumps_writes():
 
 def test_the_compiled_mcap_message_records_equal_their_definition():
     if rowtext._rowtext is None:
-        pytest.skip("orchestrator._rowtext is not built here")
+        pytest.skip("dobsim.orchestrator._rowtext is not built here")
     rng = np.random.default_rng(1)
     n = 300
     times = np.cumsum(rng.integers(0, 10 ** 9, n)).astype(np.uint64)
@@ -187,7 +187,7 @@ def test_a_runs_mcap_holds_every_recorded_value(built, tmp_path):
 
 def test_without_the_compiled_row_text_a_run_writes_the_same_files(built, tmp_path, monkeypatch):
     if rowtext._rowtext is None:
-        pytest.skip("orchestrator._rowtext is not built here")
+        pytest.skip("dobsim.orchestrator._rowtext is not built here")
     ssp = built / "ssp" / "oadp" / "oadp.ssp"
     simulate(ssp, out_dir=tmp_path / "fast", stop=0.5)
     monkeypatch.setattr(rowtext, "_rowtext", None)

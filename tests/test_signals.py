@@ -1,8 +1,8 @@
-"""plants.signals: the band-limited white noise against its definition."""
+"""dobsim.plants.signals: the band-limited white noise against its definition."""
 import numpy as np
 import pytest
 
-from plants.signals import BandLimitedWhiteNoise
+from dobsim.plants.signals import BandLimitedWhiteNoise
 
 
 @pytest.mark.parametrize("t0", [0.0, -1.0, 2.5])

@@ -5,8 +5,8 @@ from pathlib import Path
 
 import pytest
 
-from orchestrator.problems import raise_errors
-from orchestrator.system import read_ssd, read_ssv
+from dobsim.orchestrator.problems import raise_errors
+from dobsim.orchestrator.system import read_ssd, read_ssv
 
 SSP = Path(__file__).resolve().parent.parent / "ssp"
 FOLDERS = sorted(p.parent.name for p in SSP.glob("*/make.py"))
@@ -14,7 +14,7 @@ FOLDERS = sorted(p.parent.name for p in SSP.glob("*/make.py"))
 
 @pytest.mark.parametrize("folder", FOLDERS)
 def test_sources_are_up_to_date(folder, tmp_path, monkeypatch):
-    mod = importlib.import_module(f"ssp.{folder}.make")
+    mod = importlib.import_module(f"dobsim.ssp.{folder}.make")
     committed = {p.name: p.read_bytes() for p in (SSP / folder).glob("*.ss[dv]")}
     if inspect.signature(mod.main).parameters:
         mod.main(tmp_path)

@@ -16,14 +16,14 @@ import pytest
 from mcap.reader import make_reader
 
 from cfmu.system import make_ssp
-from orchestrator import SSPError, simulate
-from orchestrator.check import check_paths
+from dobsim.orchestrator import SSPError, simulate
+from dobsim.orchestrator.check import check_paths
 
 VALID = ("Counter", "Feedthrough", "Oscillator", "NoDeps", "Gain", "Lag")
 
 
 def dobsim(*args):
-    return subprocess.run([sys.executable, "-m", "orchestrator.cli", *map(str, args)],
+    return subprocess.run([sys.executable, "-m", "dobsim", *map(str, args)],
                           capture_output=True, text=True, timeout=300)
 
 

@@ -1,6 +1,6 @@
 """Campaigns: parameter sweeps and Monte-Carlo runs of one SSP system on Dask, resumable.
 
-    from orchestrator import campaign
+    from dobsim.orchestrator import campaign
     cases = campaign.product(campaign.grid({"controller.kp": [8, 16, 32]}), campaign.seeds(range(1, 11)))
     table = campaign.run("build/ssp/example/msd_pd.ssp", cases, {"stop": 5.0}, out="runs/kp",
                          metrics=["e=maxabs(plant.x, t>=4)"])
@@ -10,11 +10,11 @@
 Modules: design (builders, command-line forms), metrics (KPI vocabulary), store (parquet layout),
 worker (one case inside a Dask worker), engine (validation, cluster, scheduling), command (CLI).
 """
-from orchestrator.campaign.design import (DesignError, grid, lhs, product, seeds, sobol, span,
+from dobsim.orchestrator.campaign.design import (DesignError, grid, lhs, product, seeds, sobol, span,
                                           ssv_sets, zipped)
-from orchestrator.campaign.engine import CampaignError, CaseTable, run
-from orchestrator.campaign.metrics import MetricError
-from orchestrator.campaign.store import load_cases, load_trajectory
+from dobsim.orchestrator.campaign.engine import CampaignError, CaseTable, run
+from dobsim.orchestrator.campaign.metrics import MetricError
+from dobsim.orchestrator.campaign.store import load_cases, load_trajectory
 
 __all__ = ["run", "CaseTable", "CampaignError", "DesignError", "MetricError", "grid", "span",
            "lhs", "sobol", "seeds", "ssv_sets", "product", "zipped", "load_cases", "load_trajectory"]

@@ -17,7 +17,7 @@ def add_arguments(p):
     p : argparse.ArgumentParser
         The ``sweep`` subparser; design, run-option and engine arguments are added to it.
     """
-    from orchestrator.cli import _param, _rate
+    from dobsim.cli import _param, _rate
     p.add_argument("system", help=".ssp archive (or .ssd file, or one .fmu) every case runs")
     d = p.add_argument_group("design")
     d.add_argument("--design", metavar="FILE.toml", help="the design in a TOML file (same keys)")
@@ -96,7 +96,7 @@ def main(args):
     DesignError
         Both ``--lhs`` and ``--sobol`` are given (other bad designs raise from the design builders).
     """
-    from orchestrator.campaign import design, engine
+    from dobsim.orchestrator.campaign import design, engine
     if args.lhs and args.sobol:
         raise design.DesignError("design: give --lhs or --sobol, not both")
     if args.design:

@@ -22,13 +22,10 @@ import tomllib
 from pathlib import Path
 
 import numpy as np
+from dobsim.errors import DesignError  # noqa: F401 (raised here)
 
 SEEDS = "*.seed"
 SSV = "ssv"
-
-
-class DesignError(ValueError):
-    """A design that cannot be built; the message names the dimension and what was expected."""
 
 
 class Design(list):

@@ -33,19 +33,16 @@ from functools import lru_cache
 from pathlib import Path
 from urllib.parse import urlparse
 
-from orchestrator.campaign import store
-from orchestrator.campaign.design import SEEDS, SSV, DesignError, resolve_seeds
-from orchestrator.campaign.metrics import check_signals, parse
-from orchestrator.campaign.worker import map_limit
+from dobsim.orchestrator.campaign import store
+from dobsim.orchestrator.campaign.design import SEEDS, SSV, DesignError, resolve_seeds
+from dobsim.orchestrator.campaign.metrics import check_signals, parse
+from dobsim.orchestrator.campaign.worker import map_limit
+from dobsim.errors import CampaignError  # noqa: F401 (raised here)
 
 STATUSES = ("ok", "fault", "error", "timeout", "crashed")
 _MANAGED = ("out_dir", "progress", "save_state_at", "resume_from")  # the campaign decides these
 _ATTEMPTS = 2  # a case that kills its worker runs once more on another, then counts as crashed
 MAP_MARGIN = 256  # memory maps kept free beyond two cases' worth: threads, malloc arenas, imports
-
-
-class CampaignError(ValueError):
-    """A campaign that cannot start; the message names the culprit."""
 
 
 @dataclass
@@ -201,7 +198,7 @@ def case_id(system_sha, parameters, ssv, options):
 def _probe(system, options, parameters, ssv):
     """Names of the recorded signals and the seeds of the system loaded with these parameters
     (read, wired and checked; nothing stepped). Any load error is raised as CampaignError."""
-    from orchestrator.execution import Execution, RunOptions
+    from dobsim.orchestrator.execution import Execution, RunOptions
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -378,7 +375,7 @@ def _replace_workers(client, addresses, count=0, timeout=30):
     """End worker processes (their nannies start fresh ones); wait (up to ``timeout`` seconds)
     until the scheduler lists none of them and at least ``count`` running workers (a case is
     only given to a running one)."""
-    from orchestrator.campaign.worker import stop_process
+    from dobsim.orchestrator.campaign.worker import stop_process
     client.run(stop_process, workers=sorted(addresses), wait=False)
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
@@ -524,11 +521,11 @@ def _execute(client, system, todo, options, metrics, keep, timeout, ship, out, p
     """Run the cases, at most one per worker thread at a time; returns their rows, stored."""
     from distributed import as_completed
 
-    from orchestrator.campaign.worker import run_case
+    from dobsim.orchestrator.campaign.worker import run_case
     ref, ssv_map = _payload(system, todo, ship)
     upload = None
     if ship == "bytes":  # every worker writes the files before it runs a case, replacements too
-        from orchestrator.campaign.upload import Upload
+        from dobsim.orchestrator.campaign.upload import Upload
         upload = Upload(ref)
         client.register_plugin(upload)
         ref = {"sha256": ref["sha256"], "ssv": sorted(ref["ssv"])}

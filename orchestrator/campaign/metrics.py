@@ -24,6 +24,7 @@ import re
 from dataclasses import dataclass
 
 import numpy as np
+from dobsim.errors import MetricError  # noqa: F401 (raised here)
 
 _FUNCS = {
     "maxabs": lambda x: np.max(np.abs(x)),
@@ -40,10 +41,6 @@ _SIGNAL = re.compile(r"^[A-Za-z_][\w.\[\]]*\.[\w.\[\]]+$")
 _WINDOW = re.compile(r"^t\s*(<=|>=|<|>)\s*(\S+)$")
 _NUMBER = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$")
 _OPS = {">=": np.greater_equal, ">": np.greater, "<=": np.less_equal, "<": np.less}
-
-
-class MetricError(ValueError):
-    """A metric expression that does not parse or names a signal that is not recorded."""
 
 
 @dataclass(frozen=True)

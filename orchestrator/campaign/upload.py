@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from distributed import WorkerPlugin
 
-from orchestrator.campaign.worker import materialize
+from dobsim.orchestrator.campaign.worker import materialize
 
 
 class Upload(WorkerPlugin):

@@ -152,8 +152,8 @@ def run_case(ref, case_id, parameters, ssv, options, metric_texts, keep, timeout
         ((names, time (K,), data (K, n)) when ``keep`` is True; a fault keeps its rows up to the
         fault). ``keep`` a folder path: the trajectory is written to <keep>/<case_id>.parquet.
     """
-    from orchestrator import SimulationError, simulate
-    from orchestrator.campaign.metrics import evaluate, parse
+    from dobsim.orchestrator import SimulationError, simulate
+    from dobsim.orchestrator.campaign.metrics import evaluate, parse
 
     t0 = time.perf_counter()
     before = maps_in_use()
@@ -193,7 +193,7 @@ def run_case(ref, case_id, parameters, ssv, options, metric_texts, keep, timeout
     if res is not None and keep:
         traj = (list(res.names), res.time.copy(), res.data.copy())
         if isinstance(keep, str):  # a folder of the shared file system: write it here
-            from orchestrator.campaign.store import write_trajectory
+            from dobsim.orchestrator.campaign.store import write_trajectory
             write_trajectory(Path(keep).parent, case_id, *traj)
         else:
             out["trajectory"] = traj

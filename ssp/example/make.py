@@ -2,7 +2,7 @@
 noisy position measurement. Run: python -m ssp.example.make"""
 from pathlib import Path
 
-from ssp._writer import System
+from dobsim.ssp._writer import System
 
 HERE = Path(__file__).parent
 

@@ -28,7 +28,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ssp._writer import System, write_ssv
+from dobsim.ssp._writer import System, write_ssv
 
 HERE = Path(__file__).resolve().parent
 STOP = 10.0

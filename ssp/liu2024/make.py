@@ -24,7 +24,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from ssp._writer import System, write_ssv
+from dobsim.ssp._writer import System, write_ssv
 
 HERE = Path(__file__).resolve().parent
 K_ARM = 2 / 4.04  # k = (LD)^+ L B = [0.2 2]/4.04 . [0 1 3]_{1:2} = 0.49505

@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from ssp._writer import System, write_ssv
+from dobsim.ssp._writer import System, write_ssv
 
 HERE = Path(__file__).resolve().parent
 STEP = 1e-3
@@ -65,7 +65,7 @@ def main():
               {"controller.time_term": 0.0})
     write_ssv(HERE / "friction.ssv", "plant friction F = diag(2,1) q' + diag(1,0.5) tanh(10 q') (spec B6)",
               {"plant.friction": 1.0})
-    from plants.planar_arm2 import A_NOMINAL
+    from dobsim.plants.planar_arm2 import A_NOMINAL
     write_ssv(HERE / "plant_plus20.ssv", "plant a1..a5 +20 % against the controller's nominal model (spec B8)",
               {"plant.a": [1.2 * v for v in A_NOMINAL]})
 

@@ -26,9 +26,9 @@ from pathlib import Path
 
 import numpy as np
 
-from controllers.ekf_dob import bench_tuning, paper_tuning
-from plants import qcm
-from ssp._writer import System, write_ssv
+from dobsim.controllers.ekf_dob import bench_tuning, paper_tuning
+from dobsim.plants import qcm
+from dobsim.ssp._writer import System, write_ssv
 
 HERE = Path(__file__).resolve().parent
 STEP = 1e-3

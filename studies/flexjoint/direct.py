@@ -11,9 +11,9 @@ import math
 
 import numpy as np
 
-from controllers.smc_do import SampledSmcDo, case2_controller, flexjoint_controller
-from plants.flexible_joint import FlexibleJoint
-from plants.strict_feedback2 import StrictFeedback2
+from dobsim.controllers.smc_do import SampledSmcDo, case2_controller, flexjoint_controller
+from dobsim.plants.flexible_joint import FlexibleJoint
+from dobsim.plants.strict_feedback2 import StrictFeedback2
 
 
 def _loop(plant, ctrl, source, step, stop, n_est):

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from plants.flexible_joint import FlexibleJoint
-from plants.strict_feedback2 import StrictFeedback2
-from studies.metrics import error_stats, max_abs, settle_time, total_variation_rate
+from dobsim.plants.flexible_joint import FlexibleJoint
+from dobsim.plants.strict_feedback2 import StrictFeedback2
+from dobsim.studies.metrics import error_stats, max_abs, settle_time, total_variation_rate
 
 
 def _times(res):

@@ -15,7 +15,7 @@ import sys
 
 import numpy as np
 
-from studies._harness import Case, Tol, main as _main, signals
+from dobsim.studies._harness import Case, Tol, main as _main, signals
 
 TITLE = "Flexible-joint finite-time sliding-mode control with a higher-order disturbance observer"
 PAPER = "flexjoint"
@@ -175,7 +175,7 @@ def evaluate(results, rep, quick, out):
 
 
 def _tables(res, rep):
-    from studies.flexjoint import metrics
+    from dobsim.studies.flexjoint import metrics
     m = rep.m
     for key, data in res.items():
         if key.startswith("c5"):
@@ -350,8 +350,8 @@ def _figures(res, out):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from plants.flexible_joint import FlexibleJoint
-    from studies.flexjoint.metrics import d4_at_samples
+    from dobsim.plants.flexible_joint import FlexibleJoint
+    from dobsim.studies.flexjoint.metrics import d4_at_samples
     out.mkdir(parents=True, exist_ok=True)
     files = {}
 

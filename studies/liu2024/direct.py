@@ -10,11 +10,11 @@ import math
 
 import numpy as np
 
-from controllers.liu2024 import AntiInterferenceController
-from controllers.state_feedback import K_REF22, StateFeedback
-from plants.continuum_arm import A_EXAMPLE, B_EXAMPLE, D_EXAMPLE, L_EXAMPLE, continuum_arm
-from plants.signals import BandLimitedWhiteNoise, quantize
-from plants.stepper_motor import AM, BM, THETA_REF, StepperMotor
+from dobsim.controllers.liu2024 import AntiInterferenceController
+from dobsim.controllers.state_feedback import K_REF22, StateFeedback
+from dobsim.plants.continuum_arm import A_EXAMPLE, B_EXAMPLE, D_EXAMPLE, L_EXAMPLE, continuum_arm
+from dobsim.plants.signals import BandLimitedWhiteNoise, quantize
+from dobsim.plants.stepper_motor import AM, BM, THETA_REF, StepperMotor
 
 SEED = 1
 

@@ -15,8 +15,8 @@ from functools import partial
 
 import numpy as np
 
-from studies._harness import Case, Tol, main as _main, signals
-from studies.metrics import max_abs
+from dobsim.studies._harness import Case, Tol, main as _main, signals
+from dobsim.studies.metrics import max_abs
 
 TITLE = "Liu, Meng & Wang 2024 — anti-interference control of a continuum arm and a stepper motor"
 PAPER = "liu2024"
@@ -234,7 +234,7 @@ def evaluate(results, rep, quick, out):
     if not quick or len(results) == len(cases(True)):
         rep.section("LMI (24) of Theorem 2", "Paper: feasible for mu in [2e-5, 0.0057] at alpha = 2 sqrt 3 and c0 in "
                     "[0, 4.25]. Spec: infeasible for every mu (cvxpy/Clarabel, margin form).")
-        from controllers import liu2024_synth as syn
+        from dobsim.controllers import liu2024_synth as syn
         res = [syn.check_lmi(mu, beta=0.1) for mu in (2e-5, 5e-3, 5.7e-3)]
         feas = [r.feasible for r in res]
         evidence = "feasible at mu = 2e-5, 5e-3, 5.7e-3: " + ", ".join("yes" if f else "no" for f in feas)

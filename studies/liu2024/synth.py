@@ -10,7 +10,7 @@ import time
 
 import numpy as np
 
-from controllers.liu2024_synth import ALPHA_PAPER, C0_PAPER, MU_GRID, check_lmi, delta_bound, feasible_range
+from dobsim.controllers.liu2024_synth import ALPHA_PAPER, C0_PAPER, MU_GRID, check_lmi, delta_bound, feasible_range
 
 
 def main(argv=None):
@@ -76,7 +76,7 @@ def main(argv=None):
         print(f"{mu:10.3g} {dl:12.4g} {time.perf_counter() - t0:9.3f}   "
               + ("" if math.isfinite(dl) else "(min-rho form: solver failure)"), flush=True)
     if args.write_ssv:
-        from ssp._writer import write_ssv
+        from dobsim.ssp._writer import write_ssv
         write_ssv(args.write_ssv, f"liu2024 synth: largest feasible mu (alpha={args.alpha:g}, beta={args.beta:g})",
                   {"ctrl.mu": hi})
         print(f"wrote {args.write_ssv}: ctrl.mu = {hi:.6g}")

@@ -9,11 +9,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from controllers.ac2nn import AC2NN
-from controllers.nonlinear_dob import NonlinearDOB
-from controllers.oadp import OADP, CriticModel, initial_weights
-from plants.oadp_signals import harmonic_reference, probing_signal
-from plants.planar_arm2 import A_NOMINAL, PlanarArm2
+from dobsim.controllers.ac2nn import AC2NN
+from dobsim.controllers.nonlinear_dob import NonlinearDOB
+from dobsim.controllers.oadp import OADP, CriticModel, initial_weights
+from dobsim.plants.oadp_signals import harmonic_reference, probing_signal
+from dobsim.plants.planar_arm2 import A_NOMINAL, PlanarArm2
 
 REF = dict(offset=(0.0, 0.0), amplitude=(3.0, 3.0), omega=(0.1, 0.1), phase=(0.0, np.pi / 2))
 D0 = dict(offset=(0.0, 0.0), amplitude=(0.5, 0.5), omega=(1.0, 1.0), phase=(0.0, np.pi / 2))

@@ -6,9 +6,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from controllers.oadp import LAMBDA1, W_STAR
-from plants.planar_arm2 import A_NOMINAL, lumped_disturbance
-from studies.metrics import convergence_times, max_abs, rms_norm
+from dobsim.controllers.oadp import LAMBDA1, W_STAR
+from dobsim.plants.planar_arm2 import A_NOMINAL, lumped_disturbance
+from dobsim.studies.metrics import convergence_times, max_abs, rms_norm
 
 
 def _index_at(time, t):

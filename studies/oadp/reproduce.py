@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from studies._harness import Case, Tol, main as _main
+from dobsim.studies._harness import Case, Tol, main as _main
 
 TITLE = "Trinh, Vu & Nguyen 2021 — critic-only online ADP with a disturbance observer for a 2-DOF arm"
 PAPER = "oadp"
@@ -57,8 +57,8 @@ def _tol(name, quick):
 
 def _reduce(res, error=None, with_friction=False, a_scale=1.0):
     """Section-7 scores on the full-rate signals, and series decimated to every 10 ms."""
-    from plants.planar_arm2 import A_NOMINAL
-    from studies.oadp.metrics import disturbance_error, score
+    from dobsim.plants.planar_arm2 import A_NOMINAL
+    from dobsim.studies.oadp.metrics import disturbance_error, score
     wname = "controller.Wc" if "controller.Wc[1]" in res.names else "controller.W"
     t = res.time
     series = dict(time=t, W=res.vector(wname), q=res.vector("plant.q"), qdot=res.vector("plant.qdot"),
@@ -101,7 +101,7 @@ def evaluate(results, rep, quick, out):
     out : pathlib.Path
         Folder for the figures.
     """
-    from controllers.oadp import W_STAR
+    from dobsim.controllers.oadp import W_STAR
     R = {k: {**v["data"], "failure": v["error"], "name": k} for k, v in results.items()}
     T = partial(_tol, quick=quick)
     figs = _figures(R, out) if "default" in R else {}
@@ -224,7 +224,7 @@ def _figures(results, out):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from controllers.oadp import W_STAR
+    from dobsim.controllers.oadp import W_STAR
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     s = results["default"]["series"]

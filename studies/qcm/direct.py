@@ -9,12 +9,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from controllers.ekf_dob import EkfDob, bench_tuning, paper_tuning
-from controllers.pid_like import PidLike
-from controllers.qcm_control import QcmDobControl
-from plants import qcm
-from plants import qcm_references as refs
-from plants.signals import BandLimitedWhiteNoise
+from dobsim.controllers.ekf_dob import EkfDob, bench_tuning, paper_tuning
+from dobsim.controllers.pid_like import PidLike
+from dobsim.controllers.qcm_control import QcmDobControl
+from dobsim.plants import qcm
+from dobsim.plants import qcm_references as refs
+from dobsim.plants.signals import BandLimitedWhiteNoise
 
 DT = 1e-3
 

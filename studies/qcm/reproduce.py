@@ -17,8 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from studies._harness import Case, Tol, main as _main
-from studies.metrics import errors, group_errors
+from dobsim.studies._harness import Case, Tol, main as _main
+from dobsim.studies.metrics import errors, group_errors
 
 TITLE = "Müller, Veil & Sawodny 2020 — EKF disturbance observer for quasi continuum manipulators"
 PAPER = "qcm"

@@ -13,7 +13,7 @@ array connects to an array of the same shape, ``"comp.var[i]"`` / ``"comp.var[i,
 element (1-based, written as ``startIndices`` / ``endIndices``); an array parameter is bound to
 a row-major value list. SSP 1.0 has scalars only (an FMI 3.0 scalar as ``ssc:Real`` /
 ``ssc:Integer``). The SSD is checked against its version's schema (fmpy's SSP 1.0 XSDs,
-``ssp/schema/ssp2``; orchestrator._xml.schema_problems) before the archive is written.
+``orchestrator/schema/ssp2``; dobsim.orchestrator._xml.schema_problems) before the archive is written.
 """
 from __future__ import annotations
 
@@ -26,8 +26,8 @@ import numpy as np
 from fmpy import read_model_description
 from lxml import etree
 
-from orchestrator._xml import schema_problems
-from ssp._writer import DOBSIM, NSMAP, SSC, SSD, SSV
+from dobsim.orchestrator._xml import schema_problems
+from dobsim.ssp._writer import DOBSIM, NSMAP, SSC, SSD, SSV
 
 __all__ = ["make_ssp"]
 

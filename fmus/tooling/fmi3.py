@@ -26,13 +26,14 @@ import numpy as np
 from lxml import etree
 from pythonfmu3.builder import FmuBuilder
 
-from fmus import build, native
-from fmus.build import BASE_UNITS, ROOT, build_all, component_classes, stage_project
+from dobsim.fmus.tooling import deps, native
+from dobsim.fmus.tooling import fmi2 as build
+from dobsim.fmus.tooling.fmi2 import BASE_UNITS, build_all, component_classes, stage_project
 
 IMPL_TAIL = '''
 
 # --- FMI 3.0: the wrapper above as an FMI 3.0 co-simulation slave (fmus/_fmi3.py) ---
-from fmus._fmi3 import fmi3_class
+from dobsim.fmus._fmi3 import fmi3_class
 
 _Slave = fmi3_class({model})
 '''
@@ -59,7 +60,7 @@ class {model}(_Slave, Fmi3Slave):
 '''
 
 
-def _entry_script(model, source_path, cls, args, stage, needed):
+def _entry_script(model, source_path, cls, args, stage, private, needed):
     """The module pythonfmu3 loads, ``<model>_fmi3.py``, and the module it imports,
     ``<model>_fmi3_impl.py``: the FMI 2.0 entry module (the wrapper's source behind the
     requirement check) plus the FMI 3.0 class made from its wrapper class.
@@ -67,10 +68,10 @@ def _entry_script(model, source_path, cls, args, stage, needed):
     Both are named after the model with a suffix (the FMU keeps the model identifier): a
     process that loads both FMUs of a model must not find one's module cached in sys.modules
     under the other's name. Returns (entry script, implementation module)."""
-    script = build._entry_script(model, source_path, cls, args, stage, needed)
+    script = build._entry_script(model, source_path, cls, args, stage, private, needed)
     impl = script.with_name(f"{model}_fmi3_impl.py")
     impl.write_text(script.read_text().replace("(pythonfmu deploy -f", "(pythonfmu3 deploy -f")
-                    + IMPL_TAIL.format(model=model))
+                    + deps.rewrite_imports(IMPL_TAIL.format(model=model), private))
     script.unlink()
     entry = stage / f"{model}_fmi3.py"
     entry.write_text(ENTRY.format(model=model, source=source_path.name))
@@ -88,12 +89,13 @@ def build_fmu3(model, out_dir, classes=None):
     out_dir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="dobsim_stage3_") as tmp:
         stage = Path(tmp)
-        files, needed = stage_project(stage / "pkg", source_path, fmus_modules=("_fmi3",))
-        (stage / "pkg" / "pythonfmu").mkdir()
+        files, private, needed = stage_project(stage, model, source_path,
+                                               extra_modules=("dobsim.fmus._fmi3",))
+        (stage / "pkg" / "pythonfmu").mkdir(parents=True)
         for src in Path(pythonfmu.__file__).parent.glob("*.py"):
             shutil.copy2(src, stage / "pkg" / "pythonfmu" / src.name)
         files.append(stage / "pkg" / "pythonfmu")
-        script, impl = _entry_script(model, source_path, cls, args, stage, needed)
+        script, impl = _entry_script(model, source_path, cls, args, stage, private, needed)
         built = FmuBuilder.build_FMU(script, dest=stage / "out", project_files=[*files, impl],
                                      canGetAndSetFMUState=True, canSerializeFMUState=True,
                                      canHandleVariableCommunicationStepSize=True)
@@ -164,6 +166,3 @@ def build_all3(out_dir, names=None, progress=print):
     """Build the FMI 3.0 FMUs of the named components (all when names is empty) into out_dir."""
     return build_all(out_dir, names, progress, builder=build_fmu3)
 
-
-if __name__ == "__main__":  # pragma: no cover
-    build_all3(sys.argv[1] if len(sys.argv) > 1 else ROOT / "build" / "fmus3", sys.argv[2:])

@@ -6,9 +6,9 @@ ModelStructure whose Outputs list their true input dependencies and whose
 InitialUnknowns are present (pythonfmu writes neither). Every FMU bundles only the project
 modules its wrapper imports (directly or through others), and resources/requirements.txt
 lists exactly the third-party distributions those modules import, pinned to the versions
-the build used (see :mod:`fmus.deps`; ``pythonfmu deploy`` installs it). A missing package
+the build used (see :mod:`dobsim.fmus.tooling.deps`; ``pythonfmu deploy`` installs it). A missing package
 makes fmi2Instantiate fail with a message naming it and that file (see PREAMBLE). The
-linux64 binary gets the native-host loader and shim (see :mod:`fmus.native`).
+linux64 binary gets the native-host loader and shim (see :mod:`dobsim.fmus.tooling.native`).
 """
 from __future__ import annotations
 
@@ -22,10 +22,9 @@ from pathlib import Path
 from lxml import etree
 from pythonfmu.builder import FmuBuilder
 
-from fmus import deps
+from dobsim.fmus.tooling import deps
 
-ROOT = Path(__file__).resolve().parent.parent
-FMU_DIR = Path(__file__).resolve().parent
+FMU_DIR = Path(__file__).resolve().parent.parent  # the wrappers' folder (dobsim.fmus)
 
 # SI base-unit exponents (kg, m, s, A, K, mol, cd, rad) of the units the wrappers use
 BASE_UNITS = {
@@ -41,17 +40,16 @@ BASE_UNITS = {
 
 def wrapper_modules():
     """Names of the wrapper modules in fmus/ (every module not starting with '_')."""
-    skip = {"build", "build3", "native", "__init__"}
-    return sorted(p.stem for p in FMU_DIR.glob("*.py") if p.stem not in skip and not p.stem.startswith("_"))
+    return sorted(p.stem for p in FMU_DIR.glob("*.py") if not p.stem.startswith("_"))
 
 
 def component_classes(modules=None):
     """{model name: (wrapper source path, class, variant args or None)} for every buildable FMU.
 
     modules: imported wrapper modules (default: every wrapper in fmus/)."""
-    from fmus._component import Component
+    from dobsim.fmus._component import Component
     if modules is None:
-        modules = [importlib.import_module(f"fmus.{name}") for name in wrapper_modules()]
+        modules = [importlib.import_module(f"dobsim.fmus.{name}") for name in wrapper_modules()]
     found = {}
     for mod in modules:
         source = Path(mod.__file__)
@@ -66,7 +64,6 @@ def component_classes(modules=None):
 
 PREAMBLE = '''"""{model} FMU: the wrapper {source}, as written by dobsim build."""
 import importlib as _importlib
-import os as _os
 import sys as _sys
 
 # The third-party packages this FMU's code imports (resources/requirements.txt). A missing
@@ -81,25 +78,15 @@ for _module, _requirement in {requirements!r}:
             f"(pythonfmu deploy -f {model}.fmu, or pip install -r resources/requirements.txt)"
         ) from None
 
-# This FMU bundles the packages {packages}. When several FMUs are loaded in one process,
-# the first import caches them in sys.modules with that FMU's folder as path; put this
-# FMU's folder first so its modules are found even after the other is freed.
-for _name in {packages!r}:
-    _pkg = _sys.modules.get(_name)
-    _dir = _os.path.join(_os.path.dirname(_os.path.abspath(__file__)), _name)
-    if _pkg is not None and hasattr(_pkg, "__path__") and _dir not in _pkg.__path__:
-        _pkg.__path__.insert(0, _dir)
-
 '''
 
 
-def _entry_script(model, source_path, cls, args, stage, needed):
-    """The module pythonfmu loads: the wrapper's source behind a preamble, plus the variant
-    class. pythonfmu finds the class in this file's own source, so it must be defined here."""
-    packages = tuple(sorted({Path(m).parts[0] for m in needed.modules}))
-    source = PREAMBLE.format(model=model, source=source_path.name, packages=packages,
-                             requirements=needed.pins)
-    source += source_path.read_text()
+def _entry_script(model, source_path, cls, args, stage, private, needed):
+    """The module pythonfmu loads: the wrapper's source (imports turned to the private package
+    ``private``) behind a preamble, plus the variant class. pythonfmu finds the class in this
+    file's own source, so it must be defined here."""
+    source = PREAMBLE.format(model=model, source=source_path.name, requirements=needed.pins)
+    source += deps.rewrite_imports(source_path.read_text(), private, label=str(source_path))
     if args is not None:
         base = cls.__mro__[1].__name__
         source += f"\n\nclass {model}({base}):\n    locals().update(ports({args!r}))\n"
@@ -108,16 +95,22 @@ def _entry_script(model, source_path, cls, args, stage, needed):
     return script
 
 
-def stage_project(pkg, source_path, fmus_modules=()):
-    """Copy into the folder pkg what the FMU of the wrapper source_path bundles: the project
-    modules it imports, those of fmus_modules (private modules of fmus/ its entry script
-    imports too) and theirs, and requirements.txt. Returns (project files, deps.Needs)."""
-    needed = deps.needs(source_path, *(FMU_DIR / f"{m}.py" for m in fmus_modules))
+def stage_project(pkg, model, source_path, extra_modules=()):
+    """Copy into the folder pkg (the entry script's: pythonfmu imports the script to read its
+    class, with that folder on sys.path) what the FMU of the wrapper source_path bundles: the modules of
+    dobsim it imports, those of extra_modules (dotted names of further modules its entry script
+    imports) and theirs, under the FMU's private package name (imports rewritten), and
+    requirements.txt. Returns (project files, private package name, deps.Needs)."""
+    needed = deps.needs(source_path, *extra_modules)
+    private = deps.private_name(model, needed)
+    (pkg / private).mkdir(parents=True, exist_ok=True)
+    (pkg / private / "__init__.py").write_text(f'"""The dobsim modules {model}.fmu carries."""\n')
     for rel in needed.modules:
-        (pkg / rel).parent.mkdir(parents=True, exist_ok=True)
-        shutil.copy2(ROOT / rel, pkg / rel)
+        target = pkg / private / Path(rel).relative_to("dobsim")
+        target.parent.mkdir(parents=True, exist_ok=True)
+        target.write_text(deps.rewrite_imports(Path(needed.sources[rel]).read_text(), private, label=rel))
     (pkg / "requirements.txt").write_text("".join(f"{r}\n" for r in needed.requirements))
-    return [*sorted(p for p in pkg.iterdir() if p.is_dir()), pkg / "requirements.txt"], needed
+    return [pkg / private, pkg / "requirements.txt"], private, needed
 
 
 def build_fmu(model, out_dir, classes=None):
@@ -130,14 +123,14 @@ def build_fmu(model, out_dir, classes=None):
     out_dir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="dobsim_stage_") as tmp:
         stage = Path(tmp)
-        files, needed = stage_project(stage / "pkg", source_path)
-        script = _entry_script(model, source_path, cls, args, stage, needed)
+        files, private, needed = stage_project(stage, model, source_path)
+        script = _entry_script(model, source_path, cls, args, stage, private, needed)
         built = FmuBuilder.build_FMU(script, dest=stage / "out", project_files=files,
                                      canGetAndSetFMUstate=True, canSerializeFMUstate=True,
                                      canHandleVariableCommunicationStepSize=True)
         target = out_dir / f"{model}.fmu"
         _rewrite(Path(built), target, cls)
-    from fmus import native
+    from dobsim.fmus.tooling import native
     native.add_shim(target)
     return target
 
@@ -223,5 +216,3 @@ def build_all(out_dir, names=None, progress=print, builder=None):
     return paths
 
 
-if __name__ == "__main__":  # pragma: no cover
-    build_all(sys.argv[1] if len(sys.argv) > 1 else ROOT / "build" / "fmus", sys.argv[2:])

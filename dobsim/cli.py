@@ -19,8 +19,6 @@ import sys
 import warnings
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
-
 
 def _param(text):
     name, sep, value = text.partition("=")
@@ -39,47 +37,8 @@ def _rate(text):
     return name, int(every)
 
 
-def build(out="build", names=(), progress=print, fmi=("2", "3")):
-    """Build the FMI 2.0 FMUs into OUT/fmus and the FMI 3.0 FMUs into OUT/fmus3 and, when no names
-    are given, pack every system with each into OUT/ssp and OUT/ssp3.
-
-    Parameters
-    ----------
-    out : str or pathlib.Path, optional
-        The build folder.
-    names : sequence of str, optional
-        FMU model names to build (default: all, and pack every system).
-    progress : callable, optional
-        Called with one message per built file.
-    fmi : sequence of str, optional
-        The FMI versions to build, ``"2"`` and/or ``"3"`` (default: both).
-
-    Returns
-    -------
-    (list, list)
-        Paths of the built FMUs and of the packed SSP archives.
-
-    Raises
-    ------
-    ValueError
-        ``fmi`` names no FMI version, or one other than "2" and "3".
-    """
-    from fmus.build import build_all
-    from fmus.build3 import build_all3
-    from orchestrator.pack import pack, pack3, pack_all
-    if not fmi or set(fmi) - {"2", "3"}:
-        raise ValueError(f"fmi={fmi!r}: expected FMI versions among '2' and '3'")
-    out = Path(out)
-    fmus, ssps = [], []
-    for version, builder, packer, suffix in (("2", build_all, pack, ""), ("3", build_all3, pack3, "3")):
-        if version in fmi:
-            fmus += builder(out / f"fmus{suffix}", names, progress=progress)
-            ssps += [] if names else pack_all(ROOT / "ssp", out / f"fmus{suffix}", out / f"ssp{suffix}",
-                                              progress=progress, packer=packer)
-    return fmus, ssps
-
-
 def _cmd_build(args):
+    from dobsim.fmus.tooling import build
     fmus, ssps = build(args.out, args.names, fmi=[args.fmi] if args.fmi else ("2", "3"))
     print(f"{len(fmus)} FMUs, {len(ssps)} SSP archives in {args.out}")
 
@@ -91,8 +50,8 @@ def _rows(res):
 def _cmd_run(args):
     import signal
 
-    from orchestrator import Interrupted, SimulationError, simulate
-    from orchestrator.execution import request_stop
+    from dobsim.orchestrator import Interrupted, SimulationError, simulate
+    from dobsim.orchestrator.execution import request_stop
     out = Path(args.out) if args.out else Path("results") / Path(args.system).stem
 
     def stop(signum, frame):  # finish the step, keep every row, finalise the files
@@ -128,18 +87,18 @@ def _cmd_run(args):
         print("seeds: " + ", ".join(f"{k}={v}" for k, v in m["seeds"].items()))
     print(f"results: {out}/results.csv, {out}/results.mcap")
     if args.plot:
-        from orchestrator.plot import plot
+        from dobsim.orchestrator.plot import plot
         print(f"plot: {plot(out / 'results.csv', out=out / 'results.png', title=m['system'])}")
     return 0
 
 
 def _cmd_sweep(args):
-    from orchestrator.campaign.command import main as sweep
+    from dobsim.orchestrator.campaign.command import main as sweep
     return sweep(args)
 
 
 def _cmd_plot(args):
-    from orchestrator.plot import plot, plot_cases
+    from dobsim.orchestrator.plot import plot, plot_cases
     if args.x or args.y:
         print(plot_cases(args.result, args.x, args.y, args.output))
         return
@@ -147,7 +106,7 @@ def _cmd_plot(args):
 
 
 def _plugin(kind, name, argv):
-    module = {"synth": f"studies.{name}.synth"}[kind]
+    module = {"synth": f"dobsim.studies.{name}.synth"}[kind]
     try:
         mod = importlib.import_module(module)
     except ModuleNotFoundError as err:
@@ -178,10 +137,10 @@ def main(argv=None):
     """
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv and argv[0] == "check":  # its own argument parser: dobsim check --help
-        from orchestrator import check
+        from dobsim.orchestrator import check
         return check.main(argv[1:])
     if argv and argv[0] == "reproduce":
-        from studies._harness import main as reproduce
+        from dobsim.studies._harness import main as reproduce
         return reproduce(argv[1:])
     if argv and argv[0] == "synth":
         if len(argv) < 2 or argv[1].startswith("-"):
@@ -222,7 +181,7 @@ def main(argv=None):
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     r.set_defaults(fn=_cmd_run)
 
-    from orchestrator.campaign.command import add_arguments as sweep_arguments
+    from dobsim.orchestrator.campaign.command import add_arguments as sweep_arguments
     sw = sub.add_parser("sweep", help="parameter sweep / Monte-Carlo campaign of a system on Dask")
     sweep_arguments(sw)
     sw.set_defaults(fn=_cmd_sweep)

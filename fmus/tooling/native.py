@@ -365,7 +365,7 @@ def add_shim(fmu_path):
     Does nothing (with a warning) where it cannot be done; Python hosts work either way.
     Returns the FMU path.
     """
-    from fmus import loader
+    from dobsim.fmus.tooling import loader
     fmu_path = Path(fmu_path)
     why = supported()
     if why:

@@ -16,15 +16,21 @@ components:
   value (in a ``.ssv``: the value the system binds).
 
 Every file written is validated against its version's schema: SSP 1.0 from fmpy, SSP 2.0 from
-``ssp/schema/ssp2`` (the Modelica Association's 2.0 XSDs, which fmpy does not ship).
+``dobsim/orchestrator/schema/ssp2`` (the Modelica Association's 2.0 XSDs, which fmpy does not ship).
 """
 from __future__ import annotations
 
 import re
+import zipfile
 from pathlib import Path
 
 import numpy as np
+
 from lxml import etree
+
+from dobsim.errors import SourceError
+from dobsim.orchestrator.problems import SSPError, raise_errors
+from dobsim.orchestrator.system import read_ssd
 
 SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
@@ -32,10 +38,6 @@ SSV = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
 NS = {"ssd": SSD, "ssc": SSC, "ssv": SSV}
 _ELEMENT = re.compile(r"^(?P<base>[^\[\]]+)(\[(?P<index>\d+(,\d+)*)\])?$")
 _TYPES = {"Real": "Float64", "Integer": "Int32"}  # SSP 1.0 type element -> FMI 3.0 type
-
-
-class SourceError(ValueError):
-    """A source names something the FMI 3.0 FMU does not have, or fails its schema."""
 
 
 def _parser():
@@ -54,7 +56,7 @@ class _Fmu:
     """Shapes and start values of an FMI 3.0 FMU's variables (read by orchestrator.fmumodel)."""
 
     def __init__(self, path):
-        from orchestrator.fmumodel import read_fmu
+        from dobsim.orchestrator.fmumodel import read_fmu
         model, problems = read_fmu(path)
         if model is None:
             raise SourceError(f"{path}: {'; '.join(map(str, problems))}")
@@ -153,7 +155,7 @@ def _connections(system, fmus):
 
 def _validate(root, schema, what):
     """Raise SourceError unless root validates against the SSP 2.0 schema file ``schema``."""
-    from orchestrator._xml import schema_problems
+    from dobsim.orchestrator._xml import schema_problems
     problems = schema_problems(root, "ssp2/" + schema)
     if problems:
         raise SourceError(f"{what}: the SSP 2.0 file written does not validate against {schema}: {'; '.join(problems)}")
@@ -233,3 +235,43 @@ def fmi3_sources(ssd_path, fmu3_dir):
         _validate(ssv, "SystemStructureParameterValues.xsd", str(ssd_path.parent / file))
         ssvs[file] = _serialize(ssv)
     return _serialize(root), "2.0", ssvs
+
+
+def pack3(ssd_path, fmu3_dir, out_path):
+    """Write out_path (.ssp) from ssd_path with the FMI 3.0 FMUs of fmu3_dir: SSP 1.0 as the
+    source is where every port is a scalar, else SSP 2.0 with array connectors (:func:`fmi3_sources`).
+
+    Parameters
+    ----------
+    ssd_path : str or pathlib.Path
+        The SSD source (SSP 1.0, FMI 2.0 components).
+    fmu3_dir : str or pathlib.Path
+        Folder of the built FMI 3.0 FMUs.
+    out_path : str or pathlib.Path
+        The .ssp to write (folders made as needed).
+
+    Returns
+    -------
+    pathlib.Path
+        out_path.
+
+    Raises
+    ------
+    SSPError
+        The SSD has errors, or its FMI 3.0 sources cannot be made.
+    """
+    ssd_path, fmu3_dir, out_path = Path(ssd_path), Path(fmu3_dir), Path(out_path)
+    system, problems = read_ssd(ssd_path)  # the source validates against SSP 1.0
+    raise_errors(problems)
+    try:
+        ssd, _, ssvs = fmi3_sources(ssd_path, fmu3_dir)
+    except (SourceError, OSError) as err:
+        raise SSPError(f"{ssd_path}: FMI 3.0 system: {err}") from None
+    out_path.parent.mkdir(parents=True, exist_ok=True)
+    with zipfile.ZipFile(out_path, "w", zipfile.ZIP_DEFLATED) as zf:
+        zf.writestr("SystemStructure.ssd", ssd)
+        for rel in sorted({comp.source.relative_to(ssd_path.parent) for comp in system.components.values()}):
+            zf.write(fmu3_dir / rel.name, rel.as_posix())
+        for name, data in ssvs.items():
+            zf.writestr(f"resources/{name}", data)
+    return out_path

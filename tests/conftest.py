@@ -10,13 +10,11 @@ from pathlib import Path
 
 import pytest
 
-# the host's own packages and every wrapper module, before any FMU runs in-process: a Python FMU
-# brings its own copies (pythonfmu, pythonfmu3, fmus.<wrapper>) and, imported first, they would
-# stay in sys.modules after its folder is gone
-import dobsim.fmus.tooling.fmi2
-import dobsim.fmus.tooling.fmi3  # noqa: F401
-
-fmus.build.component_classes()
+# the host's own pythonfmu packages before any FMU runs in-process: an FMI 3.0 Python FMU brings
+# its own copy of pythonfmu and, imported first, it would stay in sys.modules after its folder is
+# gone (dobsim's own modules travel under a private name per FMU, so they never clash)
+import pythonfmu  # noqa: F401
+import pythonfmu3  # noqa: F401
 
 
 @pytest.fixture(scope="session")

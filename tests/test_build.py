@@ -1,5 +1,6 @@
 """Every FMU that `dobsim build` writes is complete and valid; every SSP archive is laid out for
 third-party tools."""
+import re
 import zipfile
 from importlib import metadata
 
@@ -41,33 +42,63 @@ def test_variables_have_descriptions_units_and_explicit_variability(built):
                 assert v.variability in ("fixed", "tunable")
 
 
-def test_fmus_bundle_only_the_code_they_import_and_its_requirements(built):
-    with zipfile.ZipFile(built / "fmus" / "MassSpringDamper.fmu") as z:
+def _bundled(fmu):
+    """(private package name, its files relative to it, requirements) of a built FMU."""
+    with zipfile.ZipFile(fmu) as z:
         names = z.namelist()
         reqs = z.read("resources/requirements.txt").decode().split()
-    assert "resources/plants/mass_spring_damper.py" in names
-    assert "resources/fmus/_component.py" in names
-    assert not [n for n in names if n.startswith("resources/controllers/")]
-    assert "resources/plants/qcm.py" not in names and "resources/fmus/pd_controller.py" not in names
+    (private,) = {n.split("/")[1] for n in names if n.startswith("resources/_dobsim_")}
+    files = {n.removeprefix(f"resources/{private}/") for n in names if n.startswith(f"resources/{private}/")}
+    return private, files, reqs
+
+
+def test_fmus_bundle_only_the_code_they_import_and_its_requirements(built):
+    private, files, reqs = _bundled(built / "fmus" / "MassSpringDamper.fmu")
+    assert private.startswith("_dobsim_MassSpringDamper_")
+    assert {"__init__.py", "plants/mass_spring_damper.py", "fmus/_component.py"} <= files
+    assert not [n for n in files if n.startswith("controllers/")]
+    assert "plants/qcm.py" not in files and "fmus/pd_controller.py" not in files
     assert reqs == [f"numpy=={metadata.version('numpy')}"]
-    with zipfile.ZipFile(built / "fmus" / "Ac2nnController.fmu") as z:  # imports another wrapper
-        names = z.namelist()
-    assert {"resources/fmus/oadp_controller.py", "resources/controllers/oadp.py",
-            "resources/controllers/ac2nn.py", "resources/plants/planar_arm2.py"} <= set(names)
+    _, files, _ = _bundled(built / "fmus" / "Ac2nnController.fmu")  # imports another wrapper
+    assert {"fmus/oadp_controller.py", "controllers/oadp.py", "controllers/ac2nn.py", "plants/planar_arm2.py"} <= files
+
+
+def test_bundled_code_imports_only_its_private_package(built):
+    """No bundled file or entry script names the installed dobsim: an FMU never clashes with it,
+    and two builds of other code never share modules in one process."""
+    for fmu in sorted((built / "fmus").glob("*.fmu")) + sorted((built / "fmus3").glob("*.fmu")):
+        private, _, _ = _bundled(fmu)
+        with zipfile.ZipFile(fmu) as z:
+            for name in z.namelist():
+                if name.endswith(".py") and "/pythonfmu" not in name:
+                    text = z.read(name).decode()
+                    assert not re.search(r"^\s*(from|import)\s+dobsim\b", text, re.M), f"{fmu.name}: {name}"
+    privates = {_bundled(f)[0] for f in (built / "fmus").glob("*.fmu")} | {_bundled(f)[0] for f in (built / "fmus3").glob("*.fmu")}
+    assert len(privates) == len(list((built / "fmus").glob("*.fmu"))) + len(list((built / "fmus3").glob("*.fmu")))
 
 
 def test_requirements_follow_imports_in_functions_too(tmp_path, monkeypatch):
-    """An import inside a function counts (the code may run); a project module is followed."""
+    """An import inside a function counts (the code may run); a module of the followed package is
+    bundled and followed in turn."""
     from dobsim.fmus.tooling import deps
     (tmp_path / "pkg").mkdir()
     (tmp_path / "pkg" / "__init__.py").write_text("")
     (tmp_path / "pkg" / "helper.py").write_text("import json\n\ndef f():\n    import scipy.linalg\n")
     wrapper = tmp_path / "pkg" / "wrapper.py"
     wrapper.write_text("import numpy as np\nfrom pkg import helper\n")
-    monkeypatch.setattr(deps, "ROOT", tmp_path)
-    needed = deps.needs(wrapper)
-    assert needed.modules == ("pkg/__init__.py", "pkg/helper.py")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    needed = deps.needs(wrapper, package="pkg")
+    assert needed.modules == ("pkg/helper.py",)
     assert needed.requirements == (f"numpy=={metadata.version('numpy')}", f"scipy=={metadata.version('scipy')}")
+
+
+def test_imports_are_rewritten_to_the_private_name():
+    from dobsim.fmus.tooling import deps
+    src = "from dobsim.plants.qcm import A\n    from dobsim import errors\nimport dobsim.x as y\nx = 'dobsim.plants'\n"
+    assert deps.rewrite_imports(src, "_p") == ("from _p.plants.qcm import A\n    from _p import errors\n"
+                                               "import _p.x as y\nx = 'dobsim.plants'\n")
+    with pytest.raises(ValueError, match="without 'as'"):
+        deps.rewrite_imports("import dobsim.plants\n", "_p", label="w.py")
 
 
 @pytest.mark.parametrize("ssp", ["example/msd_pd.ssp"])

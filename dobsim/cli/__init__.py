@@ -19,25 +19,13 @@ import sys
 import warnings
 from pathlib import Path
 
-
-def _param(text):
-    name, sep, value = text.partition("=")
-    if not sep or "." not in name:
-        raise argparse.ArgumentTypeError(f"expected component.variable=value, got {text!r}")
-    try:
-        return name, int(value) if value.strip().lstrip("+-").isdigit() else float(value)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: value {value!r} is not a number") from None
-
-
-def _rate(text):
-    name, sep, every = text.partition("=")
-    if not sep or not every.isdigit():
-        raise argparse.ArgumentTypeError(f"expected component=N, got {text!r}")
-    return name, int(every)
+from dobsim.cli.args import parameter, rate
+from dobsim.errors import MissingExtra
+from dobsim.extras import require
 
 
 def _cmd_build(args):
+    require("papers", "dobsim build (the bundled paper components import scipy)")
     from dobsim.fmus.tooling import build
     fmus, ssps = build(args.out, args.names, fmi=[args.fmi] if args.fmi else ("2", "3"))
     print(f"{len(fmus)} FMUs, {len(ssps)} SSP archives in {args.out}")
@@ -93,7 +81,7 @@ def _cmd_run(args):
 
 
 def _cmd_sweep(args):
-    from dobsim.orchestrator.campaign.command import main as sweep
+    from dobsim.cli.sweep import main as sweep
     return sweep(args)
 
 
@@ -136,19 +124,31 @@ def main(argv=None):
         ``dobsim synth`` without a paper name.
     """
     argv = sys.argv[1:] if argv is None else list(argv)
+    try:
+        return _dispatch(argv)
+    except MissingExtra as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+
+
+def _dispatch(argv):
     if argv and argv[0] == "check":  # its own argument parser: dobsim check --help
         from dobsim.orchestrator import check
         return check.main(argv[1:])
     if argv and argv[0] == "reproduce":
+        require("papers", "dobsim reproduce")
         from dobsim.studies._harness import main as reproduce
         return reproduce(argv[1:])
     if argv and argv[0] == "synth":
         if len(argv) < 2 or argv[1].startswith("-"):
             raise SystemExit(f"usage: dobsim {argv[0]} PAPER [args]")
+        require("papers", f"dobsim {argv[0]}")
         return _plugin(argv[0], argv[1], argv[2:]) or 0
 
     p = argparse.ArgumentParser(prog="dobsim", description=__doc__.split("\n")[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
+    from dobsim import __version__
+    p.add_argument("--version", action="version", version=f"dobsim {__version__}")
     sub = p.add_subparsers(dest="cmd", required=True)
     b = sub.add_parser("build", help="build FMUs and pack SSP archives")
     b.add_argument("--out", default="build", help="output folder (default: build)")
@@ -163,9 +163,9 @@ def main(argv=None):
     r.add_argument("--step", type=float,
                    help="communication step [s] (default: the SSD's annotation, else the FMUs' DefaultExperiment)")
     r.add_argument("--stop", type=float, help="stop time [s] (default: DefaultExperiment)")
-    r.add_argument("--param", type=_param, action="append", default=[], metavar="COMP.VAR=VALUE")
+    r.add_argument("--param", type=parameter, action="append", default=[], metavar="COMP.VAR=VALUE")
     r.add_argument("--ssv", action="append", default=[], help="extra parameter set (.ssv)")
-    r.add_argument("--rate", type=_rate, action="append", default=[], metavar="COMP=N",
+    r.add_argument("--rate", type=rate, action="append", default=[], metavar="COMP=N",
                    help="component steps every N macro steps")
     r.add_argument("--order", help="Gauss-Seidel order, comma-separated component names")
     r.add_argument("--out", help="results folder (default: results/<system>)")
@@ -181,7 +181,7 @@ def main(argv=None):
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     r.set_defaults(fn=_cmd_run)
 
-    from dobsim.orchestrator.campaign.command import add_arguments as sweep_arguments
+    from dobsim.cli.sweep import add_arguments as sweep_arguments
     sw = sub.add_parser("sweep", help="parameter sweep / Monte-Carlo campaign of a system on Dask")
     sweep_arguments(sw)
     sw.set_defaults(fn=_cmd_sweep)

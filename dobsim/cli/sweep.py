@@ -1,12 +1,15 @@
 """``dobsim sweep SYSTEM.ssp``: the campaign's command line (arguments and the command itself).
 
 Design: ``--grid``, ``--range``, ``--lhs``/``--sobol``, ``--seeds``, ``--ssv``, ``--zip`` or
-``--design FILE.toml`` (forms in :mod:`orchestrator.campaign.design`). Every ``dobsim run``
+``--design FILE.toml`` (forms in :mod:`dobsim.orchestrator.campaign.design`). Every ``dobsim run``
 option applies to all cases. Exit 0 when every case is ok, 1 when some failed, 2 on bad input.
 """
 from __future__ import annotations
 
 from pathlib import Path
+
+from dobsim.cli.args import parameter, rate
+from dobsim.extras import require
 
 
 def add_arguments(p):
@@ -17,7 +20,6 @@ def add_arguments(p):
     p : argparse.ArgumentParser
         The ``sweep`` subparser; design, run-option and engine arguments are added to it.
     """
-    from dobsim.cli import _param, _rate
     p.add_argument("system", help=".ssp archive (or .ssd file, or one .fmu) every case runs")
     d = p.add_argument_group("design")
     d.add_argument("--design", metavar="FILE.toml", help="the design in a TOML file (same keys)")
@@ -35,8 +37,8 @@ def add_arguments(p):
     r.add_argument("--master", choices=["jacobi", "gauss-seidel"])
     r.add_argument("--step", type=float, help="communication step [s]")
     r.add_argument("--stop", type=float, help="stop time [s]")
-    r.add_argument("--param", type=_param, action="append", default=[], metavar="COMP.VAR=VALUE")
-    r.add_argument("--rate", type=_rate, action="append", default=[], metavar="COMP=N")
+    r.add_argument("--param", type=parameter, action="append", default=[], metavar="COMP.VAR=VALUE")
+    r.add_argument("--rate", type=rate, action="append", default=[], metavar="COMP=N")
     r.add_argument("--order", help="Gauss-Seidel order, comma-separated component names")
     r.add_argument("--record-every", type=int, help="keep every N-th step")
     r.add_argument("--divergence-limit", type=float)
@@ -69,7 +71,7 @@ def options(args):
     Returns
     -------
     dict
-        Keyword options for :func:`orchestrator.simulate` (``master``, ``step`` in s, ``rates``, ...).
+        Keyword options for :func:`dobsim.simulate` (``master``, ``step`` in s, ``rates``, ...).
     """
     opts = {"master": args.master, "step": args.step, "stop": args.stop, "rates": dict(args.rate) or None,
             "order": args.order.split(",") if args.order else None, "record_every": args.record_every,
@@ -96,6 +98,7 @@ def main(args):
     DesignError
         Both ``--lhs`` and ``--sobol`` are given (other bad designs raise from the design builders).
     """
+    require("sweep", "dobsim sweep")
     from dobsim.orchestrator.campaign import design, engine
     if args.lhs and args.sobol:
         raise design.DesignError("design: give --lhs or --sobol, not both")

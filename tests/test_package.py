@@ -1,0 +1,151 @@
+"""One import package with rooms: what is installed, what imports what, what starts fast.
+
+The layering rules are read from the source with :mod:`ast` (every import statement, at module
+level or inside a function), so a forbidden import fails here wherever it hides.
+"""
+import ast
+import json
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+PYPROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text())
+PACKAGE_DIR = PYPROJECT["tool"]["setuptools"]["package-dir"]  # dobsim.<room> -> folder
+
+
+def _modules():
+    """{dotted module name: source path} of every module that installs."""
+    found = {}
+    for package, folder in PACKAGE_DIR.items():
+        for path in sorted((ROOT / folder).rglob("*.py")):
+            rel = path.relative_to(ROOT / folder).with_suffix("")
+            found[".".join((package, *rel.parts)).removesuffix(".__init__")] = path
+    return found
+
+
+MODULES = _modules()
+
+
+def _imports(path):
+    """The dobsim modules the file's import statements name (``from a.b import c``: ``a.b.c`` when
+    that is a module, else ``a.b``; the packages on the way are Python's business, not an edge)."""
+    names = set()
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Import):
+            names |= {a.name for a in node.names if a.name in MODULES}
+        elif isinstance(node, ast.ImportFrom) and node.module in MODULES:
+            subs = {f"{node.module}.{a.name}" for a in node.names} & set(MODULES)
+            names |= subs if subs else {node.module}
+            if len(subs) < len(node.names):
+                names.add(node.module)
+    return names
+
+
+def test_every_package_folder_installs():
+    """Each folder with an __init__.py under a room is listed in pyproject's packages."""
+    listed = set(PYPROJECT["tool"]["setuptools"]["packages"])
+    folders = {}
+    for package, folder in PACKAGE_DIR.items():
+        for init in (ROOT / folder).rglob("__init__.py"):
+            rel = init.parent.relative_to(ROOT / folder)
+            folders[".".join((package, *rel.parts))] = init.parent
+    assert sorted(set(folders) - listed) == []
+    assert sorted(listed - set(folders)) == []
+
+
+@pytest.mark.parametrize("room, forbidden", [
+    ("dobsim.orchestrator", ("dobsim.studies", "dobsim.ssp", "dobsim.fmus", "dobsim.controllers",
+                             "dobsim.plants", "dobsim.cli")),
+    ("dobsim.controllers", ("dobsim.orchestrator", "dobsim.fmus", "dobsim.studies", "dobsim.ssp", "dobsim.cli")),
+    ("dobsim.plants", ("dobsim.orchestrator", "dobsim.fmus", "dobsim.studies", "dobsim.ssp",
+                       "dobsim.controllers", "dobsim.cli")),
+    ("dobsim.fmus", ("dobsim.studies", "dobsim.cli")),
+    ("dobsim.studies", ("dobsim.cli",)),
+])
+def test_rooms_import_only_what_they_may(room, forbidden):
+    """The general tool knows FMUs and SSPs, never a paper; the algorithms know no FMI."""
+    bad = [f"{name} imports {target}" for name, path in MODULES.items()
+           if name == room or name.startswith(room + ".")
+           for target in sorted(_imports(path)) if target.startswith(forbidden)]
+    assert bad == []
+
+
+def test_no_import_cycles():
+    """No two modules import each other, directly or around a loop (function-level imports count)."""
+    graph = {name: {t for t in _imports(path) if t != name and not name.startswith(t + ".")}
+             for name, path in MODULES.items()}
+    index, low, stack, on, cycles = {}, {}, [], set(), []
+
+    def visit(v):  # Tarjan's strongly connected components
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on.add(v)
+        for w in graph.get(v, ()):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                cycles.append(sorted(comp))
+
+    sys.setrecursionlimit(10000)
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    assert cycles == []
+
+
+def _fresh(code):
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd="/", timeout=120)
+
+
+def test_import_dobsim_and_the_cli_parser_load_no_numpy():
+    """``import dobsim`` and ``dobsim --help`` import only the standard library (the start-up
+    budget; the times are measured in benchmarks/bench_startup.py)."""
+    code = ("import sys, dobsim, dobsim.cli\n"
+            "try:\n    dobsim.cli.main(['--help'])\nexcept SystemExit:\n    pass\n"
+            "import json; print(json.dumps(sorted(m.split('.')[0] for m in sys.modules)))")
+    proc = _fresh(code)
+    assert proc.returncode == 0, proc.stderr
+    loaded = set(json.loads(proc.stdout.splitlines()[-1]))
+    assert not loaded & {"numpy", "lxml", "fmpy", "dask", "pandas", "pyarrow", "matplotlib", "scipy"}
+
+
+def test_public_api_and_version():
+    proc = _fresh("import dobsim; from dobsim import simulate, Result, RunOptions, check, errors; "
+                  "print(dobsim.__version__, simulate.__module__, Result.__module__, errors.SSPError.__mro__[1].__name__)")
+    assert proc.returncode == 0, proc.stderr
+    version, *rest = proc.stdout.split()
+    assert version == PYPROJECT["project"].get("version", version) and version.count(".") == 2
+    assert rest == ["dobsim.orchestrator.execution", "dobsim.orchestrator.results", "DobsimError"]
+    cli = subprocess.run([sys.executable, "-m", "dobsim", "--version"], capture_output=True, text=True, cwd="/")
+    assert cli.returncode == 0 and cli.stdout.strip() == f"dobsim {version}"
+
+
+def test_exceptions_live_in_one_module():
+    """Every exception class dobsim defines outside an FMU's own code is in dobsim.errors."""
+    defined = []
+    for name, path in MODULES.items():
+        if name == "dobsim.errors":
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ClassDef) and any(
+                    isinstance(b, ast.Name) and (b.id.endswith(("Error", "Exception")) or b.id == "Warning")
+                    for b in node.bases):
+                defined.append(f"{name}.{node.name}")
+    # inside FMUs (bundled with them, so not dobsim.errors): the wrapper's step failure and the
+    # Liu 2024 controller's assumption check
+    assert sorted(defined) == ["dobsim.controllers.liu2024.AssumptionError", "dobsim.fmus._component.StepFailed"]

@@ -16,7 +16,7 @@ numbers. Only the FMI face differs:
 * a failed step returns ``fmi3Discard`` with ``terminateSimulation = true`` (the FMI 2.0
   FMUs return ``fmi2Discard``), after logging the reason with status error.
 
-This file is bundled into every FMI 3.0 FMU as ``fmus/_fmi3.py``.
+This file is bundled into every FMI 3.0 FMU as ``fmus/_fmi3.py`` of its private package.
 """
 from __future__ import annotations
 

@@ -802,7 +802,7 @@ def _claim(out_dir, replace_finished):
 
 def simulate(path, options=None, *, parameters=None, ssv=(), out_dir=None, progress=False, keep=True,
              replace=True, **option_fields):
-    """Run an SSP system (.ssp or .ssd) and return its :class:`~orchestrator.results.Result`.
+    """Run an SSP system (.ssp or .ssd) and return its :class:`~dobsim.orchestrator.results.Result`.
 
     Parameters
     ----------
@@ -825,6 +825,8 @@ def simulate(path, options=None, *, parameters=None, ssv=(), out_dir=None, progr
         length and the Result has no rows, only ``meta`` and the row count (``meta["rows"]``).
     replace : bool
         Replace the results of an earlier, finished run in ``out_dir`` (False: refuse).
+    **option_fields
+        :class:`RunOptions` fields, overriding those of ``options``.
 
     Returns
     -------

@@ -1,48 +1,56 @@
-"""Every public function of orchestrator/ and studies/ has a numpydoc docstring: a summary, and a
-Parameters / Returns / Raises section when it takes arguments, returns a value or raises."""
+"""Docstrings are true rather than long: every public function has one, and where it has a
+numpydoc Parameters section, the parameters it documents are exactly those of the signature
+(python-control's docstring test is the model). A one-line docstring is fine where the name and
+signature say it all."""
 import ast
+import re
 from pathlib import Path
 
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
+ROOMS = ["dobsim", "orchestrator", "studies", "fmus", "controllers", "plants"]
 
 
 def _public(name):
     return not name.startswith("_")
 
 
-def _own_nodes(fn):
-    """The nodes of fn's body, not descending into nested functions and classes."""
-    stack = list(fn.body)
-    while stack:
-        node = stack.pop()
-        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef, ast.Lambda)):
-            continue
-        yield node
-        stack.extend(ast.iter_child_nodes(node))
+def documented_parameters(doc):
+    """The names a numpydoc Parameters section lists (None when there is no such section).
+    ``a, b : float`` documents both; ``*args``/``**kwargs`` are listed without stars."""
+    match = re.search(r"^Parameters\n-{10}\n(.*?)(?=^\S[^\n]*\n-{3,}\n|\Z)", doc, re.M | re.S)
+    if match is None:
+        return None
+    names = []
+    for line in match.group(1).splitlines():
+        if line and not line[0].isspace():
+            head = line.split(" : ")[0]
+            names += [n.strip().lstrip("*") for n in head.split(",") if n.strip()]
+    return names
 
 
 def problems(fn, where):
-    """What the docstring of fn lacks (empty when it is complete)."""
+    """What is untrue or missing in fn's docstring (empty when there is nothing)."""
     doc = ast.get_docstring(fn)
     if not doc:
         return [f"{where}: no docstring"]
-    args = [a.arg for a in fn.args.posonlyargs + fn.args.args + fn.args.kwonlyargs if a.arg not in ("self", "cls")]
-    args += [a.arg for a in (fn.args.vararg, fn.args.kwarg) if a is not None]
-    body = list(_own_nodes(fn))
-    returns = any(isinstance(n, ast.Return) and n.value is not None for n in body)
-    yields = any(isinstance(n, (ast.Yield, ast.YieldFrom)) for n in body)
-    raises = any(isinstance(n, ast.Raise) and n.exc is not None for n in body)
-    missing = []
-    for needed, section in ((args, "Parameters"), (returns, "Returns"), (yields, "Yields"), (raises, "Raises")):
-        if needed and f"{section}\n{'-' * len(section)}" not in doc:
-            missing.append(section)
-    return [f"{where}: docstring lacks {', '.join(missing)}"] if missing else []
+    documented = documented_parameters(doc)
+    if documented is None:
+        return []
+    a = fn.args
+    args = [x.arg for x in a.posonlyargs + a.args + a.kwonlyargs if x.arg not in ("self", "cls")]
+    args += [x.arg for x in (a.vararg, a.kwarg) if x is not None]
+    out = []
+    if extra := [n for n in documented if n not in args]:
+        out.append(f"{where}: documents {', '.join(extra)}, not in the signature")
+    if missing := [n for n in args if n not in documented]:
+        out.append(f"{where}: does not document {', '.join(missing)}")
+    return out
 
 
-def public_functions(package):
-    for path in sorted((ROOT / package).rglob("*.py")):
+def public_functions(folder):
+    for path in sorted((ROOT / folder).rglob("*.py")):
         tree = ast.parse(path.read_text())
         rel = path.relative_to(ROOT)
         for node in tree.body:
@@ -55,34 +63,54 @@ def public_functions(package):
                         yield item, f"{rel}:{item.lineno} {node.name}.{item.name}()"
 
 
-@pytest.mark.parametrize("package", ["orchestrator", "studies"])
-def test_public_functions_have_numpydoc_docstrings(package):
-    found = [p for fn, where in public_functions(package) for p in problems(fn, where)]
-    assert not found, f"{len(found)} public functions of {package}/ without a complete numpydoc docstring:\n" + \
-        "\n".join(found)
+@pytest.mark.parametrize("folder", ["dobsim", "orchestrator", "studies", "fmus/tooling"])
+def test_public_functions_have_docstrings(folder):
+    found = [p for fn, where in public_functions(folder) for p in problems(fn, where) if "no docstring" in p]
+    assert not found, f"{len(found)} docstring problems in {folder}/:\n" + "\n".join(found)
 
 
-def test_the_check_itself_sees_missing_sections():
+@pytest.mark.parametrize("folder", ROOMS)
+def test_documented_parameters_match_the_signature(folder):
+    """Everywhere (wrappers and algorithms too): a Parameters section never names a parameter
+    the function does not have, nor leaves one out."""
+    found = [p for fn, where in public_functions(folder) for p in problems(fn, where) if "no docstring" not in p]
+    assert not found, f"{len(found)} docstring problems in {folder}/:\n" + "\n".join(found)
+
+
+def test_the_check_itself_sees_untrue_parameters():
     tree = ast.parse('''
-def good(x):
-    """Double.
+def good(x, *, scale=2):
+    """Scale.
 
     Parameters
     ----------
-    x : float
+    x, scale : float
+        Value and factor.
 
     Returns
     -------
     float
     """
+    return scale * x
+
+def short(x):
+    """Double x."""
     return 2 * x
 
-def bad(x):
-    """Double."""
-    if x < 0:
-        raise ValueError(x)
-    return 2 * x
+def bad(x, y):
+    """Add.
+
+    Parameters
+    ----------
+    x : float
+    z : float
+    """
+    return x + y
+
+def none(x):
+    return x
 ''')
-    good, bad = tree.body
-    assert problems(good, "good") == []
-    assert problems(bad, "bad") == ["bad: docstring lacks Parameters, Returns, Raises"]
+    good, short, bad, none = tree.body
+    assert problems(good, "good") == [] and problems(short, "short") == []
+    assert problems(bad, "bad") == ["bad: documents z, not in the signature", "bad: does not document y"]
+    assert problems(none, "none") == ["none: no docstring"]

@@ -2,7 +2,7 @@
 
 The FMU's class is :func:`fmus._fmi3.fmi3_class` of the wrapper (same ports, same code).
 pythonfmu3 0.3.4 writes the archive; its modelDescription.xml is then completed, as
-:mod:`fmus.build` does for FMI 2.0: the independent variable's unit, units with SI
+:mod:`dobsim.fmus.tooling.fmi2` does for FMI 2.0: the independent variable's unit, units with SI
 base-unit exponents, descriptions, start values written as the FMI 2.0 FMUs write them
 (``%.16g``; pythonfmu3 would cut an array start longer than 1,000 characters to its first
 character), ``canHandleVariableCommunicationStepSize`` (pythonfmu3 copies another flag's

@@ -18,8 +18,8 @@ import pytest
 from junitparser import Error, Failure, JUnitXml
 
 from dobsim.orchestrator import check
-from dobsim.orchestrator.check_cache import check_cached
-from dobsim.orchestrator.check_rules import RULES
+from dobsim.orchestrator.check.cache import check_cached
+from dobsim.orchestrator.check.rules import RULES
 
 ROOT = Path(__file__).resolve().parent.parent
 DOBSIM = shutil.which("dobsim", path=str(Path(sys.executable).parent))
@@ -204,10 +204,10 @@ def test_warnings_are_kept_out_of_junit_failures(fmus, broken_problems, tmp_path
 
 
 def _emitted_rules():
-    """Every rule id written as a literal in orchestrator/: the argument given for a parameter
+    """Every rule id written as a literal in orchestrator/ (and below): the argument given for a parameter
     named `rule` (of Problem or of any helper that takes one)."""
     found = set()
-    for path in (ROOT / "orchestrator").glob("*.py"):
+    for path in (ROOT / "orchestrator").rglob("*.py"):
         tree = ast.parse(path.read_text())
         position = {"Problem": 2}
         for node in ast.walk(tree):
@@ -228,7 +228,7 @@ def _emitted_rules():
 def test_list_rules_names_every_rule_the_checks_emit():
     emitted = _emitted_rules()
     assert len(emitted) > 25 and "ssp-connection-units" in emitted and "xml" in emitted
-    assert emitted <= set(RULES), f"rules without an explanation in check_rules.RULES: {emitted - set(RULES)}"
+    assert emitted <= set(RULES), f"rules without an explanation in dobsim.orchestrator.check.rules.RULES: {emitted - set(RULES)}"
     r = dobsim_check("--list-rules")
     assert r.returncode == 0
     listed = dict(line.split(None, 1) for line in r.stdout.splitlines())

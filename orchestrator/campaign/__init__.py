@@ -13,7 +13,7 @@ line is :mod:`dobsim.cli.sweep`. Needs the ``sweep`` extra (``pip install 'dobsi
 """
 from dobsim.extras import require
 
-require("sweep", "dobsim's campaigns")
+require("sweep", "dobsim.orchestrator.campaign (dobsim.sweep)")
 
 from dobsim.orchestrator.campaign.design import (DesignError, grid, lhs, product, seeds, sobol, span,  # noqa: E402
                                                  ssv_sets, zipped)

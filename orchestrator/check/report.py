@@ -32,7 +32,7 @@ from pathlib import Path
 
 from lxml import etree
 
-from dobsim.orchestrator.check_rules import RULES
+from dobsim.orchestrator.check.rules import RULES
 
 EXIT_CLEAN, EXIT_PROBLEMS, EXIT_NOT_CHECKED = 0, 1, 2
 NOT_CHECKED = "path"  # the rule of the inputs that could not be checked at all

@@ -5,7 +5,7 @@ One line per problem, in the style of ``fmpy validate``::
     FILE: ELEMENT: message [rule]
 
 PATH may be an .fmu, an .ssp, or a folder (searched recursively for both). Exit status: 0 clean,
-1 problems found, 2 could not check (see ``orchestrator.check_report``, which also writes the
+1 problems found, 2 could not check (see ``dobsim.orchestrator.check.report``, which also writes the
 ``--format json|junit|github`` reports; ``--list-rules`` names every rule). A valid FMU or SSP
 gives no message at all.
 
@@ -14,7 +14,7 @@ Two levels. The FMI and SSP rules (always): what the standards require. dobsim's
 and on every variable, and binaries that load in a native host (a pythonfmu binary lists
 libpython as a dependency); FMI 2.0 and FMI 3.0 alike.
 
-FMU (static, over :func:`orchestrator.fmumodel.read_fmu`'s model): archive layout and size
+FMU (static, over :func:`dobsim.orchestrator.fmumodel.read_fmu`'s model): archive layout and size
 limits; the FMI 2.0 or FMI 3.0 XSD (fmpy's copies); ``fmpy.validation.validate_fmu`` must report
 nothing; the binary for this platform (FMI 2.0: ``binaries/linux64``, FMI 3.0: the platform
 tuple, ``binaries/x86_64-linux``) exists and exports every co-simulation function of its
@@ -24,10 +24,10 @@ ModelStructure/Outputs lists every output exactly once, in order, with dependenc
 only; InitialUnknowns lists exactly what FMI 2.0 section 2.2.8 requires (outputs with initial
 approx/calculated, calculated parameters and, for Model Exchange, the states and state
 derivatives with initial approx/calculated), in order, with legal dependencies; every unit used
-is defined. FMI 3.0: the same in FMI 3.0's terms, and its Dimensions (:mod:`orchestrator.check_fmi3`).
+is defined. FMI 3.0: the same in FMI 3.0's terms, and its Dimensions (:mod:`dobsim.orchestrator.check.fmi3`).
 
 FMU (dynamic, in a subprocess so a crashing FMU cannot take the checker down; through
-:func:`orchestrator.fmu.open_instance`, the runner's own FMU interface): twice in one process:
+:func:`dobsim.orchestrator.fmu.open_instance`, the runner's own FMU interface): twice in one process:
 instantiate, inputs at their start values, enter/exit initialization, N doSteps at the default
 step (an FMU may end the run early, as FMI allows), terminate, free; every status must be
 OK (fmi2OK / fmi3OK), every floating-point output finite, and the second run must reproduce the
@@ -45,7 +45,6 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
-import os
 import shutil
 import subprocess
 import sys
@@ -53,8 +52,10 @@ import tempfile
 from dataclasses import asdict, replace
 from pathlib import Path
 
-from dobsim.orchestrator import archive, check_fmi3, check_report
-from dobsim.orchestrator.check_cache import check_cached
+from dobsim.orchestrator import archive
+from dobsim.orchestrator.check import fmi3 as check_fmi3
+from dobsim.orchestrator.check import report as check_report
+from dobsim.orchestrator.check.cache import check_cached
 from dobsim.orchestrator.fmumodel import read_fmu, read_model_description
 from dobsim.orchestrator.problems import Problem
 from dobsim.orchestrator.system import open_system
@@ -118,7 +119,7 @@ def _var_label(sv, line=True):
 
 def check_model_description(root, label):
     """Problems of a parsed modelDescription.xml that fmpy does not find (or not fully); an FMI
-    3.0 one goes to :func:`orchestrator.check_fmi3.check_model_description`.
+    3.0 one goes to :func:`dobsim.orchestrator.check.fmi3.check_model_description`.
 
     Parameters
     ----------
@@ -503,14 +504,11 @@ def check_fmus_dynamic(paths, timeout=600):
         crashed the child).
     """
     results = {}
-    env = dict(os.environ)
-    root = str(Path(__file__).resolve().parent.parent)
-    env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
 
     def run(batch):
         try:
             proc = subprocess.run([sys.executable, "-m", "dobsim.orchestrator.check", "--_dynamic", *batch],
-                                  capture_output=True, text=True, timeout=timeout, env=env)
+                                  capture_output=True, text=True, timeout=timeout)
         except subprocess.TimeoutExpired:
             return f"did not finish within {timeout} s"
         for line in proc.stdout.splitlines():
@@ -705,6 +703,3 @@ def main(argv=None):
         print(line, file=sys.stderr)
     return check_report.exit_status(problems)
 
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())

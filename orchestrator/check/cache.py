@@ -19,7 +19,7 @@ from dataclasses import asdict, replace
 from importlib.metadata import version
 from pathlib import Path
 
-from dobsim.orchestrator.check_report import by_file
+from dobsim.orchestrator.check.report import by_file
 
 PLACEHOLDER = "{file}"  # where the checked file's path goes in a cached problem
 

@@ -21,7 +21,7 @@ from fmpy.fmi2 import FMU2Slave
 from fmpy.fmi3 import FMU3Slave
 
 from dobsim.fmus.tooling import loader, native
-from dobsim.orchestrator.check import elf_dynamic
+from dobsim.orchestrator.check.checker import elf_dynamic
 from dobsim.orchestrator.check.fmi3 import FMI3_CS_FUNCTIONS
 
 STEP, NSTEPS = 1e-3, 5

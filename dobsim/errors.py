@@ -72,6 +72,11 @@ class SourceError(DobsimError, ValueError):
     """A system source names something its FMI 3.0 FMU does not have, or fails its schema."""
 
 
+class DescriptionError(DobsimError, ValueError):
+    """A system description the SSP writer cannot write (or read back): the message names the
+    component, connector, connection or parameter and what SSP cannot say about it."""
+
+
 class MissingExtra(DobsimError, ImportError):
     """A command needs an optional part of dobsim that is not installed; the message names the
     extra to install (``pip install 'dobsim[sweep]'``)."""

@@ -1,7 +1,8 @@
 """Write SSP 1.0 system sources (.ssd, .ssv) from a short Python description.
 
 Connectors and units are read from the wrapper classes in fmus/, so what is written always
-matches the built FMUs. Used by the ``make.py`` of each folder; not needed to run a system.
+matches the built FMUs; the files are written by dobsim.orchestrator.sspwriter. Used by the
+``make.py`` of each folder; not needed to run a system.
 
     s = System("s1", "Liu 2024, scenario S1", stop=20, step=1e-4, master="gauss-seidel")
     s.component("plant", "ContinuumArm", {"c0": 0.0, "x0": [1, 1, 1]})
@@ -11,14 +12,12 @@ matches the built FMUs. Used by the ``make.py`` of each folder; not needed to ru
 """
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
-from lxml import etree
 
 from dobsim.fmus._component import indices
-
-from dobsim.orchestrator._xml import DOBSIM_ANNOTATION, NS as NSMAP, SSC, SSD, SSV, DOBSIM_NS as DOBSIM
+from dobsim.orchestrator import sspwriter
+from dobsim.orchestrator.sspwriter import (Component, Connection, Connector, Experiment, Parameter, ParameterSet,
+                                           SystemStructure)
 
 _classes = None
 
@@ -32,14 +31,6 @@ def _component_class(model):
         return _classes[model][1]
     except KeyError:
         raise KeyError(f"unknown FMU model {model!r}; known: {', '.join(sorted(_classes))}") from None
-
-
-def _q(ns, tag):
-    return f"{{{ns}}}{tag}"
-
-
-def _fmt(value):
-    return repr(float(value))
 
 
 def _expand(cls, name):
@@ -72,19 +63,6 @@ def parameter_values(cls, values):
     return flat
 
 
-def _parameter_set(parent, name, flat, cls_of=None):
-    ps = etree.SubElement(parent, _q(SSV, "ParameterSet"), version="1.0", name=name, nsmap={"ssv": SSV})
-    params = etree.SubElement(ps, _q(SSV, "Parameters"))
-    for pname, value in flat.items():
-        p = etree.SubElement(params, _q(SSV, "Parameter"), name=pname)
-        is_int = cls_of is not None and cls_of(pname)
-        if is_int:
-            etree.SubElement(p, _q(SSV, "Integer"), value=str(int(value)))
-        else:
-            etree.SubElement(p, _q(SSV, "Real"), value=_fmt(value))
-    return ps
-
-
 def _is_integer(cls, flat_name):
     base = flat_name.split("[")[0]
     return any(p.name == base and p.integer for p in cls.parameters)
@@ -114,68 +92,32 @@ class System:
             self.connections.append((sc, a, dc, b, factor, offset))
         return self
 
-    def element(self):
-        root = etree.Element(_q(SSD, "SystemStructureDescription"), nsmap=NSMAP, version="1.0",
-                             name=self.name, description=self.description,
-                             generationTool="dobsim ssp._writer")
-        system = etree.SubElement(root, _q(SSD, "System"), name=self.name, description=self.description)
-        elements = etree.SubElement(system, _q(SSD, "Elements"))
+    def structure(self):
+        """The system as sspwriter's model (SSP 1.0: vectors as their elements 'q[1]', 'q[2]')."""
+        components = []
         for cname, (model, cls, flat) in self.components.items():
-            comp = etree.SubElement(elements, _q(SSD, "Component"), name=cname,
-                                    type="application/x-fmu-sharedlibrary",
-                                    source=f"resources/{model}.fmu", description=cls.description)
-            conns = etree.SubElement(comp, _q(SSD, "Connectors"))
             # only connected inputs are declared: an input the SSD leaves open keeps its start
             # value everywhere (FMPy's SSP runner mis-wires a declared but open input)
             fed = {b for _, _, dc, b, _, _ in self.connections if dc == cname}
-            for kind, group in (("input", cls.inputs), ("output", cls.outputs)):
-                for item in group:
-                    for _, sfx in indices(tuple(item.shape)):
-                        if kind == "input" and item.name + sfx not in fed:
-                            continue
-                        c = etree.SubElement(conns, _q(SSD, "Connector"), name=item.name + sfx, kind=kind,
-                                             description=item.description)
-                        real = etree.SubElement(c, _q(SSC, "Real"))
-                        if item.unit:
-                            real.set("unit", item.unit)
+            connectors = [Connector(item.name + sfx, kind, unit=item.unit or None, description=item.description)
+                          for kind, group in (("input", cls.inputs), ("output", cls.outputs)) for item in group
+                          for _, sfx in indices(tuple(item.shape)) if kind == "output" or item.name + sfx in fed]
             for pname in flat:
                 par = next(p for p in cls.parameters if p.name == pname.split("[")[0])
-                c = etree.SubElement(conns, _q(SSD, "Connector"), name=pname, kind="parameter",
-                                     description=par.description)
-                t = etree.SubElement(c, _q(SSC, "Integer" if par.integer else "Real"))
-                if par.unit and not par.integer:
-                    t.set("unit", par.unit)
-            if flat:
-                pbs = etree.SubElement(comp, _q(SSD, "ParameterBindings"))
-                pb = etree.SubElement(pbs, _q(SSD, "ParameterBinding"))
-                vals = etree.SubElement(pb, _q(SSD, "ParameterValues"))
-                _parameter_set(vals, f"{cname} parameters", flat, lambda n, c=cls: _is_integer(c, n))
-        if self.connections:
-            cons = etree.SubElement(system, _q(SSD, "Connections"))
-            for sc, a, dc, b, factor, offset in self.connections:
-                con = etree.SubElement(cons, _q(SSD, "Connection"), startElement=sc, startConnector=a,
-                                       endElement=dc, endConnector=b)
-                if factor is not None or offset is not None:
-                    etree.SubElement(con, _q(SSC, "LinearTransformation"),
-                                     factor=_fmt(1.0 if factor is None else factor),
-                                     offset=_fmt(0.0 if offset is None else offset))
-        exp = etree.SubElement(root, _q(SSD, "DefaultExperiment"), startTime=_fmt(self.start),
-                               stopTime=_fmt(self.stop))
-        anns = etree.SubElement(exp, _q(SSD, "Annotations"))
-        ann = etree.SubElement(anns, _q(SSC, "Annotation"), type=DOBSIM_ANNOTATION)
-        m = etree.SubElement(ann, f"{{{DOBSIM}}}Master", nsmap={"dobsim": DOBSIM},
-                             algorithm=self.master, step=_fmt(self.step))
-        if self.divergence_limit is not None:
-            m.set("divergenceLimit", _fmt(self.divergence_limit))
-        for comp, every in self.rates.items():
-            etree.SubElement(m, f"{{{DOBSIM}}}Rate", component=comp, every=str(int(every)))
-        if self.order:
-            etree.SubElement(m, f"{{{DOBSIM}}}Order").text = " ".join(self.order)
-        return root
+                connectors.append(Connector(pname, "parameter", "Integer" if par.integer else "Real",
+                                            None if par.integer else par.unit or None, description=par.description))
+            values = [Parameter(n, v, "Integer" if _is_integer(cls, n) else "Real") for n, v in flat.items()]
+            components.append(Component(cname, f"resources/{model}.fmu", connectors,
+                                        ParameterSet(f"{cname} parameters", values) if flat else None, cls.description))
+        connections = [Connection(sc, a, dc, b, factor=factor, offset=offset)
+                       for sc, a, dc, b, factor, offset in self.connections]
+        experiment = Experiment(start=self.start, stop=self.stop, step=self.step, algorithm=self.master,
+                                divergence_limit=self.divergence_limit, rates=dict(self.rates), order=tuple(self.order))
+        return SystemStructure(self.name, components, connections, experiment, self.description,
+                               "dobsim ssp._writer")
 
     def write(self, path):
-        write_xml(self.element(), path)
-        return Path(path)
+        return sspwriter.write(self.structure(), path, "1.0")
 
 
 def write_ssv(path, name, values, integers=()):
@@ -190,18 +132,6 @@ def write_ssv(path, name, values, integers=()):
         else:
             for ix, sfx in indices(arr.shape):
                 flat[key + sfx] = float(arr[ix])
-    root = etree.Element(_q(SSV, "ParameterSet"), nsmap={"ssv": SSV}, version="1.0", name=name)
-    params = etree.SubElement(root, _q(SSV, "Parameters"))
-    for pname, value in flat.items():
-        p = etree.SubElement(params, _q(SSV, "Parameter"), name=pname)
-        if pname.rsplit(".", 1)[-1] == "seed" or pname in integers:
-            etree.SubElement(p, _q(SSV, "Integer"), value=str(int(value)))
-        else:
-            etree.SubElement(p, _q(SSV, "Real"), value=_fmt(value))
-    write_xml(root, path)
-    return Path(path)
-
-
-def write_xml(root, path):
-    etree.indent(root, space="  ")
-    Path(path).write_bytes(etree.tostring(root, xml_declaration=True, encoding="UTF-8", pretty_print=True))
+    kind = {key: "Integer" if key.rsplit(".", 1)[-1] == "seed" or key in integers else "Real" for key in flat}
+    values = ParameterSet(name, [Parameter(key, value, kind[key]) for key, value in flat.items()])
+    return sspwriter.write(values, path, "1.0")

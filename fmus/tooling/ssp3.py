@@ -15,33 +15,26 @@ components:
   list with ``ssc:Dimension`` elements. Elements a source does not set keep the FMU's start
   value (in a ``.ssv``: the value the system binds).
 
-Every file written is validated against its version's schema: SSP 1.0 from fmpy, SSP 2.0 from
-``dobsim/orchestrator/schema/ssp2`` (the Modelica Association's 2.0 XSDs, which fmpy does not ship).
+The source is read into the model of :mod:`dobsim.orchestrator.sspwriter`, rewritten there and
+written by it, so every file is validated against its version's schema (SSP 2.0:
+``dobsim/orchestrator/schema/ssp2``, the Modelica Association's 2.0 XSDs, which fmpy does not ship).
 """
 from __future__ import annotations
 
 import re
 import zipfile
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
-from lxml import etree
-
-from dobsim.errors import SourceError
+from dobsim.errors import DescriptionError, SourceError
 from dobsim.orchestrator.problems import SSPError, raise_errors
+from dobsim.orchestrator.sspwriter import Parameter, parse, to_bytes
 from dobsim.orchestrator.system import read_ssd
 
-SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
-SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
-SSV = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
-NS = {"ssd": SSD, "ssc": SSC, "ssv": SSV}
 _ELEMENT = re.compile(r"^(?P<base>[^\[\]]+)(\[(?P<index>\d+(,\d+)*)\])?$")
 _TYPES = {"Real": "Float64", "Integer": "Int32"}  # SSP 1.0 type element -> FMI 3.0 type
-
-
-def _parser():
-    return etree.XMLParser(resolve_entities=False, no_network=True, remove_blank_text=True)
 
 
 def _split(name):
@@ -68,104 +61,66 @@ class _Fmu:
     def shape(self, name):
         if name not in self.variables:
             raise SourceError(f"{self.path.name} has no variable {name!r}")
-        return self.variables[name][0].shape
+        return tuple(self.variables[name][0].shape)
 
     def start(self, name):
         return np.array([float(v.start) for v in self.variables[name]]).reshape(self.shape(name))
 
 
-def _value_text(values, integer):
-    return " ".join(str(int(v)) if integer else repr(float(v)) for v in np.ravel(values))
-
-
 def _arrays(parameters, fmu_of, values_of):
-    """Replace the ssv:Parameter elements of an ssv:Parameters element by one per variable.
+    """The parameters with one per variable: an array's elements 'A[i,j]' merged into one array
+    value, FMI 3.0 types.
 
     fmu_of(name) -> (_Fmu, variable name); values_of(name) -> the array the elements not
-    given keep. Returns {name: array} of the written values."""
-    written = {}
+    given keep. Returns (parameters, {name: array} of the written values)."""
     groups = {}
-    for par in list(parameters):
-        base, index = _split(par.get("name"))
+    for par in parameters:
+        base, index = _split(par.name)
         groups.setdefault(base, []).append((index, par))
+    merged, written = [], {}
     for base, items in groups.items():
         fmu, var = fmu_of(base)
         shape = fmu.shape(var)
-        first = items[0][1]
-        typ = first[0]
-        kind = etree.QName(typ).localname
-        integer = kind == "Integer"
         values = np.array(values_of(base), dtype=float).reshape(shape)
         for index, par in items:
             if (len(index) != len(shape) or any(not 1 <= i <= n for i, n in zip(index, shape))):
-                raise SourceError(f"parameter {par.get('name')!r}: {fmu.path.name} has {var!r} of shape {shape}")
-            values[tuple(i - 1 for i in index)] = float(par[0].get("value"))
-            if par is not first:
-                parameters.remove(par)
-        first.set("name", base)
-        typ.tag = f"{{{SSV}}}{_TYPES.get(kind, kind)}"
-        typ.set("value", _value_text(values, integer))
-        for n in reversed(shape):
-            typ.addnext(etree.Element(f"{{{SSC}}}Dimension", size=str(n)))
+                raise SourceError(f"parameter {par.name!r}: {fmu.path.name} has {var!r} of shape {shape}")
+            values[tuple(i - 1 for i in index)] = float(par.value)
+        typ = items[0][1].type
+        merged.append(Parameter(base, values, _TYPES.get(typ, typ), shape))
         written[base] = values
-    return written
+    return merged, written
 
 
-def _connectors(comp, fmu):
-    connectors = comp.find("ssd:Connectors", NS)
+def _connectors(connectors, fmu):
+    """One connector per variable (an array's first element's), FMI 3.0 type and shape."""
     kept = {}
-    for con in list(connectors if connectors is not None else ()):
-        base, _ = _split(con.get("name"))
-        if base in kept:
-            connectors.remove(con)
-            continue
-        kept[base] = con
-        con.set("name", base)
-        typ = con.find("ssc:*", NS)
-        if typ is not None:
-            kind = etree.QName(typ).localname
-            typ.tag = f"{{{SSC}}}{_TYPES.get(kind, kind)}"
-            for n in reversed(fmu.shape(base)):
-                typ.addnext(etree.Element(f"{{{SSC}}}Dimension", size=str(n)))
+    for con in connectors:
+        base, _ = _split(con.name)
+        if base not in kept:
+            kept[base] = replace(con, name=base, type=_TYPES.get(con.type, con.type), dimensions=fmu.shape(base))
+    return list(kept.values())
 
 
-def _connections(system, fmus):
-    connections = system.find("ssd:Connections", NS)
+def _connections(connections, fmus):
+    """One connection per array pair joined element i to element i, else one per element with
+    its indices; in the sources' order."""
     groups = {}
-    for con in list(connections if connections is not None else ()):
-        start, end = _split(con.get("startConnector")), _split(con.get("endConnector"))
-        key = (con.get("startElement"), start[0], con.get("endElement"), end[0])
-        groups.setdefault(key, []).append((start[1], end[1], con))
+    for k, con in enumerate(connections):
+        start, end = _split(con.start_connector), _split(con.end_connector)
+        key = (con.start_element, start[0], con.end_element, end[0])
+        groups.setdefault(key, []).append((start[1], end[1], k))
+    kept = {}
     for (s_el, s_var, e_el, e_var), items in groups.items():
-        shape = fmus[s_el].shape(s_var) if s_el else None
+        shape = fmus[s_el].shape(s_var)
         every = sorted(tuple(i + 1 for i in ix) for ix in np.ndindex(*shape)) if shape else None
-        whole = (shape and e_el and fmus[e_el].shape(e_var) == shape and all(s == e for s, e, _ in items)
+        whole = (shape and fmus[e_el].shape(e_var) == shape and all(s == e for s, e, _ in items)
                  and sorted(s for s, _, _ in items) == every)
-        for k, (s_ix, e_ix, con) in enumerate(items):
-            if whole and k > 0:
-                connections.remove(con)
-                continue
-            con.set("startConnector", s_var)
-            con.set("endConnector", e_var)
-            if not whole:
-                for attr, ix in (("startIndices", s_ix), ("endIndices", e_ix)):
-                    if ix:
-                        con.set(attr, " ".join(map(str, ix)))
-
-
-def _validate(root, schema, what):
-    """Raise SourceError unless root validates against the SSP 2.0 schema file ``schema``."""
-    from dobsim.orchestrator._xml import schema_problems
-    problems = schema_problems(root, "ssp2/" + schema)
-    if problems:
-        raise SourceError(f"{what}: the SSP 2.0 file written does not validate against {schema}: {'; '.join(problems)}")
-
-
-def _serialize(root):
-    # declare ssc on the root (an .ssv's Dimension elements would otherwise get "ns0:")
-    etree.cleanup_namespaces(root, top_nsmap=NS if root.tag.startswith(f"{{{SSD}}}") else {"ssv": SSV, "ssc": SSC})
-    etree.indent(root, space="  ")
-    return etree.tostring(root, xml_declaration=True, encoding="UTF-8", pretty_print=True)
+        for n, (s_ix, e_ix, k) in enumerate(items):
+            if not (whole and n > 0):
+                kept[k] = replace(connections[k], start_connector=s_var, end_connector=e_var,
+                                  start_indices=() if whole else s_ix, end_indices=() if whole else e_ix)
+    return [kept[k] for k in sorted(kept)]
 
 
 def _fits(full_name, fmus):
@@ -194,47 +149,39 @@ def fmi3_sources(ssd_path, fmu3_dir):
     system's; the folder's other systems have their own).
     """
     ssd_path, fmu3_dir = Path(ssd_path), Path(fmu3_dir)
-    root = etree.parse(str(ssd_path), _parser()).getroot()
-    ssv_roots = {p.name: etree.parse(str(p), _parser()).getroot() for p in sorted(ssd_path.parent.glob("*.ssv"))}
-    system = root.find("ssd:System", NS)
-    comps = {c.get("name"): c for c in system.find("ssd:Elements", NS).findall("ssd:Component", NS)}
-    fmus = {name: _Fmu(fmu3_dir / Path(c.get("source")).name) for name, c in comps.items()}
-    names = [c.get("name") for c in root.iter(f"{{{SSD}}}Connector")]
-    names += [p.get("name") for r in [root, *ssv_roots.values()] for p in r.iter(f"{{{SSV}}}Parameter")]
+    structure = parse(ssd_path.read_bytes(), str(ssd_path))
+    sets = {p.name: parse(p.read_bytes(), str(p)) for p in sorted(ssd_path.parent.glob("*.ssv"))}
+    fmus = {c.name: _Fmu(fmu3_dir / Path(c.source).name) for c in structure.components}
+    bindings = [c.parameters for c in structure.components if c.parameters is not None]
+    names = [con.name for c in structure.components for con in c.connectors]
+    names += [p.name for pset in [*bindings, *sets.values()] for p in pset.parameters]
     if not any("[" in n for n in names):
-        return ssd_path.read_bytes(), "1.0", {n: (ssd_path.parent / n).read_bytes() for n in ssv_roots}
+        return ssd_path.read_bytes(), "1.0", {n: (ssd_path.parent / n).read_bytes() for n in sets}
 
-    root.set("version", "2.0")
     bound = {}
-    for name, comp in comps.items():
-        fmu = fmus[name]
-        _connectors(comp, fmu)
-        bound[name] = {}
-        for pset in comp.iterfind("ssd:ParameterBindings/ssd:ParameterBinding/ssd:ParameterValues/ssv:ParameterSet", NS):
-            pset.set("version", "2.0")
-            bound[name].update(_arrays(pset.find("ssv:Parameters", NS), lambda b, f=fmu: (f, b),
-                                       lambda b, f=fmu: f.start(b)))
-            _validate(pset, "SystemStructureParameterValues.xsd", f"{ssd_path}: component {name!r}")
-    _connections(system, fmus)
-    _validate(root, "SystemStructureDescription.xsd", str(ssd_path))
+    for comp in structure.components:
+        fmu = fmus[comp.name]
+        comp.connectors = _connectors(comp.connectors, fmu)
+        if comp.parameters is not None:
+            comp.parameters.parameters, bound[comp.name] = _arrays(comp.parameters.parameters,
+                                                                   lambda b, f=fmu: (f, b), fmu.start)
+    structure.connections = _connections(structure.connections, fmus)
+
+    def fmu_of(full):
+        comp, _, var = full.partition(".")
+        return fmus[comp], var
+
+    def values_of(full):
+        comp, _, var = full.partition(".")
+        return bound.get(comp, {}).get(var, fmus[comp].start(var))
 
     ssvs = {}
-    for file, ssv in ssv_roots.items():
-        if not all(_fits(p.get("name"), fmus) for p in ssv.iter(f"{{{SSV}}}Parameter")):
+    for file, pset in sets.items():
+        if not all(_fits(p.name, fmus) for p in pset.parameters):
             continue  # a parameter set of another system of the folder
-        ssv.set("version", "2.0")
-
-        def fmu_of(full):
-            comp, _, var = full.partition(".")
-            return fmus[comp], var
-
-        def values_of(full):
-            comp, _, var = full.partition(".")
-            return bound[comp].get(var, fmus[comp].start(var))
-        _arrays(ssv.find("ssv:Parameters", NS), fmu_of, values_of)
-        _validate(ssv, "SystemStructureParameterValues.xsd", str(ssd_path.parent / file))
-        ssvs[file] = _serialize(ssv)
-    return _serialize(root), "2.0", ssvs
+        pset.parameters, _ = _arrays(pset.parameters, fmu_of, values_of)
+        ssvs[file] = to_bytes(pset, "2.0")
+    return to_bytes(structure, "2.0"), "2.0", ssvs
 
 
 def pack3(ssd_path, fmu3_dir, out_path):
@@ -265,7 +212,7 @@ def pack3(ssd_path, fmu3_dir, out_path):
     raise_errors(problems)
     try:
         ssd, _, ssvs = fmi3_sources(ssd_path, fmu3_dir)
-    except (SourceError, OSError) as err:
+    except (SourceError, DescriptionError, OSError) as err:
         raise SSPError(f"{ssd_path}: FMI 3.0 system: {err}") from None
     out_path.parent.mkdir(parents=True, exist_ok=True)
     with zipfile.ZipFile(out_path, "w", zipfile.ZIP_DEFLATED) as zf:

@@ -12,8 +12,8 @@ and FMI 3.0 FMUs alike. SSP 2.0 (2024) declares an FMI 3.0 array as one connecto
 array connects to an array of the same shape, ``"comp.var[i]"`` / ``"comp.var[i,j]"`` names one
 element (1-based, written as ``startIndices`` / ``endIndices``); an array parameter is bound to
 a row-major value list. SSP 1.0 has scalars only (an FMI 3.0 scalar as ``ssc:Real`` /
-``ssc:Integer``). The SSD is checked against its version's schema (fmpy's SSP 1.0 XSDs,
-``orchestrator/schema/ssp2``; dobsim.orchestrator._xml.schema_problems) before the archive is written.
+``ssc:Integer``). The SSD is written by dobsim.orchestrator.sspwriter, which checks it against
+its version's schema (fmpy's SSP 1.0 XSDs, ``orchestrator/schema/ssp2``) before the archive is written.
 """
 from __future__ import annotations
 
@@ -22,24 +22,14 @@ import tempfile
 import zipfile
 from pathlib import Path
 
-import numpy as np
 from fmpy import read_model_description
-from lxml import etree
 
-from dobsim.orchestrator._xml import schema_problems
-from dobsim.ssp._writer import DOBSIM, NSMAP, SSC, SSD, SSV
+from dobsim.orchestrator._xml import SSC, SSD, SSV  # noqa: F401 (the tests read the SSD with them)
+from dobsim.orchestrator.sspwriter import (BASE_UNITS, FLOATS, INTEGERS, Component, Connection, Connector,
+                                           Enumeration, Experiment, Parameter, ParameterSet, SystemStructure,
+                                           Unit, to_bytes)
 
 __all__ = ["make_ssp"]
-
-_SCHEMA = {"1.0": "SystemStructureDescription.xsd", "2.0": "ssp2/SystemStructureDescription.xsd"}
-_FLOATS = ("Real", "Float64", "Float32")
-_INTEGERS = ("Integer", "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64", "UInt64")
-_BASE_UNITS = (("kg", 0), ("m", 0), ("s", 0), ("A", 0), ("K", 0), ("mol", 0), ("cd", 0), ("rad", 0),
-               ("factor", 1.0), ("offset", 0.0))
-
-
-def _q(ns, tag):
-    return f"{{{ns}}}{tag}"
 
 
 def _shape(variable):
@@ -74,56 +64,40 @@ def _split(ref, models):
 def _ssp_type(variable, version):
     """The ssc/ssv type element name: FMI 3.0's own types in SSP 2.0; SSP 1.0 has Real and
     Integer for every float and integer type."""
-    if version == "1.0" and variable.type in _FLOATS:
+    if version == "1.0" and variable.type in FLOATS:
         return "Real"
-    if version == "1.0" and variable.type in _INTEGERS:
+    if version == "1.0" and variable.type in INTEGERS:
         return "Integer"
     return variable.type
 
 
-def _scalar(value, variable):
-    vtype = variable.type
-    if vtype in _FLOATS:
-        return repr(float(value))
-    if vtype in _INTEGERS:
-        return str(int(value))
-    if vtype == "Enumeration":  # SSV 1.0 gives an enumeration value as the item's name
-        names = {int(item.value): item.name for item in variable.declaredType.items}
-        return value if isinstance(value, str) else names[int(value)]
-    if vtype == "Boolean":
-        return "true" if value else "false"
-    return str(value)
+def _value(value, variable):
+    """A binding's value as the writer takes it: an Enumeration as its item's name (SSV 1.0)."""
+    if variable.type == "Enumeration" and not isinstance(value, str):
+        return {int(item.value): item.name for item in variable.declaredType.items}[int(value)]
+    return value
 
 
-def _fmt(value, variable):
-    """The SSV value text; an array's values as one row-major list (SSP 2.0)."""
-    shape = _shape(variable)
-    if not shape:
-        return _scalar(value, variable)
-    values = np.asarray(value).ravel()
-    if values.size != np.prod(shape):
-        raise ValueError(f"{variable.name}: {values.size} values for an array of shape {shape}")
-    return " ".join(_scalar(v, variable) for v in values)
-
-
-def _dimensions(parent, variable):
-    for n in _shape(variable):
-        etree.SubElement(parent, _q(SSC, "Dimension"), size=str(n))
-
-
-def _type_element(parent, variable, units, enums, version):
-    """The ssc type of a connector, collecting the units and enumerations it refers to."""
-    vtype = variable.type
-    el = etree.SubElement(parent, _q(SSC, _ssp_type(variable, version)))
-    if vtype in _FLOATS:
+def _connector(variable, version, units, enums):
+    """The connector of a variable, collecting the units and enumerations it refers to."""
+    vtype, unit, enumeration = variable.type, None, None
+    if vtype in FLOATS:
         unit = variable.unit or (variable.declaredType.unit if variable.declaredType else None)
         if unit:
-            el.set("unit", unit)
             units.add(unit)
     elif vtype == "Enumeration":
-        el.set("name", variable.declaredType.name)
-        enums[variable.declaredType.name] = variable.declaredType.items
-    return el
+        enumeration = variable.declaredType.name
+        enums[enumeration] = variable.declaredType.items
+    return Connector(variable.name, variable.causality, _ssp_type(variable, version), unit or None, _shape(variable),
+                     enumeration=enumeration)
+
+
+def _unit(name, definitions):
+    base = definitions[name].baseUnit if name in definitions else None
+    if base is None:
+        return Unit(name)
+    return Unit(name, {k: int(getattr(base, k, 0)) for k in BASE_UNITS}, float(getattr(base, "factor", 1.0)),
+                float(getattr(base, "offset", 0.0)))
 
 
 def make_ssp(path, components, connections=(), parameters=None, stop=None, step=None, master=None,
@@ -166,8 +140,8 @@ def make_ssp(path, components, connections=(), parameters=None, stop=None, step=
         an array element in a binding, a connection between different shapes, or two
         different FMU files with the same file name.
     """
-    if version not in _SCHEMA:
-        raise ValueError(f"version {version!r}: expected one of {', '.join(_SCHEMA)}")
+    if version not in ("1.0", "2.0"):
+        raise ValueError(f"version {version!r}: expected one of 1.0, 2.0")
     path = Path(path)
     models, resources = {}, {}
     for name, fmu in components.items():
@@ -181,11 +155,6 @@ def make_ssp(path, components, connections=(), parameters=None, stop=None, step=
         models[name] = {"fmu": fmu, "md": md, "vars": {v.name: v for v in md.modelVariables}}
     connections = list(connections)
     wired = [(_split(a, models), _split(b, models)) for a, b in connections]
-    for (a, b), ((_, va, ia), (_, vb, ib)) in zip(connections, wired):
-        shapes = () if ia else _shape(va), () if ib else _shape(vb)
-        if shapes[0] != shapes[1]:
-            raise ValueError(f"{a!r} -> {b!r}: shapes {shapes[0]} and {shapes[1]} differ "
-                             "(name one element as 'comp.var[i]')")
     bound = {}
     for ref, value in (parameters or {}).items():
         comp, variable, index = _split(ref, models)
@@ -195,17 +164,11 @@ def make_ssp(path, components, connections=(), parameters=None, stop=None, step=
             raise ValueError(f"{ref!r}: only parameters and inputs can be bound (causality is {variable.causality!r})")
         bound.setdefault(comp, []).append((variable, value))
 
-    units, enums = set(), {}
-    root = etree.Element(_q(SSD, "SystemStructureDescription"), nsmap=NSMAP, version=version, name=path.stem,
-                         generationTool="dobsim tests/cfmu/system.py")
-    system = etree.SubElement(root, _q(SSD, "System"), name=path.stem)
-    elements = etree.SubElement(system, _q(SSD, "Elements"))
+    units, enums, elements = set(), {}, []
     for name, model in models.items():
-        comp = etree.SubElement(elements, _q(SSD, "Component"), name=name, type="application/x-fmu-sharedlibrary",
-                                source=f"resources/{model['fmu'].name}")
         declared = {v.name for (c, v, _), _ in wired if c == name} | {v.name for _, (c, v, _) in wired if c == name}
         declared |= {v.name for v, _ in bound.get(name, ())}
-        connectors = etree.SubElement(comp, _q(SSD, "Connectors"))
+        connectors = []
         for v in model["md"].modelVariables:
             # libcosim (libcosimpy 0.0.6) aborts on any ssc:Enumeration connector: an
             # Enumeration output is declared only when connected
@@ -213,71 +176,28 @@ def make_ssp(path, components, connections=(), parameters=None, stop=None, step=
                 if _shape(v) and version == "1.0":
                     raise ValueError(f"{name}.{v.name}: an FMI 3.0 array; SSP 1.0 has no array connectors "
                                      "(version='2.0')")
-                con = etree.SubElement(connectors, _q(SSD, "Connector"), name=v.name, kind=v.causality)
-                _type_element(con, v, units, enums, version)
-                _dimensions(con, v)
-        if name in bound:
-            pbs = etree.SubElement(comp, _q(SSD, "ParameterBindings"))
-            values = etree.SubElement(etree.SubElement(pbs, _q(SSD, "ParameterBinding")), _q(SSD, "ParameterValues"))
-            ps = etree.SubElement(values, _q(SSV, "ParameterSet"), version=version, name=f"{name} parameters",
-                                  nsmap={"ssv": SSV})
-            params = etree.SubElement(ps, _q(SSV, "Parameters"))
-            for v, value in bound[name]:
-                p = etree.SubElement(params, _q(SSV, "Parameter"), name=v.name)
-                el = etree.SubElement(p, _q(SSV, _ssp_type(v, version)), value=_fmt(value, v))
-                if v.type == "Enumeration":
-                    el.set("name", v.declaredType.name)
-                _dimensions(p, v)
-    if wired:
-        cons = etree.SubElement(system, _q(SSD, "Connections"))
-        for (a, va, ia), (b, vb, ib) in wired:
-            con = etree.SubElement(cons, _q(SSD, "Connection"), startElement=a, startConnector=va.name,
-                                   endElement=b, endConnector=vb.name)
-            for attr, index in (("startIndices", ia), ("endIndices", ib)):
-                if index:
-                    con.set(attr, " ".join(map(str, index)))
-    if enums:
-        el = etree.SubElement(root, _q(SSD, "Enumerations"))
-        for ename, items in enums.items():
-            e = etree.SubElement(el, _q(SSC, "Enumeration"), name=ename)
-            for item in items:
-                etree.SubElement(e, _q(SSC, "Item"), name=item.name, value=str(int(item.value)))
-    if units:
-        el = etree.SubElement(root, _q(SSD, "Units"))
-        definitions = {u.name: u for m in models.values() for u in m["md"].unitDefinitions}
-        for uname in sorted(units):
-            u = etree.SubElement(el, _q(SSC, "Unit"), name=uname)
-            base = definitions[uname].baseUnit if uname in definitions else None
-            attrs = {}
-            for k, neutral in _BASE_UNITS:
-                value = getattr(base, k, neutral) if base is not None else neutral
-                if value != neutral:
-                    attrs[k] = repr(float(value)) if k in ("factor", "offset") else str(int(value))
-            etree.SubElement(u, _q(SSC, "BaseUnit"), attrs)
+                connectors.append(_connector(v, version, units, enums))
+        values = [Parameter(v.name, _value(value, v), _ssp_type(v, version), _shape(v),
+                            v.declaredType.name if v.type == "Enumeration" else None) for v, value in bound.get(name, ())]
+        elements.append(Component(name, f"resources/{model['fmu'].name}", connectors,
+                                  ParameterSet(f"{name} parameters", values) if values else None))
+    definitions = {u.name: u for m in models.values() for u in m["md"].unitDefinitions}
+    experiment = None
     if stop is not None or step is not None or master is not None:
-        exp = etree.SubElement(root, _q(SSD, "DefaultExperiment"))
-        if stop is not None:
-            exp.set("startTime", "0.0")
-            exp.set("stopTime", repr(float(stop)))
-        if step is not None or master is not None:
-            ann = etree.SubElement(etree.SubElement(exp, _q(SSD, "Annotations")), _q(SSC, "Annotation"),
-                                   type="org.dobsim.master")
-            m = etree.SubElement(ann, _q(DOBSIM, "Master"), nsmap={"dobsim": DOBSIM})
-            if master is not None:
-                m.set("algorithm", master)
-            if step is not None:
-                m.set("step", repr(float(step)))
-    problems = schema_problems(root, _SCHEMA[version])
-    if problems:
-        raise ValueError(f"{path.name}: the SSD written fails the SSP {version} schema: {problems[0]}")
+        experiment = Experiment(start=None if stop is None else 0.0, stop=stop, step=step, algorithm=master)
+    system = SystemStructure(path.stem, elements, [Connection(a, va.name, b, vb.name, ia, ib)
+                                                   for (a, va, ia), (b, vb, ib) in wired],
+                             experiment, generation_tool="dobsim tests/cfmu/system.py",
+                             units=[_unit(u, definitions) for u in sorted(units)],
+                             enumerations=[Enumeration(e, tuple((i.name, int(i.value)) for i in items))
+                                           for e, items in enums.items()])
+    ssd = to_bytes(system, version)  # a DescriptionError (a ValueError) names what SSP cannot say
 
-    etree.indent(root, space="  ")
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, part = tempfile.mkstemp(dir=path.parent, suffix=".part")
     os.close(fd)
     with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as z:
-        z.writestr("SystemStructure.ssd", etree.tostring(root, xml_declaration=True, encoding="UTF-8",
-                                                         pretty_print=True))
+        z.writestr("SystemStructure.ssd", ssd)
         for fname, fmu in resources.items():
             z.write(fmu, f"resources/{fname}")
     os.replace(part, path)

@@ -4,9 +4,9 @@
 pythonfmu's binary needs libpython's symbols when it is loaded; in a native host (a C/C++
 tool) nothing provides them, and a library that cannot resolve them cannot even be opened,
 so it could not report anything. The FMU's ``binaries/linux64/<model>.so`` is therefore
-this small C library (compiled at build time with the system ``cc`` against fmpy's FMI
-headers), and pythonfmu's binary moves beside it as ``<model>_pythonfmu.so``. On the first
-``fmi2Instantiate`` it
+this small C library, ``c/loader.c`` beside this module (compiled at build time with the system
+``cc`` against fmpy's FMI headers), and pythonfmu's binary moves beside it as
+``<model>_pythonfmu.so``. On the first ``fmi2Instantiate`` it
 
 1. uses the host's interpreter when one is running (a Python host: fmpy, ecospy,
    libcosimpy); otherwise
@@ -19,12 +19,15 @@ headers), and pythonfmu's binary moves beside it as ``<model>_pythonfmu.so``. On
    site-packages, where the packages of ``resources/requirements.txt`` must be;
 3. opens ``<model>_pythonfmu.so`` and forwards every FMI call to it.
 
-When no suitable Python is found, or the library cannot be opened, fmi2Instantiate logs why
-through the host's FMI logger (naming DOBSIM_PYTHON and the requirements file) and returns
-NULL. When pythonfmu's instantiation fails with logging off, it is repeated once with logging
-on, because pythonfmu otherwise drops the message saying why (a missing package: see the
-entry script's requirement check in fmus/tooling/fmi2.py). Every call on a NULL instance returns
-fmi2Error instead of dereferencing it (ecos, for one, does not check fmi2Instantiate's result).
+When no suitable Python is found, fmi2Instantiate logs so through the host's FMI logger (naming
+DOBSIM_PYTHON and the requirements file), when pythonfmu's binary cannot be opened it logs the
+loader's error, and returns NULL. The message is complete text: the FMI 2.0 logger's format has
+no conversions left (its ``%`` doubled), so a host that formats it and one that shows it as it is
+(FMPy, dobsim) show the same. When pythonfmu's instantiation fails with logging off, it is
+repeated once with logging on, because pythonfmu otherwise drops the message saying why (a
+missing package: see the entry script's requirement check in fmus/tooling/fmi2.py). Every call on
+a NULL instance returns fmi2Error instead of dereferencing it (ecos, for one, does not check
+fmi2Instantiate's result).
 
 An FMI 3.0 FMU (pythonfmu3) gets the same library in ``binaries/x86_64-linux/<model>.so``,
 speaking FMI 3.0: ``fmi3InstantiateCoSimulation`` finds Python as above, or logs why it cannot
@@ -32,6 +35,11 @@ through the host's ``fmi3LogMessageCallback`` and returns NULL (pythonfmu3 itsel
 instantiation whatever ``loggingOn`` says, so it is not repeated); the calls forwarded to
 ``<model>_pythonfmu.so`` (pythonfmu3's binary) are read from the standard's
 ``fmi3FunctionTypes.h`` (:func:`fmi3_functions`); every call on a NULL instance returns fmi3Error.
+
+What differs per FMU reaches the fixed C files through a header written at build time,
+``dobsim_fmu_config.h`` (:func:`config_header`): the FMI version, the model, the building Python
+and, for FMI 3.0, the tables of forwarded calls as X-macros (the FMI 2.0 ones are fixed, in
+``c/fmi2_calls.h``). The native-host shim (:mod:`fmus.tooling.native`) is compiled with it too.
 """
 from __future__ import annotations
 
@@ -40,9 +48,14 @@ import re
 import subprocess
 import sys
 import sysconfig
+import tempfile
 from pathlib import Path
 
 ENV_VAR = "DOBSIM_PYTHON"
+C_DIR = Path(__file__).parent / "c"  # loader.c, fmi2_calls.h; the shim's shim.c, thread_state.c
+CONFIG_HEADER = "dobsim_fmu_config.h"  # what differs per FMU, written at build time
+# the FMI 3.0 calls that loader.c forwards by a definition of its own
+FORWARDED_OWN = ("fmi3EnterInitializationMode",)
 
 
 def real_name(model):
@@ -50,246 +63,9 @@ def real_name(model):
     return f"{model}_pythonfmu.so"
 
 
-# (name, parameters after the component, argument names) of the FMI 2.0 calls forwarded
-FORWARDED = [
-    ("fmi2SetDebugLogging", "fmi2Boolean a, size_t b, const fmi2String c_[]", "a, b, c_"),
-    ("fmi2SetupExperiment", "fmi2Boolean a, fmi2Real b, fmi2Real c_, fmi2Boolean d, fmi2Real e",
-     "a, b, c_, d, e"),
-    ("fmi2EnterInitializationMode", "", ""),
-    ("fmi2ExitInitializationMode", "", ""),
-    ("fmi2Terminate", "", ""),
-    ("fmi2Reset", "", ""),
-    ("fmi2GetReal", "const fmi2ValueReference a[], size_t b, fmi2Real d[]", "a, b, d"),
-    ("fmi2GetInteger", "const fmi2ValueReference a[], size_t b, fmi2Integer d[]", "a, b, d"),
-    ("fmi2GetBoolean", "const fmi2ValueReference a[], size_t b, fmi2Boolean d[]", "a, b, d"),
-    ("fmi2GetString", "const fmi2ValueReference a[], size_t b, fmi2String d[]", "a, b, d"),
-    ("fmi2SetReal", "const fmi2ValueReference a[], size_t b, const fmi2Real d[]", "a, b, d"),
-    ("fmi2SetInteger", "const fmi2ValueReference a[], size_t b, const fmi2Integer d[]", "a, b, d"),
-    ("fmi2SetBoolean", "const fmi2ValueReference a[], size_t b, const fmi2Boolean d[]", "a, b, d"),
-    ("fmi2SetString", "const fmi2ValueReference a[], size_t b, const fmi2String d[]", "a, b, d"),
-    ("fmi2GetFMUstate", "fmi2FMUstate *a", "a"),
-    ("fmi2SetFMUstate", "fmi2FMUstate a", "a"),
-    ("fmi2FreeFMUstate", "fmi2FMUstate *a", "a"),
-    ("fmi2SerializedFMUstateSize", "fmi2FMUstate a, size_t *b", "a, b"),
-    ("fmi2SerializeFMUstate", "fmi2FMUstate a, fmi2Byte b[], size_t d", "a, b, d"),
-    ("fmi2DeSerializeFMUstate", "const fmi2Byte a[], size_t b, fmi2FMUstate *d", "a, b, d"),
-    ("fmi2GetDirectionalDerivative", "const fmi2ValueReference a[], size_t b, "
-     "const fmi2ValueReference d[], size_t e, const fmi2Real f[], fmi2Real g[]", "a, b, d, e, f, g"),
-    ("fmi2SetRealInputDerivatives", "const fmi2ValueReference a[], size_t b, const fmi2Integer d[], "
-     "const fmi2Real e[]", "a, b, d, e"),
-    ("fmi2GetRealOutputDerivatives", "const fmi2ValueReference a[], size_t b, const fmi2Integer d[], "
-     "fmi2Real e[]", "a, b, d, e"),
-    ("fmi2DoStep", "fmi2Real a, fmi2Real b, fmi2Boolean d", "a, b, d"),
-    ("fmi2CancelStep", "", ""),
-    ("fmi2GetStatus", "const fmi2StatusKind a, fmi2Status *b", "a, b"),
-    ("fmi2GetRealStatus", "const fmi2StatusKind a, fmi2Real *b", "a, b"),
-    ("fmi2GetIntegerStatus", "const fmi2StatusKind a, fmi2Integer *b", "a, b"),
-    ("fmi2GetBooleanStatus", "const fmi2StatusKind a, fmi2Boolean *b", "a, b"),
-    ("fmi2GetStringStatus", "const fmi2StatusKind a, fmi2String *b", "a, b"),
-]
-
-LOADER_SOURCE = r"""
-/* dobsim FMU entry library for %(model)s (generated by fmus/tooling/loader.py): finds a Python, opens
- * pythonfmu's binary %(real)s beside it and forwards every %(standard)s call to it. */
-#define _GNU_SOURCE
-#include <dlfcn.h>
-#include <limits.h>
-#include <pthread.h>
-#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
-#include <unistd.h>
-#include <wchar.h>
-#include "%(header)s"
-
-static const char MODEL[] = "%(model)s";
-static const char REAL[] = "%(real)s";
-static const char VERSION_PREFIX[] = "%(version)s.";       /* Py_GetVersion() must start so */
-static const char LIBPYTHON[] = "%(soname)s";
-static const char MULTIARCH[] = "%(multiarch)s";
-static const char BUILD_PYTHON[] = {%(build_python)s};
-static const char ENV_VAR[] = "%(env_var)s";
-
-static struct {
-    %(instantiate)sTYPE *%(instantiate)s;
-    %(fmi)sFreeInstanceTYPE *%(fmi)sFreeInstance;
-%(members)s
-} real;
-static int loaded;
-static pthread_mutex_t lock = PTHREAD_MUTEX_INITIALIZER;
-
-static int is_file(const char *p) { return access(p, R_OK) == 0; }
-
-/* The shared libpython of the Python whose executable is exe, or "" (dst has PATH_MAX bytes). */
-static void libpython_of(const char *exe, char *dst) {
-    char dir[PATH_MAX], cfg[PATH_MAX + 16], line[PATH_MAX + 16], prefix[PATH_MAX] = "";
-    dst[0] = 0;
-    snprintf(dir, sizeof dir, "%%s", exe);
-    char *slash = strrchr(dir, '/');
-    if (!slash) return;
-    *slash = 0;                                           /* dir = <prefix>/bin */
-    snprintf(cfg, sizeof cfg, "%%s/../pyvenv.cfg", dir);  /* a virtual environment */
-    FILE *f = fopen(cfg, "r");
-    if (f) {
-        while (fgets(line, sizeof line, f)) {
-            char *v = line + strspn(line, " \t");
-            if (strncmp(v, "home", 4) == 0 && (v = strchr(v, '='))) {
-                v += 1 + strspn(v + 1, " \t");
-                v[strcspn(v, "\r\n")] = 0;
-                snprintf(prefix, sizeof prefix, "%%s/..", v);   /* home = <base prefix>/bin */
-            }
-        }
-        fclose(f);
-    }
-    if (!prefix[0]) {
-        char resolved[PATH_MAX];
-        if (!realpath(exe, resolved)) return;
-        slash = strrchr(resolved, '/');
-        if (!slash) return;
-        *slash = 0;
-        snprintf(prefix, sizeof prefix, "%%s/..", resolved);
-    }
-    snprintf(dst, PATH_MAX, "%%s/lib/%%s", prefix, LIBPYTHON);
-    if (is_file(dst)) return;
-    snprintf(dst, PATH_MAX, "%%s/lib/%%s/%%s", prefix, MULTIARCH, LIBPYTHON);  /* Debian's /usr */
-    if (!MULTIARCH[0] || !is_file(dst)) dst[0] = 0;
-}
-
-/* Open the libpython of exe and check its version; on success set its program name to exe. */
-static int try_python(const char *exe, char *why, size_t n) {
-    char lib[PATH_MAX];
-    if (!is_file(exe)) { snprintf(why, n, "%%s: not found", exe); return 0; }
-    libpython_of(exe, lib);
-    if (!lib[0]) { snprintf(why, n, "%%s: no %%s beside it", exe, LIBPYTHON); return 0; }
-    void *py = dlopen(lib, RTLD_NOW | RTLD_LOCAL);
-    if (!py) { snprintf(why, n, "%%s: %%s", lib, dlerror()); return 0; }
-    const char *(*version)(void) = (const char *(*)(void))dlsym(py, "Py_GetVersion");
-    if (!version || strncmp(version(), VERSION_PREFIX, strlen(VERSION_PREFIX)) != 0) {
-        snprintf(why, n, "%%s: Python %%.6s, not %%s", lib, version ? version() : "?", VERSION_PREFIX);
-        dlclose(py);
-        return 0;
-    }
-    if (!getenv("PYTHONHOME")) {  /* start as exe would: its stdlib and (venv) site-packages */
-        void (*set_program_name)(const wchar_t *) =
-            (void (*)(const wchar_t *))dlsym(py, "Py_SetProgramName");
-        static wchar_t program[PATH_MAX];
-        if (set_program_name && mbstowcs(program, exe, PATH_MAX) != (size_t)-1) set_program_name(program);
-    }
-    return 1;   /* stays open: pythonfmu's binary binds to it by its soname */
-}
-
-static int find_python(char *why, size_t n) {
-    const char *chosen = getenv(ENV_VAR);
-    if (chosen && chosen[0]) {
-        if (try_python(chosen, why, n)) return 1;
-        size_t used = strlen(why);
-        snprintf(why + used, n - used, " (from %%s)", ENV_VAR);
-        return 0;
-    }
-    char tried[4096] = "", one[PATH_MAX + 256];
-    if (try_python(BUILD_PYTHON, one, sizeof one)) return 1;
-    snprintf(tried, sizeof tried, "%%s", one);
-    const char *path = getenv("PATH");
-    char dirs[8192];
-    snprintf(dirs, sizeof dirs, "%%s", path && path[0] ? path : "/usr/local/bin:/usr/bin:/bin");
-    const char *names[] = {"python%(version)s", "python3"};
-    for (char *save = NULL, *d = strtok_r(dirs, ":", &save); d; d = strtok_r(NULL, ":", &save)) {
-        for (int i = 0; i < 2; i++) {
-            char exe[PATH_MAX];
-            snprintf(exe, sizeof exe, "%%s/%%s", d, names[i]);
-            if (!is_file(exe)) continue;
-            if (try_python(exe, one, sizeof one)) return 1;
-            size_t used = strlen(tried);
-            snprintf(tried + used, sizeof tried - used, "; %%s", one);
-        }
-    }
-    snprintf(why, n, "tried %%s", tried);
-    return 0;
-}
-
-static int load(char *why, size_t n) {
-    Dl_info self;
-    char path[PATH_MAX];
-    if (!dladdr((void *)&load, &self) || !self.dli_fname) { snprintf(why, n, "dladdr failed"); return 0; }
-    snprintf(path, sizeof path, "%%s", self.dli_fname);
-    char *slash = strrchr(path, '/');
-    snprintf(slash ? slash + 1 : path, sizeof path - (slash ? (size_t)(slash + 1 - path) : 0), "%%s", REAL);
-    int chosen = !dlsym(RTLD_DEFAULT, "Py_IsInitialized");
-    if (chosen && !find_python(why, n)) return 0;
-    void *lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
-    if (!lib) { snprintf(why, n, "%%s", dlerror()); return 0; }
-    int *shim_flag = (int *)dlsym(lib, "dobsim_python_chosen");  /* in the shim, fmus/tooling/native.py */
-    if (chosen && shim_flag) *shim_flag = 1;
-    real.%(instantiate)s = (%(instantiate)sTYPE *)dlsym(lib, "%(instantiate)s");
-    real.%(fmi)sFreeInstance = (%(fmi)sFreeInstanceTYPE *)dlsym(lib, "%(fmi)sFreeInstance");
-%(resolve)s
-    if (!real.%(instantiate)s || !real.%(fmi)sFreeInstance) { snprintf(why, n, "%%s lacks FMI functions", path); return 0; }
-    return 1;
-}
-
-"""
-
-# Why fmiXInstantiate returns NULL: a printf format and its arguments (C, part of ENTRY)
-NO_PYTHON = r""""%%s.fmu: no usable Python %(version)s with a shared libpython for this FMU (%%s). "
-                       "Install Python %(version)s with the packages of the FMU's resources/requirements.txt "
-                       "(%(deploy)s -f %%s.fmu) and put its python%(version)s on PATH, or set %%s to "
-                       "that python executable.", MODEL, why, MODEL, ENV_VAR"""
-
-# The functions that load: instantiation, which finds Python and reports why it cannot, and
-# freeing; per FMI version (LOADER_SOURCE's placeholders are filled from STANDARDS too).
-ENTRY = {"2.0": r"""const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
-const char *fmi2GetVersion(void) { return fmi2Version; }
-
-fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, fmi2String resources,
-                              const fmi2CallbackFunctions *cb, fmi2Boolean visible, fmi2Boolean logging) {
-    char why[8192] = "";
-    pthread_mutex_lock(&lock);
-    if (!loaded) loaded = load(why, sizeof why);
-    pthread_mutex_unlock(&lock);
-    if (!loaded) {
-        if (cb && cb->logger)
-            cb->logger(cb->componentEnvironment, name, fmi2Error, "logStatusError",
-                       """ + NO_PYTHON + r""");
-        return NULL;
-    }
-    fmi2Component c = real.fmi2Instantiate(name, type, guid, resources, cb, visible, logging);
-    if (!c && !logging)  /* pythonfmu drops every message, the reason too, unless logging is on */
-        c = real.fmi2Instantiate(name, type, guid, resources, cb, visible, fmi2True);
-    return c;
-}
-
-void fmi2FreeInstance(fmi2Component c) {
-    if (c) real.fmi2FreeInstance(c);
-}
-
-""", "3.0": r"""const char *fmi3GetVersion(void) { return fmi3Version; }
-
-/* Every instantiation loads first and, when that fails, says why through the host's logger.
- * (pythonfmu3 reports its own failed instantiation through logMessage, logging on or not.) */
-static int loaded_or_logged(fmi3InstanceEnvironment env, fmi3LogMessageCallback log_message) {
-    char why[8192] = "";
-    pthread_mutex_lock(&lock);
-    if (!loaded) loaded = load(why, sizeof why);
-    pthread_mutex_unlock(&lock);
-    if (!loaded && log_message) {
-        char message[sizeof why + 1024];
-        snprintf(message, sizeof message,
-                       """ + NO_PYTHON + r""");
-        log_message(env, fmi3Error, "logStatusError", message);
-    }
-    return loaded;
-}
-
-void fmi3FreeInstance(fmi3Instance c) {
-    if (c) real.fmi3FreeInstance(c);
-}
-
-"""}
-
-# per FMI version: (function prefix, instance type, header, the FMU's instantiation, deploy command)
-STANDARDS = {"2.0": ("fmi2", "fmi2Component", "fmi2Functions.h", "fmi2Instantiate", "pythonfmu deploy"),
-             "3.0": ("fmi3", "fmi3Instance", "fmi3Functions.h", "fmi3InstantiateCoSimulation",
-                     "pythonfmu3 deploy")}
+def libpython_soname():
+    """The soname of the running interpreter's shared libpython."""
+    return sysconfig.get_config_var("INSTSONAME") or sysconfig.get_config_var("LDLIBRARY")
 
 
 def _signature(params):
@@ -314,9 +90,9 @@ def fmi3_functions(header=None):
     -------
     (list of (str, str, str), list of (str, str, str))
         The instantiations (name, parameters, argument names), which load first, and the
-        forwarded calls as :data:`FORWARDED` (name, parameters after the instance, argument
-        names): every function that takes an ``fmi3Instance`` and returns ``fmi3Status``.
-        fmi3GetVersion and fmi3FreeInstance are the entry library's own.
+        forwarded calls (name, parameters after the instance, argument names): every function
+        that takes an ``fmi3Instance`` and returns ``fmi3Status``. fmi3GetVersion and
+        fmi3FreeInstance are the entry library's own.
     """
     text = Path(header or fmi_headers() / "fmi3FunctionTypes.h").read_text()
     instantiations = [(name, *_signature(params)) for name, params in
@@ -327,39 +103,62 @@ def fmi3_functions(header=None):
     return instantiations, forwarded
 
 
-def source(model, fmi_version="2.0"):
-    """C source of the entry library of ``model`` for FMI ``fmi_version`` ("2.0" or "3.0")."""
-    fmi, instance, header, instantiate, deploy = STANDARDS[fmi_version]
-    instantiations, forwarded = ([], FORWARDED) if fmi_version == "2.0" else fmi3_functions()
-    # the FMU's own instantiation is a member of LOADER_SOURCE's table already
-    resolved = [n for n, _, _ in instantiations if n != instantiate] + [n for n, _, _ in forwarded]
-    members = "\n".join(f"    {n}TYPE *{n};" for n in resolved)
-    resolve = "\n".join(f'    real.{n} = ({n}TYPE *)dlsym(lib, "{n}");' for n in resolved)
-    functions = []
-    for name, params, args in instantiations:
-        functions.append(f"{instance} {name}({params}) {{\n"
-                         f"    return loaded_or_logged(instanceEnvironment, logMessage) && real.{name} ?\n"
-                         f"        real.{name}({args}) : NULL;\n}}")
-    for name, params, args in forwarded:
-        params = f"{instance} c" + (f", {params}" if params else "")
-        args = "c" + (f", {args}" if args else "")
-        first = ""
-        if name == "fmi3EnterInitializationMode":
-            # pythonfmu3 drops startTime here: hand it to the slave as the time variable (value
-            # reference 0, which dobsim's FMI 3.0 slave takes before initialisation only)
-            first = ("    const fmi3ValueReference time_vr = 0;\n"
-                     "    if (c && real.fmi3SetFloat64 &&\n"
-                     "        real.fmi3SetFloat64(c, &time_vr, 1, &startTime, 1) > fmi3Warning)\n"
-                     "        return fmi3Error;\n")
-        functions.append(f"{fmi}Status {name}({params}) {{\n{first}"
-                         f"    return c && real.{name} ? real.{name}({args}) : {fmi}Error;\n}}")
-    build_python = ", ".join(str(b) for b in os.fsencode(os.path.abspath(sys.executable))) + ", 0"
-    return (LOADER_SOURCE + ENTRY[fmi_version] + "%(functions)s\n") % dict(
-        model=model, real=real_name(model), soname=sysconfig.get_config_var("INSTSONAME"),
-        version=f"{sys.version_info.major}.{sys.version_info.minor}",
-        multiarch=sysconfig.get_config_var("MULTIARCH") or "", build_python=build_python,
-        env_var=ENV_VAR, members=members, resolve=resolve, functions="\n\n".join(functions),
-        standard=f"FMI {fmi_version}", header=header, fmi=fmi, instantiate=instantiate, deploy=deploy)
+def _c_string(text):
+    """A C string literal of text's UTF-8 bytes (quotes, backslashes and unprintable bytes escaped)."""
+    escaped = "".join("\\" + chr(b) if chr(b) in '"\\?' else chr(b) if 32 <= b < 127 else f"\\{b:03o}"
+                      for b in text.encode())
+    return f'"{escaped}"'
+
+
+def _c_array(values):
+    """A C initialiser of the values and a terminating 0."""
+    return "{" + ", ".join(str(v) for v in values) + ", 0}"
+
+
+def _x_macro(name, calls):
+    """``#define name(X)`` with an ``X(name, (parameters), (arguments))`` per call."""
+    return " \\\n    ".join([f"#define {name}(X)"] + [f"X({n}, ({params}), ({args}))" for n, params, args in calls])
+
+
+def config_header(model, fmi_version="2.0"):
+    """Text of ``dobsim_fmu_config.h``: what differs per FMU in the C sources of :data:`C_DIR`.
+
+    Parameters
+    ----------
+    model : str
+        The FMU's model identifier.
+    fmi_version : str
+        "2.0" or "3.0".
+
+    Returns
+    -------
+    str
+        C macros: ``DOBSIM_FMI_MAJOR``, the model and pythonfmu's binary, the building Python
+        (version, libpython's soname, multiarch, its executable as bytes and as wide characters)
+        and the environment variable naming another; for FMI 3.0 also the X-macro tables of the
+        calls loader.c forwards (:func:`fmi3_functions`).
+    """
+    # a virtual environment's bin/python stays unresolved: the interpreter finds pyvenv.cfg beside it
+    program = os.path.abspath(sys.executable)
+    lines = [f"/* {CONFIG_HEADER} for {model}, FMI {fmi_version}: written at build time by "
+             "dobsim.fmus.tooling.loader. */",
+             f"#define DOBSIM_FMI_MAJOR {fmi_version.split('.')[0]}",
+             f"#define DOBSIM_MODEL {_c_string(model)}",
+             f"#define DOBSIM_REAL {_c_string(real_name(model))}",
+             f"#define DOBSIM_PYTHON_VERSION \"{sys.version_info.major}.{sys.version_info.minor}\"",
+             f"#define DOBSIM_LIBPYTHON {_c_string(libpython_soname())}",
+             f"#define DOBSIM_MULTIARCH {_c_string(sysconfig.get_config_var('MULTIARCH') or '')}",
+             f"#define DOBSIM_BUILD_PYTHON {_c_array(os.fsencode(program))}",
+             f"#define DOBSIM_BUILD_PYTHON_WIDE {_c_array(ord(c) for c in program)}",
+             f"#define DOBSIM_ENV_VAR {_c_string(ENV_VAR)}"]
+    if fmi_version != "2.0":
+        instantiations, forwarded = fmi3_functions()
+        forwarded = [(name, "fmi3Instance c" + (f", {params}" if params else ""), "c" + (f", {args}" if args else ""))
+                     for name, params, args in forwarded]
+        lines += ["", _x_macro("DOBSIM_INSTANTIATIONS", instantiations), "",
+                  _x_macro("DOBSIM_FORWARDED", [f for f in forwarded if f[0] not in FORWARDED_OWN]), "",
+                  _x_macro("DOBSIM_FORWARDED_OWN", [f for f in forwarded if f[0] in FORWARDED_OWN])]
+    return "\n".join(lines) + "\n"
 
 
 def fmi_headers():
@@ -368,15 +167,39 @@ def fmi_headers():
     return Path(fmpy.__file__).parent / "c-code"
 
 
+def compile_library(model, out_path, sources, fmi_version="2.0", flags=()):
+    """Compile C files of :data:`C_DIR` with the FMU's generated ``dobsim_fmu_config.h`` into
+    the shared library out_path, whose soname is its file name.
+
+    Parameters
+    ----------
+    model : str
+        The FMU's model identifier.
+    out_path : str or pathlib.Path
+        The library to write.
+    sources : sequence of str
+        File names in :data:`C_DIR`.
+    fmi_version : str
+        "2.0" or "3.0".
+    flags : sequence of str
+        More compiler options.
+
+    Returns
+    -------
+    pathlib.Path
+        out_path.
+    """
+    out_path = Path(out_path)
+    with tempfile.TemporaryDirectory(prefix="dobsim_c_") as include:
+        (Path(include) / CONFIG_HEADER).write_text(config_header(model, fmi_version))
+        subprocess.run([os.environ.get("CC", "cc"), "-shared", "-fPIC", "-O2", "-Wall", *flags, f"-I{include}",
+                        "-o", str(out_path), *(str(C_DIR / name) for name in sources), "-ldl", "-lpthread",
+                        f"-Wl,-soname,{out_path.name}"], check=True, capture_output=True, text=True)
+    return out_path
+
+
 def compile_loader(model, out_path, fmi_version="2.0"):
     """Compile the entry library of ``model`` for FMI ``fmi_version`` to out_path (its soname is
     the file name)."""
-    out_path = Path(out_path)
-    c_file = out_path.with_suffix(".loader.c")
-    c_file.write_text(source(model, fmi_version))
-    cc = os.environ.get("CC", "cc")
-    subprocess.run([cc, "-shared", "-fPIC", "-O2", "-Wall", "-Werror", "-Wno-format-truncation",
-                    f"-I{fmi_headers()}",
-                    "-o", str(out_path), str(c_file), "-ldl", "-lpthread",
-                    f"-Wl,-soname,{out_path.name}"], check=True, capture_output=True, text=True)
-    return out_path
+    return compile_library(model, out_path, ["loader.c"], fmi_version,
+                           ["-Werror", "-Wno-format-truncation", f"-I{fmi_headers()}"])

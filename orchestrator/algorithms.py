@@ -9,7 +9,9 @@ Multi-rate (both algorithms): a component with rate N steps at macro steps k = 0
 N h, reading its inputs as they are at t_k. Its outputs for t_k + N h are published only when
 that step completes, at the end of macro step k + N - 1 (as libcosim's ``fixed_step_algorithm``
 hands them on); until then the others see its previous outputs (sample and hold). With every
-rate 1 this is the plain Jacobi / Gauss-Seidel scheme.
+rate 1 this is the plain Jacobi / Gauss-Seidel scheme. A macro step that does not finish (a
+component ends the run at t_k, a fault) leaves nothing of it published: Execution.step puts the
+signals back, as the compiled kernel does (orchestrator/kernel.py states the whole contract).
 
 * :class:`Jacobi`: every active component gets the signals of t_k, then all step; outputs are
   published after all have stepped. The order does not matter.
@@ -72,7 +74,8 @@ class Algorithm:
 
     def step(self, ex, k):
         """Macro step k: from t_k = start + k h to t_{k+1}. Returns False when a component ended
-        the simulation (nothing of this step is published then).
+        the simulation (:meth:`Execution.step <orchestrator.execution.Execution.step>` then puts
+        back what this step published, as on a fault).
 
         Parameters
         ----------

@@ -563,12 +563,34 @@ class Execution:
     def step(self):
         """One macro step t_k -> t_k + h; False when a component ended the simulation.
 
+        A macro step that does not finish (a component ends the run at t_k, an FMU call fails, a
+        signal diverges) leaves nothing of it published: the signals are put back to their values
+        at t_k, also those that components earlier in the Gauss-Seidel order published already,
+        and the components after the stopping one do not step (``macro_step`` and ``undo`` in
+        orchestrator/_kernel.c). A component that completes the step and asks to end after it
+        (FMI 3.0) does not stop it: the step finishes and the run ends at t_k + h.
+
         Returns
         -------
         bool
             True when the step completed.
+
+        Raises
+        ------
+        FMUError
+            An FMU call failed or a signal diverged; the signals are those of t_k.
         """
-        if not self.algorithm.step(self, self.k):
+        # the kernel's undo() restores what this step's publish() calls overwrote; they are the
+        # only writes to the signals in a macro step, so the copy made before it is the same
+        sig, strings, ended_by = self.sig.copy(), list(self.strings), self.ended_by
+        try:
+            done = self.algorithm.step(self, self.k)
+        except BaseException:
+            self.sig[:], self.strings[:] = sig, strings
+            self.ended_by = ended_by  # a fault ends it, not an FMU that asked to end in this step
+            raise
+        if not done:
+            self.sig[:], self.strings[:] = sig, strings
             return False
         self.k += 1
         self.t = self.time(self.k)

@@ -523,9 +523,34 @@ def both_kernels(path, **kw):
     (a, ea), (b, eb) = out
     assert b.meta["kernel"] == "compiled" and a.meta["kernel"] == "python"
     assert ea == eb, (ea, eb)
-    assert a.names == b.names and np.array_equal(a.time, b.time) and np.array_equal(a.data, b.data)
-    assert a.meta.get("ended_by") == b.meta.get("ended_by")
+    assert a.names == b.names and same(a.time, b.time) and same(a.data, b.data)
+    for key in ("ended_by", "rows", "last_time"):  # rows and last_time: a run with keep=False
+        assert a.meta.get(key) == b.meta.get(key), key
     return a, ea
+
+
+def test_an_end_after_a_published_component_is_undone_alike_in_both_kernels(counter_ssp):
+    """Gauss-Seidel with gain before counter: in the macro step from t_6 = 0.6 gain publishes
+    y = -count = -6, then counter ends the run at t_6. Nothing of that step may stay published
+    (_kernel.c's undo): the last row, t_6 (off the record_every grid), holds y of t_6, -5."""
+    options = dict(master="gauss-seidel", order=["gain", "counter"], record_every=4)
+    res, err = both_kernels(counter_ssp, **options)
+    assert err is None and res.meta["ended_by"] == ["counter", 6 * 0.1]
+    assert same(res.time, np.array([0, 4, 6]) * 0.1)
+    assert same(res["counter.count"], [0.0, 4.0, 6.0]) and same(res["gain.y"], [-0.0, -3.0, -5.0])
+    summary, _ = both_kernels(counter_ssp, keep=False, **options)
+    assert (summary.meta["rows"], summary.meta["last_time"]) == (3, 6 * 0.1)
+    final = {}
+    for k in ("python", "compiled"):  # the Execution's own state where the run ended
+        ex = Execution(counter_ssp, RunOptions(kernel=k, **options))
+        try:
+            assert ex.run() == "ended"
+            final[k] = ex.k, ex.t, ex.ended_by, ex.sig.copy()
+        finally:
+            ex.close()
+    (k_p, t_p, end_p, sig_p), (k_c, t_c, end_c, sig_c) = final["python"], final["compiled"]
+    assert (k_p, t_p, end_p) == (k_c, t_c, end_c) == (6, 6 * 0.1, ("counter", 6 * 0.1))
+    assert same(sig_p, sig_c) and same(sig_c, [6.0, -5.0])
 
 
 # through simulate() on one system per paper (every packed system is compared step by step above;

@@ -667,8 +667,6 @@ class Execution:
         (sized to take about 0.1 s, so rows still reach the observers every second)."""
         from dobsim.orchestrator import kernel
         K = kernel.for_execution(self)
-        insts = list(self.instances.values())
-        names = list(self.instances)
         steps, cap = 64, 0
         while self.k < stop_k and _STOP["signal"] is None:
             k_end = min(stop_k, self.k + steps)
@@ -683,19 +681,43 @@ class Execution:
                 took = _time.monotonic() - t0
                 steps = steps * 2 if took < 0.05 else (max(1, steps // 2) if took > 0.2 else steps)
                 continue
-            inst, rate = insts[c], self.algorithm.rates[names[c]]
-            if code == kernel.TERMINATED:
-                self.ended_by = (names[c], detail)
-                return True
-            if code == kernel.DIVERGED:
-                i, value, t = detail
-                raise self.watchers[0].error(names[c], self.wired[names[c]].real_out.variables[i].name, value, t)
-            if code == kernel.EARLY_RETURN:
-                t, last = detail
-                inst.early_return(t, self.h * rate, last)
-            fname, status, t = detail  # an error-explained Discard end comes here too
-            inst._fail(f"{fname}(t={t:.9g}, h={self.h * rate:g})" if fname.endswith("DoStep") else fname, status)
+            self._kernel_stopped(code, c, detail)  # raises on a fault
+            return True
         return False
+
+    def _kernel_stopped(self, code, c, detail):
+        """What a stop of the compiled kernel is in the Python loop's terms: TERMINATED sets
+        :attr:`ended_by`; a fault raises the FMUError that the Python loop raises.
+
+        Parameters
+        ----------
+        code : int
+            The stop's code (:mod:`orchestrator.kernel`: TERMINATED, DIVERGED, FMI_ERROR or
+            EARLY_RETURN).
+        c : int
+            The stopping component's index (order of :attr:`instances`).
+        detail : object
+            The stop's details, as ``Kernel.run`` returns them.
+
+        Raises
+        ------
+        FMUError
+            On every code but TERMINATED.
+        """
+        from dobsim.orchestrator import kernel
+        name = list(self.instances)[c]
+        inst, rate = self.instances[name], self.algorithm.rates[name]
+        if code == kernel.TERMINATED:
+            self.ended_by = (name, detail)
+            return
+        if code == kernel.DIVERGED:
+            i, value, t = detail
+            raise self.watchers[0].error(name, self.wired[name].real_out.variables[i].name, value, t)
+        if code == kernel.EARLY_RETURN:
+            t, last = detail
+            inst.early_return(t, self.h * rate, last)
+        fname, status, t = detail  # an error-explained Discard end comes here too
+        inst._fail(f"{fname}(t={t:.9g}, h={self.h * rate:g})" if fname.endswith("DoStep") else fname, status)
 
     def run(self, observers=(), flush_seconds=1.0, chunk_rows=4096):
         """Initialise and step to the end, handing rows to the observers in chunks (at least

@@ -2,8 +2,9 @@
 
 The kernel runs whole chunks of fixed-step macro steps in C, calling the FMUs' FMI 2.0 or FMI 3.0
 function pointers directly, and returns to Python per chunk or on a fault or an FMU-requested end. The
-Python master is the reference implementation of the same contract; both give bit-identical
-results (the C file is compiled with ``-ffp-contract=off``).
+Python master (orchestrator/algorithms.py through ``Execution.step``) is the reference
+implementation of the same contract, and tests/test_kernel.py holds the kernel to it: both give
+bit-identical results (the C file is compiled with ``-ffp-contract=off``).
 
 Contract
 --------
@@ -245,22 +246,15 @@ def _port3(port, src, fac=None, off=None):
     return (vr, list(src), list(fac), list(off), *layout) if port.type == "Real" else (vr, list(src), *layout)
 
 
-def components_of(ex, rates=None, out_vr=None):
+def components_of(ex):
     """The kernel's :class:`Component` list and order for an :class:`~orchestrator.execution.Execution`
     whose instances are instantiated.
-
-    rates overrides the Execution's rates; out_vr {name: [vr, ...]} replaces a component's Real
-    output value references (tests use it to provoke an FMU error).
 
     Parameters
     ----------
     ex : orchestrator.execution.Execution
         The execution, its instances instantiated (and initialised: an FMI 3.0 input buffer's
         elements not wired are taken as they are now).
-    rates : dict, optional
-        ``{component: N}`` instead of the algorithm's rates.
-    out_vr : dict, optional
-        ``{component: [vr, ...]}`` replacing its Real output value references.
 
     Returns
     -------
@@ -298,10 +292,8 @@ def components_of(ex, rates=None, out_vr=None):
             vr, d = ports.setdefault(kind, ([], []))
             vr += [v.vr for v in port.variables]
             d += list(dst)
-        if out_vr and name in out_vr:
-            ports["real_out"] = (list(out_vr[name]), ports["real_out"][1])
         comps.append(Component(
-            inst.c, function_addresses(inst.slave.dll, inst.fmi3), (rates or ex.algorithm.rates).get(name, 1),
+            inst.c, function_addresses(inst.slave.dll, inst.fmi3), ex.algorithm.rates.get(name, 1),
             error_count=ctypes.addressof(inst.errors_logged), fmi3=inst.fmi3,
             **{k: v if k == "real_in" or inst.fmi3 else v[:2] for k, v in ports.items()}))
     return comps, [names.index(n) for n in ex.order]

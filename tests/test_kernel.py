@@ -1,13 +1,24 @@
-"""The compiled stepping kernel (orchestrator/_kernel.c) against the Python master and against a
-small Python oracle of the kernel contract (orchestrator/kernel.py's docstring).
+"""The compiled stepping kernel (orchestrator/_kernel.c) against the Python loop, the reference
+master (``Execution.step``: orchestrator/algorithms.py over Execution.set_inputs, do_step,
+fetch and publish).
 
-Every comparison is bit for bit: rows, times, the signal buffer after a stop, and the stop's
-details. The FMUs are the real packed systems of the build (and, for third-party FMUs, the C
-FMUs compiled by tests/cfmu).
+Every scenario runs in both and they must agree bit for bit (the float64 bits of every column,
+so NaN and -0.0 too), at two levels:
+
+* the kernel's own API (:func:`kernel_and_python`): ``K.run`` in chunks on one Execution against
+  ``Execution.step()`` on a twin: times, rows under record_every, the macro step reached, the
+  signals where the run stopped, and how it stopped (the kernel's code read as the compiled
+  loop reads it, ``Execution._kernel_stopped``, against ``ended_by`` or the error's text);
+* whole runs through :func:`dobsim.orchestrator.simulate` (:func:`both_kernels`),
+  ``kernel="python"`` against ``kernel="compiled"``.
+
+The FMUs are the real packed systems of the build and the C FMUs compiled by tests/cfmu.
 """
 import ctypes
+import dataclasses
 import tempfile
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -25,24 +36,25 @@ STEPS = 200
 MASTERS = ("jacobi", "gauss-seidel")
 
 
-# --- building the kernel from the current Python master -------------------------------------
-def build(ex, comps, order, limit=None, record=None):
-    """The kernel over ``comps`` with the Execution's settings (limit overrides its divergence
-    limit; record: the sig indices of a row, default all)."""
+# --- the kernel over an Execution, and the Python loop over its twin -----------------------
+def build(ex, comps, order):
+    """The kernel over ``comps`` with the Execution's settings, a row holding every signal."""
     s = ex.settings
-    return kernel.build(ex.sig, comps, order, s.master, s.start, s.step,
-                        s.divergence_limit if limit is None else limit, s.zero_first_inputs,
-                        np.arange(len(ex.sig)) if record is None else record)
+    return kernel.build(ex.sig, comps, order, s.master, s.start, s.step, s.divergence_limit,
+                        s.zero_first_inputs, np.arange(len(ex.sig)))
 
 
-def load(path, master, steps=STEPS, parameters=None, **options):
-    """An initialised Execution set to run `steps` macro steps (of the SSD's step by default)."""
+def load(path, master, steps=STEPS, parameters=None, setup=None, **options):
+    """An initialised Execution set to run `steps` macro steps (of the SSD's step by default);
+    setup(ex), when given, runs before the initialisation."""
     with tempfile.TemporaryDirectory() as tmp:
         exp = open_system(path, tmp)[0].experiment
     start, h = exp.start or 0.0, options.get("step") or exp.step
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         ex = Execution(path, RunOptions(master=master, stop=start + steps * h, **options), parameters)
+    if setup is not None:
+        setup(ex)
     ex.initialize()
     return ex
 
@@ -65,198 +77,116 @@ def run_chunks(K, n_rec, k_end, every=1, chunk=None, k0=0):
     return code, k, np.array(times), np.array(rows).reshape(len(times), n_rec), comp, detail
 
 
-def same(a, b):
-    return np.array_equal(np.asarray(a).view(np.uint64), np.asarray(b).view(np.uint64))
-
-
-# --- a Python oracle of the kernel contract -------------------------------------------------
-
-_VR, _D, _I = ctypes.POINTER(ctypes.c_uint), ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_int)
-_PROTO = {"set_real": (_VR, ctypes.c_size_t, _D), "set_integer": (_VR, ctypes.c_size_t, _I),
-          "set_boolean": (_VR, ctypes.c_size_t, _I), "get_real": (_VR, ctypes.c_size_t, _D),
-          "get_integer": (_VR, ctypes.c_size_t, _I), "get_boolean": (_VR, ctypes.c_size_t, _I),
-          "do_step": (ctypes.c_double, ctypes.c_double, ctypes.c_int),
-          "get_boolean_status": (ctypes.c_int, _I)}
-
-
-class Stopped(Exception):
-    def __init__(self, code, comp, detail):
-        self.code, self.comp, self.detail = code, comp, detail
-
-
-class Oracle:
-    """The contract in plain Python over the same Component list (ctypes calls, same FMUs)."""
-
-    def __init__(self, sig, comps, order, master, start, h, limit, zero_first_inputs, record):
-        self.sig, self.comps, self.order, self.master = sig, comps, list(order), master
-        self.start, self.h, self.limit, self.zero_first = start, h, limit, zero_first_inputs
-        self.record = np.asarray(record)
-        self.fn = []
-        for c in comps:
-            fns = {}
-            for (name, args), addr in zip(_PROTO.items(), c.functions):
-                fns[name] = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, *args)(addr) if addr else None
-            self.fn.append(fns)
-        self.pending = [None] * len(comps)
-
-    def _call(self, i, name, fname, t, *args):
-        status = self.fn[i][name](self.comps[i].component, *args)
-        if status > 1:
-            raise Stopped(kernel.FMI_ERROR, i, (fname, status, t))
-
-    def _set_inputs(self, i, k, t):
-        c, zero = self.comps[i], self.zero_first and k == 0
-        for port, name, fname, conv, ct in (
-                (c.real_in, "set_real", "fmi2SetReal", None, ctypes.c_double),
-                (c.integer_in, "set_integer", "fmi2SetInteger", int, ctypes.c_int),
-                (c.boolean_in, "set_boolean", "fmi2SetBoolean", lambda v: int(v != 0), ctypes.c_int)):
-            vr, src = port[0], np.asarray(port[1], dtype=int)
-            if not len(vr):
-                continue
-            if zero:
-                vals = [0] * len(vr)
-            elif conv is None:
-                vals = list(self.sig[src] * np.asarray(port[2]) + np.asarray(port[3]))
-            else:
-                vals = [conv(v) for v in self.sig[src]]
-            self._call(i, name, fname, t, (ctypes.c_uint * len(vr))(*vr), len(vr), (ct * len(vr))(*vals))
-
-    def _step(self, i, t):
-        c = self.comps[i]
-        errors = ctypes.c_int64.from_address(c.error_count) if c.error_count else None
-        before = errors.value if errors is not None else 0
-        status = self.fn[i]["do_step"](c.component, t, c.rate * self.h, 1)
-        if status > 1:
-            done = ctypes.c_int(0)
-            if (status == 2 and (errors is None or errors.value == before)
-                    and self.fn[i]["get_boolean_status"] is not None
-                    and self.fn[i]["get_boolean_status"](c.component, 3, ctypes.byref(done)) == 0
-                    and done.value):
-                raise Stopped(kernel.TERMINATED, i, t)
-            raise Stopped(kernel.FMI_ERROR, i, ("fmi2DoStep", status, t))
-        pending = []
-        for port, name, fname, ct in ((c.real_out, "get_real", "fmi2GetReal", ctypes.c_double),
-                                      (c.integer_out, "get_integer", "fmi2GetInteger", ctypes.c_int),
-                                      (c.boolean_out, "get_boolean", "fmi2GetBoolean", ctypes.c_int)):
-            vr = port[0]
-            buf = (ct * len(vr))()
-            if len(vr):
-                self._call(i, name, fname, t, (ctypes.c_uint * len(vr))(*vr), len(vr), buf)
-            vals = [float(v) for v in buf]
-            pending.append(vals if fname != "fmi2GetBoolean" else [1.0 if v else 0.0 for v in vals])
-        self.pending[i] = pending
-
-    def _publish(self, i, t):
-        c, (real, integer, boolean) = self.comps[i], self.pending[i]
-        for j, v in enumerate(real):
-            if not abs(v) <= self.limit or abs(v) == float("inf"):  # NaN fails the first test
-                raise Stopped(kernel.DIVERGED, i, (j, v, t))
-        for port, vals in ((c.real_out, real), (c.integer_out, integer), (c.boolean_out, boolean)):
-            self.sig[np.asarray(port[1], dtype=int)] = vals
-
-    def macro_step(self, k):
-        t, t_next = self.start + k * self.h, self.start + (k + 1) * self.h
-        active = [i for i in self.order if k % self.comps[i].rate == 0]
-        completes = [i for i in self.order if (k + 1) % self.comps[i].rate == 0]
-        before = self.sig.copy()
-        try:
-            if self.master == "jacobi":
-                for i in active:
-                    self._set_inputs(i, k, t)
-                for i in active:
-                    self._step(i, t)
-                for i in completes:
-                    self._publish(i, t_next)
-            else:
-                for i in self.order:
-                    if i in active:
-                        self._set_inputs(i, k, t)
-                        self._step(i, t)
-                    if i in completes:
-                        self._publish(i, t_next)
-        except Stopped:
-            self.sig[:] = before
-            raise
-
-    def run(self, k0, k_end, k_stop, every):
-        times, rows = [], []
-        for k in range(k0, k_end):
-            try:
-                self.macro_step(k)
-            except Stopped as stop:
-                return stop.code, k, np.array(times), self._rows(rows), stop.comp, stop.detail
-            if (k + 1) % every == 0 or k + 1 == k_stop:
-                times.append(self.start + (k + 1) * self.h)
-                rows.append(self.sig[self.record].copy())
-        return kernel.OK, k_end, np.array(times), self._rows(rows), -1, None
-
-    def _rows(self, rows):
-        return np.array(rows).reshape(len(rows), len(self.record))
-
-
-def oracle_of(ex, comps, order, limit=None):
-    s = ex.settings
-    return Oracle(ex.sig, comps, order, s.master, s.start, s.step,
-                  s.divergence_limit if limit is None else limit, s.zero_first_inputs,
-                  np.arange(len(ex.sig)))
-
-
-def assert_same_run(a, b):
-    code_a, k_a, t_a, r_a, comp_a, det_a = a
-    code_b, k_b, t_b, r_b, comp_b, det_b = b
-    assert (code_a, k_a, comp_a) == (code_b, k_b, comp_b)
-    assert same(t_a, t_b) and same(r_a, r_b)
-    det_a, det_b = np.atleast_1d(np.array(det_a, dtype=object)), np.atleast_1d(np.array(det_b, dtype=object))
-    assert len(det_a) == len(det_b)
-    for x, y in zip(det_a, det_b):
-        assert same(x, y) if isinstance(x, float) else x == y
-
-
-# --- the packed systems: kernel == Execution.step(), bit for bit ---------------------------
-
-def kernel_and_master_rows(path, master, steps=STEPS, chunk=64, **options):
-    """(rows and k of Execution.step(), the kernel's rows, times, the kernel's stop) over
-    `steps` (or until a component ends the run)."""
-    ref = load(path, master, steps, **options)
+def step_python(ex, k_end, every=1):
+    """The Python loop from ex.k to k_end, rows kept as K.run writes them (after the macro step
+    reaching k when k % every == 0 or k == k_end), stopping where the kernel stops: at an end
+    (ex.ended_by) or a fault. Returns (times, rows, the FMUError or None)."""
+    times, rows, error = [], [], None
     try:
-        rows = []
-        for _ in range(steps):
-            if not ref.step():
-                break
-            rows.append(ref.sig.copy())
-        ref_t = ref.settings.start + np.arange(1, len(rows) + 1) * ref.settings.step
-        ref_k = ref.k
+        while ex.k < k_end and ex.ended_by is None and ex.step():
+            if ex.k % every == 0 or ex.k == k_end:
+                times.append(ex.t)
+                rows.append(ex.sig.copy())
+    except FMUError as err:
+        error = err
+    return np.array(times), np.array(rows).reshape(len(rows), len(ex.sig)), error
+
+
+def same(a, b):
+    """Bit for bit: the same shape and the same float64 bits (NaN equals itself, -0.0 is not 0.0)."""
+    return np.array_equal(np.asarray(a, dtype=float).view(np.uint64), np.asarray(b, dtype=float).view(np.uint64))
+
+
+@dataclasses.dataclass
+class Stepped:
+    """A run of :func:`kernel_and_python`: what the kernel returned (the Python loop did the same)."""
+    code: int
+    k: int
+    times: np.ndarray
+    rows: np.ndarray
+    component: str | None  # the stopping component
+    detail: object
+    names: list            # the columns of rows
+    sig: np.ndarray        # the signals where the run stopped
+    error: str | None      # the fault's text
+
+    def __getitem__(self, name):
+        return self.rows[:, self.names.index(name)]
+
+
+def kernel_and_python(path, master, steps=STEPS, chunk=64, every=1, setup=None, patch=None, parameters=None,
+                      **options):
+    """Run `path` over `steps` macro steps in the Python loop and in the kernel (`chunk` steps a
+    call), each on its own Execution (setup(ex) before and patch(ex) after the initialisation of
+    both), assert that the two agree bit for bit, and return the kernel's run.
+
+    Compared: times, rows, the macro step reached, the signals where they stopped (with
+    every == 1 also: those of the last row, as nothing of a stopped macro step stays
+    published), and the stop: the compiled loop's reading of the kernel's code (ended_by, or
+    the error's text) against what the Python loop did.
+    """
+    where = f"{Path(path).parent.name}/{Path(path).stem}"
+    ref = load(path, master, steps, parameters, setup, **options)
+    try:
+        if patch is not None:
+            patch(ref)
+        sig0 = ref.sig.copy()
+        want_t, want, error = step_python(ref, steps, every)
+        want_stop = ref.k, ref.sig.copy(), ref.ended_by, error and str(error)
     finally:
         ref.close()
-    ex = load(path, master, steps, **options)
+    ex = load(path, master, steps, parameters, setup, **options)
     try:
-        comps, order = components_of(ex)
-        code, k, times, out, comp, detail = run_chunks(build(ex, comps, order), len(ex.sig),
-                                                       steps, chunk=chunk)
+        if patch is not None:
+            patch(ex)
+        code, k, times, rows, comp, detail = run_chunks(build(ex, *components_of(ex)), len(ex.sig), steps,
+                                                        every, chunk)
+        error = None
+        if code != kernel.OK:
+            try:
+                ex._kernel_stopped(code, comp, detail)
+            except FMUError as err:
+                error = str(err)
+        run = Stepped(code, k, times, rows, list(ex.instances)[comp] if comp >= 0 else None, detail,
+                      list(ex.names), ex.sig.copy(), error)
+        ended_by = ex.ended_by
     finally:
         ex.close()
-    return np.array(rows).reshape(len(rows), -1), ref_k, out, (ref_t, times), (code, k, comp, detail)
+    k_p, sig_p, ended_by_p, error_p = want_stop
+    assert same(times, want_t) and same(rows, want), f"{where}: rows differ"
+    assert k == k_p and same(run.sig, sig_p), f"{where}: stopped at k={k} vs {k_p}, or sig differs"
+    if every == 1:
+        assert same(sig_p, want[-1] if len(want) else sig0), f"{where}: sig is not the last row's"
+    assert (ended_by, error) == (ended_by_p, error_p), where
+    return run
 
+
+def bad_output_vr(component, kind, vr):
+    """A patch: the first `kind` output of `component` gets a value reference its FMU does not
+    have, so its get fails in the first step (both loops read the port: the Python loop its
+    ``vr``, components_of its variables')."""
+    def patch(ex):
+        port = next(p for p, _ in ex.wired[component].out if p.type == kind)
+        port.vr[0] = vr
+        port.variables[0] = dataclasses.replace(port.variables[0], vr=vr)
+    return patch
+
+
+# --- the packed systems --------------------------------------------------------------------
 
 @pytest.mark.parametrize("master", MASTERS)
 def test_kernel_equals_the_python_master_on_every_packed_system(built, master):
     paths = sorted(built.glob("ssp/*/*.ssp"))
     assert len(paths) >= 5
-    differ = []
     for path in paths:
-        want, _, got, (ref_t, times), stop = kernel_and_master_rows(path, master)
-        if stop[:2] != (kernel.OK, STEPS) or not (same(times, ref_t) and same(got, want)):
-            differ.append(f"{path.parent.name}/{path.stem}: {stop}")
-    assert not differ, differ
+        run = kernel_and_python(path, master)
+        assert (run.code, run.k) == (kernel.OK, STEPS), path
 
 
 @pytest.mark.parametrize("master", MASTERS)
 def test_kernel_equals_the_python_master_with_multirate(example_ssp, master):
-    rates = {"controller": 3, "plant": 2, "noise": 5}
-    want, ref_k, got, (ref_t, times), stop = kernel_and_master_rows(example_ssp, master, 60, chunk=7,
-                                                                    rates=rates)
-    assert stop[:2] == (kernel.OK, 60) == (kernel.OK, ref_k)
-    assert same(times, ref_t) and same(got, want)
+    run = kernel_and_python(example_ssp, master, 60, chunk=7, rates={"controller": 3, "plant": 2, "noise": 5})
+    assert (run.code, run.k) == (kernel.OK, 60)
 
 
 @pytest.fixture(scope="module")
@@ -273,49 +203,23 @@ def counter_ssp(tmp_path_factory):
 
 @pytest.mark.parametrize("master", MASTERS)
 def test_kernel_equals_the_python_master_on_typed_signals_and_an_fmu_requested_end(counter_ssp, master):
-    want, ref_k, got, (ref_t, times), stop = kernel_and_master_rows(counter_ssp, master, 20, chunk=4,
-                                                                    step=0.1, order=["counter", "gain"])
-    assert stop[0] == kernel.TERMINATED and stop[1] == ref_k == 6
-    assert same(times, ref_t) and same(got, want)
-
-
-# --- multi-rate, record_every, chunking and faults against the oracle -----------------------
-
-def twin(example_ssp, master, rates=None, out_vr=None, steps=60, limit=None, **options):
-    """The kernel and the oracle, each on its own freshly initialised instance of the example
-    (limit: the divergence limit of the stepping, not of the initialisation)."""
-    sims = [load(example_ssp, master, steps, **options) for _ in range(2)]
-    built_k = components_of(sims[0], rates, out_vr)
-    built_o = components_of(sims[1], rates, out_vr)
-    return sims, build(sims[0], *built_k, limit=limit), oracle_of(sims[1], *built_o, limit=limit)
+    run = kernel_and_python(counter_ssp, master, 20, chunk=4, step=0.1, order=["counter", "gain"])
+    assert (run.code, run.k, run.component) == (kernel.TERMINATED, 6, "counter")
 
 
 @pytest.mark.parametrize("master", MASTERS)
 @pytest.mark.parametrize("zero_first", (False, True))
-def test_multirate_with_chunks_and_sparse_rows_matches_the_oracle(example_ssp, master, zero_first):
-    rates = {"controller": 3, "plant": 2, "noise": 5}
-    sims, K, oracle = twin(example_ssp, master, rates, zero_first_inputs=zero_first)
-    try:
-        got = run_chunks(K, len(sims[0].sig), 59, every=4, chunk=7)
-        want = oracle.run(0, 59, 59, 4)
-        assert_same_run(got, want)
-        assert got[2][-1] == sims[0].settings.start + 59 * sims[0].settings.step  # k_stop's row
-        assert same(sims[0].sig, sims[1].sig)
-    finally:
-        for s in sims:
-            s.close()
+def test_multirate_with_chunks_and_sparse_rows_is_the_same_in_both(example_ssp, master, zero_first):
+    run = kernel_and_python(example_ssp, master, 59, chunk=7, every=4, zero_first_inputs=zero_first,
+                            rates={"controller": 3, "plant": 2, "noise": 5})
+    assert (run.code, run.k) == (kernel.OK, 59) and len(run.rows) == 59 // 4 + 1
+    assert run.times[-1] == 59 * 1e-3  # k_stop's row, off the record_every grid (msd_pd: h = 1 ms)
 
 
 def test_a_slow_component_publishes_only_when_its_step_completes(example_ssp):
-    sims, K, oracle = twin(example_ssp, "jacobi", {"plant": 4})
-    try:
-        _, _, _, rows, _, _ = run_chunks(K, len(sims[0].sig), 12)
-        x = rows[:, sims[0].names.index("plant.x")]
-        assert len(set(x[0:3])) == 1 and x[3] != x[2]   # held over k = 1, 2, 3; new at k = 4
-        assert len(set(x[3:7])) == 1 and x[7] != x[6]
-    finally:
-        for s in sims:
-            s.close()
+    x = kernel_and_python(example_ssp, "jacobi", 12, rates={"plant": 4})["plant.x"]
+    assert len(set(x[0:3])) == 1 and x[3] != x[2]   # held over k = 1, 2, 3; new at k = 4
+    assert len(set(x[3:7])) == 1 and x[7] != x[6]
 
 
 @pytest.mark.parametrize("master", MASTERS)
@@ -324,34 +228,20 @@ def test_divergence_stops_both_alike_and_keeps_sig_at_t_k(example_ssp, master):
     probe = load(example_ssp, master, 60, unstable)
     first = float(np.max(np.abs(probe.sig)))
     probe.close()
-    sims, K, oracle = twin(example_ssp, master, limit=20 * first, parameters=unstable)
-    try:
-        got = run_chunks(K, len(sims[0].sig), 60, chunk=9)
-        want = oracle.run(0, 60, 60, 1)
-        assert got[0] == kernel.DIVERGED and 0 < got[1] < 40
-        assert_same_run(got, want)
-        assert same(sims[0].sig, got[3][-1]) and same(sims[0].sig, sims[1].sig)
-    finally:
-        for s in sims:
-            s.close()
+    limit = 20 * first
+    run = kernel_and_python(example_ssp, master, 60, chunk=9, parameters=unstable, divergence_limit=limit)
+    assert run.code == kernel.DIVERGED and 0 < run.k < 40
+    assert run.error.startswith(f"diverged at t={(run.k + 1) * 1e-3:.9g}: ")
+    assert run.error.endswith(f"exceeds the divergence limit {limit:g}")
 
 
 @pytest.mark.parametrize("master", MASTERS)
 def test_an_fmu_error_stops_both_alike(example_ssp, master):
-    bad = {"controller": [987654]}  # a value reference the FMU does not have: fmi2GetReal fails
-    sims, K, oracle = twin(example_ssp, master, out_vr=bad)
-    try:
-        got = run_chunks(K, len(sims[0].sig), 10)
-        want = oracle.run(0, 10, 10, 1)
-        i = list(sims[0].instances).index("controller")
-        assert got[0] == kernel.FMI_ERROR and got[1] == 0 and got[4] == i
-        assert got[5][0] == "fmi2GetReal" and got[5][1] in (3, 4)  # pythonfmu: fmi2Fatal
-        assert_same_run(got, want)
-    finally:
-        for s in sims:
-            s.instances["controller"].fatal = True  # no call after an fmi2Fatal
-        for s in sims:
-            s.close()
+    # a value reference the controller does not have: its fmi2GetReal fails (pythonfmu: fmi2Fatal)
+    run = kernel_and_python(example_ssp, master, 10, patch=bad_output_vr("controller", "Real", 987654))
+    assert (run.code, run.k, run.component) == (kernel.FMI_ERROR, 0, "controller")
+    assert run.detail[0] == "fmi2GetReal" and run.detail[1] in (3, 4)
+    assert run.error.startswith("component 'controller': fmi2GetReal returned fmi2")
 
 
 def test_a_too_small_row_buffer_is_refused(example_ssp):
@@ -370,147 +260,105 @@ H = 0.1
 
 
 @pytest.fixture(scope="module")
-def cfmus(tmp_path_factory):
+def typed_ssp(tmp_path_factory):
+    """Counter.count (Integer) into Feedthrough feed's real_in (x 0.5 + 0.25) and int_in;
+    feed.bool_out (its bool_in bound true) into the Feedthrough echo's bool_in. Counter ends the
+    run at counter.t_end (bound 0.55 s). Step H."""
     from cfmu import build as build_cfmu
-    out = tmp_path_factory.mktemp("cfmu")
-    return {name: build_cfmu(name, out) for name in ("Counter", "Feedthrough")}
+    from cfmu.system import make_ssp
+    out = tmp_path_factory.mktemp("typed_ssp")
+    counter, feed = build_cfmu("Counter", out), build_cfmu("Feedthrough", out)
+    return make_ssp(out / "typed.ssp", {"counter": counter, "feed": feed, "echo": feed},
+                    [("counter.count", "feed.real_in", 0.5, 0.25), ("counter.count", "feed.int_in"),
+                     ("feed.bool_out", "echo.bool_in")],
+                    {"counter.t_end": 0.55, "feed.bool_in": True}, stop=2.0, step=H)
 
 
-class CSystem:
-    """Counter.count (Integer, sig[0]) feeding every typed input of Feedthrough, whose outputs
-    real_out, int_out, bool_out take sig[1:4]; instantiated with fmpy, initialised, ready.
-
-    int_vr: Feedthrough's integer output value references (to provoke an FMU error);
-    count_from: the host's logger counts the messages of at least this status in
-    ``self.logged`` (a ctypes int64 the kernel may watch), None: no counting."""
-
-    def __init__(self, fmus, workdir, t_end, int_vr=(12,), count_from=None):
-        from fmpy import extract, read_model_description
-        from fmpy.fmi2 import (FMU2Slave, calloc, fmi2CallbackAllocateMemoryTYPE,
-                               fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
-                               fmi2CallbackLoggerTYPE, free)
-        self.logged = ctypes.c_int64(0)
-
-        def logger(env, instance, status, category, message):
-            if count_from is not None and status >= count_from:
-                self.logged.value += 1
-        self.callbacks = fmi2CallbackFunctions(
-            logger=fmi2CallbackLoggerTYPE(logger), allocateMemory=fmi2CallbackAllocateMemoryTYPE(calloc),
-            freeMemory=fmi2CallbackFreeMemoryTYPE(free))
-        self.slaves = []
-        for name in ("Counter", "Feedthrough"):
-            md = read_model_description(str(fmus[name]))
-            s = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(fmus[name]), str(workdir / name)),
-                          modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
-            s.instantiate(callbacks=self.callbacks)
-            s.setupExperiment(startTime=0.0)
-            if name == "Counter":
-                s.setReal([2], [t_end])
-            s.enterInitializationMode()
-            s.exitInitializationMode()
-            self.slaves.append(s)
-        counter, feed = self.slaves
-        self.sig = np.array([counter.getInteger([1])[0], *feed.getReal([11]), *feed.getInteger([12]),
-                             *feed.getBoolean([13])], dtype=float)
-        self.comps = [
-            kernel.Component(counter.component, kernel.function_addresses(counter.dll),
-                             integer_out=([1], [0]),
-                             error_count=ctypes.addressof(self.logged) if count_from is not None else 0),
-            kernel.Component(feed.component, kernel.function_addresses(feed.dll),
-                             real_in=([1], [0], [0.5], [0.25]), integer_in=([2], [0]),
-                             boolean_in=([3], [0]), real_out=([11], [1]),
-                             integer_out=(list(int_vr), [2] * len(int_vr)), boolean_out=([13], [3]))]
-
-    def args(self, master, order, zero_first_inputs=False):
-        return (self.sig, self.comps, order, master, 0.0, H, 1e8, zero_first_inputs, np.arange(4))
-
-    def close(self):
-        for s in self.slaves:
-            s.terminate()
-            s.freeInstance()
+def numbers_only(ex):
+    """Leave out the Feedthroughs' String outputs (wired to nothing), which the kernel does not
+    carry: both loops step the numbers alone."""
+    for w in ex.wired.values():
+        w.out = [(p, d) for p, d in w.out if p.type != "String"]
 
 
-def c_twin(cfmus, tmp_path, master, order, t_end=0.55, zero_first_inputs=False, **kw):
-    a, b = CSystem(cfmus, tmp_path / "a", t_end, **kw), CSystem(cfmus, tmp_path / "b", t_end, **kw)
-    return ((a, b), kernel.build(*a.args(master, order, zero_first_inputs)),
-            Oracle(*b.args(master, order, zero_first_inputs)))
+def typed(typed_ssp, master, order, steps, t_end=0.55, setup=None, **kw):
+    """kernel_and_python over typed_ssp (Counter's t_end given) without its String outputs."""
+    def set_up(ex):
+        numbers_only(ex)
+        if setup is not None:
+            setup(ex)
+    return kernel_and_python(typed_ssp, master, steps, setup=set_up, order=order,
+                             parameters={"counter.t_end": t_end}, **kw)
 
 
 @pytest.mark.parametrize("master", MASTERS)
-def test_integer_and_boolean_signals_cross_connections(cfmus, tmp_path, master):
-    systems_, K, oracle = c_twin(cfmus, tmp_path, master, [0, 1], t_end=100.0)
-    try:
-        got, want = run_chunks(K, 4, 8, chunk=3), oracle.run(0, 8, 8, 1)
-        assert_same_run(got, want)
-        rows = got[3]
-        count = np.arange(1, 9)
-        assert same(rows[:, 0], count.astype(float))
-        seen = count if master == "gauss-seidel" else count - 1  # Jacobi: the count of t_k
-        assert same(rows[:, 1], seen * 0.5 + 0.25)
-        assert same(rows[:, 2], seen.astype(float))
-        assert same(rows[:, 3], (seen != 0).astype(float))
-    finally:
-        for s in systems_:
-            s.close()
+def test_integer_and_boolean_signals_cross_connections(typed_ssp, master):
+    run = typed(typed_ssp, master, ["counter", "feed", "echo"], 8, t_end=100.0, chunk=3)
+    assert (run.code, run.k) == (kernel.OK, 8)
+    count = np.arange(1, 9)
+    assert same(run["counter.count"], count)
+    seen = count if master == "gauss-seidel" else count - 1  # Jacobi: the count of t_k
+    assert same(run["feed.real_out"], seen * 0.5 + 0.25) and same(run["feed.int_out"], seen)
+    assert same(run["feed.bool_out"], np.ones(8)) and same(run["echo.bool_out"], np.ones(8))
 
 
-def test_zero_first_inputs_zero_every_type_at_the_first_step_only(cfmus, tmp_path):
-    systems_, K, oracle = c_twin(cfmus, tmp_path, "gauss-seidel", [0, 1], t_end=100.0,
-                                 zero_first_inputs=True)
-    try:
-        got, want = run_chunks(K, 4, 3), oracle.run(0, 3, 3, 1)
-        assert_same_run(got, want)
-        # step 0 sees 0 / false, step k > 0 the count k+1 just published: 0.5 count + 0.25
-        assert same(got[3][:, 1:], [[0.0, 0.0, 0.0], [1.25, 2.0, 1.0], [1.75, 3.0, 1.0]])
-    finally:
-        for s in systems_:
-            s.close()
+def test_zero_first_inputs_zero_every_type_at_the_first_step_only(typed_ssp):
+    run = typed(typed_ssp, "gauss-seidel", ["counter", "feed", "echo"], 3, t_end=100.0,
+                zero_first_inputs=True)
+    # step 0 sees 0 / false, step k > 0 the count k+1 just published: 0.5 count + 0.25
+    got = np.column_stack([run["feed.real_out"], run["feed.int_out"], run["echo.bool_out"]])
+    assert same(got, [[0.0, 0.0, 0.0], [1.25, 2.0, 1.0], [1.75, 3.0, 1.0]])
 
 
-@pytest.mark.parametrize("master, order", [("jacobi", [0, 1]), ("gauss-seidel", [0, 1]),
-                                           ("gauss-seidel", [1, 0])])
-def test_an_fmu_requested_end_stops_at_t_k_with_nothing_of_that_step_published(
-        cfmus, tmp_path, master, order):
-    systems_, K, oracle = c_twin(cfmus, tmp_path, master, order, t_end=0.55)
-    try:
-        got, want = run_chunks(K, 4, 20, chunk=4), oracle.run(0, 20, 20, 1)
-        assert_same_run(got, want)
-        code, k, times, rows, comp, t = got
-        assert (code, k, comp) == (kernel.TERMINATED, 6, 0) and same(t, 6 * H)  # first t_k >= 0.55
-        assert len(rows) == 6 and same(systems_[0].sig, rows[-1])  # sig: t_6, Feedthrough's too
-        assert same(systems_[0].sig, systems_[1].sig)
-    finally:
-        for s in systems_:
-            s.close()
+@pytest.mark.parametrize("master, order", [("jacobi", ["counter", "feed", "echo"]),
+                                           ("gauss-seidel", ["counter", "feed", "echo"]),
+                                           ("gauss-seidel", ["feed", "echo", "counter"])],
+                         ids=("jacobi", "gauss-seidel", "gauss-seidel-counter-last"))
+def test_an_fmu_requested_end_stops_at_t_k_with_nothing_of_that_step_published(typed_ssp, master, order):
+    # feed and echo first: they have published in the step from t_6 when counter ends the run
+    run = typed(typed_ssp, master, order, 20, chunk=4)
+    assert (run.code, run.k, run.component) == (kernel.TERMINATED, 6, "counter")
+    assert same(run.detail, 6 * H) and len(run.rows) == 6  # first t_k >= 0.55
+    assert same(run.sig, run.rows[-1])  # the signals of t_6, feed's and echo's too
 
 
-def test_an_end_the_fmu_explains_with_a_logged_error_is_a_fault(cfmus, tmp_path):
-    # the Counter logs its end at fmi2Discard level; a host counting those as errors
-    systems_, K, oracle = c_twin(cfmus, tmp_path, "gauss-seidel", [0, 1], t_end=0.55, count_from=2)
-    try:
-        got, want = run_chunks(K, 4, 20), oracle.run(0, 20, 20, 1)
-        assert_same_run(got, want)
-        assert got[:2] == (kernel.FMI_ERROR, 6) and got[4] == 0
-        assert got[5][:2] == ("fmi2DoStep", 2) and systems_[0].logged.value == 1
-    finally:
-        for s in systems_:
-            s.close()
+def counting_discard_as_errors(component):
+    """A setup: the host's logger of `component` counts fmi2Discard messages as errors (as a
+    host counting from that level would), so the end the Counter logs at fmi2Discard is one
+    explained by an error."""
+    from fmpy.fmi2 import fmi2CallbackLoggerTYPE, fmi2Discard
+
+    def setup(ex):
+        inst = ex.instances[component]
+
+        def logger(env, instance, status, category, message):
+            inst.log.append(message.decode(errors="replace") if message else "")
+            inst.errors_logged.value += status >= fmi2Discard
+        inst._callbacks.logger = fmi2CallbackLoggerTYPE(logger)  # the struct keeps it alive
+    return setup
 
 
-def test_a_c_fmu_error_names_the_call_and_status(cfmus, tmp_path):
-    systems_, K, oracle = c_twin(cfmus, tmp_path, "gauss-seidel", [0, 1], t_end=100.0, int_vr=(99,))
-    try:
-        got, want = run_chunks(K, 4, 5), oracle.run(0, 5, 5, 1)
-        assert_same_run(got, want)
-        assert got[:2] == (kernel.FMI_ERROR, 0) and got[4] == 1
-        assert got[5] == ("fmi2GetInteger", 3, 0.0)
-    finally:
-        for s in systems_:
-            s.close()
+def test_an_end_the_fmu_explains_with_a_logged_error_is_a_fault(typed_ssp):
+    run = typed(typed_ssp, "gauss-seidel", ["counter", "feed", "echo"], 20,
+                setup=counting_discard_as_errors("counter"))
+    assert (run.code, run.k, run.component) == (kernel.FMI_ERROR, 6, "counter")
+    assert run.detail[:2] == ("fmi2DoStep", 2)
+    assert run.error.startswith("component 'counter': fmi2DoStep(t=0.6, h=0.1) returned fmi2Discard: ")
+    assert run.error.endswith("t_end = 0.55 reached at t = 0.6: the simulation ends")
+
+
+def test_a_c_fmu_error_names_the_call_and_status(typed_ssp):
+    run = typed(typed_ssp, "gauss-seidel", ["counter", "feed", "echo"], 5, t_end=100.0,
+                patch=bad_output_vr("feed", "Integer", 99))
+    assert (run.code, run.k, run.component) == (kernel.FMI_ERROR, 0, "feed")
+    assert run.detail == ("fmi2GetInteger", 3, 0.0)
+    assert run.error.startswith("component 'feed': fmi2GetInteger returned fmi2Error: ")
 
 
 # --- through simulate(): the kernel option, bit for bit ------------------------------------------
 def both_kernels(path, **kw):
+    """simulate(path, **kw) with kernel="python" and with kernel="compiled": the same rows (bit for
+    bit), error text and meta (ended_by, rows, last_time). Returns the Python run's (Result, error)."""
     out = []
     for k in ("python", "compiled"):
         with warnings.catch_warnings():
@@ -551,6 +399,8 @@ def test_an_end_after_a_published_component_is_undone_alike_in_both_kernels(coun
     (k_p, t_p, end_p, sig_p), (k_c, t_c, end_c, sig_c) = final["python"], final["compiled"]
     assert (k_p, t_p, end_p) == (k_c, t_c, end_c) == (6, 6 * 0.1, ("counter", 6 * 0.1))
     assert same(sig_p, sig_c) and same(sig_c, [6.0, -5.0])
+    run = kernel_and_python(counter_ssp, "gauss-seidel", 20, chunk=4, every=4, step=0.1, order=["gain", "counter"])
+    assert (run.code, run.k, run.component) == (kernel.TERMINATED, 6, "counter") and same(run.sig, [6.0, -5.0])
 
 
 # through simulate() on one system per paper (every packed system is compared step by step above;
@@ -590,12 +440,9 @@ def stop_after(path, steps):
 def test_kernel_equals_the_python_master_on_every_fmi3_system(built3, master):
     paths = fmi3_systems(built3)
     assert len(paths) >= 5
-    differ = []
     for path in paths:
-        want, _, got, (ref_t, times), stop = kernel_and_master_rows(path, master, 300)
-        if stop[:2] != (kernel.OK, 300) or not (same(times, ref_t) and same(got, want)):
-            differ.append(f"{path.parent.name}/{path.stem}: {stop}")
-    assert not differ, differ
+        run = kernel_and_python(path, master, 300)
+        assert (run.code, run.k) == (kernel.OK, 300), path
 
 
 @pytest.mark.parametrize("master", MASTERS)
@@ -672,10 +519,10 @@ def test_a_mixed_fmi2_fmi3_system_steps_alike_in_both_kernels_and_as_its_fmi2_bu
         assert sum(i.fmi3 for i in ex.instances.values()) == 4 and ex.kernel == "compiled"
     finally:
         ex.close()
-    want, _, got, (ref_t, times), stop = kernel_and_master_rows(mixed_ssp, master, 300)
-    assert stop[:2] == (kernel.OK, 300) and same(times, ref_t) and same(got, want)
-    fmi2, _, _, _, _ = kernel_and_master_rows(built / "ssp" / "example" / "msd_pd.ssp", master, 300)
-    assert same(got, fmi2)  # the FMI 3.0 components give the FMI 2.0 build's bits
+    run = kernel_and_python(mixed_ssp, master, 300)
+    assert (run.code, run.k) == (kernel.OK, 300)
+    fmi2 = kernel_and_python(built / "ssp" / "example" / "msd_pd.ssp", master, 300)
+    assert same(run.rows, fmi2.rows)  # the FMI 3.0 components give the FMI 2.0 build's bits
 
 
 @pytest.fixture(scope="module")
@@ -737,6 +584,27 @@ def test_an_fmi3_requested_end_is_the_same_in_both_kernels(tally_ssp, master):
     assert res.meta["ended_by"][0] == "b" and res.meta["ended_by"][1] == pytest.approx(0.7)
 
 
+@pytest.fixture(scope="module")
+def stops_ssp(tmp_path_factory):
+    """Two C Stop3 FMUs (tests/cfmu/models3): `end` completes the step reaching 0.5 s and asks to
+    end there; `fail` fails that same step (fmi3Error)."""
+    from cfmu import build3
+    from cfmu.system import make_ssp
+    out = tmp_path_factory.mktemp("stops")
+    fmu = build3("Stop3", out)
+    return make_ssp(out / "stops.ssp", {"end": fmu, "fail": fmu}, (),
+                    {"end.t_end": 0.5, "fail.t_end": 0.5, "fail.fail": True}, stop=2.0, step=0.1, version="2.0")
+
+
+@pytest.mark.parametrize("master", MASTERS)
+def test_a_fault_after_an_fmi3_end_in_the_same_step_is_the_fault_alone_in_both_kernels(stops_ssp, master):
+    res, err = both_kernels(stops_ssp, master=master)  # order: end, then fail
+    assert err.startswith("stops: component 'fail': fmi3DoStep(t=0.4, h=0.1) returned fmi3Error")
+    assert "ended_by" not in res.meta and res.rows == 5  # t = 0 .. 0.4
+    run = kernel_and_python(stops_ssp, master, 20)
+    assert (run.code, run.k, run.component) == (kernel.FMI_ERROR, 4, "fail") and same(run.sig, run.rows[-1])
+
+
 _DOSTEP3 = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_bool,
                             *[ctypes.POINTER(ctypes.c_bool)] * 3, ctypes.POINTER(ctypes.c_double))
 
@@ -770,7 +638,7 @@ def test_an_fmi3_early_return_is_the_same_fault_in_both_kernels(tally_ssp, maste
         assert (code, k, comp) == (kernel.EARLY_RETURN, ref.k, 0) == (kernel.EARLY_RETURN, 4, 0)
         assert same(got, rows) and same(ex.sig, ref.sig) and (t, last) == (0.4, 0.45)
         with pytest.raises(FMUError) as err:
-            ex.instances["a"].early_return(t, ex.settings.step, last)
+            ex._kernel_stopped(code, comp, (t, last))  # as the compiled loop reads the stop
         assert str(err.value) == str(want.value) and "earlyReturn at t=0.45" in str(err.value)
     finally:
         ref.close()

@@ -136,12 +136,13 @@ def make_ssp(path, components, connections=(), parameters=None, stop=None, step=
         The ``.ssp`` file to write (its stem names the system).
     components : dict[str, path-like]
         {component name: FMU file}; one FMU may serve several components.
-    connections : iterable of (str, str)
+    connections : iterable of (str, str) or (str, str, float, float)
         ("source.output", "sink.input") pairs; in SSP 2.0 either side may be one element of an
-        FMI 3.0 array, ``"comp.var[i]"`` (1-based, ``[i,j]`` for a matrix). Declared connectors
-        are every output (but an Enumeration output only when connected), every connected input
-        and every bound parameter (an input left open is not declared: FMPy's SSP runner would
-        feed a declared open input 0 instead of its start value).
+        FMI 3.0 array, ``"comp.var[i]"`` (1-based, ``[i,j]`` for a matrix); a pair followed by
+        a factor and an offset gets an ``ssc:LinearTransformation`` (sink = source * factor +
+        offset). Declared connectors are every output (but an Enumeration output only when
+        connected), every connected input and every bound parameter (an input left open is not
+        declared: FMPy's SSP runner would feed a declared open input 0 instead of its start value).
     parameters : dict[str, value], optional
         {"component.parameter": value}, written as an inline ssv:ParameterSet per component,
         typed from the variable (Real, Integer, Boolean, String, Enumeration; in SSP 2.0 the
@@ -179,9 +180,9 @@ def make_ssp(path, components, connections=(), parameters=None, stop=None, step=
         if other.resolve() != fmu.resolve() and other.read_bytes() != fmu.read_bytes():
             raise ValueError(f"{fmu} and {other}: two different FMUs named {fmu.name}")
         models[name] = {"fmu": fmu, "md": md, "vars": {v.name: v for v in md.modelVariables}}
-    connections = list(connections)
-    wired = [(_split(a, models), _split(b, models)) for a, b in connections]
-    for (a, b), ((_, va, ia), (_, vb, ib)) in zip(connections, wired):
+    connections = [tuple(c) for c in connections]
+    wired = [(_split(a, models), _split(b, models)) for a, b, *_ in connections]
+    for (a, b, *_), ((_, va, ia), (_, vb, ib)) in zip(connections, wired):
         shapes = () if ia else _shape(va), () if ib else _shape(vb)
         if shapes[0] != shapes[1]:
             raise ValueError(f"{a!r} -> {b!r}: shapes {shapes[0]} and {shapes[1]} differ "
@@ -230,12 +231,16 @@ def make_ssp(path, components, connections=(), parameters=None, stop=None, step=
                 _dimensions(p, v)
     if wired:
         cons = etree.SubElement(system, _q(SSD, "Connections"))
-        for (a, va, ia), (b, vb, ib) in wired:
+        for ((a, va, ia), (b, vb, ib)), (_, _, *transform) in zip(wired, connections):
             con = etree.SubElement(cons, _q(SSD, "Connection"), startElement=a, startConnector=va.name,
                                    endElement=b, endConnector=vb.name)
             for attr, index in (("startIndices", ia), ("endIndices", ib)):
                 if index:
                     con.set(attr, " ".join(map(str, index)))
+            if transform:
+                factor, offset = transform
+                etree.SubElement(con, _q(SSC, "LinearTransformation"), factor=repr(float(factor)),
+                                 offset=repr(float(offset)))
     if enums:
         el = etree.SubElement(root, _q(SSD, "Enumerations"))
         for ename, items in enums.items():

@@ -563,12 +563,34 @@ class Execution:
     def step(self):
         """One macro step t_k -> t_k + h; False when a component ended the simulation.
 
+        A macro step that does not finish (a component ends the run at t_k, an FMU call fails, a
+        signal diverges) leaves nothing of it published: the signals are put back to their values
+        at t_k, also those that components earlier in the Gauss-Seidel order published already,
+        and the components after the stopping one do not step (``macro_step`` and ``undo`` in
+        orchestrator/_kernel.c). A component that completes the step and asks to end after it
+        (FMI 3.0) does not stop it: the step finishes and the run ends at t_k + h.
+
         Returns
         -------
         bool
             True when the step completed.
+
+        Raises
+        ------
+        FMUError
+            An FMU call failed or a signal diverged; the signals are those of t_k.
         """
-        if not self.algorithm.step(self, self.k):
+        # the kernel's undo() restores what this step's publish() calls overwrote; they are the
+        # only writes to the signals in a macro step, so the copy made before it is the same
+        sig, strings, ended_by = self.sig.copy(), list(self.strings), self.ended_by
+        try:
+            done = self.algorithm.step(self, self.k)
+        except BaseException:
+            self.sig[:], self.strings[:] = sig, strings
+            self.ended_by = ended_by  # a fault ends it, not an FMU that asked to end in this step
+            raise
+        if not done:
+            self.sig[:], self.strings[:] = sig, strings
             return False
         self.k += 1
         self.t = self.time(self.k)
@@ -645,8 +667,6 @@ class Execution:
         (sized to take about 0.1 s, so rows still reach the observers every second)."""
         from dobsim.orchestrator import kernel
         K = kernel.for_execution(self)
-        insts = list(self.instances.values())
-        names = list(self.instances)
         steps, cap = 64, 0
         while self.k < stop_k and _STOP["signal"] is None:
             k_end = min(stop_k, self.k + steps)
@@ -661,19 +681,43 @@ class Execution:
                 took = _time.monotonic() - t0
                 steps = steps * 2 if took < 0.05 else (max(1, steps // 2) if took > 0.2 else steps)
                 continue
-            inst, rate = insts[c], self.algorithm.rates[names[c]]
-            if code == kernel.TERMINATED:
-                self.ended_by = (names[c], detail)
-                return True
-            if code == kernel.DIVERGED:
-                i, value, t = detail
-                raise self.watchers[0].error(names[c], self.wired[names[c]].real_out.variables[i].name, value, t)
-            if code == kernel.EARLY_RETURN:
-                t, last = detail
-                inst.early_return(t, self.h * rate, last)
-            fname, status, t = detail  # an error-explained Discard end comes here too
-            inst._fail(f"{fname}(t={t:.9g}, h={self.h * rate:g})" if fname.endswith("DoStep") else fname, status)
+            self._kernel_stopped(code, c, detail)  # raises on a fault
+            return True
         return False
+
+    def _kernel_stopped(self, code, c, detail):
+        """What a stop of the compiled kernel is in the Python loop's terms: TERMINATED sets
+        :attr:`ended_by`; a fault raises the FMUError that the Python loop raises.
+
+        Parameters
+        ----------
+        code : int
+            The stop's code (:mod:`orchestrator.kernel`: TERMINATED, DIVERGED, FMI_ERROR or
+            EARLY_RETURN).
+        c : int
+            The stopping component's index (order of :attr:`instances`).
+        detail : object
+            The stop's details, as ``Kernel.run`` returns them.
+
+        Raises
+        ------
+        FMUError
+            On every code but TERMINATED.
+        """
+        from dobsim.orchestrator import kernel
+        name = list(self.instances)[c]
+        inst, rate = self.instances[name], self.algorithm.rates[name]
+        if code == kernel.TERMINATED:
+            self.ended_by = (name, detail)
+            return
+        if code == kernel.DIVERGED:
+            i, value, t = detail
+            raise self.watchers[0].error(name, self.wired[name].real_out.variables[i].name, value, t)
+        if code == kernel.EARLY_RETURN:
+            t, last = detail
+            inst.early_return(t, self.h * rate, last)
+        fname, status, t = detail  # an error-explained Discard end comes here too
+        inst._fail(f"{fname}(t={t:.9g}, h={self.h * rate:g})" if fname.endswith("DoStep") else fname, status)
 
     def run(self, observers=(), flush_seconds=1.0, chunk_rows=4096):
         """Initialise and step to the end, handing rows to the observers in chunks (at least

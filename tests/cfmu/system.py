@@ -110,12 +110,13 @@ def make_ssp(path, components, connections=(), parameters=None, stop=None, step=
         The ``.ssp`` file to write (its stem names the system).
     components : dict[str, path-like]
         {component name: FMU file}; one FMU may serve several components.
-    connections : iterable of (str, str)
+    connections : iterable of (str, str) or (str, str, float, float)
         ("source.output", "sink.input") pairs; in SSP 2.0 either side may be one element of an
-        FMI 3.0 array, ``"comp.var[i]"`` (1-based, ``[i,j]`` for a matrix). Declared connectors
-        are every output (but an Enumeration output only when connected), every connected input
-        and every bound parameter (an input left open is not declared: FMPy's SSP runner would
-        feed a declared open input 0 instead of its start value).
+        FMI 3.0 array, ``"comp.var[i]"`` (1-based, ``[i,j]`` for a matrix); a pair followed by
+        a factor and an offset gets an ``ssc:LinearTransformation`` (sink = source * factor +
+        offset). Declared connectors are every output (but an Enumeration output only when
+        connected), every connected input and every bound parameter (an input left open is not
+        declared: FMPy's SSP runner would feed a declared open input 0 instead of its start value).
     parameters : dict[str, value], optional
         {"component.parameter": value}, written as an inline ssv:ParameterSet per component,
         typed from the variable (Real, Integer, Boolean, String, Enumeration; in SSP 2.0 the
@@ -153,8 +154,8 @@ def make_ssp(path, components, connections=(), parameters=None, stop=None, step=
         if other.resolve() != fmu.resolve() and other.read_bytes() != fmu.read_bytes():
             raise ValueError(f"{fmu} and {other}: two different FMUs named {fmu.name}")
         models[name] = {"fmu": fmu, "md": md, "vars": {v.name: v for v in md.modelVariables}}
-    connections = list(connections)
-    wired = [(_split(a, models), _split(b, models)) for a, b in connections]
+    connections = [tuple(c) for c in connections]  # (source, sink) or (source, sink, factor, offset)
+    wired = [(_split(a, models), _split(b, models)) for a, b, *_ in connections]
     bound = {}
     for ref, value in (parameters or {}).items():
         comp, variable, index = _split(ref, models)
@@ -185,8 +186,9 @@ def make_ssp(path, components, connections=(), parameters=None, stop=None, step=
     experiment = None
     if stop is not None or step is not None or master is not None:
         experiment = Experiment(start=None if stop is None else 0.0, stop=stop, step=step, algorithm=master)
-    system = SystemStructure(path.stem, elements, [Connection(a, va.name, b, vb.name, ia, ib)
-                                                   for (a, va, ia), (b, vb, ib) in wired],
+    system = SystemStructure(path.stem, elements, [Connection(a, va.name, b, vb.name, ia, ib, *transform)
+                                                   for ((a, va, ia), (b, vb, ib)), (_, _, *transform)
+                                                   in zip(wired, connections)],
                              experiment, generation_tool="dobsim tests/cfmu/system.py",
                              units=[_unit(u, definitions) for u in sorted(units)],
                              enumerations=[Enumeration(e, tuple((i.name, int(i.value)) for i in items))

@@ -25,7 +25,7 @@ _classes = None
 def _component_class(model):
     global _classes
     if _classes is None:
-        from dobsim.fmus.tooling.fmi2 import component_classes
+        from dobsim.fmus.tooling.pipeline import component_classes
         _classes = component_classes()
     try:
         return _classes[model][1]

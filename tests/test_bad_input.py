@@ -233,7 +233,8 @@ ONE_COMPONENT_SSD = '''<?xml version="1.0" encoding="UTF-8"?>
 
 def test_fmu_error_during_the_run_stops_it_and_keeps_the_results(tmp_path):
     import importlib.util
-    from dobsim.fmus.tooling.fmi2 import build_fmu, component_classes
+    from dobsim.fmus.tooling.fmi2 import build_fmu
+    from dobsim.fmus.tooling.pipeline import component_classes
     src = tmp_path / "failing_step.py"
     src.write_text(FAILING)
     spec = importlib.util.spec_from_file_location("failing_step", src)

@@ -8,7 +8,7 @@ import fmpy
 import pytest
 from fmpy.validation import validate_fmu
 
-from dobsim.fmus.tooling.fmi2 import component_classes
+from dobsim.fmus.tooling.pipeline import component_classes
 
 
 def test_every_component_is_built(built):

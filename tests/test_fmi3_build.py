@@ -19,7 +19,7 @@ from fmpy.fmi3 import FMU3Slave
 from fmpy.validation import validate_fmu
 from lxml import etree
 
-from dobsim.fmus.tooling.fmi2 import component_classes
+from dobsim.fmus.tooling.pipeline import component_classes
 
 STEP = 1e-3
 

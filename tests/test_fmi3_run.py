@@ -259,7 +259,7 @@ def test_a_failing_fmi3_step_stops_the_run_naming_component_call_and_reason(tmp_
     error-level log message: a fault, not an FMU-requested end; the rows before it are kept."""
     import importlib.util
 
-    from dobsim.fmus.tooling.fmi2 import component_classes
+    from dobsim.fmus.tooling.pipeline import component_classes
     from dobsim.fmus.tooling.fmi3 import build_fmu3
     from dobsim.orchestrator import SimulationError
     from test_fmi3_build import FAILING

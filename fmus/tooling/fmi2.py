@@ -1,4 +1,5 @@
-"""Build every wrapper in fmus/ into an FMI 2.0 co-simulation FMU.
+"""The FMI 2.0 strategy of the build (:mod:`dobsim.fmus.tooling.pipeline`): every wrapper in fmus/
+into an FMI 2.0 co-simulation FMU.
 
 pythonfmu writes the archive; this module then rewrites its modelDescription.xml so
 that it is complete: units (with SI base-unit exponents), descriptions, and a
@@ -12,19 +13,11 @@ linux64 binary gets the native-host loader and shim (see :mod:`dobsim.fmus.tooli
 """
 from __future__ import annotations
 
-import importlib
-import shutil
-import sys
-import tempfile
-import zipfile
-from pathlib import Path
 
 from lxml import etree
 from pythonfmu.builder import FmuBuilder
 
-from dobsim.fmus.tooling import deps
-
-FMU_DIR = Path(__file__).resolve().parent.parent  # the wrappers' folder (dobsim.fmus)
+from dobsim.fmus.tooling import deps, pipeline
 
 # SI base-unit exponents (kg, m, s, A, K, mol, cd, rad) of the units the wrappers use
 BASE_UNITS = {
@@ -36,30 +29,6 @@ BASE_UNITS = {
     "N.m.s/rad": dict(kg=1, m=2, s=-1, rad=-1), "N.m/rad": dict(kg=1, m=2, s=-2, rad=-1),
     "1/s2": dict(s=-2), "1/s3": dict(s=-3), "V": dict(kg=1, m=2, s=-3, A=-1),
 }
-
-
-def wrapper_modules():
-    """Names of the wrapper modules in fmus/ (every module not starting with '_')."""
-    return sorted(p.stem for p in FMU_DIR.glob("*.py") if not p.stem.startswith("_"))
-
-
-def component_classes(modules=None):
-    """{model name: (wrapper source path, class, variant args or None)} for every buildable FMU.
-
-    modules: imported wrapper modules (default: every wrapper in fmus/)."""
-    from dobsim.fmus._component import Component
-    if modules is None:
-        modules = [importlib.import_module(f"dobsim.fmus.{name}") for name in wrapper_modules()]
-    found = {}
-    for mod in modules:
-        source = Path(mod.__file__)
-        for obj in vars(mod).values():
-            if isinstance(obj, type) and issubclass(obj, Component) and obj.__module__ == mod.__name__:
-                found[obj.__name__] = (source, obj, None)
-        for variant, args in getattr(mod, "VARIANTS", {}).items():
-            (base,) = [c for _, c, a in found.values() if c.__module__ == mod.__name__ and a is None]
-            found[variant] = (source, type(variant, (base,), mod.ports(args)), args)
-    return found
 
 
 PREAMBLE = '''"""{model} FMU: the wrapper {source}, as written by dobsim build."""
@@ -93,56 +62,6 @@ def _entry_script(model, source_path, cls, args, stage, private, needed):
     script = stage / f"{model}.py"
     script.write_text(source)
     return script
-
-
-def stage_project(pkg, model, source_path, extra_modules=()):
-    """Copy into the folder pkg (the entry script's: pythonfmu imports the script to read its
-    class, with that folder on sys.path) what the FMU of the wrapper source_path bundles: the modules of
-    dobsim it imports, those of extra_modules (dotted names of further modules its entry script
-    imports) and theirs, under the FMU's private package name (imports rewritten), and
-    requirements.txt. Returns (project files, private package name, deps.Needs)."""
-    needed = deps.needs(source_path, *extra_modules)
-    private = deps.private_name(model, needed)
-    (pkg / private).mkdir(parents=True, exist_ok=True)
-    (pkg / private / "__init__.py").write_text(f'"""The dobsim modules {model}.fmu carries."""\n')
-    for rel in needed.modules:
-        target = pkg / private / Path(rel).relative_to("dobsim")
-        target.parent.mkdir(parents=True, exist_ok=True)
-        target.write_text(deps.rewrite_imports(Path(needed.sources[rel]).read_text(), private, label=rel))
-    (pkg / "requirements.txt").write_text("".join(f"{r}\n" for r in needed.requirements))
-    return [pkg / private, pkg / "requirements.txt"], private, needed
-
-
-def build_fmu(model, out_dir, classes=None):
-    """Build one FMU named ``model`` into out_dir; returns its path."""
-    classes = classes or component_classes()
-    if model not in classes:
-        raise KeyError(f"no component named {model!r}; known: {', '.join(sorted(classes))}")
-    source_path, cls, args = classes[model]
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(prefix="dobsim_stage_") as tmp:
-        stage = Path(tmp)
-        files, private, needed = stage_project(stage, model, source_path)
-        script = _entry_script(model, source_path, cls, args, stage, private, needed)
-        built = FmuBuilder.build_FMU(script, dest=stage / "out", project_files=files,
-                                     canGetAndSetFMUstate=True, canSerializeFMUstate=True,
-                                     canHandleVariableCommunicationStepSize=True)
-        target = out_dir / f"{model}.fmu"
-        _rewrite(Path(built), target, cls)
-    from dobsim.fmus.tooling import native
-    native.add_shim(target)
-    return target
-
-
-def _rewrite(src, dst, cls):
-    """Copy the archive, replacing modelDescription.xml by the completed one."""
-    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w", zipfile.ZIP_DEFLATED) as zout:
-        for item in zin.infolist():
-            data = zin.read(item.filename)
-            if item.filename == "modelDescription.xml":
-                data = complete_model_description(data, cls)
-            zout.writestr(item.filename, data)
 
 
 def complete_model_description(xml: bytes, cls) -> bytes:
@@ -201,18 +120,22 @@ def complete_model_description(xml: bytes, cls) -> bytes:
     return etree.tostring(root, xml_declaration=True, encoding="UTF-8", pretty_print=True)
 
 
-def build_all(out_dir, names=None, progress=print, builder=None):
-    """Build the named FMUs (all when names is empty) into out_dir.
-
-    builder(name, out_dir, classes) builds one (default :func:`build_fmu`, FMI 2.0)."""
-    builder = builder or build_fmu
-    classes = component_classes()
-    names = list(names) if names else sorted(classes)
-    paths = []
-    for name in names:
-        path = builder(name, out_dir, classes)
-        progress(f"built {path}")
-        paths.append(path)
-    return paths
+def entry_files(model, source_path, cls, args, stage, private, needed):
+    """FMI 2.0: the entry script pythonfmu loads and no further project files."""
+    return _entry_script(model, source_path, cls, args, stage, private, needed), []
 
 
+FMI2 = pipeline.Standard(
+    version="2.0", build_fmu=FmuBuilder.build_FMU, entry=entry_files, complete=complete_model_description,
+    capabilities=dict(canGetAndSetFMUstate=True, canSerializeFMUstate=True,
+                      canHandleVariableCommunicationStepSize=True))
+
+
+def build_fmu(model, out_dir, classes=None):
+    """Build the FMI 2.0 FMU of the component ``model`` into out_dir; returns its path."""
+    return pipeline.build(model, out_dir, FMI2, classes)
+
+
+def build_all(out_dir, names=None, progress=print):
+    """Build the FMI 2.0 FMUs of the named components (all when names is empty) into out_dir."""
+    return pipeline.build_all(out_dir, FMI2, names, progress)

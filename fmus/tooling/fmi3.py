@@ -17,18 +17,15 @@ fmi3Instantiate* returns NULL: pythonfmu3 0.3.4 crashes the host on an exception
 from __future__ import annotations
 
 import shutil
-import sys
-import tempfile
-import zipfile
 from pathlib import Path
 
 import numpy as np
 from lxml import etree
 from pythonfmu3.builder import FmuBuilder
 
-from dobsim.fmus.tooling import deps, native
+from dobsim.fmus.tooling import deps, pipeline
 from dobsim.fmus.tooling import fmi2 as build
-from dobsim.fmus.tooling.fmi2 import BASE_UNITS, build_all, component_classes, stage_project
+from dobsim.fmus.tooling.fmi2 import BASE_UNITS
 
 IMPL_TAIL = '''
 
@@ -76,38 +73,6 @@ def _entry_script(model, source_path, cls, args, stage, private, needed):
     entry = stage / f"{model}_fmi3.py"
     entry.write_text(ENTRY.format(model=model, source=source_path.name))
     return entry, impl
-
-
-def build_fmu3(model, out_dir, classes=None):
-    """Build the FMI 3.0 FMU of the component ``model`` into out_dir; returns its path."""
-    import pythonfmu
-    classes = classes or component_classes()
-    if model not in classes:
-        raise KeyError(f"no component named {model!r}; known: {', '.join(sorted(classes))}")
-    source_path, cls, args = classes[model]
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(prefix="dobsim_stage3_") as tmp:
-        stage = Path(tmp)
-        files, private, needed = stage_project(stage, model, source_path,
-                                               extra_modules=("dobsim.fmus._fmi3",))
-        (stage / "pkg" / "pythonfmu").mkdir(parents=True)
-        for src in Path(pythonfmu.__file__).parent.glob("*.py"):
-            shutil.copy2(src, stage / "pkg" / "pythonfmu" / src.name)
-        files.append(stage / "pkg" / "pythonfmu")
-        script, impl = _entry_script(model, source_path, cls, args, stage, private, needed)
-        built = FmuBuilder.build_FMU(script, dest=stage / "out", project_files=[*files, impl],
-                                     canGetAndSetFMUState=True, canSerializeFMUState=True,
-                                     canHandleVariableCommunicationStepSize=True)
-        target = out_dir / f"{model}.fmu"
-        with zipfile.ZipFile(built) as zin, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as zout:
-            for item in zin.infolist():
-                data = zin.read(item.filename)
-                if item.filename == "modelDescription.xml":
-                    data = complete_model_description3(data, cls)
-                zout.writestr(item.filename, data)
-    native.add_shim(target)
-    return target
 
 
 def _start(values, integer):
@@ -162,7 +127,29 @@ def complete_model_description3(xml: bytes, cls) -> bytes:
     return etree.tostring(root, xml_declaration=True, encoding="UTF-8", pretty_print=True)
 
 
+def entry_files(model, source_path, cls, args, stage, private, needed):
+    """FMI 3.0: the entry script pythonfmu3 loads, and as further project files the module it
+    imports and pythonfmu's Python sources (the wrappers' base class imports pythonfmu)."""
+    import pythonfmu
+    (stage / "pkg" / "pythonfmu").mkdir(parents=True)
+    for src in Path(pythonfmu.__file__).parent.glob("*.py"):
+        shutil.copy2(src, stage / "pkg" / "pythonfmu" / src.name)
+    script, impl = _entry_script(model, source_path, cls, args, stage, private, needed)
+    return script, [stage / "pkg" / "pythonfmu", impl]
+
+
+FMI3 = pipeline.Standard(
+    version="3.0", build_fmu=FmuBuilder.build_FMU, entry=entry_files, complete=complete_model_description3,
+    capabilities=dict(canGetAndSetFMUState=True, canSerializeFMUState=True,
+                      canHandleVariableCommunicationStepSize=True),
+    extra_modules=("dobsim.fmus._fmi3",))
+
+
+def build_fmu3(model, out_dir, classes=None):
+    """Build the FMI 3.0 FMU of the component ``model`` into out_dir; returns its path."""
+    return pipeline.build(model, out_dir, FMI3, classes)
+
+
 def build_all3(out_dir, names=None, progress=print):
     """Build the FMI 3.0 FMUs of the named components (all when names is empty) into out_dir."""
-    return build_all(out_dir, names, progress, builder=build_fmu3)
-
+    return pipeline.build_all(out_dir, FMI3, names, progress)

@@ -1,9 +1,9 @@
 """The build tooling: dobsim's components into FMI 2.0 and FMI 3.0 FMUs, the paper systems into
 SSP archives.
 
-Modules: :mod:`.deps` (what an FMU carries and needs), :mod:`.fmi2` and :mod:`.fmi3` (one FMU
-per component and standard: stage, pythonfmu/pythonfmu3 build, modelDescription.xml
-completed), :mod:`.native` and :mod:`.loader` (the linux64 entry library that finds a Python),
+Modules: :mod:`.deps` (what an FMU carries and needs), :mod:`.pipeline` (one component into one
+FMU: stage, build, complete modelDescription.xml, entry library), :mod:`.fmi2` and :mod:`.fmi3`
+(the per-version strategies), :mod:`.native` and :mod:`.loader` (the linux64 entry library that finds a Python),
 :mod:`.ssp3` (the systems' sources rewritten for the FMI 3.0 FMUs, and their packer).
 """
 from __future__ import annotations

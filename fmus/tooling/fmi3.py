@@ -1,4 +1,5 @@
-"""Build every wrapper in fmus/ also into an FMI 3.0 co-simulation FMU (pythonfmu3).
+"""The FMI 3.0 strategy of the build (:mod:`dobsim.fmus.tooling.pipeline`): every wrapper in fmus/
+also into an FMI 3.0 co-simulation FMU (pythonfmu3).
 
 The FMU's class is :func:`fmus._fmi3.fmi3_class` of the wrapper (same ports, same code).
 pythonfmu3 0.3.4 writes the archive; its modelDescription.xml is then completed, as

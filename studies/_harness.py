@@ -399,7 +399,7 @@ class Report:
 
     def __init__(self, paper, title):
         self.paper, self.title = paper, title
-        self.checks, self.measurements, self.sections = [], [], []
+        self.checks, self.measurements, self.sensitivities, self.sections = [], [], [], []
         self.section("Runs")
 
     def section(self, title, text=""):
@@ -493,6 +493,40 @@ class Report:
         self.measurements.append(dict(paper=self.paper, scenario=scenario, quantity=quantity,
                                       measured=_num(measured), note=note, section=self._current["title"]))
 
+    def sensitivity(self, scenario, quantity, measured, ensembles, perturbations, where, reference=None, tol=None):
+        """How far a quantity moves under perturbations that leave the run's meaning unchanged (a start
+        value one ulp off, another libm or BLAS, a seed the spec leaves open), as measured elsewhere:
+        shown next to this run's value, a record of report.json's "sensitivity".
+
+        Parameters
+        ----------
+        scenario, quantity : str
+            Where and what.
+        measured : float
+            This run's value.
+        ensembles : dict
+            Ensemble name -> {variant: value}: the measured values.
+        perturbations : str
+            What was varied.
+        where : str
+            Where (machine, versions, commit) and how it was measured.
+        reference : float, optional
+            A reference value; with ``tol``, each ensemble counts how many of its values ``tol`` holds
+            for (the verdict on the ensemble).
+        tol : Tol, optional
+        """
+        rows = []
+        for name, values in ensembles.items():
+            v = np.asarray(list(values.values()), dtype=float)
+            rows.append(dict(name=name, n=len(v), mean=float(v.mean()),
+                             std=float(v.std(ddof=1)) if len(v) > 1 else 0.0, min=float(v.min()), max=float(v.max()),
+                             within=(f"{sum(tol.holds(x, reference) for x in v)}/{len(v)}" if tol is not None else None),
+                             values={k: float(x) for k, x in values.items()}))
+        self.sensitivities.append(dict(paper=self.paper, scenario=scenario, quantity=quantity, measured=_num(measured),
+                                       reference=_num(reference), tolerance=str(tol) if tol is not None else None,
+                                       perturbations=perturbations, where=where, ensembles=rows,
+                                       section=self._current["title"]))
+
     def note(self, text):
         """A paragraph in the current section (markdown).
 
@@ -545,6 +579,7 @@ class Report:
         out = Path(out)
         doc = dict(paper=self.paper, title=self.title, summary=self.summary(), **meta, runs=runs,
                    checks=[asdict(c) for c in self.checks], measurements=self.measurements,
+                   sensitivity=self.sensitivities,
                    sections=[dict(title=s["title"], text=s["text"], notes=s["notes"],
                                   figures=[dict(file=f, caption=c) for f, c in s["figures"]])
                              for s in self.sections])
@@ -594,6 +629,19 @@ class Report:
                 lines += ["| scenario | measured (no reference) | value | note |", "|---|---|---|---|"]
                 lines += [_row([m["scenario"], m["quantity"], _fmt(m["measured"]), m["note"]]) for m in ms]
                 lines.append("")
+            ss = [x for x in self.sensitivities if x["section"] == sec["title"]]
+            if ss:
+                lines += ["| scenario | quantity (sensitivity) | this run | ensemble | n | mean | std | min | max | "
+                          "within the tolerance |", "|---|---|---|---|---|---|---|---|---|---|"]
+                for x in ss:
+                    for e in x["ensembles"]:
+                        ref = f"{_fmt(x['reference'])} " if x["reference"] is not None else ""
+                        within = f"{e['within']} ({ref}{x['tolerance']})" if e["within"] else "—"
+                        lines.append(_row([x["scenario"], x["quantity"], _fmt(x["measured"]), e["name"], e["n"],
+                                           _fmt(e["mean"]), _fmt(e["std"]), _fmt(e["min"]), _fmt(e["max"]), within]))
+                lines.append("")
+                told = dict.fromkeys((x["perturbations"], x["where"]) for x in ss)
+                lines += [f"*Sensitivity measured:* {p} — {w}\n" for p, w in told]
             lines += [n + "\n" for n in sec["notes"]]
             for f, cap in sec["figures"]:
                 lines += [f"![{cap}]({f})", "", f"*{cap}*", ""]

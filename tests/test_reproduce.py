@@ -88,3 +88,20 @@ def test_verdicts():
         rep.check("s", "q", 2.0, 1.0, Tol("abs", 0.1), not_reproduced="hiding a spec failure")
     assert Tol("factor", 2.0).holds(0.6, 1.0) and not Tol("factor", 2.0).holds(0.4, 1.0)
     assert Tol("range", (1, 2)).holds(1.5, None) and not Tol("max", 0.3).holds(float("nan"), None)
+
+
+def test_a_sensitivity_is_recorded_with_its_ensembles(tmp_path):
+    rep = Report("p", "P")
+    rep.section("S")
+    rep.sensitivity("s", "W4", 5.01, {"ulp": {"a": 5.01, "b": 4.96, "c": 4.95}, "seeds": {"1": 4.9}},
+                    "one ulp of W(0)", "here", 4.96, Tol("abs", 0.02))
+    rep.write(tmp_path, dict(command="c", quick=True, build="b", sources="0" * 64, wall_seconds=1.0), [])
+    doc = json.loads((tmp_path / "report.json").read_text())
+    (s,) = doc["sensitivity"]
+    assert s["quantity"] == "W4" and s["measured"] == 5.01 and s["tolerance"] == "±0.02" and s["section"] == "S"
+    ulp, seeds = s["ensembles"]
+    assert (ulp["n"], ulp["min"], ulp["max"], ulp["within"]) == (3, 4.95, 5.01, "2/3") and seeds["std"] == 0.0
+    assert abs(ulp["mean"] - 4.973333333333334) < 1e-12 and abs(ulp["std"] - 0.0321455025366) < 1e-12
+    md = (tmp_path / "report.md").read_text()
+    assert "| s | W4 | 5.01 | ulp | 3 | 4.973 | 0.03215 | 4.95 | 5.01 | 2/3 (4.96 ±0.02) |" in md
+    assert "*Sensitivity measured:* one ulp of W(0) — here" in md

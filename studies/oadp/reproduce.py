@@ -42,6 +42,8 @@ SPEC_CONV = (68, 68, 46, 161, 137, 180, 161, 161)
 SPEC_AMPLITUDE = {0.3: (199, 0.38), 1.0: (199, 0.34), 10.0: (180, 0.31), 30.0: (182, 0.30)}
 # acceptance (spec section 9): s-block within 5 % of W*, every weight converged by 200 s, |e1| < 5e-3 rad
 # after 220 s, RMS ||d_tilde|| in 0.01-0.03 N m after 220 s
+# "W": the band of the former per-weight check of W4..W8(200 s) against our reading, now counted over the
+# measured ensembles only (section "Sensitivity"; studies/oadp/sensitivity.py)
 TOL = {"W": Tol("abs", 0.05), "param error": Tol("abs", 0.02), "e1": Tol("rel", 0.2),
        "d_tilde": Tol("rel", 0.15), "rms e1": Tol("rel", 0.3),
        "accept s-block": Tol("max", 0.05), "accept conv": Tol("max", 200.0), "accept e1": Tol("max", 5e-3),
@@ -118,9 +120,13 @@ def evaluate(results, rep, quick, out):
         else:
             for i in range(8):
                 # the spec: the e1-block weights W1..W3 and the exact convergence times depend on the seed and
-                # on the integration of the controller -- shown beside the spec's values, not tested
+                # on the integration of the controller -- shown beside the spec's values, not tested. The
+                # s-block W4..W8 at 200 s: shown, not tested against one other run's values either -- a
+                # one-ulp change of W(0) moves W4 by 0.056 (section "Sensitivity"); the acceptance check
+                # against W* below is the claim
                 if i >= 3:
-                    rep.check("default", f"W{i + 1}(200 s) (W* = {W_STAR[i]:g})", m["W_end"][i], SPEC_W200[i], T("W"))
+                    rep.measure("default", f"W{i + 1}(200 s) (W* = {W_STAR[i]:g})", m["W_end"][i],
+                                f"spec {SPEC_W200[i]:g}; sensitive to the last bit: see Sensitivity")
                 else:
                     rep.measure("default", f"W{i + 1}(200 s) (W* = {W_STAR[i]:g}, e1-block)", m["W_end"][i],
                                 f"spec {SPEC_W200[i]:g}; settles off W*, does not enter the control")
@@ -153,6 +159,7 @@ def evaluate(results, rep, quick, out):
             fig("fig4", "Fig. 4 analogue: the first 20 s")
             fig("fig5", "Fig. 5 analogue: tracking errors")
             fig("observer", "Observer: lumped disturbance and estimate, t >= 220 s")
+            _sensitivity(rep, m, T)
 
     amp = [(A, R.get(k)) for A, k in ((0.3, "A=0.3"), (1.0, "A=1"), (10.0, "default"), (30.0, "A=30"))]
     if any(v is not None for A, v in amp if A != 10.0):
@@ -218,6 +225,31 @@ def evaluate(results, rep, quick, out):
                                          "which the critic-only scheme stays stable; the paper's actor parameters "
                                          "are not given")
         fig("fig7", "Fig. 7 analogue: weight norm, OADP vs AC2NN")
+
+
+def _sensitivity(rep, m, T):
+    """The measured spread of W(200 s) and of the checks made of it (studies/oadp/sensitivity.py)."""
+    from dobsim.controllers.oadp import W_STAR
+    from dobsim.studies.oadp import sensitivity as sens
+    from dobsim.studies.oadp.metrics import _parameter_error
+    rep.section("Sensitivity of W(200 s) (A = 10 N m)",
+                "How far the critic weights at 200 s move under perturbations that do not change the run's "
+                "meaning, as measured in issue 26 (studies/oadp/sensitivity.py). Seed 7 is bimodal: one ulp "
+                "of W(0), or glibc's libm without FMA, sends it to branch A (W4 = 5.012-5.013, this machine's "
+                "default run) or B (W4 = 4.957-4.968, our reading's 4.96). So the s-block weights are shown, "
+                "not checked against our reading's values (a +-0.05 band around 4.96 holds 5 of the 11 seed-7 "
+                "runs: it tests which branch rounding picks); what the paper claims, the s-block within 5 % of "
+                "W*, holds in all 18 runs (worst 1.88 %, seed 8), and the parameter error's check holds for "
+                "every seed-7 run. Std: sample standard deviation.")
+    for i in range(8):
+        ref, tol = (SPEC_W200[i], T("W")) if i >= 3 else (None, None)
+        rep.sensitivity("default", f"W{i + 1}(200 s)", m["W_end"][i], sens.ensembles(lambda w, i=i: w[i]),
+                        sens.PERTURBATIONS, sens.WHERE, ref, tol)
+    s_block = lambda w: max(abs(w[i] - W_STAR[i]) / abs(W_STAR[i]) for i in range(3, 8))
+    rep.sensitivity("default", "max rel. error of W4..W8 vs W*", float(m["s_block_rel_error"].max()),
+                    sens.ensembles(s_block), sens.PERTURBATIONS, sens.WHERE, None, T("accept s-block"))
+    rep.sensitivity("default", "||W(200) - W*|| / ||W*||", m["param_error"], sens.ensembles(_parameter_error),
+                    sens.PERTURBATIONS, sens.WHERE, 0.305, T("param error"))
 
 
 def _figures(results, out):

@@ -12,10 +12,11 @@ allowance and the time at which it occurs.
 Where the references come from. The committed files were written on a 2-core AMD EPYC (x86_64,
 AVX2 and FMA, no AVX-512: numpy's SIMD dispatch X86_V3, OpenBLAS's Haswell kernels) with numpy 2.4.6,
 scipy 1.17.1 (OpenBLAS 0.3.31), FMPy 0.3.32, Python 3.11.7 and glibc 2.36. On that machine they equal,
-bit for bit, the runs of 3a4854f and of 74f6850 (the release the earlier hash references came from),
-and a run with numpy 2.1.3 / scipy 1.15.3.
+bit for bit, the runs of 3a4854f, a run with numpy 2.1.3 / scipy 1.15.3, and those of 74f6850 (the release
+the earlier hash references came from) except example/msd_pd, whose numbers changed on purpose in
+140f240 (by 1.5e-5 of the allowance below).
 
-Why a tolerance, not bit identity. The hash references of that release failed on this machine for
+Why a tolerance, not bit identity. The hash references of that release failed on the machine above for
 34 of 42 (system, master) pairs, with the same code and the same package versions: the last bits
 depend on the CPU. numpy's float64 ``np.tanh`` has a SIMD loop (X86_V3) that differs from glibc's
 libm by up to 2 ulp on 28 % of inputs in [-4, 4]; on AVX-512 machines numpy uses SVML for sin, cos,

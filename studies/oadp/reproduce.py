@@ -240,7 +240,11 @@ def _sensitivity(rep, m, T):
                 "not checked against our reading's values (a +-0.05 band around 4.96 holds 5 of the 11 seed-7 "
                 "runs: it tests which branch rounding picks); what the paper claims, the s-block within 5 % of "
                 "W*, holds in all 18 runs (worst 1.88 %, seed 8), and the parameter error's check holds for "
-                "every seed-7 run. Std: sample standard deviation.")
+                "every seed-7 run. The other checked quantities, from three 300 s runs (seed 7 and two "
+                "branch-B variants): those after the probing move by less than 0.5 %, RMS ||e1|| during the "
+                "probing by 0.27 (0.76-1.03); the convergence times by up to 72 s, so the per-weight comparisons with the paper's Table 1 differ between the "
+                "branches (pass or not reproduced), while the acceptance bound of 200 s holds on both. "
+                "Std: sample standard deviation.")
     for i in range(8):
         ref, tol = (SPEC_W200[i], T("W")) if i >= 3 else (None, None)
         rep.sensitivity("default", f"W{i + 1}(200 s)", m["W_end"][i], sens.ensembles(lambda w, i=i: w[i]),
@@ -250,6 +254,24 @@ def _sensitivity(rep, m, T):
                     sens.ensembles(s_block), sens.PERTURBATIONS, sens.WHERE, None, T("accept s-block"))
     rep.sensitivity("default", "||W(200) - W*|| / ||W*||", m["param_error"], sens.ensembles(_parameter_error),
                     sens.PERTURBATIONS, sens.WHERE, 0.305, T("param error"))
+    full = partial(_full_sensitivity, rep, sens)
+    for i in range(8):
+        full(f"W{i + 1} convergence time [s] (paper)", m["conv_times"][i], lambda r, i=i: r["conv_times"][i],
+             PAPER_OADP[i], T("paper conv"))
+    full("max convergence time [s] (acceptance)", float(m["conv_times"].max()), lambda r: max(r["conv_times"]),
+         None, T("accept conv"))
+    full("max convergence time [s] (paper: 85-197 s)", float(m["conv_times"].max()), lambda r: max(r["conv_times"]),
+         None, T("paper conv range"))
+    full("max |e1| for t >= 220 s [rad]", m["max_e1_after"], lambda r: r["max_e1_after"], 2.2e-3, T("e1"))
+    full("RMS ||d_tilde|| for t >= 220 s [N m]", m["rms_d_tilde"], lambda r: r["rms_d_tilde"], 0.018, T("d_tilde"))
+    full("max |d_tilde| for t >= 220 s [N m]", m["max_d_tilde"], lambda r: r["max_d_tilde"], 0.034, T("d_tilde"))
+    full("RMS ||e1|| over 100-200 s, probing on [rad]", m["rms_e1_probing"], lambda r: r["rms_e1_probing"], 1.0,
+         T("rms e1"))
+
+
+def _full_sensitivity(rep, sens, quantity, measured, of, reference, tol):
+    rep.sensitivity("default", quantity, measured, sens.full_ensemble(of), sens.FULL_PERTURBATIONS, sens.FULL_WHERE,
+                    reference, tol)
 
 
 def _figures(results, out):

@@ -1,4 +1,6 @@
-"""The measured sensitivity of the OADP default scenario's critic weights W(200 s) (issue 26).
+"""The measured sensitivity of the OADP default scenario's checked quantities (issue 26): the critic
+weights W(200 s) over 18 runs (SEED7, SEEDS), and the report's other quantities over three full runs
+(FULL).
 
 The critic learns for 200 s, so a last-bit difference early on grows: with seed 7, one ulp of W(0),
 or another libm, sends the run to one of two branches, A (W4(200 s) = 5.012-5.013, W1..W3 about
@@ -83,3 +85,42 @@ def ensembles(of):
     seeds = {k: of(w) for k, w in SEEDS.items()}
     return {"seed 7, one ulp / libm / BLAS": seed7, "seeds 1-8": seeds,
             "all": {**seed7, **{k: v for k, v in seeds.items() if k != "seed 7"}}}
+
+
+# The report's other checked quantities of the default scenario, from full 300 s runs of this release
+# (oadp.ssp, Gauss-Seidel, 1 ms, scored by studies/oadp/reproduce.py's _reduce): the seeded run (branch
+# A on the machine above) and two branch-B variants of it
+FULL_WHERE = ("issue 26, on the machine above with this release: oadp.ssp to 300 s through simulate() "
+              "(the report's own run for seed 7), scored as the report scores it")
+FULL_PERTURBATIONS = "seed 7, W0[3] one ulp up, glibc's libm without FMA (branch A, B, B)"
+FULL = {
+    "seed 7 (branch A)": dict(
+        conv_times=(42.295, 80.967, 80.979, 93.714, 106.894, 107.75, 93.79, 110.59),
+        max_e1_after=0.002168261901921653, rms_d_tilde=0.017889477291896855, max_d_tilde=0.03410881252438003,
+        rms_e1_probing=0.7612897130900713),
+    "W0[3] +1 ulp (branch B)": dict(
+        conv_times=(45.392, 112.888, 49.933, 160.631, 173.187, 180.181, 161.09, 138.459),
+        max_e1_after=0.0021582728907150184, rms_d_tilde=0.017886031807394835, max_d_tilde=0.03409075719844523,
+        rms_e1_probing=1.0301472033458345),
+    "GLIBC_TUNABLES=glibc.cpu.hwcaps=-AVX2,-FMA,-FMA4 (branch B)": dict(
+        conv_times=(80.892, 80.913, 80.909, 102.049, 109.161, 180.134, 139.112, 107.746),
+        max_e1_after=0.0021639434977585026, rms_d_tilde=0.017887371791448187, max_d_tilde=0.034099316580110894,
+        rms_e1_probing=0.7738499021851574),
+}
+
+
+def full_ensemble(of):
+    """The 300 s runs' values of a quantity.
+
+    Parameters
+    ----------
+    of : callable
+        A run's record in FULL (conv_times, max_e1_after, rms_d_tilde, max_d_tilde, rms_e1_probing)
+        -> the quantity.
+
+    Returns
+    -------
+    dict
+        Ensemble name -> {variant: value}.
+    """
+    return {"seed 7, one ulp / libm (300 s)": {k: of(r) for k, r in FULL.items()}}

@@ -22,10 +22,10 @@ def test_every_fmu_validates_with_no_message(built):
         fmpy.read_model_description(str(p), validate=True)
 
 
-def test_model_structure_lists_true_dependencies(built):
-    plant = fmpy.read_model_description(str(built / "fmus" / "MassSpringDamper.fmu"))
+def test_model_structure_lists_true_dependencies(example_built):
+    plant = fmpy.read_model_description(str(example_built / "fmus" / "MassSpringDamper.fmu"))
     assert {u.variable.name: u.dependencies for u in plant.outputs} == {"x": [], "v": []}
-    ctrl = fmpy.read_model_description(str(built / "fmus" / "PdController.fmu"))
+    ctrl = fmpy.read_model_description(str(example_built / "fmus" / "PdController.fmu"))
     (out,) = ctrl.outputs
     assert sorted(v.name for v in out.dependencies) == ["r", "v", "x"]
     assert {u.variable.name for u in ctrl.initialUnknowns} == {"F"}
@@ -102,7 +102,7 @@ def test_imports_are_rewritten_to_the_private_name():
 
 
 @pytest.mark.parametrize("ssp", ["example/msd_pd.ssp"])
-def test_ssp_archive_layout(built, ssp):
-    names = zipfile.ZipFile(built / "ssp" / ssp).namelist()
+def test_ssp_archive_layout(example_built, ssp):
+    names = zipfile.ZipFile(example_built / "ssp" / ssp).namelist()
     assert names[0] == "SystemStructure.ssd"
     assert all(n == "SystemStructure.ssd" or n.startswith("resources/") for n in names)

@@ -57,8 +57,8 @@ def has(problems, rule, *words):
 
 
 @pytest.fixture(scope="module")
-def msd(built):
-    return built / "fmus" / "MassSpringDamper.fmu"
+def msd(example_built):
+    return example_built / "fmus" / "MassSpringDamper.fmu"
 
 
 def test_everything_built_for_fmi2_passes(built):  # FMI 3.0: tests/test_check_fmi3.py (also --strict)
@@ -66,7 +66,7 @@ def test_everything_built_for_fmi2_passes(built):  # FMI 3.0: tests/test_check_f
     assert problems == [], "\n".join(messages(problems))
 
 
-def test_cli_exit_status_and_json(built, msd, tmp_path, capsys):
+def test_cli_exit_status_and_json(msd, tmp_path, capsys):
     assert check.main([str(msd)]) == 0
     bad = rewrite(msd, tmp_path / "MassSpringDamper.fmu", "modelDescription.xml",
                   edit_xml(lambda r: r.set("description", "")))

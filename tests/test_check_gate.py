@@ -43,12 +43,12 @@ def rewrite_model_description(src, dst, edit):
 
 
 @pytest.fixture(scope="module")
-def fmus(built, tmp_path_factory):
+def fmus(example_built, tmp_path_factory):
     """good.fmu (the built MassSpringDamper) and broken.fmu (its model description says the
     output x has causality "outptu" and the model has no description attribute)."""
     d = tmp_path_factory.mktemp("gate")
     good = d / "good.fmu"
-    shutil.copy(built / "fmus" / "MassSpringDamper.fmu", good)
+    shutil.copy(example_built / "fmus" / "MassSpringDamper.fmu", good)
 
     def corrupt(xml):
         assert b'name="x"' in xml and b'description="' in xml

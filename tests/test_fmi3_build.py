@@ -335,10 +335,11 @@ def _element_parameters(root):
 
 
 @pytest.mark.parametrize("system", SYSTEMS)
-def test_fmi3_system_describes_the_fmi2_system(built3, system):
+def test_fmi3_system_describes_the_fmi2_system(build_for, system):
     """Same components (their FMI 3.0 FMUs), the same element-to-element connections and the
     same bound parameter values; SSP 1.0 when every port is a scalar, else SSP 2.0, valid
     against that version's schema."""
+    built3 = build_for(system)
     from dobsim.orchestrator._xml import schema_problems
     folder, name = system.split("/")
     source = etree.parse(str(ROOT / "ssp" / folder / f"{name}.ssd")).getroot()
@@ -357,7 +358,7 @@ def test_fmi3_system_describes_the_fmi2_system(built3, system):
         assert {k: fmi3[comp][k] for k in values} == values, comp
 
 
-def test_ecos_runs_an_fmi3_system_as_it_runs_the_fmi2_one(built, built3):
+def test_ecos_runs_an_fmi3_system_as_it_runs_the_fmi2_one(example_built):
     """ecos (ecospy) reads SSP 1.0 with FMI 3.0 FMUs: the example system, FMI 2.0 vs FMI 3.0
     components, 1,000 steps, bit-identical (ecos applies one named parameter set at init)."""
     try:
@@ -378,6 +379,6 @@ def test_ecos_runs_an_fmi3_system_as_it_runs_the_fmi2_one(built, built3):
             sim.terminate()
             sim.free()
         return np.array(rows)
-    fmi2, fmi3 = run(built / "ssp" / "example" / "msd_pd.ssp"), run(built3 / "ssp3" / "example" / "msd_pd.ssp")
+    fmi2, fmi3 = run(example_built / "ssp" / "example" / "msd_pd.ssp"), run(example_built / "ssp3" / "example" / "msd_pd.ssp")
     assert fmi2[-1, 0] == 1.0 and fmi2[-1, 1] > 0.5  # the step reference applied and followed
     np.testing.assert_array_equal(fmi3, fmi2)

@@ -56,7 +56,8 @@ def test_every_fmi3_system_gives_the_fmi2_results_bit_for_bit(built, built3):
 
 @pytest.mark.parametrize("system", ["example/msd_pd.ssp", "flexjoint/c1.ssp", "liu2024/motor_liu.ssp",
                                     "oadp/oadp.ssp", "qcm/s2_dob.ssp"])
-def test_an_fmi3_system_under_the_other_master_gives_the_fmi2_results(built, built3, system):
+def test_an_fmi3_system_under_the_other_master_gives_the_fmi2_results(build_for, system):
+    built = built3 = build_for(system)
     r2 = _run(built / "ssp" / system, master="jacobi")
     assert r2.meta["master"] == "jacobi"
     _assert_identical(r2, _run(built3 / "ssp3" / system, master="jacobi"))
@@ -64,10 +65,11 @@ def test_an_fmi3_system_under_the_other_master_gives_the_fmi2_results(built, bui
 
 @pytest.mark.parametrize("start", [-1.0, 2.5])
 @pytest.mark.parametrize("system", ["example/msd_pd.ssp", "liu2024/s2.ssp"])
-def test_a_run_from_another_start_time_gives_the_fmi2_results(built, built3, system, start):
+def test_a_run_from_another_start_time_gives_the_fmi2_results(build_for, system, start):
     """pythonfmu3 does not pass fmi3EnterInitializationMode's startTime to the slave; the
     entry library does. The sources' first row is that of t = start (the noise's first sample
     is the one holding at the start; the step reference is on from its time on)."""
+    built = built3 = build_for(system)
     from dobsim.plants.signals import BandLimitedWhiteNoise
     r2 = _run(built / "ssp" / system, steps=300, start=start)
     r3 = _run(built3 / "ssp3" / system, steps=300, start=start)
@@ -179,7 +181,8 @@ def mixed(ssp3, fmus2, fmi2_components, out):
 
 @pytest.mark.parametrize("system, fmi2", [("oadp/oadp.ssp", ["plant"]), ("qcm/s1_dob.ssp", ["plant", "sum"]),
                                           ("example/msd_pd.ssp", ["plant"])])
-def test_a_mixed_fmi2_fmi3_system_gives_the_fmi2_results_bit_for_bit(built, built3, tmp_path, system, fmi2):
+def test_a_mixed_fmi2_fmi3_system_gives_the_fmi2_results_bit_for_bit(build_for, tmp_path, system, fmi2):
+    built = built3 = build_for(system)
     path = mixed(built3 / "ssp3" / system, built / "fmus", fmi2, tmp_path / "mixed.ssp")
     ex = Execution(path)
     try:

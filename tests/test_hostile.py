@@ -149,26 +149,26 @@ def test_a_second_run_on_the_same_folder_is_refused_while_the_first_runs(built, 
                   "--force").returncode == 0
 
 
-def test_a_unicode_component_name_runs(built, tmp_path):
+def test_a_unicode_component_name_runs(example_built, tmp_path):
     def rename(data):
         return data.replace(b'"plant"', '"Anlage ü"'.encode())
-    ssp = rewrite(built / "ssp" / "example" / "msd_pd.ssp", tmp_path / "u.ssp",
+    ssp = rewrite(example_built / "ssp" / "example" / "msd_pd.ssp", tmp_path / "u.ssp",
                   {"SystemStructure.ssd": rename})
     proc = dobsim("run", ssp, "--out", tmp_path / "out", "-q", "--stop", "0.1")
     assert proc.returncode == 0, proc.stderr
     assert "Anlage ü.x" in (tmp_path / "out" / "results.csv").read_text(encoding="utf-8").splitlines()[0]
 
 
-def test_infinite_outputs_stop_the_run_whatever_the_limit(built, tmp_path):
+def test_infinite_outputs_stop_the_run_whatever_the_limit(example_built, tmp_path):
     # k < 0 with a huge initial position: the plant's position overflows to inf
-    proc = dobsim("run", built / "ssp" / "example" / "msd_pd.ssp", "--out", tmp_path / "out", "-q",
+    proc = dobsim("run", example_built / "ssp" / "example" / "msd_pd.ssp", "--out", tmp_path / "out", "-q",
                   "--divergence-limit", "inf", "--param", "plant.k=-1e300", "--param", "plant.x0=1e300")
     assert proc.returncode == 1
     assert re.search(r"error: msd_pd: diverged at t=[\d.e-]+: \S+ = (-?inf|nan) is not finite", proc.stderr), proc.stderr
 
 
-def test_zip_entries_beyond_the_size_limit_are_refused_before_extraction(built, tmp_path):
-    ssp = rewrite(built / "ssp" / "example" / "msd_pd.ssp", tmp_path / "bomb.ssp",
+def test_zip_entries_beyond_the_size_limit_are_refused_before_extraction(example_built, tmp_path):
+    ssp = rewrite(example_built / "ssp" / "example" / "msd_pd.ssp", tmp_path / "bomb.ssp",
                   extra=[("resources/padding.bin", b"\0" * (4 << 20))])
     env = {"DOBSIM_MAX_ENTRY_BYTES": str(1 << 20)}
     for cmd in (("run", ssp, "-q", "--out", tmp_path / "o"), ("check", "--static", ssp)):
@@ -179,11 +179,11 @@ def test_zip_entries_beyond_the_size_limit_are_refused_before_extraction(built, 
         assert "Traceback" not in proc.stderr
 
 
-def test_full_disk_keeps_whole_rows_and_says_how_many(built, tmp_path):
+def test_full_disk_keeps_whole_rows_and_says_how_many(example_built, tmp_path):
     mnt = tmp_path / "small"
     mnt.mkdir()
     script = (f"mount -t tmpfs -o size=256k tmpfs {mnt} || exit 99; {sys.executable} -m orchestrator.cli run "
-              f"{built / 'ssp' / 'example' / 'msd_pd.ssp'} --out {mnt / 'out'} -q; "
+              f"{example_built / 'ssp' / 'example' / 'msd_pd.ssp'} --out {mnt / 'out'} -q; "
               f"tail -1 {mnt}/out/results.csv > {tmp_path}/tail.txt")
     proc = subprocess.run(["unshare", "-m", "sh", "-c", script], capture_output=True, text=True, timeout=300)
     if proc.returncode == 99:
@@ -195,21 +195,21 @@ def test_full_disk_keeps_whole_rows_and_says_how_many(built, tmp_path):
     assert len(last.split(",")) == 7  # a whole row
 
 
-def test_xml_with_a_doctype_is_refused_in_one_line(built, tmp_path):
+def test_xml_with_a_doctype_is_refused_in_one_line(example_built, tmp_path):
     def doctype(data):
         return data.replace(b"<ssd:SystemStructureDescription",
                             b'<!DOCTYPE x [<!ENTITY e SYSTEM "file:///etc/passwd">]>\n<ssd:SystemStructureDescription', 1)
-    ssp = rewrite(built / "ssp" / "example" / "msd_pd.ssp", tmp_path / "xxe.ssp", {"SystemStructure.ssd": doctype})
+    ssp = rewrite(example_built / "ssp" / "example" / "msd_pd.ssp", tmp_path / "xxe.ssp", {"SystemStructure.ssd": doctype})
     line = one_error_line(dobsim("run", ssp, "-q", "--out", tmp_path / "o"))
     assert "SystemStructure.ssd: declares a DOCTYPE" in line and "DTDs and entities are not allowed" in line
     check = dobsim("check", "--static", ssp)
     assert check.returncode == 1 and "declares a DOCTYPE" in check.stdout
 
 
-def test_an_fmu_without_a_binary_for_this_platform_is_named(built, tmp_path):
+def test_an_fmu_without_a_binary_for_this_platform_is_named(example_built, tmp_path):
     fmu = tmp_path / "PdController.fmu"
-    rewrite(built / "fmus" / "PdController.fmu", fmu, drop=("binaries/linux64/PdController.so",))
-    ssp = rewrite(built / "ssp" / "example" / "msd_pd.ssp", tmp_path / "nobin.ssp",
+    rewrite(example_built / "fmus" / "PdController.fmu", fmu, drop=("binaries/linux64/PdController.so",))
+    ssp = rewrite(example_built / "ssp" / "example" / "msd_pd.ssp", tmp_path / "nobin.ssp",
                   {"resources/PdController.fmu": lambda _: fmu.read_bytes()})
     line = one_error_line(dobsim("run", ssp, "-q", "--out", tmp_path / "o"))
     assert "component 'controller': cannot load the binary of" in line and "PdController.fmu" in line
@@ -224,11 +224,11 @@ def test_a_guid_mismatch_is_named(c_fmus, tmp_path):
     assert "error: g: component 'gain': fmi2Instantiate returned NULL (GUID {not-the-guid}" in proc.stderr
 
 
-def test_check_names_an_input_driven_twice(built, tmp_path):
+def test_check_names_an_input_driven_twice(example_built, tmp_path):
     def twice(data):
         return data.replace(b"</ssd:Connections>", b'<ssd:Connection startElement="reference" startConnector="y" '
                             b'endElement="controller" endConnector="x"/></ssd:Connections>')
-    ssp = rewrite(built / "ssp" / "example" / "msd_pd.ssp", tmp_path / "twice.ssp", {"SystemStructure.ssd": twice})
+    ssp = rewrite(example_built / "ssp" / "example" / "msd_pd.ssp", tmp_path / "twice.ssp", {"SystemStructure.ssd": twice})
     proc = dobsim("check", "--static", ssp)
     assert proc.returncode == 1 and "input controller.x is already driven by sensor.y -> controller.x" in proc.stdout
 
@@ -253,9 +253,9 @@ def test_plot_takes_another_tools_names_without_a_component(tmp_path):
     assert p.returncode == 0 and p.stderr == "" and (tmp_path / "fmpy.png").stat().st_size > 0
 
 
-def test_plot_of_a_signal_not_recorded_names_it(built, tmp_path):
+def test_plot_of_a_signal_not_recorded_names_it(example_built, tmp_path):
     out = tmp_path / "out"
-    assert dobsim("run", built / "ssp" / "example" / "msd_pd.ssp", "--out", out, "-q", "--stop", "0.1").returncode == 0
+    assert dobsim("run", example_built / "ssp" / "example" / "msd_pd.ssp", "--out", out, "-q", "--stop", "0.1").returncode == 0
     p = dobsim("plot", out / "results.csv", "plant.nope")
     assert p.returncode == 2
     assert one_error_line(p) == (f"error: {out / 'results.csv'}: no signal(s) plant.nope; recorded: "

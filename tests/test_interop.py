@@ -137,7 +137,8 @@ def table():
 
 
 @pytest.mark.parametrize("system", SYSTEMS)
-def test_libcosim_matches_dobsim_jacobi(built, system, table):
+def test_libcosim_matches_dobsim_jacobi(build_for, system, table):
+    built = build_for(system)
     pytest.importorskip("libcosimpy")
     ssp = built / "ssp" / f"{system}.ssp"
     info = system_info(ssp)
@@ -151,7 +152,8 @@ def test_libcosim_matches_dobsim_jacobi(built, system, table):
 
 
 @pytest.mark.parametrize("system", SYSTEMS)
-def test_fmpy_matches_dobsim_in_fmpy_convention(built, system, table):
+def test_fmpy_matches_dobsim_in_fmpy_convention(build_for, system, table):
+    built = build_for(system)
     from fmpy.ssp.simulation import simulate_ssp
     ssp = built / "ssp" / f"{system}.ssp"
     info = system_info(ssp)
@@ -173,11 +175,11 @@ def test_fmpy_matches_dobsim_in_fmpy_convention(built, system, table):
     assert s <= TOL, f"{system}: FMPy differs from dobsim (FMPy convention) by {a:.3g} on {name}"
 
 
-def test_fmpy_conventions_hold(built):
+def test_fmpy_conventions_hold(example_built):
     """The claims above, checked on the example system: without the knobs dobsim differs; FMPy
     ignores DefaultExperiment; its loop takes the extra step when the time sum falls short."""
     from fmpy.ssp.simulation import simulate_ssp
-    ssp = built / "ssp" / "example" / "msd_pd.ssp"
+    ssp = example_built / "ssp" / "example" / "msd_pd.ssp"
     info = system_info(ssp)
     assert info.experiment.stop != 1.0
     default = simulate_ssp(str(ssp))
@@ -254,10 +256,10 @@ def test_ecos_matches_dobsim_jacobi(built, system, table, tmp_path):
     assert s <= TOL, f"{system}: ecos differs from dobsim jacobi by {a:.3g} on {name}"
 
 
-def test_ecos_applies_only_the_parameter_set_named_in_init(built, tmp_path):
+def test_ecos_applies_only_the_parameter_set_named_in_init(example_built, tmp_path):
     """The claims above, on the example: with no name no binding is applied (the reference
     stays at its default offset 0), with one component's set name only that one is."""
-    ssp = built / "ssp" / "example" / "msd_pd.ssp"
+    ssp = example_built / "ssp" / "example" / "msd_pd.ssp"
     info = system_info(ssp)
     names = ["reference.y", "noise.y"]
     none = ecos_in_process(ssp, info.experiment.step, 3, names, parameter_set=None)
@@ -281,9 +283,10 @@ def ecos_cli(tmp_path_factory):
 
 
 @pytest.mark.parametrize("system", ["example/msd_pd"])
-def test_ecos_cli_matches_dobsim_jacobi(built, system, ecos_cli, tmp_path):
+def test_ecos_cli_matches_dobsim_jacobi(build_for, system, ecos_cli, tmp_path):
     """Only the example: on qcm/s1_dob the CLI's run departs from ecospy's (and dobsim's) from
     the first step (plant.q[1] -2.4e-3 against -1.3e-6), not explained yet (docs/interop.md)."""
+    built = build_for(system)
     ssp = built / "ssp" / f"{system}.ssp"
     info = system_info(ssp)
     copy = for_ecos(ssp, tmp_path)

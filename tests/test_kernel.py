@@ -532,7 +532,8 @@ def both_kernels(path, **kw):
 # each run keeps its FMUs' libraries loaded, and the session's process has a memory-map limit)
 @pytest.mark.parametrize("system", ["example/msd_pd", "flexjoint/c3", "liu2024/s2", "oadp/oadp", "qcm/s1_dob"])
 @pytest.mark.parametrize("master", MASTERS)
-def test_simulate_gives_the_same_rows_with_either_kernel(built, system, master):
+def test_simulate_gives_the_same_rows_with_either_kernel(build_for, system, master):
+    built = build_for(system)
     path = built / "ssp" / f"{system}.ssp"
     with tempfile.TemporaryDirectory() as tmp:
         exp = open_system(path, tmp)[0].experiment
@@ -601,15 +602,15 @@ def test_fmi3_zero_first_inputs_and_multirate_are_the_same_in_both_kernels(built
 
 
 @pytest.mark.parametrize("master", MASTERS)
-def test_a_divergence_in_an_fmi3_system_stops_both_kernels_alike(built3, master):
-    path = built3 / "ssp3" / "example" / "msd_pd.ssp"
+def test_a_divergence_in_an_fmi3_system_stops_both_kernels_alike(example_built, master):
+    path = example_built / "ssp3" / "example" / "msd_pd.ssp"
     res, err = both_kernels(path, master=master, stop=2.0, divergence_limit=1e3,
                             parameters={"controller.kd": -200.0})
     assert "exceeds the divergence limit 1000" in err and 1 < res.rows < 2001
 
 
-def test_an_fmi3_type_the_kernel_does_not_carry_keeps_the_python_loop(built3):
-    ex = load(built3 / "ssp3" / "example" / "msd_pd.ssp", "jacobi", 1)
+def test_an_fmi3_type_the_kernel_does_not_carry_keeps_the_python_loop(example_built):
+    ex = load(example_built / "ssp3" / "example" / "msd_pd.ssp", "jacobi", 1)
     try:
         assert ex.kernel == "compiled" and kernel.unsupported(ex) is None
         port = ex.wired["plant"].out[0][0]
@@ -623,24 +624,24 @@ def test_an_fmi3_type_the_kernel_does_not_carry_keeps_the_python_loop(built3):
 
 
 @pytest.fixture(scope="module")
-def mixed_ssp(built, built3, tmp_path_factory):
+def mixed_ssp(example_built, tmp_path_factory):
     """ssp3/example/msd_pd.ssp (SSP 1.0, scalars only) with its plant swapped for the FMI 2.0
     build: FMI 3.0 controller, reference, noise and sensor around an FMI 2.0 plant."""
     import zipfile
-    src = built3 / "ssp3" / "example" / "msd_pd.ssp"
+    src = example_built / "ssp3" / "example" / "msd_pd.ssp"
     out = tmp_path_factory.mktemp("mixed") / "msd_pd_mixed.ssp"
     with zipfile.ZipFile(src) as z, zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as m:
         for item in z.infolist():
             data = z.read(item)
             if item.filename == "resources/MassSpringDamper.fmu":
-                data = (built / "fmus" / "MassSpringDamper.fmu").read_bytes()
+                data = (example_built / "fmus" / "MassSpringDamper.fmu").read_bytes()
             m.writestr(item, data)
     return out
 
 
 @pytest.mark.parametrize("master", MASTERS)
 def test_a_mixed_fmi2_fmi3_system_steps_alike_in_both_kernels_and_as_its_fmi2_build(
-        built, mixed_ssp, master):
+        example_built, mixed_ssp, master):
     ex = load(mixed_ssp, master, 1)
     try:
         assert {n: i.fmi3 for n, i in ex.instances.items()}["plant"] is False
@@ -649,7 +650,7 @@ def test_a_mixed_fmi2_fmi3_system_steps_alike_in_both_kernels_and_as_its_fmi2_bu
         ex.close()
     want, _, got, (ref_t, times), stop = kernel_and_master_rows(mixed_ssp, master, 300)
     assert stop[:2] == (kernel.OK, 300) and same(times, ref_t) and same(got, want)
-    fmi2, _, _, _, _ = kernel_and_master_rows(built / "ssp" / "example" / "msd_pd.ssp", master, 300)
+    fmi2, _, _, _, _ = kernel_and_master_rows(example_built / "ssp" / "example" / "msd_pd.ssp", master, 300)
     assert same(got, fmi2)  # the FMI 3.0 components give the FMI 2.0 build's bits
 
 

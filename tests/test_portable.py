@@ -78,14 +78,14 @@ def _unpack(fmu_dir, root, real_type):
 
 
 @pytest.fixture(scope="module")
-def example_fmus(built, tmp_path_factory):
-    return _unpack(built / "fmus", tmp_path_factory.mktemp("portable_fmus"), "Real")
+def example_fmus(example_built, tmp_path_factory):
+    return _unpack(example_built / "fmus", tmp_path_factory.mktemp("portable_fmus"), "Real")
 
 
 @pytest.fixture(scope="module")
-def example_fmus3(built3, tmp_path_factory):
+def example_fmus3(example_built, tmp_path_factory):
     """The example's FMI 3.0 FMUs (Float64 outputs; an array is one VR)."""
-    return _unpack(built3 / "fmus3", tmp_path_factory.mktemp("portable_fmus3"), "Float64")
+    return _unpack(example_built / "fmus3", tmp_path_factory.mktemp("portable_fmus3"), "Float64")
 
 
 def host_args(exe, fmus):

@@ -15,7 +15,8 @@ REFERENCE = json.loads(OUT.read_text())
 
 @pytest.mark.parametrize("system", sorted(REFERENCE))
 @pytest.mark.parametrize("master", ["jacobi", "gauss-seidel"])
-def test_first_steps_are_bit_identical_to_the_previous_release(built, system, master):
+def test_first_steps_are_bit_identical_to_the_previous_release(build_for, system, master):
+    built = build_for(system)
     path = built / "ssp" / f"{system}.ssp"
     with tempfile.TemporaryDirectory() as tmp:
         exp = open_system(path, tmp)[0].experiment

@@ -168,11 +168,11 @@ def assert_message_indexes_point_at_their_messages(raw):
         assert off + struct.unpack_from("<Q", raw, off + 1)[0] + 9 == at + index.message_index_length
 
 
-def test_a_runs_mcap_holds_every_recorded_value(built, tmp_path):
+def test_a_runs_mcap_holds_every_recorded_value(example_built, tmp_path):
     """A real run with Real, Integer and Boolean outputs (the example and the C Counter FMU are
     covered elsewhere): every message decodes to the row the CSV holds."""
     out = tmp_path / "out"
-    r = simulate(built / "ssp" / "example" / "msd_pd.ssp", out_dir=out, stop=2.0)
+    r = simulate(example_built / "ssp" / "example" / "msd_pd.ssp", out_dir=out, stop=2.0)
     with open(out / "results.mcap", "rb") as f:
         reader = make_reader(f, validate_crcs=True)
         by_topic = {}
@@ -197,19 +197,19 @@ def test_without_the_compiled_row_text_a_run_writes_the_same_files(built, tmp_pa
     assert got["messages"] == want["messages"] and len(got["messages"]) == 7 * 501
 
 
-def test_a_negative_start_time_shifts_mcap_log_times_to_start_at_zero(built, tmp_path):
+def test_a_negative_start_time_shifts_mcap_log_times_to_start_at_zero(example_built, tmp_path):
     out = tmp_path / "out"
-    r = simulate(built / "ssp" / "example" / "msd_pd.ssp", out_dir=out, start=-0.5, stop=0.0)
+    r = simulate(example_built / "ssp" / "example" / "msd_pd.ssp", out_dir=out, start=-0.5, stop=0.0)
     with open(out / "results.mcap", "rb") as f:
         msgs = [(m.log_time, json.loads(m.data)["time"]) for _, _, m in make_reader(f).iter_messages(topics=["/plant"])]
     assert msgs[0] == (0, -0.5) and msgs[-1] == (500_000_000, 0.0) and len(msgs) == r.rows
 
 
-def test_read_csv_leaves_out_a_last_row_cut_by_a_kill(built, tmp_path):
+def test_read_csv_leaves_out_a_last_row_cut_by_a_kill(example_built, tmp_path):
     """A SIGKILL inside a write(2) may cut results.csv at a page: the whole rows are read back
     and the cut line is named, not parsed."""
     out = tmp_path / "out"
-    r = simulate(built / "ssp" / "example" / "msd_pd.ssp", out_dir=out, stop=1.0)
+    r = simulate(example_built / "ssp" / "example" / "msd_pd.ssp", out_dir=out, stop=1.0)
     path = out / "results.csv"
     text = path.read_text()
     path.write_text(text[:len(text) - 7])  # inside the last row

@@ -151,9 +151,9 @@ def test_a_real_output_cannot_drive_an_integer_input(c_fmus, tmp_path):
 
 
 @pytest.mark.parametrize("master", ["jacobi", "gauss-seidel"])
-def test_c_fmus_in_a_closed_loop_with_dobsim_fmus(built, c_fmus, tmp_path, master):
+def test_c_fmus_in_a_closed_loop_with_dobsim_fmus(example_built, c_fmus, tmp_path, master):
     # a mass-spring-damper (dobsim) under proportional feedback F = k x from the C Gain
-    ssp = make_ssp(tmp_path / "loop.ssp", {"plant": built / "fmus" / "MassSpringDamper.fmu",
+    ssp = make_ssp(tmp_path / "loop.ssp", {"plant": example_built / "fmus" / "MassSpringDamper.fmu",
                                            "gain": c_fmus["Gain"]},
                    [("plant.x", "gain.u"), ("gain.y", "plant.F")],
                    {"plant.m": 1.0, "plant.c": 0.0, "plant.k": 1.0, "plant.x0": 1.0, "gain.k": -3.0}, stop=2.0)

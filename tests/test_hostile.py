@@ -182,7 +182,7 @@ def test_zip_entries_beyond_the_size_limit_are_refused_before_extraction(example
 def test_full_disk_keeps_whole_rows_and_says_how_many(example_built, tmp_path):
     mnt = tmp_path / "small"
     mnt.mkdir()
-    script = (f"mount -t tmpfs -o size=256k tmpfs {mnt} || exit 99; {sys.executable} -m orchestrator.cli run "
+    script = (f"mount -t tmpfs -o size=256k tmpfs {mnt} || exit 99; {sys.executable} -m dobsim run "
               f"{example_built / 'ssp' / 'example' / 'msd_pd.ssp'} --out {mnt / 'out'} -q; "
               f"tail -1 {mnt}/out/results.csv > {tmp_path}/tail.txt")
     proc = subprocess.run(["unshare", "-m", "sh", "-c", script], capture_output=True, text=True, timeout=300)

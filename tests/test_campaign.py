@@ -123,6 +123,7 @@ def test_rerun_of_a_finished_campaign_runs_nothing(grid_campaign, example_ssp):
     pd.testing.assert_frame_equal(campaign.load_cases(out / "cases.parquet"), table.frame)
 
 
+@pytest.mark.slow  # a Dask LocalCluster
 def test_fault_crash_and_hang_are_recorded_and_the_others_finish(faulty_ssp, tmp_path):
     ok = {"osc.c": 0.5, "crash.t_crash": 10.0, "hang.t_hang": 10.0}
     cases = [ok, {**ok, "osc.k": 9.0}, {**ok, "osc.c": -500.0}, {**ok, "crash.t_crash": 0.2},

@@ -46,6 +46,7 @@ def test_headroom_is_read_from_proc(example_ssp, tmp_path, monkeypatch, capsys):
     assert err == "error: DOBSIM_MAP_LIMIT: expected a positive integer (memory maps), got 'lots'"
 
 
+@pytest.mark.slow  # Dask LocalClusters
 def test_workers_short_of_maps_are_replaced_and_no_case_is_lost(example_ssp, tmp_path, monkeypatch):
     from distributed import Client, LocalCluster
     monkeypatch.delenv("DOBSIM_MAP_LIMIT", raising=False)
@@ -79,6 +80,7 @@ def test_workers_short_of_maps_are_replaced_and_no_case_is_lost(example_ssp, tmp
         assert f["final(plant.x)"][row.Index] == ref["plant.x"][-1]
 
 
+@pytest.mark.slow  # a Dask scheduler and worker
 def test_a_worker_without_a_nanny_is_named_and_kept(example_ssp, tmp_path, capfd):
     """`dask worker --no-nanny`: nothing could start a new process, so the worker stays."""
     from distributed import Client

@@ -18,7 +18,6 @@ Lanes: plain ``python -m pytest`` runs the fast lane (pyproject's addopts ``-m "
 import os
 import shutil
 import subprocess
-import warnings
 from pathlib import Path
 
 import pytest

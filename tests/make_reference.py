@@ -38,8 +38,8 @@ def main(build):
         with tempfile.TemporaryDirectory() as tmp:
             stop = stop_time(path, tmp)
         for master in ("jacobi", "gauss-seidel"):
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
+            with warnings.catch_warnings():  # an input left unconnected keeps its start value
+                warnings.filterwarnings("ignore", r"inputs? .* (is|are) not connected", UserWarning)
                 res = simulate(path, master=master, stop=stop)
             ref.setdefault(key, {})[master] = {"time": column_hash(res.time),
                                                **{n: column_hash(res[n]) for n in res.names}}

@@ -1,6 +1,5 @@
 """Bad input gets a clear error naming the file, component and variable; run-time faults stop
 the run with time, component and variable, and keep every result written so far."""
-import warnings
 import zipfile
 
 import numpy as np
@@ -10,6 +9,9 @@ from lxml import etree
 from dobsim.orchestrator import SimulationError, SSPError, read_csv, simulate
 from dobsim.orchestrator._xml import NS
 from dobsim.orchestrator.archive import safe_extract
+
+# expected: an input the system leaves unconnected keeps its start value, and the run says so
+pytestmark = pytest.mark.filterwarnings("ignore:inputs? .* (is|are) not connected:UserWarning")
 
 SSD = "SystemStructure.ssd"
 
@@ -35,38 +37,32 @@ def connection(root, end_element, end_connector):
     raise AssertionError("no such connection")
 
 
-def quiet(fn, *a, **kw):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        return fn(*a, **kw)
-
-
 def test_missing_fmu(example_ssp, tmp_path):
     d = unpack(example_ssp, tmp_path)
     (d / "resources" / "PdController.fmu").unlink()
     with pytest.raises(SSPError, match=r'component "controller".*source "resources/PdController.fmu" not found \(.*\) \[ssp-component\]'):
-        quiet(simulate, d / SSD, stop=0.01)
+        simulate(d / SSD, stop=0.01)
 
 
 def test_unreadable_fmu(example_ssp, tmp_path):
     d = unpack(example_ssp, tmp_path)
     (d / "resources" / "PdController.fmu").write_text("not a zip")
     with pytest.raises(SSPError, match=r"PdController.fmu: not a readable zip archive"):
-        quiet(simulate, d / SSD, stop=0.01)
+        simulate(d / SSD, stop=0.01)
 
 
 def test_ssd_failing_the_schema(example_ssp, tmp_path):
     d = unpack(example_ssp, tmp_path)
     path = edit(d, lambda r: r.find("ssd:System", NS).set("bogus", "1"))
     with pytest.raises(SSPError, match=r"SystemStructure.ssd.*SystemStructureDescription.xsd.*bogus"):
-        quiet(simulate, path, stop=0.01)
+        simulate(path, stop=0.01)
 
 
 def test_connection_to_unknown_connector(example_ssp, tmp_path):
     d = unpack(example_ssp, tmp_path)
     path = edit(d, lambda r: connection(r, "plant", "F").set("endConnector", "G"))
     with pytest.raises(SSPError, match=r'connection controller.F -> plant.G \(line \d+\): component "plant" has no connector "G"'):
-        quiet(simulate, path, stop=0.01)
+        simulate(path, stop=0.01)
 
 
 def test_output_to_output_connection(example_ssp, tmp_path):
@@ -75,7 +71,7 @@ def test_output_to_output_connection(example_ssp, tmp_path):
         c = connection(r, "plant", "F")
         c.set("endElement", "sensor"), c.set("endConnector", "y")
     with pytest.raises(SSPError, match=r"controller.F -> sensor.y \(line \d+\): must go from an output to an input \(is output -> output\)"):
-        quiet(simulate, edit(d, f), stop=0.01)
+        simulate(edit(d, f), stop=0.01)
 
 
 def test_input_to_input_connection(example_ssp, tmp_path):
@@ -84,7 +80,7 @@ def test_input_to_input_connection(example_ssp, tmp_path):
         c = connection(r, "plant", "F")
         c.set("startElement", "controller"), c.set("startConnector", "x")
     with pytest.raises(SSPError, match=r"controller.x -> plant.F \(line \d+\): must go from an output to an input \(is input -> input\)"):
-        quiet(simulate, edit(d, f), stop=0.01)
+        simulate(edit(d, f), stop=0.01)
 
 
 def test_two_connections_into_one_input(example_ssp, tmp_path):
@@ -93,16 +89,16 @@ def test_two_connections_into_one_input(example_ssp, tmp_path):
         c = connection(r, "controller", "r")
         c.set("endConnector", "x")
     with pytest.raises(SSPError, match=r"input controller.x is already driven by reference.y -> controller.x"):
-        quiet(simulate, edit(d, f), stop=0.01)
+        simulate(edit(d, f), stop=0.01)
 
 
 def test_unknown_parameter_and_non_parameter(example_ssp):
     with pytest.raises(SSPError, match=r'--param: parameter "plant.mass": component "plant" has no variable "mass" to bind'):
-        quiet(simulate, example_ssp, stop=0.01, parameters={"plant.mass": 2.0})
+        simulate(example_ssp, stop=0.01, parameters={"plant.mass": 2.0})
     with pytest.raises(SSPError, match=r'parameter "plant.x": is not a settable parameter \(causality="output"'):
-        quiet(simulate, example_ssp, stop=0.01, parameters={"plant.x": 2.0})
+        simulate(example_ssp, stop=0.01, parameters={"plant.x": 2.0})
     with pytest.raises(SSPError, match=r"parameter 'nothing.m' does not name a component"):
-        quiet(simulate, example_ssp, stop=0.01, parameters={"nothing.m": 2.0})
+        simulate(example_ssp, stop=0.01, parameters={"nothing.m": 2.0})
 
 
 def test_unit_mismatch_without_transformation(example_ssp, tmp_path):
@@ -114,16 +110,16 @@ def test_unit_mismatch_without_transformation(example_ssp, tmp_path):
                     if con.get("name") == "v":
                         con.find("ssc:Real", NS).set("unit", "rad/s")
     with pytest.raises(SSPError, match=r'connector "v" \(line \d+\): unit "rad/s" but the FMU variable has unit "m/s"'):
-        quiet(simulate, edit(d, f), stop=0.01)
+        simulate(edit(d, f), stop=0.01)
 
 
 def test_step_and_stop_time(example_ssp):
     with pytest.raises(ValueError, match=r"communication step must be a positive, finite number, got 0.0"):
-        quiet(simulate, example_ssp, step=0.0)
+        simulate(example_ssp, step=0.0)
     with pytest.raises(ValueError, match=r"communication step must be a positive, finite number, got -0.1"):
-        quiet(simulate, example_ssp, step=-0.1)
+        simulate(example_ssp, step=-0.1)
     with pytest.raises(ValueError, match=r"stop time 0.0 must be finite and greater than the start time 0.0"):
-        quiet(simulate, example_ssp, stop=0.0)
+        simulate(example_ssp, stop=0.0)
 
 
 def test_unconnected_input_is_a_warning_naming_it(example_ssp):
@@ -142,7 +138,7 @@ def test_algebraic_loop_is_reported_by_name(example_ssp, tmp_path):
                     if con.get("name") == "u2":
                         con.find("ssc:Real", NS).attrib.pop("unit", None)
     with pytest.raises(SSPError, match=r"algebraic loop between components sensor, controller.*controller.F -> sensor.u2"):
-        quiet(simulate, edit(d, f), stop=0.01, master="gauss-seidel")
+        simulate(edit(d, f), stop=0.01, master="gauss-seidel")
 
 
 def test_archive_entries_escaping_the_folder_are_refused(tmp_path):
@@ -164,7 +160,7 @@ def test_external_entities_are_not_resolved(example_ssp, tmp_path):
     text = text.replace('name="msd_pd" description="', 'name="msd_pd" description="&e;', 1)
     (d / SSD).write_text(text)
     try:
-        res = quiet(simulate, d / SSD, stop=0.01)
+        res = simulate(d / SSD, stop=0.01)
         assert "TOPSECRET" not in repr(res.meta)
     except SSPError as err:
         assert "TOPSECRET" not in str(err)
@@ -174,7 +170,7 @@ def test_non_finite_output_stops_the_run_and_keeps_the_results(example_ssp, tmp_
     # a negative damping makes the plant diverge; the master stops at the divergence limit
     out = tmp_path / "res"
     with pytest.raises(SimulationError, match=r"diverged at t=(\d|\.)+: (plant.x|plant.v|controller.F) = .* exceeds the divergence limit 1e\+06") as info:
-        quiet(simulate, example_ssp, parameters={"plant.c": -30.0}, out_dir=out, divergence_limit=1e6)
+        simulate(example_ssp, parameters={"plant.c": -30.0}, out_dir=out, divergence_limit=1e6)
     partial = info.value.result
     t_fault = partial.time[-1]
     assert 0 < t_fault < 10
@@ -189,14 +185,15 @@ def test_non_finite_output_stops_the_run_and_keeps_the_results(example_ssp, tmp_
     assert meta["dobsim"]["system"] == "msd_pd"
 
 
+@pytest.mark.filterwarnings("ignore:(overflow|invalid value) encountered:RuntimeWarning")  # the plant's state grows to inf
 def test_nan_output_stops_the_run_with_component_and_variable(example_ssp):
     with pytest.raises(SimulationError, match=r"diverged at t=.*(plant.x|plant.v|controller.F) = (-?inf|nan) is not finite"):
-        quiet(simulate, example_ssp, parameters={"plant.c": -300.0}, divergence_limit=np.inf, step=0.01)
+        simulate(example_ssp, parameters={"plant.c": -300.0}, divergence_limit=np.inf, step=0.01)
 
 
 def test_fmu_error_during_initialisation_names_the_component(example_ssp):
     with pytest.raises(SimulationError, match=r"component 'plant'.*(fmi2Error|fmi2Fatal).*mass m must be > 0, got -1"):
-        quiet(simulate, example_ssp, parameters={"plant.m": -1.0}, stop=0.1)
+        simulate(example_ssp, parameters={"plant.m": -1.0}, stop=0.1)
 
 
 FAILING = '''

@@ -8,7 +8,6 @@ import signal
 import subprocess
 import sys
 import time
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +19,9 @@ from dobsim.orchestrator import SimulationError, campaign, simulate
 from dobsim.orchestrator.campaign import design, metrics
 from dobsim.cli import main
 
+# expected: an input the system leaves unconnected keeps its start value, and the run says so
+pytestmark = pytest.mark.filterwarnings("ignore:inputs? .* (is|are) not connected:UserWarning")
+
 ROOT = Path(__file__).resolve().parent.parent
 DASK = Path(sys.executable).parent / "dask"
 ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
@@ -29,9 +31,7 @@ METRICS = ["e=maxabs(plant.x, t>=0.2)", "rms(controller.F)", "settle(plant.x, 0.
 
 
 def _single(path, params, stop=STOP):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        return simulate(path, stop=stop, parameters=params)
+    return simulate(path, stop=stop, parameters=params)
 
 
 @pytest.fixture(scope="module")
@@ -136,9 +136,7 @@ def test_fault_crash_and_hang_are_recorded_and_the_others_finish(faulty_ssp, tmp
     assert f.attempts[3] == 2 and "died" in f.message[3]
     assert "--timeout 5 s" in f.message[4]
     for i in (0, 1, 5):
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            ref = simulate(faulty_ssp, divergence_limit=1e3, parameters=cases[i])
+        ref = simulate(faulty_ssp, divergence_limit=1e3, parameters=cases[i])
         assert f.x1[i] == ref["osc.x"][-1]
     assert f.x1[2:5].isna().all()
     assert table.summary().startswith(
@@ -197,9 +195,7 @@ def test_uploaded_ssv_sets_error_status_and_retry_failed(example_ssp, dask_clust
     assert list(table.frame.status) == ["ok", "ok", expected] and table.frame.ssv[0] == str(a)
     assert "noise" in table.frame.message[2] and "seed" in table.frame.message[2]
     for i, f in enumerate((a, b)):
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            ref = simulate(example_ssp, stop=0.2, ssv=[f], parameters={"noise.seed": 3})
+        ref = simulate(example_ssp, stop=0.2, ssv=[f], parameters={"noise.seed": 3})
         assert table.frame["final(plant.x)"][i] == ref["plant.x"][-1]
     assert run().ran == 0
     assert run(retry_failed=True).ran == 1

@@ -4,7 +4,6 @@ a budget of a few cases (DOBSIM_MAP_LIMIT)."""
 import os
 import subprocess
 import sys
-import warnings
 from collections import Counter
 from pathlib import Path
 
@@ -15,7 +14,9 @@ from dobsim.orchestrator import campaign, simulate
 from dobsim.orchestrator.campaign import engine, worker
 from dobsim.cli import main
 
-pytestmark = pytest.mark.skipif(not Path("/proc/self/maps").is_file(), reason="no /proc (not Linux)")
+# expected: an input the system leaves unconnected keeps its start value, and the run says so
+pytestmark = [pytest.mark.skipif(not Path("/proc/self/maps").is_file(), reason="no /proc (not Linux)"),
+              pytest.mark.filterwarnings("ignore:inputs? .* (is|are) not connected:UserWarning")]
 STOP = 0.2
 
 
@@ -71,9 +72,7 @@ def test_workers_short_of_maps_are_replaced_and_no_case_is_lost(example_ssp, tmp
     per_worker = Counter(f.worker)
     assert len(per_worker) >= 4 and max(per_worker.values()) >= 2, per_worker  # replaced, not per case
     for case, row in zip(cases, f.itertuples()):
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            ref = simulate(example_ssp, stop=STOP, parameters=case)
+        ref = simulate(example_ssp, stop=STOP, parameters=case)
         traj = table.trajectory(row.case_id)
         assert np.array_equal(traj.time.to_numpy(), ref.time)
         assert all(np.array_equal(traj[n].to_numpy(), ref[n]) for n in ref.names), case

@@ -393,6 +393,7 @@ def test_once_refuses_a_second_instance_from_the_same_library(c_fmus):
     first.freeInstance()
 
 
+@pytest.mark.filterwarnings("ignore:input lag.u is not connected:UserWarning")  # Lag alone, its input unwired
 @pytest.mark.parametrize("kernel", ["compiled", "python"])
 def test_an_fmu_instantiable_once_per_process_serves_two_components(c_fmus, tmp_path, kernel):
     """Each component loads its own unpacked copy of the FMU's library, so two instances of a

@@ -1,16 +1,15 @@
 """The dobsim command line, run in-process on the bundled example."""
-import warnings
-
 import pytest
 
 from dobsim.cli import main
 from dobsim.orchestrator.results import read_csv
 
+# expected: an input the system leaves unconnected keeps its start value, and the run says so
+pytestmark = pytest.mark.filterwarnings("ignore:inputs? .* (is|are) not connected:UserWarning")
+
 
 def run_cli(*argv):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        return main(list(map(str, argv)))
+    return main(list(map(str, argv)))
 
 
 def test_run_writes_csv_mcap_units_and_plot(example_ssp, tmp_path, capsys):

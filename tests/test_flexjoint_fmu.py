@@ -16,7 +16,6 @@ of its 1e-4 s where the boundary-layer rate lambda = k_l + k_s/eps keeps h lambd
 used here); `dobsim reproduce flexjoint` runs every point at its system's step.
 Case 2 runs at 1e-3 s (k1/eps h = 1); its t = 0 peak of u needs 1e-4 s and is left to reproduce.
 """
-import warnings
 
 import numpy as np
 import pytest
@@ -30,10 +29,8 @@ _runs = {}
 def run(built, system, *ssv, step=None, **params):
     key = (system, ssv, step, tuple(sorted(params.items())))
     if key not in _runs:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            _runs[key] = simulate(built / "ssp" / "flexjoint" / f"{system}.ssp", step=step,
-                                  ssv=[f"resources/{s}.ssv" for s in ssv], parameters=params)
+        _runs[key] = simulate(built / "ssp" / "flexjoint" / f"{system}.ssp", step=step,
+                              ssv=[f"resources/{s}.ssv" for s in ssv], parameters=params)
     return _runs[key]
 
 

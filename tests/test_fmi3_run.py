@@ -4,7 +4,6 @@ gives the FMI 2.0 build's results bit for bit, and so do systems that mix FMI 2.
 components, wired array element to scalar.
 """
 import copy
-import warnings
 import zipfile
 from pathlib import Path
 
@@ -14,6 +13,9 @@ from lxml import etree
 
 from dobsim.orchestrator import SSPError, simulate
 from dobsim.orchestrator.execution import Execution
+
+# expected: an input the system leaves unconnected keeps its start value, and the run says so
+pytestmark = pytest.mark.filterwarnings("ignore:inputs? .* (is|are) not connected:UserWarning")
 
 SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
@@ -30,9 +32,7 @@ def _run(path, steps=STEPS, start=None, **options):
     ex = Execution(path)
     h, start = ex.settings.step, ex.settings.start if start is None else start
     ex.close()
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # unconnected inputs keep their start values
-        return simulate(path, start=start, stop=start + steps * h, **options)
+    return simulate(path, start=start, stop=start + steps * h, **options)
 
 
 def _assert_identical(a, b):

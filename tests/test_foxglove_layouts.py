@@ -1,12 +1,14 @@
 """The Foxglove layouts shipped beside the SSP sources plot signals the systems really record."""
 import json
 import re
-import warnings
 from pathlib import Path
 
 import pytest
 
 from dobsim.orchestrator import simulate
+
+# expected: an input the system leaves unconnected keeps its start value, and the run says so
+pytestmark = pytest.mark.filterwarnings("ignore:inputs? .* (is|are) not connected:UserWarning")
 
 LAYOUTS = sorted((Path(__file__).resolve().parent.parent / "ssp").glob("*/*.foxglove.json"))
 PATH = re.compile(r'^/(?P<comp>[A-Za-z_]\w*)\."(?P<var>[^"]+)"$')
@@ -20,9 +22,7 @@ def test_every_paper_ships_one_layout():
 def test_layout_plots_recorded_signals(layout, built):
     doc = json.loads(layout.read_text())
     system = built / "ssp" / layout.parent.name / (layout.name.split(".")[0] + ".ssp")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        res = simulate(system, stop=0.002, step=1e-3)
+    res = simulate(system, stop=0.002, step=1e-3)
     panels = list(doc["configById"].values())
     assert panels and all(p["paths"] for p in panels)
     for panel in panels:

@@ -41,7 +41,6 @@ import shutil
 import stat
 import subprocess
 import tempfile
-import warnings
 import zipfile
 from pathlib import Path
 
@@ -52,6 +51,9 @@ from lxml import etree
 
 from dobsim.orchestrator import simulate
 from dobsim.orchestrator.system import open_system
+
+# expected: an input the system leaves unconnected keeps its start value, and the run says so
+pytestmark = pytest.mark.filterwarnings("ignore:inputs? .* (is|are) not connected:UserWarning")
 
 ROOT = Path(__file__).resolve().parent.parent
 SYSTEMS = sorted(f"{p.parent.name}/{p.stem}" for p in (ROOT / "ssp").glob("*/*.ssd"))
@@ -71,9 +73,7 @@ def unconnected_inputs(system):
 
 
 def dobsim(ssp, system, n, **kw):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # unconnected inputs are announced; irrelevant here
-        return simulate(ssp, step=system.experiment.step, stop=n * system.experiment.step, **kw)
+    return simulate(ssp, step=system.experiment.step, stop=n * system.experiment.step, **kw)
 
 
 def libcosim(ssp, step, n):

@@ -7,7 +7,6 @@ FMUs compiled by tests/cfmu).
 """
 import ctypes
 import tempfile
-import warnings
 
 import numpy as np
 import pytest
@@ -19,7 +18,9 @@ from dobsim.orchestrator.execution import Execution, RunOptions
 from dobsim.orchestrator.fmu import FMUError
 from dobsim.orchestrator.system import open_system
 
-pytestmark = pytest.mark.skipif(kernel.UNAVAILABLE is not None, reason=str(kernel.UNAVAILABLE))
+# expected: an input the system leaves unconnected keeps its start value, and the run says so
+pytestmark = [pytest.mark.skipif(kernel.UNAVAILABLE is not None, reason=str(kernel.UNAVAILABLE)),
+              pytest.mark.filterwarnings("ignore:inputs? .* (is|are) not connected:UserWarning")]
 
 STEPS = 200
 MASTERS = ("jacobi", "gauss-seidel")
@@ -40,9 +41,7 @@ def load(path, master, steps=STEPS, parameters=None, **options):
     with tempfile.TemporaryDirectory() as tmp:
         exp = open_system(path, tmp)[0].experiment
     start, h = exp.start or 0.0, options.get("step") or exp.step
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        ex = Execution(path, RunOptions(master=master, stop=start + steps * h, **options), parameters)
+    ex = Execution(path, RunOptions(master=master, stop=start + steps * h, **options), parameters)
     ex.initialize()
     return ex
 
@@ -513,13 +512,11 @@ def test_a_c_fmu_error_names_the_call_and_status(cfmus, tmp_path):
 def both_kernels(path, **kw):
     out = []
     for k in ("python", "compiled"):
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            try:
-                res = simulate(path, kernel=k, **kw)
-                out.append((res, None))
-            except SimulationError as err:
-                out.append((err.result, str(err)))
+        try:
+            res = simulate(path, kernel=k, **kw)
+            out.append((res, None))
+        except SimulationError as err:
+            out.append((err.result, str(err)))
     (a, ea), (b, eb) = out
     assert b.meta["kernel"] == "compiled" and a.meta["kernel"] == "python"
     assert ea == eb, (ea, eb)

@@ -9,7 +9,6 @@ test_step_convergence_stiff shows what that costs (S3's max|y| is the step-sensi
 SSDs' steps (1.25e-4 / 1e-4 / 5e-5 s) and over three seeds.
 """
 import math
-import warnings
 
 import numpy as np
 import pytest
@@ -19,13 +18,14 @@ from fmpy.fmi2 import FMU2Slave
 from dobsim.orchestrator import SimulationError, simulate
 from dobsim.studies.liu2024 import direct
 
+# expected: an input the system leaves unconnected keeps its start value, and the run says so
+pytestmark = pytest.mark.filterwarnings("ignore:inputs? .* (is|are) not connected:UserWarning")
+
 K = 2 / 4.04
 
 
 def run(built, system, **kw):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")   # unconnected spare inputs of the Sum blocks
-        return simulate(built / "ssp" / "liu2024" / f"{system}.ssp", **kw)
+    return simulate(built / "ssp" / "liu2024" / f"{system}.ssp", **kw)
 
 
 def max_y(res, t0=4.0, t1=np.inf):

@@ -8,12 +8,14 @@ are first order in h: |e| <= C h with C = max|dx/d(delay)| times the effective d
 Gauss-Seidel, 3h/2 for Jacobi, plus the derivative term's share). We bound C by 5 (Jacobi) and
 1.25 (Gauss-Seidel); measured: 3.92 and 0.91.
 """
-import warnings
 
 import numpy as np
 import pytest
 
 from dobsim.orchestrator import simulate
+
+# expected: an input the system leaves unconnected keeps its start value, and the run says so
+pytestmark = pytest.mark.filterwarnings("ignore:inputs? .* (is|are) not connected:UserWarning")
 
 M, C, K, KP, KD = 1.0, 0.4, 4.0, 16.0, 4.0
 A = np.array([[0.0, 1.0], [-(K + KP) / M, -(C + KD) / M]])
@@ -29,9 +31,7 @@ def exact_x(t):
 
 
 def run(ssp, **kw):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        return simulate(ssp, parameters={"noise.power": 0.0, **kw.pop("parameters", {})}, **kw)
+    return simulate(ssp, parameters={"noise.power": 0.0, **kw.pop("parameters", {})}, **kw)
 
 
 @pytest.fixture(scope="module")

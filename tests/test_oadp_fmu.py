@@ -1,7 +1,6 @@
 """OADP paper (spec oadp-dob-2dof-arm.md) through real FMUs and the real SSP archives:
 acceptance numbers of spec section 8 on one full 300 s run, the save/restore split at 150 s,
 the HJB residual at W*, the variants (.ssv) and the AC2NN baseline on short runs."""
-import warnings
 
 import numpy as np
 import pytest
@@ -26,9 +25,7 @@ def ac2nn_ssp(built):
 
 
 def run(path, **kw):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        return simulate(path, **kw)
+    return simulate(path, **kw)
 
 
 def cols(res, name, n):
@@ -44,9 +41,7 @@ def scored(time, get, **kw):
 @pytest.fixture(scope="module")
 def full_run(oadp_ssp):
     """The default 300 s scenario, unbroken, with a state snapshot taken at 150 s on the way."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        sim = Simulation(oadp_ssp, Options())
+    sim = Simulation(oadp_ssp, Options())
     try:
         sim.initialize()
         n = int(round((sim.settings.stop - sim.settings.start) / sim.settings.step))

@@ -1,7 +1,6 @@
 """QCM study through real FMUs and SSP files (spec qcm-ekf-dob.md sections 6-8): acceptance
 numbers of S1 and S2 (full 40 s), S3 (shortened horizon), the 50 ms actuator-lag divergence, the
 xi^ saturation under a hold-back load, FMU = direct loop, bad parameters through FMI."""
-import warnings
 
 import numpy as np
 import pytest
@@ -17,10 +16,8 @@ TOL = 0.15    # spec section 8: +-15 % on E values
 
 
 def run(built, system, stop, ssv=(), **kw):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        return simulate(built / "ssp" / "qcm" / f"{system}.ssp", stop=stop,
-                        ssv=[f"resources/{f}" for f in ssv], divergence_limit=DIVERGENCE_LIMIT, **kw)
+    return simulate(built / "ssp" / "qcm" / f"{system}.ssp", stop=stop,
+                    ssv=[f"resources/{f}" for f in ssv], divergence_limit=DIVERGENCE_LIMIT, **kw)
 
 
 def E(res, kind, t_end=None, signal="plant.q"):

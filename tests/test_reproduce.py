@@ -1,7 +1,6 @@
 """`dobsim reproduce`: every paper's --quick subset through the real FMUs, the report files, the exit
 status, and the harness's records and rebuild rule."""
 import json
-import warnings
 
 import pytest
 
@@ -17,15 +16,11 @@ def study_build(built, tmp_path_factory):
     stamp = built / _harness.STAMP
     if stamp.is_file() and stamp.read_text().strip() == source_hash():
         return built
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        return ensure_build(tmp_path_factory.mktemp("study_build"), progress=lambda m: None)
+    return ensure_build(tmp_path_factory.mktemp("study_build"), progress=lambda m: None)
 
 
 def reproduce(*argv):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        return main(["reproduce", *map(str, argv)])
+    return main(["reproduce", *map(str, argv)])
 
 
 @pytest.mark.parametrize("paper", _harness.PAPERS)

@@ -17,6 +17,9 @@ from dobsim.orchestrator.mcapfile import McapFile
 from dobsim.orchestrator.results import read_csv
 from dobsim.orchestrator.rowtext import MessageLayout
 
+# expected: an input the system leaves unconnected keeps its start value, and the run says so
+pytestmark = pytest.mark.filterwarnings("ignore:inputs? .* (is|are) not connected:UserWarning")
+
 SPECIAL = [0.0, -0.0, 1.0, -1.5, 0.1, 1 / 3, 1e16, 1e-7, 5e-324, 2.2250738585072014e-308, 1.7976931348623157e308,
            123456789.123456789, np.nan, np.inf, -np.inf, 42.0, -7.0, 2.0 ** 53]
 

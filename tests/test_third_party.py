@@ -7,7 +7,6 @@ import json
 import re
 import subprocess
 import sys
-import warnings
 import zipfile
 
 import fmpy
@@ -19,18 +18,15 @@ from cfmu.system import make_ssp
 from dobsim.orchestrator import SSPError, simulate
 from dobsim.orchestrator.check import check_paths
 
+# expected: an input the system leaves unconnected keeps its start value, and the run says so
+pytestmark = pytest.mark.filterwarnings("ignore:inputs? .* (is|are) not connected:UserWarning")
+
 VALID = ("Counter", "Feedthrough", "Oscillator", "NoDeps", "Gain", "Lag")
 
 
 def dobsim(*args):
     return subprocess.run([sys.executable, "-m", "dobsim", *map(str, args)],
                           capture_output=True, text=True, timeout=300)
-
-
-def quiet(fn, *a, **kw):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        return fn(*a, **kw)
 
 
 @pytest.mark.parametrize("name", VALID)
@@ -59,9 +55,9 @@ def test_a_single_fmu_gives_what_fmpy_simulate_fmu_gives(c_fmus, tmp_path, name,
     theirs = fmpy.simulate_fmu(str(fmu), start_values=start, stop_time=stop, step_size=h, output_interval=h)
     ssp = make_ssp(tmp_path / f"{name}.ssp", {"m": fmu}, parameters={f"m.{k}": v for k, v in start.items()},
                    stop=stop)
-    ours = quiet(simulate, ssp)  # step: the FMU's DefaultExperiment
+    ours = simulate(ssp)  # step: the FMU's DefaultExperiment
     assert ours.meta["step"] == float(h)
-    alone = quiet(simulate, fmu, parameters={f"{name}.{k}": v for k, v in start.items()}, stop=stop)
+    alone = simulate(fmu, parameters={f"{name}.{k}": v for k, v in start.items()}, stop=stop)
     assert alone.meta["step"] == float(h) and np.array_equal(alone.time, ours.time)
     assert alone.names == [n.replace("m.", f"{name}.", 1) for n in ours.names]
     assert all(np.array_equal(alone[n], ours[m], equal_nan=True) for n, m in zip(alone.names, ours.names))
@@ -124,7 +120,7 @@ def every_type_chain(c_fmus, tmp_path, **kw):
 @pytest.mark.parametrize("master", ["jacobi", "gauss-seidel"])
 def test_every_type_crosses_connections_and_is_recorded(c_fmus, tmp_path, master):
     ssp = every_type_chain(c_fmus, tmp_path)
-    res = quiet(simulate, ssp, master=master, step=0.1, out_dir=tmp_path / master)
+    res = simulate(ssp, master=master, step=0.1, out_dir=tmp_path / master)
     assert res.meta["notes"] and "an Integer output drives a Real input" in res.meta["notes"][0]
     k = 1 if master == "jacobi" else 0  # Jacobi: b sees a's outputs one step later
     assert set(res["b.real_out"][k:]) == {2.5} and set(res["b.int_out"][k:]) == {-7}
@@ -146,7 +142,7 @@ def test_a_real_output_cannot_drive_an_integer_input(c_fmus, tmp_path):
                    [("a.real_out", "b.int_in")], stop=1.0)
     with pytest.raises(SSPError, match=r"connection a.real_out -> b.int_in .*a Real output cannot drive an "
                                        r"Integer input \[ssp-connection-type\]"):
-        quiet(simulate, ssp)
+        simulate(ssp)
     assert [p.rule for p in check_paths([ssp], dynamic=False)] == ["ssp-connection-type"]
 
 
@@ -157,7 +153,7 @@ def test_c_fmus_in_a_closed_loop_with_dobsim_fmus(example_built, c_fmus, tmp_pat
                                            "gain": c_fmus["Gain"]},
                    [("plant.x", "gain.u"), ("gain.y", "plant.F")],
                    {"plant.m": 1.0, "plant.c": 0.0, "plant.k": 1.0, "plant.x0": 1.0, "gain.k": -3.0}, stop=2.0)
-    res = quiet(simulate, ssp, master=master, step=1e-3)
+    res = simulate(ssp, master=master, step=1e-3)
     # m x'' = -(k + 3) x: x = cos(2 t), to first order in h
     assert np.max(np.abs(res["plant.x"] - np.cos(2.0 * res.time))) < 1e-2
     np.testing.assert_allclose(res["gain.y"][1:], -3.0 * res["plant.x"][1 if master == "gauss-seidel" else 0:
@@ -181,7 +177,7 @@ def test_stock_pythonfmu_loop_without_dependencies(stock_fmus, tmp_path):
 def test_step_comes_from_the_fmus_when_the_ssp_has_none(c_fmus, stock_fmus, tmp_path):
     loop = make_ssp(tmp_path / "gl.ssp", {"gain": c_fmus["Gain"], "lag": c_fmus["Lag"]},
                     [("lag.y", "gain.u"), ("gain.y", "lag.u")], stop=0.01)
-    assert quiet(simulate, loop).meta["step"] == 1e-3
+    assert simulate(loop).meta["step"] == 1e-3
     mixed = make_ssp(tmp_path / "mixed.ssp", {"counter": c_fmus["Counter"], "lag": c_fmus["Lag"]},
                      [("counter.count", "lag.u")], stop=0.2)
     with pytest.warns(UserWarning, match=r"the FMUs declare different steps \(counter: 0.1, lag: 0.001\); "

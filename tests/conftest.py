@@ -38,7 +38,6 @@ SLOW_FIXTURES = {
     "other_prefix": "a copy of the Python prefix with numpy installed by pip",
     "grid_campaign": "a Dask LocalCluster",
     "dask_cluster": "a Dask scheduler and workers",
-    "project": "pre-commit installing dobsim",
 }
 EXAMPLE = "example/msd_pd"  # the system of example_built
 

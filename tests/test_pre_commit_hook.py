@@ -22,6 +22,7 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 CACHE = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "dobsim-tests"
 CONFIG = CACHE / "pre-commit-config.yaml"
+pytestmark = pytest.mark.slow  # pre-commit installs dobsim from PyPI into an environment of its own
 
 
 def git(*args, cwd):

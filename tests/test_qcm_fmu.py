@@ -10,6 +10,9 @@ from dobsim.studies.qcm import direct
 from dobsim.studies.metrics import errors, group_errors, improvement
 from dobsim.studies.qcm.reproduce import DIVERGENCE_LIMIT
 
+# expected: an input the system leaves unconnected keeps its start value, and the run says so
+pytestmark = pytest.mark.filterwarnings("ignore:inputs? .* (is|are) not connected:UserWarning")
+
 KIND_A = np.ones(4)
 KIND_B = np.array([0, 0, 0, 1, 1, 1, 1])
 TOL = 0.15    # spec section 8: +-15 % on E values

@@ -5,7 +5,7 @@ Every FMU and SSP archive is built for real, once per session, and run; nothing 
 * ``built`` (and ``built3``): ``dobsim build`` of every component, FMI 2.0 and 3.0, and every
   system packed (~2 min on 2 cores).
 * ``example_built``: the same layout with only the example system (ssp/example/msd_pd.ssd): its
-  five FMUs for FMI 2.0 and 3.0 and its two archives (~15 s).
+  five FMUs for FMI 2.0 and 3.0 and its two archives (~20 s).
 
 Set DOBSIM_BUILD_DIR to a folder made by `dobsim build --out DIR` to reuse it for both.
 

@@ -51,7 +51,7 @@ def pytest_collection_modifyitems(config, items):
         elif "build_for" in names:
             callspec = getattr(item, "callspec", None)
             system = str(callspec.params.get("system", "")) if callspec else ""
-            if not system.removesuffix(".ssp") == EXAMPLE:
+            if system.removesuffix(".ssp") != EXAMPLE:
                 item.add_marker(pytest.mark.slow)
 
 
@@ -70,8 +70,8 @@ def _build_dir():
 def built(tmp_path_factory):
     """Folder made by `dobsim build`: fmus/<Model>.fmu and ssp/<folder>/<system>.ssp (FMI 2.0),
     fmus3/<Model>.fmu and ssp3/<folder>/<system>.ssp (FMI 3.0). Slow: ~2 min."""
-    if _build_dir():
-        return _build_dir()
+    if (out := _build_dir()) is not None:
+        return out
     from dobsim.studies._harness import ensure_build  # `dobsim build`, plus the source stamp `dobsim reproduce` reuses
     out = tmp_path_factory.mktemp("build")
     ensure_build(out, progress=lambda msg: None)
@@ -83,8 +83,8 @@ def example_built(tmp_path_factory):
     """A folder laid out as `built`'s with the example system only: fmus/ and fmus3/ hold the
     FMUs of ssp/example/msd_pd.ssd, ssp/example/msd_pd.ssp and ssp3/example/msd_pd.ssp are packed
     from them (dobsim.fmus.tooling, as `dobsim build` does)."""
-    if _build_dir():
-        return _build_dir()
+    if (out := _build_dir()) is not None:
+        return out
     from dobsim.fmus.tooling import SSP_SOURCES, build, pack, pack3
     from dobsim.orchestrator.problems import raise_errors
     from dobsim.orchestrator.system import read_ssd

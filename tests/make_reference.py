@@ -129,7 +129,8 @@ def run(path, master, parameters=None):
     """The first STEPS steps of a packed system under a master, as {name: array}."""
     from dobsim.orchestrator import simulate
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore")   # unconnected inputs keep their start values
+        # an input the system leaves unconnected keeps its start value
+        warnings.filterwarnings("ignore", r"inputs? .* (is|are) not connected", UserWarning)
         return columns_of(simulate(path, master=master, stop=stop_time(path), parameters=parameters))
 
 

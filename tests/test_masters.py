@@ -8,13 +8,14 @@ are first order in h: |e| <= C h with C = max|dx/d(delay)| times the effective d
 Gauss-Seidel, 3h/2 for Jacobi, plus the derivative term's share). We bound C by 5 (Jacobi) and
 1.25 (Gauss-Seidel); measured: 3.92 and 0.91.
 """
-import warnings
 
 import numpy as np
 import pytest
-from scipy.linalg import expm
 
 from dobsim.orchestrator import simulate
+
+# expected: an input the system leaves unconnected keeps its start value, and the run says so
+pytestmark = pytest.mark.filterwarnings("ignore:inputs? .* (is|are) not connected:UserWarning")
 
 M, C, K, KP, KD = 1.0, 0.4, 4.0, 16.0, 4.0
 A = np.array([[0.0, 1.0], [-(K + KP) / M, -(C + KD) / M]])
@@ -22,13 +23,15 @@ B = np.array([0.0, KP / M])
 
 
 def exact_x(t):
-    return np.array([np.linalg.solve(A, (expm(A * ti) - np.eye(2)) @ B)[0] for ti in t])
+    """[A^-1 (e^{At} - I) b]_1 at every t, e^{At} = V e^{Lambda t} V^-1 (A's distinct eigenvalues):
+    to 1e-14 of scipy's expm at each point, without an expm call per time point (10 001 per run)."""
+    lam, V = np.linalg.eig(A)
+    w = np.linalg.solve(A, V)[0] * np.linalg.solve(V, B)
+    return (np.exp(np.multiply.outer(np.asarray(t), lam)) @ w).real - np.linalg.solve(A, B)[0]
 
 
 def run(ssp, **kw):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        return simulate(ssp, parameters={"noise.power": 0.0, **kw.pop("parameters", {})}, **kw)
+    return simulate(ssp, parameters={"noise.power": 0.0, **kw.pop("parameters", {})}, **kw)
 
 
 @pytest.fixture(scope="module")

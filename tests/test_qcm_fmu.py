@@ -1,7 +1,6 @@
 """QCM study through real FMUs and SSP files (spec qcm-ekf-dob.md sections 6-8): acceptance
 numbers of S1 and S2 (full 40 s), S3 (shortened horizon), the 50 ms actuator-lag divergence, the
 xi^ saturation under a hold-back load, FMU = direct loop, bad parameters through FMI."""
-import warnings
 
 import numpy as np
 import pytest
@@ -11,16 +10,17 @@ from dobsim.studies.qcm import direct
 from dobsim.studies.metrics import errors, group_errors, improvement
 from dobsim.studies.qcm.reproduce import DIVERGENCE_LIMIT
 
+# expected: an input the system leaves unconnected keeps its start value, and the run says so
+pytestmark = pytest.mark.filterwarnings("ignore:inputs? .* (is|are) not connected:UserWarning")
+
 KIND_A = np.ones(4)
 KIND_B = np.array([0, 0, 0, 1, 1, 1, 1])
 TOL = 0.15    # spec section 8: +-15 % on E values
 
 
 def run(built, system, stop, ssv=(), **kw):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        return simulate(built / "ssp" / "qcm" / f"{system}.ssp", stop=stop,
-                        ssv=[f"resources/{f}" for f in ssv], divergence_limit=DIVERGENCE_LIMIT, **kw)
+    return simulate(built / "ssp" / "qcm" / f"{system}.ssp", stop=stop,
+                    ssv=[f"resources/{f}" for f in ssv], divergence_limit=DIVERGENCE_LIMIT, **kw)
 
 
 def E(res, kind, t_end=None, signal="plant.q"):

@@ -149,3 +149,12 @@ def test_exceptions_live_in_one_module():
     # inside FMUs (bundled with them, so not dobsim.errors): the wrapper's step failure and the
     # Liu 2024 controller's assumption check
     assert sorted(defined) == ["dobsim.controllers.liu2024.AssumptionError", "dobsim.fmus._component.StepFailed"]
+
+
+def test_startup_benchmark_runs():
+    """benchmarks/bench_startup.py (the start-up measurement) runs and prints its table."""
+    proc = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "bench_startup.py"), "--repeat", "1"],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    rows = [line for line in proc.stdout.splitlines() if line.startswith("| ") and "[ms]" not in line]
+    assert {r.split(" | ")[0].lstrip("| ") for r in rows} >= {"python -c pass", "import dobsim", "dobsim --help"}

@@ -1,7 +1,7 @@
 """Running a System: options, instances, signals, initialisation, the stepping loop.
 
 An :class:`Execution` turns a :class:`~orchestrator.system.System` into running FMU instances
-(:class:`~orchestrator.fmu.Instance` for FMI 2.0, :class:`~orchestrator.fmu.Instance3` for
+(:class:`~dobsim.orchestrator.fmu.Instance2` for FMI 2.0, :class:`~dobsim.orchestrator.fmu.Instance3` for
 FMI 3.0, in any mix) wired through one signal vector, and steps it with a
 master :mod:`algorithm <orchestrator.algorithms>` while :mod:`observers <orchestrator.observers>`
 record. :func:`simulate` is the public entry point.
@@ -717,7 +717,7 @@ class Execution:
             t, last = detail
             inst.early_return(t, self.h * rate, last)
         fname, status, t = detail  # an error-explained Discard end comes here too
-        inst._fail(f"{fname}(t={t:.9g}, h={self.h * rate:g})" if fname.endswith("DoStep") else fname, status)
+        inst.fault(f"{fname}(t={t:.9g}, h={self.h * rate:g})" if fname.endswith("DoStep") else fname, status)
 
     def run(self, observers=(), flush_seconds=1.0, chunk_rows=4096):
         """Initialise and step to the end, handing rows to the observers in chunks (at least

@@ -1,11 +1,13 @@
 """One FMI 2.0 or FMI 3.0 co-simulation instance: the one place where dobsim calls into an FMU.
 
 Every call goes through :meth:`Instance.call` (or, in the stepping loop, through the same
-status check on pre-bound functions): a status above Warning raises :class:`FMUError` naming
-the component, the function, the status and the FMU's last log lines. The FMU's archive is
+status check on pre-bound functions): a status above Warning raises, through
+:meth:`Instance.fault`, an :class:`FMUError` naming the component, the function, the status and
+the FMU's last log lines. The FMU's archive is
 unpacked into an ASCII-only folder (component names are Unicode in SSP; some FMUs cannot
-handle a resource path that is not ASCII). :func:`open_instance` picks :class:`Instance`
-(FMI 2.0) or :class:`Instance3` (FMI 3.0) by the FMU's fmiVersion; both offer the same methods.
+handle a resource path that is not ASCII). :func:`open_instance` picks :class:`Instance2`
+(FMI 2.0) or :class:`Instance3` (FMI 3.0) by the FMU's fmiVersion: siblings over the base
+:class:`Instance`, with the same methods.
 """
 from __future__ import annotations
 
@@ -89,16 +91,21 @@ class Port:
 
 
 class Instance:
-    """An FMI 2.0 co-simulation slave of ``fmu`` (an :class:`~orchestrator.fmumodel.FmuModel`).
+    """What an FMI 2.0 and an FMI 3.0 co-simulation instance share: the unpacked FMU and its loaded
+    library, the log, the one call choke point (:meth:`call`, :meth:`fault`), ports, single values
+    and the FMU state. :class:`Instance2` and :class:`Instance3` are the two versions.
 
     Parameters
     ----------
     name : str
-        The component (instance) name, passed to fmi2Instantiate.
+        The component (instance) name, passed to the FMU's instantiate function.
     fmu : FmuModel
     folder : Path
         Where to unpack the FMU (must be new; its name should be ASCII).
     """
+    # each version sets: fmi3 (bool), SLAVE (fmpy's slave class), PLATFORM (binaries folder), STATE
+    # (its FMU-state functions), instantiate/enter_initialization/exit_initialization/do_step/free,
+    # and _function/_values (the get/set function of a port and its arguments)
 
     def __init__(self, name, fmu, folder):
         self.name, self.fmu_model = name, fmu
@@ -120,35 +127,33 @@ class Instance:
             raise SSPError(f"component {name!r}: cannot load the binary of {fmu.label}: {why}") from None
         self._fn = self.slave._functions
         self.c = None
-        self._callbacks = fmi2CallbackFunctions()
-        self._callbacks.logger = fmi2CallbackLoggerTYPE(self._logger)
-        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
 
-    def _logger(self, env, instance, status, category, message):
-        self.log.append(message.decode(errors="replace") if message else "")
-        self.errors_logged.value += status >= fmi2Error
+    @property
+    def library(self):
+        """The loaded FMU library (a ctypes CDLL), for the compiled kernel's function pointers."""
+        return self.slave.dll
 
-    def _fail(self, what, status):
+    def fault(self, what, status):
+        """Raise the :class:`FMUError` of a failed call (the choke point of every failure).
+
+        Parameters
+        ----------
+        what : str
+            The call as the message names it, e.g. ``"fmi2DoStep(t=1, h=0.001)"``.
+        status : int or str
+            The status it returned (a name or a text such as ``"earlyReturn at t=..."``).
+
+        Raises
+        ------
+        FMUError
+            Always; fmi2Fatal / fmi3Fatal also marks the instance fatal (nothing is called after it).
+        """
         self.fatal = self.fatal or status == fmi2Fatal
         tail = " | ".join(m for m in self.log[-3:] if m)
         name = STATUS.get(status, status) if isinstance(status, int) else status
         if isinstance(name, str) and self.fmi3:
             name = name.replace("fmi2", "fmi3")
         raise FMUError(f"component {self.name!r}: {what} returned {name}" + (f": {tail}" if tail else ""))
-
-    fmi3, SLAVE, PLATFORM = False, FMU2Slave, fmpy.platform
-    STATE = dict(type=fmi2FMUstate, get="fmi2GetFMUstate", set="fmi2SetFMUstate", free="fmi2FreeFMUstate",
-                 size="fmi2SerializedFMUstateSize", serialize="fmi2SerializeFMUstate",
-                 deserialize="fmi2DeSerializeFMUstate", byte=ctypes.c_char)
-
-    def _function(self, verb, port):
-        """The name of the FMI function that gets ("Get") or sets ("Set") a port's values."""
-        return (SETTERS if verb == "Set" else GETTERS)[port.type]
-
-    def _values(self, port):
-        """The arguments after the instance of that function: value references, count, values."""
-        return port.vr, port.n, port.buffer
 
     def port(self, type_, variables, fill=()):
         """A :class:`Port` laid out for this instance's FMI version.
@@ -192,102 +197,8 @@ class Instance:
         """
         status = self._fn[fname](self.c, *args)
         if status > fmi2Warning:
-            self._fail(what or fname, status)
+            self.fault(what or fname, status)
         return status
-
-    # --- life cycle -----------------------------------------------------------------------
-    def instantiate(self, start, stop=None):
-        """fmi2Instantiate (no visible UI, logging on) and fmi2SetupExperiment.
-
-        Parameters
-        ----------
-        start : float
-            Start time [s].
-        stop : float, optional
-            Stop time [s]; None leaves it undefined.
-
-        Raises
-        ------
-        FMUError
-            fmi2Instantiate returned NULL, or fmi2SetupExperiment failed.
-        """
-        saved_path = list(sys.path)  # Python FMUs prepend their resources to sys.path: undo
-        try:
-            self.slave.instantiate(callbacks=self._callbacks, loggingOn=True)
-        except Exception:
-            tail = " | ".join(m for m in self.log[-3:] if m)
-            raise FMUError(f"component {self.name!r}: fmi2Instantiate returned NULL (GUID "
-                           f"{self.fmu_model.guid}, modelIdentifier {self.fmu_model.model_identifier})"
-                           + (f": {tail}" if tail else "")) from None
-        finally:
-            sys.path[:] = saved_path
-        self.c, self.alive = self.slave.component, True
-        stop_defined = stop is not None
-        self.call("fmi2SetupExperiment", 0, 0.0, float(start), int(stop_defined),
-                  float(stop) if stop_defined else 0.0)
-
-    def enter_initialization(self):
-        """fmi2EnterInitializationMode.
-
-        Raises
-        ------
-        FMUError
-            The FMU returned a status above fmi2Warning.
-        """
-        self.call("fmi2EnterInitializationMode")
-
-    def exit_initialization(self):
-        """fmi2ExitInitializationMode.
-
-        Raises
-        ------
-        FMUError
-            The FMU returned a status above fmi2Warning.
-        """
-        self.call("fmi2ExitInitializationMode")
-
-    def do_step(self, t, h):
-        """fmi2DoStep(t, h). Returns False when the FMU ended the simulation (fmi2Discard with
-        fmi2GetBooleanStatus(fmi2Terminated) true), True after a normal step.
-
-        An end that the FMU explains with an error-level log message is a fault: pythonfmu
-        reports every failed step as fmi2Discard with fmi2Terminated true.
-
-        Parameters
-        ----------
-        t : float
-            Current communication point [s].
-        h : float
-            Communication step size [s].
-
-        Returns
-        -------
-        bool
-            True after a normal step, False when the FMU ended the simulation.
-
-        Raises
-        ------
-        FMUError
-            Any other status above fmi2Warning.
-        """
-        errors_before = self.errors_logged.value
-        status = self._fn["fmi2DoStep"](self.c, t, h, fmi2True)
-        if status <= fmi2Warning:
-            return True
-        if status == fmi2Discard and self.errors_logged.value == errors_before:
-            flag = ctypes.c_int(0)
-            if self._fn["fmi2GetBooleanStatus"](self.c, fmi2Terminated, ctypes.byref(flag)) == fmi2OK and flag.value:
-                return False
-        self._fail(f"fmi2DoStep(t={t:.9g}, h={h:g})", status)
-
-    def free(self):
-        """fmi2Terminate and fmi2FreeInstance (nothing after fmi2Fatal, as FMI 2.0 requires).
-        The library stays loaded: unloading a Python FMU's library while objects of its types
-        survive crashes the host at the next garbage collection."""
-        if self.alive and not self.fatal:
-            self.alive = False
-            self._fn["fmi2Terminate"](self.c)  # a failed FMU may refuse; it is freed all the same
-            self._fn["fmi2FreeInstance"](self.c)
 
     # --- values ---------------------------------------------------------------------------
     def write(self, port):
@@ -440,9 +351,141 @@ class Instance:
         self.call(f["free"], ctypes.byref(state))
 
 
+class Instance2(Instance):
+    """An FMI 2.0 co-simulation slave of ``fmu`` (an :class:`~dobsim.orchestrator.fmumodel.FmuModel`).
+
+    Parameters
+    ----------
+    name : str
+        The component (instance) name, passed to fmi2Instantiate.
+    fmu : FmuModel
+    folder : Path
+        Where to unpack the FMU (must be new; its name should be ASCII).
+    """
+
+    fmi3, SLAVE, PLATFORM = False, FMU2Slave, fmpy.platform
+
+    STATE = dict(type=fmi2FMUstate, get="fmi2GetFMUstate", set="fmi2SetFMUstate", free="fmi2FreeFMUstate",
+                 size="fmi2SerializedFMUstateSize", serialize="fmi2SerializeFMUstate",
+                 deserialize="fmi2DeSerializeFMUstate", byte=ctypes.c_char)
+
+    def __init__(self, name, fmu, folder):
+        super().__init__(name, fmu, folder)
+        self._callbacks = fmi2CallbackFunctions()
+        self._callbacks.logger = fmi2CallbackLoggerTYPE(self._logger)
+        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+
+    def _function(self, verb, port):
+        """The name of the FMI function that gets ("Get") or sets ("Set") a port's values."""
+        return (SETTERS if verb == "Set" else GETTERS)[port.type]
+
+    def _values(self, port):
+        """The arguments after the instance of that function: value references, count, values."""
+        return port.vr, port.n, port.buffer
+
+    def _logger(self, env, instance, status, category, message):
+        self.log.append(message.decode(errors="replace") if message else "")
+        self.errors_logged.value += status >= fmi2Error
+
+    # --- life cycle -----------------------------------------------------------------------
+    def instantiate(self, start, stop=None):
+        """fmi2Instantiate (no visible UI, logging on) and fmi2SetupExperiment.
+
+        Parameters
+        ----------
+        start : float
+            Start time [s].
+        stop : float, optional
+            Stop time [s]; None leaves it undefined.
+
+        Raises
+        ------
+        FMUError
+            fmi2Instantiate returned NULL, or fmi2SetupExperiment failed.
+        """
+        saved_path = list(sys.path)  # Python FMUs prepend their resources to sys.path: undo
+        try:
+            self.slave.instantiate(callbacks=self._callbacks, loggingOn=True)
+        except Exception:
+            tail = " | ".join(m for m in self.log[-3:] if m)
+            raise FMUError(f"component {self.name!r}: fmi2Instantiate returned NULL (GUID "
+                           f"{self.fmu_model.guid}, modelIdentifier {self.fmu_model.model_identifier})"
+                           + (f": {tail}" if tail else "")) from None
+        finally:
+            sys.path[:] = saved_path
+        self.c, self.alive = self.slave.component, True
+        stop_defined = stop is not None
+        self.call("fmi2SetupExperiment", 0, 0.0, float(start), int(stop_defined),
+                  float(stop) if stop_defined else 0.0)
+
+    def enter_initialization(self):
+        """fmi2EnterInitializationMode.
+
+        Raises
+        ------
+        FMUError
+            The FMU returned a status above fmi2Warning.
+        """
+        self.call("fmi2EnterInitializationMode")
+
+    def exit_initialization(self):
+        """fmi2ExitInitializationMode.
+
+        Raises
+        ------
+        FMUError
+            The FMU returned a status above fmi2Warning.
+        """
+        self.call("fmi2ExitInitializationMode")
+
+    def do_step(self, t, h):
+        """fmi2DoStep(t, h). Returns False when the FMU ended the simulation (fmi2Discard with
+        fmi2GetBooleanStatus(fmi2Terminated) true), True after a normal step.
+
+        An end that the FMU explains with an error-level log message is a fault: pythonfmu
+        reports every failed step as fmi2Discard with fmi2Terminated true.
+
+        Parameters
+        ----------
+        t : float
+            Current communication point [s].
+        h : float
+            Communication step size [s].
+
+        Returns
+        -------
+        bool
+            True after a normal step, False when the FMU ended the simulation.
+
+        Raises
+        ------
+        FMUError
+            Any other status above fmi2Warning.
+        """
+        errors_before = self.errors_logged.value
+        status = self._fn["fmi2DoStep"](self.c, t, h, fmi2True)
+        if status <= fmi2Warning:
+            return True
+        if status == fmi2Discard and self.errors_logged.value == errors_before:
+            flag = ctypes.c_int(0)
+            if self._fn["fmi2GetBooleanStatus"](self.c, fmi2Terminated, ctypes.byref(flag)) == fmi2OK and flag.value:
+                return False
+        self.fault(f"fmi2DoStep(t={t:.9g}, h={h:g})", status)
+
+    def free(self):
+        """fmi2Terminate and fmi2FreeInstance (nothing after fmi2Fatal, as FMI 2.0 requires).
+        The library stays loaded: unloading a Python FMU's library while objects of its types
+        survive crashes the host at the next garbage collection."""
+        if self.alive and not self.fatal:
+            self.alive = False
+            self._fn["fmi2Terminate"](self.c)  # a failed FMU may refuse; it is freed all the same
+            self._fn["fmi2FreeInstance"](self.c)
+
+
 class Instance3(Instance):
     """An FMI 3.0 co-simulation instance (fmi3InstantiateCoSimulation), with the methods of
-    :class:`Instance`.
+    :class:`Instance2`.
 
     Instantiated without event mode and without early return: dobsim's masters step a fixed
     grid, so an FMU that returns early from fmi3DoStep is a fault. An array is set and got
@@ -559,7 +602,7 @@ class Instance3(Instance):
             return True
         if status == fmi2Discard and terminate.value and quiet:
             return False
-        self._fail(f"fmi3DoStep(t={t:.9g}, h={h:g})", status)
+        self.fault(f"fmi3DoStep(t={t:.9g}, h={h:g})", status)
 
     def early_return(self, t, h, last):
         """Raise the fault of an fmi3DoStep(t, h) that returned early at ``last``.
@@ -576,7 +619,7 @@ class Instance3(Instance):
         FMUError
             Always: dobsim's instances do not allow early return.
         """
-        self._fail(f"fmi3DoStep(t={t:.9g}, h={h:g})", f"earlyReturn at t={last:.9g}, which was not allowed")
+        self.fault(f"fmi3DoStep(t={t:.9g}, h={h:g})", f"earlyReturn at t={last:.9g}, which was not allowed")
 
     def free(self):
         """fmi3Terminate and fmi3FreeInstance (nothing after fmi3Fatal)."""
@@ -661,6 +704,6 @@ def open_instance(name, fmu, folder):
 
     Returns
     -------
-    Instance or Instance3
+    Instance2 or Instance3
     """
-    return (Instance3 if fmu.fmi_version.startswith("3.") else Instance)(name, fmu, folder)
+    return (Instance3 if fmu.fmi_version.startswith("3.") else Instance2)(name, fmu, folder)

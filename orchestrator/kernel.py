@@ -293,7 +293,7 @@ def components_of(ex):
             vr += [v.vr for v in port.variables]
             d += list(dst)
         comps.append(Component(
-            inst.c, function_addresses(inst.slave.dll, inst.fmi3), ex.algorithm.rates.get(name, 1),
+            inst.c, function_addresses(inst.library, inst.fmi3), ex.algorithm.rates.get(name, 1),
             error_count=ctypes.addressof(inst.errors_logged), fmi3=inst.fmi3,
             **{k: v if k == "real_in" or inst.fmi3 else v[:2] for k, v in ports.items()}))
     return comps, [names.index(n) for n in ex.order]

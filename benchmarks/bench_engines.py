@@ -311,16 +311,16 @@ def run_direct(spec, n):
         from bench_example import direct
         def fn(): direct(stop, h)
     elif case == "oadp":
-        from dobsim.ssp.oadp.direct import simulate_direct
+        from dobsim.studies.oadp.direct import simulate_direct
         def fn(): simulate_direct(stop=stop, h=h)
     elif case == "qcm":
-        from dobsim.ssp.qcm.direct import run
+        from dobsim.studies.qcm.direct import run
         def fn(): run("S2", stop=stop)
     elif case == "flexjoint":
-        from dobsim.ssp.flexjoint.direct import run_case1
+        from dobsim.studies.flexjoint.direct import run_case1
         def fn(): run_case1(step=h, stop=stop)
     elif case == "liu2024":
-        from dobsim.ssp.liu2024.direct import arm
+        from dobsim.studies.liu2024.direct import arm
         def fn(): arm(c0=10.0, mu=5e-3, h=h, stop=stop, noise=True)
     else:
         raise LookupError(f"no direct loop for case {case!r}")

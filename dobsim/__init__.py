@@ -6,7 +6,10 @@ The public API, imported on first use so that ``import dobsim`` stays cheap:
 - :class:`RunOptions`, :class:`Result`, :func:`read_csv`;
 - :func:`check` runs the compliance checks on FMUs and SSP archives;
 - :func:`sweep` runs a parameter sweep / Monte-Carlo campaign (``pip install 'dobsim[sweep]'``);
-- :mod:`dobsim.errors` holds every exception dobsim raises on purpose.
+- :mod:`dobsim.errors` holds every exception dobsim raises on purpose;
+- :class:`Component`, :class:`Input`, :class:`Output`, :class:`Parameter`, :class:`StepFailed`:
+  the base of a component of your own, which ``dobsim build FILE.py`` makes FMI 2.0 and FMI 3.0
+  FMUs of (docs/components.md).
 
 The rooms: ``dobsim.orchestrator`` (the general tool), ``dobsim.fmus`` (the FMU wrappers and
 their build tooling), ``dobsim.controllers`` and ``dobsim.plants`` (the algorithms),
@@ -24,6 +27,12 @@ _LAZY = {
     "check": ("dobsim.orchestrator.check", "check_paths"),
     "sweep": ("dobsim.orchestrator.campaign", "sweep"),
     "errors": ("dobsim.errors", None),
+    # the component SDK (docs/components.md): dobsim build FILE.py makes FMUs of these
+    "Component": ("dobsim.fmus._component", "Component"),
+    "Input": ("dobsim.fmus._component", "Input"),
+    "Output": ("dobsim.fmus._component", "Output"),
+    "Parameter": ("dobsim.fmus._component", "Parameter"),
+    "StepFailed": ("dobsim.fmus._component", "StepFailed"),
 }
 
 __all__ = ["__version__", *_LAZY]

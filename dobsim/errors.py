@@ -80,3 +80,9 @@ class DescriptionError(DobsimError, ValueError):
 class MissingExtra(DobsimError, ImportError):
     """A command needs an optional part of dobsim that is not installed; the message names the
     extra to install (``pip install 'dobsim[sweep]'``)."""
+
+
+class ComponentSourceError(DobsimError, ValueError):
+    """A component file ``dobsim build`` cannot build (no such file, a syntax error, no Component
+    class, a name not in it, an import an FMU cannot carry): the message names the file (and
+    line) and what was expected."""

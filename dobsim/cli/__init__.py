@@ -3,6 +3,9 @@
     dobsim build [--out DIR] [--fmi 2|3] [NAME ...]
                                               FMI 2.0 FMUs into DIR/fmus, SSP archives into DIR/ssp,
                                               FMI 3.0 into DIR/fmus3, DIR/ssp3 (--fmi: only one)
+    dobsim build FILE.py ... [--name CLASS] [--fmi 2|3|both] [--out DIR] [--check]
+                                              your own components: an FMU per class and standard
+    dobsim new component NAME [--kind K]      a component template and its test (docs/components.md)
     dobsim run SYSTEM.ssp [options]           co-simulate, write CSV + MCAP, print a summary
     dobsim sweep SYSTEM.ssp [design] [options] parameter sweep / Monte-Carlo campaign on Dask
     dobsim plot RESULT.csv [SIGNAL ...]       PNG of recorded signals (cases.parquet: --x, --y)
@@ -25,10 +28,42 @@ from dobsim.extras import require
 
 
 def _cmd_build(args):
+    fmi = ("2", "3") if args.fmi in (None, "both") else (args.fmi,)
+    files = [n for n in args.names if n.endswith(".py")]
+    if files:
+        return _build_files(args, files, fmi)
+    if args.name:
+        print("error: --name CLASS selects a class of the FILE.py arguments; none given", file=sys.stderr)
+        return 2
     require("papers", "dobsim build (the bundled paper components import scipy)")
     from dobsim.fmus.tooling import build
-    fmus, ssps = build(args.out, args.names, fmi=[args.fmi] if args.fmi else ("2", "3"))
+    fmus, ssps = build(args.out, args.names, fmi=fmi)
     print(f"{len(fmus)} FMUs, {len(ssps)} SSP archives in {args.out}")
+    return _check_built(fmus) if args.check else 0
+
+
+def _build_files(args, files, fmi):
+    """dobsim build FILE.py ...: the user's own components (fmus/tooling/user.py)."""
+    from dobsim.errors import ComponentSourceError
+    from dobsim.fmus.tooling.user import build_files
+    if len(files) != len(args.names):
+        others = [n for n in args.names if not n.endswith(".py")]
+        print(f"error: {others[0]}: give component files (.py) or bundled component names, not both",
+              file=sys.stderr)
+        return 2
+    try:
+        fmus = build_files(files, args.out, fmi=fmi, name=args.name)
+    except ComponentSourceError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    print(f"{len(fmus)} FMUs in {args.out}")
+    return _check_built(fmus) if args.check else 0
+
+
+def _check_built(fmus):
+    """--check: dobsim check --strict (with the smoke run) of the FMUs just built."""
+    from dobsim.orchestrator import check
+    return check.main([*map(str, fmus), "--strict"]) if fmus else 0
 
 
 def _rows(res):
@@ -152,9 +187,14 @@ def _dispatch(argv):
     sub = p.add_subparsers(dest="cmd", required=True)
     b = sub.add_parser("build", help="build FMUs and pack SSP archives")
     b.add_argument("--out", default="build", help="output folder (default: build)")
-    b.add_argument("names", nargs="*", help="FMU model names (default: all, and pack every system)")
-    b.add_argument("--fmi", choices=["2", "3"],
+    b.add_argument("names", nargs="*", metavar="NAME|FILE.py",
+                   help="FMU model names (default: all, and pack every system), or component files of "
+                        "your own: every Component class in them becomes an FMU")
+    b.add_argument("--fmi", choices=["2", "3", "both"],
                    help="build only FMI 2.0 (DIR/fmus, DIR/ssp) or only FMI 3.0 (DIR/fmus3, DIR/ssp3); default: both")
+    b.add_argument("--name", metavar="CLASS", help="with FILE.py: build only this Component class")
+    b.add_argument("--check", action="store_true",
+                   help="run dobsim check --strict (with the smoke run) on every FMU built; exit 1 if one fails")
     b.set_defaults(fn=_cmd_build)
 
     r = sub.add_parser("run", help="co-simulate an SSP system")

@@ -32,10 +32,13 @@ class Needs:
     with the packages' ``__init__.py`` on the way; the package's own ``__init__.py`` is not
     bundled, the private package gets an empty one); sources: {module path: source file};
     pins: (third-party top-level module, 'dist==version') pairs, by module name;
-    requirements: the distinct 'dist==version' lines (requirements.txt)."""
+    requirements: the distinct 'dist==version' lines (requirements.txt); exports: (name,
+    (dotted module, attribute or None for the module)) pairs of the package's public names the code imports from the package itself
+    (``from dobsim import Component``: the private package's ``__init__.py`` provides them)."""
     modules: tuple
     pins: tuple
     sources: dict = field(default_factory=dict, compare=False)
+    exports: tuple = ()
 
     @property
     def requirements(self):
@@ -73,7 +76,9 @@ def distribution_of(top_name):
     """Name of the installed distribution that provides the top-level module ``top_name``."""
     dists = metadata.packages_distributions().get(top_name)
     if not dists:
-        raise LookupError(f"no installed distribution provides the module {top_name!r}")
+        raise LookupError(f"no installed distribution provides the module {top_name!r} (an FMU "
+                          f"carries dobsim's modules and names installed packages in its requirements; "
+                          f"put helper code of your own in the component's file)")
     return sorted(dists)[0]
 
 
@@ -90,7 +95,8 @@ def needs(wrapper_source, *also, package="dobsim"):
         if found is None:
             raise ValueError(f"{dotted}: not a module Python finds")
         todo.append((found, dotted))
-    seen, bundled, third = set(), {}, set()
+    seen, bundled, third, exports = set(), {}, set(), {}
+    public = getattr(importlib.import_module(package), "_LAZY", {})  # dobsim's lazy public names
     while todo:
         path, dotted_name = todo.pop()
         if path in seen:
@@ -102,6 +108,10 @@ def needs(wrapper_source, *also, package="dobsim"):
             top = dotted.split(".")[0]
             if top == package:
                 parts = dotted.split(".")
+                if len(parts) == 2 and _module_file(dotted) is None and parts[1] in public:
+                    module, attr = public[parts[1]]  # from dobsim import Component
+                    exports[parts[1]] = (module, attr)
+                    parts = module.split(".")
                 for i in range(2, len(parts) + 1):  # the packages on the way and the module
                     found = _module_file(".".join(parts[:i]))
                     if found is not None:
@@ -113,7 +123,7 @@ def needs(wrapper_source, *also, package="dobsim"):
         rel = "/".join(dotted.split(".")) + ("/__init__.py" if path.name == "__init__.py" else ".py")
         sources[rel] = path
     pins = [(t, f"{distribution_of(t)}=={metadata.version(distribution_of(t))}") for t in sorted(third)]
-    return Needs(tuple(sorted(sources)), tuple(pins), sources)
+    return Needs(tuple(sorted(sources)), tuple(pins), sources, tuple(sorted(exports.items())))
 
 
 def private_name(model, needed, package="dobsim"):

@@ -13,8 +13,11 @@ linux64 binary gets the native-host loader and shim (see :mod:`dobsim.fmus.tooli
 """
 from __future__ import annotations
 
+import re
+import sys
 
 from lxml import etree
+from pythonfmu import Fmi2Slave as Slave
 from pythonfmu.builder import FmuBuilder
 
 from dobsim.fmus.tooling import deps, pipeline
@@ -32,7 +35,7 @@ BASE_UNITS = {
 
 
 PREAMBLE = '''"""{model} FMU: the wrapper {source}, as written by dobsim build."""
-import importlib as _importlib
+{future}import importlib as _importlib
 import sys as _sys
 
 # The third-party packages this FMU's code imports (resources/requirements.txt). A missing
@@ -50,15 +53,38 @@ for _module, _requirement in {requirements!r}:
 '''
 
 
+_FUTURE = re.compile(r"^from[ \t]+__future__[ \t]+import[ \t]+[\w \t,]+$", re.M)
+
+
 def _entry_script(model, source_path, cls, args, stage, private, needed):
     """The module pythonfmu loads: the wrapper's source (imports turned to the private package
     ``private``) behind a preamble, plus the variant class. pythonfmu finds the class in this
-    file's own source, so it must be defined here."""
-    source = PREAMBLE.format(model=model, source=source_path.name, requirements=needed.pins)
-    source += deps.rewrite_imports(source_path.read_text(), private, label=str(source_path))
+    file's own source, so it must be defined here.
+
+    The wrapper's lines keep their text and order; ``__dobsim_source__`` (the source's name and
+    the preamble's length in lines) lets the FMU's error messages name the wrapper's own file and
+    line (:func:`dobsim.fmus._component._describe`). Its ``from __future__`` imports move to the
+    top (an empty line stays in their place). pythonfmu takes the module's deepest class
+    deriving from its slave: the file's other Component classes at least as deep as ``cls`` are
+    taken out of the module's names."""
+    text = deps.rewrite_imports(source_path.read_text(), private, label=str(source_path))
+    future = "".join(m.group(0) + "\n" for m in _FUTURE.finditer(text))
+    text = _FUTURE.sub("", text)
+    source = PREAMBLE.format(model=model, source=source_path.name, requirements=needed.pins, future=future)
+    source += f"__dobsim_source__ = ({source_path.name!r}, {source.count(chr(10)) + 1})\n"
+    source += text
     if args is not None:
         base = cls.__mro__[1].__name__
         source += f"\n\nclass {model}({base}):\n    locals().update(ports({args!r}))\n"
+    else:
+        module = sys.modules.get(cls.__module__)
+        rivals = [name for name, obj in vars(module).items() if name != cls.__name__
+                  and isinstance(obj, type) and issubclass(obj, Slave) and obj.__module__ == cls.__module__
+                  and len(obj.__mro__) >= len(cls.__mro__)] if module is not None else []
+        if rivals:
+            source += (f"\n\n# {model}.fmu is the class {cls.__name__}: pythonfmu takes the deepest one\n"
+                       f"_dobsim_other_components = dict({', '.join(f'{n}={n}' for n in rivals)})\n"
+                       f"del {', '.join(rivals)}\n")
     script = stage / f"{model}.py"
     script.write_text(source)
     return script

@@ -8,6 +8,7 @@ model description, the further modules the entry imports). The strategies are
 from __future__ import annotations
 
 import importlib
+import sys
 import tempfile
 import zipfile
 from dataclasses import dataclass, field
@@ -59,6 +60,19 @@ def component_classes(modules=None):
     return found
 
 
+EXPORTS = '''
+
+def __getattr__(name):
+    import importlib
+    modules = {modules!r}
+    if name not in modules:
+        raise AttributeError(f"module {{__name__!r}} has no attribute {{name!r}}")
+    module, attr = modules[name]
+    module = importlib.import_module(module)
+    return module if attr is None else getattr(module, attr)
+'''
+
+
 def stage_project(pkg, model, source_path, extra_modules=()):
     """Copy into the folder pkg (the entry script's: pythonfmu imports the script to read its
     class, with that folder on sys.path) what the FMU of the wrapper source_path bundles: the modules of
@@ -68,13 +82,22 @@ def stage_project(pkg, model, source_path, extra_modules=()):
     needed = deps.needs(source_path, *extra_modules)
     private = deps.private_name(model, needed)
     (pkg / private).mkdir(parents=True, exist_ok=True)
-    (pkg / private / "__init__.py").write_text(f'"""The dobsim modules {model}.fmu carries."""\n')
+    init = f'"""The dobsim modules {model}.fmu carries."""\n'
+    if needed.exports:  # from dobsim import Component: dobsim's lazy public names, as dobsim has them
+        modules = {name: (private + module[len("dobsim"):], attr) for name, (module, attr) in needed.exports}
+        init += EXPORTS.format(modules=modules)
+    (pkg / private / "__init__.py").write_text(init)
     for rel in needed.modules:
         target = pkg / private / Path(rel).relative_to("dobsim")
         target.parent.mkdir(parents=True, exist_ok=True)
         target.write_text(deps.rewrite_imports(Path(needed.sources[rel]).read_text(), private, label=rel))
     (pkg / "requirements.txt").write_text("".join(f"{r}\n" for r in needed.requirements))
     return [pkg / private, pkg / "requirements.txt"], private, needed
+
+
+def _forget(modules):
+    for name in modules:
+        sys.modules.pop(name, None)
 
 
 def build(model, out_dir, standard, classes=None):
@@ -111,8 +134,13 @@ def build(model, out_dir, standard, classes=None):
         stage = Path(tmp)
         files, private, needed = stage_project(stage, model, source_path, standard.extra_modules)
         script, more = standard.entry(model, source_path, cls, args, stage, private, needed)
-        built = standard.build_fmu(script, dest=stage / "out", project_files=[*files, *more],
-                                   **standard.capabilities)
+        entries = (model, f"{model}_fmi3", f"{model}_fmi3_impl")  # the builder imports the entry by name
+        _forget(entries)  # ... and must not find one of an earlier build of the same model
+        try:
+            built = standard.build_fmu(script, dest=stage / "out", project_files=[*files, *more],
+                                       **standard.capabilities)
+        finally:
+            _forget(entries)  # an FMU of this model run in this process imports its own files
         target = out_dir / f"{model}.fmu"
         with zipfile.ZipFile(built) as zin, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as zout:
             for item in zin.infolist():

@@ -1,4 +1,4 @@
-"""Declarative base for dobsim's pythonfmu wrappers.
+"""Declarative base for dobsim's pythonfmu wrappers: the component SDK (``dobsim.Component``).
 
 A wrapper lists its ports and parameters as class attributes; this base registers
 them as FMI scalar variables (vectors become ``name[1]``, ``name[2]``, matrices
@@ -10,12 +10,16 @@ called when initialisation ends) and ``step(t, h)`` (advance from t to t + h
 with the inputs held, then write the outputs). Both read ``self.p[name]``,
 ``self.u[name]`` and write ``self.y[name]`` (numpy arrays of the declared shape).
 
-This file is bundled into every FMU as ``fmus/_component.py``.
+This file is bundled into every FMU as ``fmus/_component.py``. The user's guide is
+docs/components.md ("Write your own component").
 """
 from __future__ import annotations
 
 import copy
 import pickle
+import re
+import sys
+import traceback
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,6 +29,24 @@ from pythonfmu.enums import Fmi2Status
 
 @dataclass(frozen=True)
 class Input:
+    """An input port: a Real (FMI 3.0 Float64) scalar, vector or matrix, continuous.
+
+    Parameters
+    ----------
+    name : str
+        The variable name (a Python identifier); a vector ``q`` becomes ``q[1]``, ``q[2]`` in
+        FMI 2.0 and one array ``q`` in FMI 3.0.
+    shape : tuple, optional
+        ``()`` for a scalar (default), ``(n,)`` for a vector, ``(n, m)`` for a matrix. Fixed at build
+        time (no structural parameters).
+    start : float or array_like, optional
+        The start value, broadcast to ``shape``.
+    unit : str, optional
+        The unit (a key of ``BASE_UNITS`` in fmus/tooling/fmi2.py gets SI exponents; any other
+        string is declared without them).
+    description : str, optional
+        One line for the model description.
+    """
     name: str
     shape: tuple = ()
     start: object = 0.0
@@ -34,6 +56,23 @@ class Input:
 
 @dataclass(frozen=True)
 class Output:
+    """An output port: a Real (FMI 3.0 Float64) scalar, vector or matrix, continuous.
+
+    Parameters
+    ----------
+    name : str
+        The variable name.
+    shape : tuple, optional
+        As :class:`Input`.
+    unit : str, optional
+        The unit.
+    description : str, optional
+        One line for the model description.
+    depends : tuple of str, optional
+        The inputs with direct feedthrough to this output (those ``output()`` reads to write it):
+        the model description's ModelStructure, which Gauss-Seidel ordering and algebraic-loop
+        detection use. Empty (default) for a state output.
+    """
     name: str
     shape: tuple = ()
     unit: str = ""
@@ -43,6 +82,25 @@ class Output:
 
 @dataclass(frozen=True)
 class Parameter:
+    """A parameter: Real (FMI 3.0 Float64) or, with ``integer=True``, Integer (Int32).
+
+    Parameters
+    ----------
+    name : str
+        The variable name.
+    start : float, int or array_like, optional
+        The default value; its shape is the parameter's (a list gives a vector, a nested list a
+        matrix).
+    unit : str, optional
+        The unit.
+    description : str, optional
+        One line for the model description.
+    tunable : bool, optional
+        False (default): ``fixed``, set before initialisation only, read in ``setup()``. True:
+        ``tunable``, may change between steps; read it from ``self.p`` in ``output()``/``step()``.
+    integer : bool, optional
+        An Integer / Int32 (seeds, counts); scalars and arrays alike.
+    """
     name: str
     start: object = 0.0
     unit: str = ""
@@ -63,15 +121,48 @@ def indices(shape):
 
 
 class StepFailed(Exception):
-    """Raised by ``step`` when the component cannot continue (maps to fmi2Error)."""
+    """Raised by ``step`` when the component cannot continue: the step ends with fmi2Discard
+    (FMI 3.0: fmi3Discard and terminateSimulation) and the message is logged with status error."""
 
 
 _MODEL_ERRORS = (StepFailed, ValueError, ArithmeticError, np.linalg.LinAlgError)
+# a traceback frame of the base classes themselves (not worth showing) and the private package
+# an FMU's bundled dobsim modules travel under (shown as dobsim/...)
+_MACHINERY = re.compile(r"[/\\]fmus[/\\]_(component|fmi3)\.py$")
+_PRIVATE = re.compile(r"^.*[/\\]_dobsim_\w+?_[0-9a-f]{8}[/\\]")
+_FRAMES = 3  # the traceback's last frames the log shows
 # what setting a value reference invalidates
 _NOTHING, _PARAMETER, _INPUT = "nothing", "parameter", "input"
 
 
 class Component(Fmi2Slave):
+    """Base of a co-simulation component that dobsim builds into FMI 2.0 and FMI 3.0 FMUs.
+
+    A subclass declares its ports as class attributes and implements three methods; ``dobsim
+    build FILE.py`` makes an FMU of each standard from it (docs/components.md).
+
+    Class attributes:
+
+    * ``parameters``, ``inputs``, ``outputs``: tuples of :class:`Parameter`, :class:`Input`,
+      :class:`Output` (value references in that order);
+    * ``description``: one line, the model description's;
+    * ``output_reads_inputs`` (True): set False when ``output()`` reads no input (a plant whose
+      outputs are its state): setting an input then does not re-run ``output()``;
+    * ``evaluate_inputs_before_step`` (True): set False for a sampled component whose ``step()``
+      uses the sample its last ``output()`` took, not the inputs set just before the step.
+
+    In the methods, ``self.p[name]``, ``self.u[name]`` and ``self.y[name]`` are numpy arrays of the
+    declared shape (0-d for scalars) over the FMU's value buffer: read with ``float(...)``, write
+    in place (``self.y["u"][...] = value``). ``self.time`` is the current time [s]. Every other
+    attribute the methods set is the component's state: FMU state get/set/serialize (rollback)
+    deep-copies them, so keep them picklable (numbers, numpy arrays, plain objects).
+
+    Errors: raise :class:`StepFailed` (or ``ValueError``, ``ArithmeticError``,
+    ``numpy.linalg.LinAlgError``) when the component cannot go on: the step ends with fmi2Discard
+    / fmi3Discard and the FMU logs, with status error, the message, the file, line and function of
+    the code that raised it and the traceback's last frames. Any other exception is logged the
+    same way and ends the call with pythonfmu's own error status.
+    """
     inputs: tuple = ()
     outputs: tuple = ()
     parameters: tuple = ()
@@ -149,14 +240,46 @@ class Component(Fmi2Slave):
 
     # --- implemented by wrappers ------------------------------------------------------
     def setup(self):
-        """Build the algorithm and its initial state from ``self.p``."""
+        """Build the algorithm and set the initial state from ``self.p`` (and ``self.time``, the
+        start time).
+
+        Called when initialisation ends (and on a get before it, after parameters changed);
+        raise ``ValueError`` naming a bad parameter to refuse it.
+        """
 
     def output(self):
-        """Write ``self.y`` from the current state and ``self.u``; must not advance state."""
+        """Write ``self.y`` from the current state (and ``self.u`` for direct feedthrough).
+
+        Must not advance the state: hosts call it again whenever inputs change. Read only the
+        inputs that the outputs' ``depends`` declare (a plant whose outputs are its state reads
+        none and sets ``output_reads_inputs = False``).
+        """
 
     def step(self, t, h):
-        """Advance the state from t to t + h [s] with ``self.u`` held."""
+        """Advance the state from t to t + h with ``self.u`` held.
+
+        Parameters
+        ----------
+        t : float
+            The communication point the step starts at [s].
+        h : float
+            The step size [s] (the host may vary it; a discrete component runs one sample per
+            call and its rate is set in the system).
+        """
         raise NotImplementedError
+
+    def message(self, text, level="info"):
+        """Log ``text`` through the FMI logger (both standards).
+
+        Parameters
+        ----------
+        text : str
+            The message.
+        level : {"info", "warning", "error"}, optional
+            Its status: ok, warning or error.
+        """
+        self.log(text, dict(info=Fmi2Status.ok, warning=Fmi2Status.warning,
+                            error=Fmi2Status.error)[level])
 
     # --- FMI ---------------------------------------------------------------------------
     def _refresh(self):
@@ -214,6 +337,9 @@ class Component(Fmi2Slave):
         except _MODEL_ERRORS as err:
             self._report(err)
             return False
+        except Exception as err:  # a bug: logged where it is, then pythonfmu's own error status
+            self._report(err)
+            raise
         return True
 
     def _guard(self, fn):
@@ -223,9 +349,12 @@ class Component(Fmi2Slave):
         except _MODEL_ERRORS as err:
             self._report(err)
             raise StepFailed(str(err)) from err
+        except Exception as err:
+            self._report(err)
+            raise
 
     def _report(self, err):
-        self.log(f"{self.instance_name} at t={self.time:g}: {err}", Fmi2Status.error)
+        self.log(_describe(err, type(self), f"{self.instance_name} at t={self.time:g}"), Fmi2Status.error)
 
     # fmi2GetFMUstate/SetFMUstate: the port arrays are restored in place (the FMI
     # getters/setters hold references to them), every other attribute is deep-copied.
@@ -250,3 +379,38 @@ class Component(Fmi2Slave):
         state = copy.deepcopy(state)
         self._buf[...] = state.pop("_buf")
         vars(self).update(state)
+
+
+def _describe(err, cls, head):
+    """The log message of ``err`` raised in the code of ``cls``: a first line (``head``, the
+    error and the file, line and function that raised it) and the traceback's last frames.
+
+    The FMU's entry module (the component's file behind dobsim's preamble) records its source's
+    name and line offset in ``__dobsim_source__``: frames in it name the user's file and line."""
+    modules = [sys.modules.get(klass.__module__) for klass in cls.__mro__]  # FMI 3.0: the entry's class
+    module = next((m for m in modules if hasattr(m, "__dobsim_source__")), modules[0])  # derives from it
+    source = getattr(module, "__dobsim_source__", None)
+    entry = getattr(module, "__file__", None)
+    frames = []
+    for fs in traceback.extract_tb(err.__traceback__):
+        if _MACHINERY.search(fs.filename):
+            continue
+        ours = fs.filename == entry
+        if ours and source is not None:
+            name, line = source[0], fs.lineno - source[1]
+        else:
+            name, line = _PRIVATE.sub("dobsim/", fs.filename), fs.lineno
+        frames.append((ours, name, line, fs.name, fs.line))
+    what = str(err) if isinstance(err, StepFailed) else f"{type(err).__name__}: {err}"
+    first = f"{head}: {what}"
+    if frames:  # the innermost frame in the component's own file, else the innermost one
+        _, name, line, func, _ = next((f for f in reversed(frames) if f[0]), frames[-1])
+        first += f" ({name}:{line} in {func})"
+    lines = [first]
+    if frames:
+        lines.append("Traceback (last frames, most recent call last):")
+        for _, name, line, func, text in frames[-_FRAMES:]:
+            lines.append(f'  File "{name}", line {line}, in {func}')
+            if text:
+                lines.append(f"    {text}")
+    return "\n".join(lines)

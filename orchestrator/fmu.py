@@ -41,6 +41,15 @@ C3_TYPES = {"Float64": ctypes.c_double, "Float32": ctypes.c_float, "Boolean": ct
 PYTHON = {"Real": float, "Boolean": bool, "String": str, "Integer": int, "Enumeration": int}
 
 
+
+def _tail(log):
+    """The last three log messages for a fault's text, each by its headline: the first line (a
+    component's error message puts the error and where it was raised there, a traceback below
+    it), the last one of a Python traceback."""
+    lines = [[ln for ln in m.splitlines() if ln.strip()] for m in log[-3:]]
+    return " | ".join(ls[-1] if ls[0].startswith("Traceback (most recent") else ls[0] for ls in lines if ls)
+
+
 class Port:
     """Variables of one type read or written together: value references and a value buffer.
 
@@ -149,7 +158,7 @@ class Instance:
             Always; fmi2Fatal / fmi3Fatal also marks the instance fatal (nothing is called after it).
         """
         self.fatal = self.fatal or status == fmi2Fatal
-        tail = " | ".join(m for m in self.log[-3:] if m)
+        tail = _tail(self.log)
         name = STATUS.get(status, status) if isinstance(status, int) else status
         if isinstance(name, str) and self.fmi3:
             name = name.replace("fmi2", "fmi3")
@@ -408,7 +417,7 @@ class Instance2(Instance):
         try:
             self.slave.instantiate(callbacks=self._callbacks, loggingOn=True)
         except Exception:
-            tail = " | ".join(m for m in self.log[-3:] if m)
+            tail = _tail(self.log)
             raise FMUError(f"component {self.name!r}: fmi2Instantiate returned NULL (GUID "
                            f"{self.fmu_model.guid}, modelIdentifier {self.fmu_model.model_identifier})"
                            + (f": {tail}" if tail else "")) from None
@@ -532,7 +541,7 @@ class Instance3(Instance):
         try:
             self.slave.instantiate(loggingOn=True, logMessage=self._logger3)
         except Exception:
-            tail = " | ".join(m for m in self.log[-3:] if m)
+            tail = _tail(self.log)
             raise FMUError(f"component {self.name!r}: fmi3InstantiateCoSimulation returned NULL (instantiationToken "
                            f"{self.fmu_model.guid}, modelIdentifier {self.fmu_model.model_identifier})"
                            + (f": {tail}" if tail else "")) from None

@@ -284,7 +284,8 @@ def test_a_failing_fmi3_step_discards_asks_to_terminate_and_logs_why(tmp_path):
         status = fmu._functions["fmi3DoStep"](fmu.component, 5 * STEP, STEP, True, ctypes.byref(event),
                                               ctypes.byref(terminate), ctypes.byref(early), ctypes.byref(last))
         assert (status, terminate.value, last.value) == (2, True, 5 * STEP)  # fmi3Discard
-        assert (3, "bad at t=0.005: injected failure at t=0.005") in messages, messages
+        first_lines = [(status, text.splitlines()[0]) for status, text in messages]
+        assert (3, "bad at t=0.005: injected failure at t=0.005 (failing_step.py:15 in step)") in first_lines, messages
     finally:
         fmu.freeInstance()
 

@@ -60,10 +60,26 @@ def _build_files(args, files, fmi):
     return _check_built(fmus) if args.check else 0
 
 
+def _cmd_new(args):
+    """dobsim new component NAME: a component template and its test (fmus/tooling/templates.py)."""
+    from dobsim.errors import ComponentSourceError
+    from dobsim.fmus.tooling.templates import new_component
+    try:
+        files = new_component(args.name, args.kind, args.out)
+    except ComponentSourceError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    print(f"wrote {files[0]} and {files[1]}: dobsim build {files[0]} && pytest {files[1]}")
+    return 0
+
+
 def _check_built(fmus):
     """--check: dobsim check --strict (with the smoke run) of the FMUs just built."""
     from dobsim.orchestrator import check
-    return check.main([*map(str, fmus), "--strict"]) if fmus else 0
+    status = check.main([*map(str, fmus), "--strict"]) if fmus else 0
+    if status == 0:
+        print(f"dobsim check --strict: {len(fmus)} FMUs, no problems")
+    return status
 
 
 def _rows(res):
@@ -196,6 +212,14 @@ def _dispatch(argv):
     b.add_argument("--check", action="store_true",
                    help="run dobsim check --strict (with the smoke run) on every FMU built; exit 1 if one fails")
     b.set_defaults(fn=_cmd_build)
+
+    n = sub.add_parser("new", help="write a component template and its test")
+    n.add_argument("what", choices=["component"])
+    n.add_argument("name", help="class name, e.g. MyPi (writes my_pi.py and test_my_pi.py)")
+    n.add_argument("--kind", choices=["controller", "plant", "source"], default="controller",
+                   help="a discrete PI controller (default), a first-order plant, a seeded noise source")
+    n.add_argument("--out", default=".", help="folder of the two files (default: the current one)")
+    n.set_defaults(fn=_cmd_new)
 
     r = sub.add_parser("run", help="co-simulate an SSP system")
     r.add_argument("system", help=".ssp archive, .ssd file, or one .fmu run on its own")

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
+from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
 
 
@@ -173,10 +174,14 @@ class Component(Fmi2Slave):
     #: a component whose output() does not read self.u (a plant whose outputs are its state)
     #: sets this False: setting an input then leaves the outputs valid (no output() re-run)
     output_reads_inputs = True
+    #: the model description's DefaultExperiment, a hint to hosts: dict(start=, stop=, step=)
+    #: (any of them; seconds), e.g. the sample time of a discrete controller as ``step``
+    experiment = None
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self.author = "dobsim"
+        self.default_experiment = _default_experiment(self.experiment)
         causalities = dict(p=Fmi2Causality.parameter, u=Fmi2Causality.input, y=Fmi2Causality.output)
         for group, item, view in self._allocate():
             integer = group == "p" and item.integer
@@ -379,6 +384,17 @@ class Component(Fmi2Slave):
         state = copy.deepcopy(state)
         self._buf[...] = state.pop("_buf")
         vars(self).update(state)
+
+
+def _default_experiment(experiment):
+    """pythonfmu's DefaultExperiment of a Component's ``experiment`` dict (None: none)."""
+    if experiment is None:
+        return None
+    unknown = set(experiment) - {"start", "stop", "step"}
+    if unknown:
+        raise ValueError(f"experiment: unknown key(s) {', '.join(sorted(unknown))}; expected start, stop, step")
+    return DefaultExperiment(start_time=experiment.get("start"), stop_time=experiment.get("stop"),
+                             step_size=experiment.get("step"))
 
 
 def _describe(err, cls, head):

@@ -31,7 +31,7 @@ from pythonfmu3 import (
 from pythonfmu3.enums import Fmi3Status
 from pythonfmu3.fmi3slave import Fmi3StepResult
 
-from dobsim.fmus._component import Component
+from dobsim.fmus._component import Component, _default_experiment
 
 TIME_VR = 0
 _CAUSALITY = dict(p=Fmi3Causality.parameter, u=Fmi3Causality.input, y=Fmi3Causality.output)
@@ -53,6 +53,7 @@ class Component3(Fmi3Slave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self.author = "dobsim"
+        self.default_experiment = _default_experiment(self.experiment)
         self.register_variable(Float64("time", causality=Fmi3Causality.independent,
                                        variability=Fmi3Variability.continuous,
                                        description="simulation time", unit="s",

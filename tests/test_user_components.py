@@ -26,6 +26,7 @@ from dobsim import Component, Input, Output, Parameter
 
 class SdkVectorGain(Component):
     description = "y = k u on a 3-vector"
+    experiment = dict(stop=2.0, step=0.05)
     parameters = (Parameter("k", [1.0, 2.0, 3.0], "", "gains"),)
     inputs = (Input("u", shape=(3,), unit="m", description="input"),)
     outputs = (Output("y", shape=(3,), unit="m", description="k u", depends=("u",)),)
@@ -136,8 +137,10 @@ def test_requirements_are_exactly_what_the_file_imports(tmp_path, monkeypatch):
         bundled = {n.split("/", 2)[2] for n in names if re.match(r"resources/_dobsim_\w+_[0-9a-f]{8}/", n)}
         extra = {"fmus/_fmi3.py"} if "fmus3" in str(fmu) else set()
         assert bundled == {"__init__.py", "fmus/__init__.py", "fmus/_component.py"} | extra, fmu
-    md = read_model_description(str(built[1]))
-    (u,) = [v for v in md.modelVariables if v.name == "u"]
+    for fmu in built[:2]:
+        md = read_model_description(str(fmu))
+        assert (md.defaultExperiment.stopTime, md.defaultExperiment.stepSize) == ("2.0", "0.05")
+    (u,) = [v for v in md.modelVariables if v.name == "u"]  # FMI 3.0: one array
     assert [d.start for d in u.dimensions] == [3] and u.unit == "m"
     res = fmpy.simulate_fmu(str(built[0]), stop_time=0.1, output_interval=0.1,
                             start_values={"u[1]": 1.0, "u[2]": 1.0, "u[3]": 2.0})
@@ -216,3 +219,42 @@ def test_a_user_component_runs_with_dobsims_components_under_both_masters(exampl
         assert abs(x[-1]) < 0.3 and np.all(np.isfinite(u))  # the PI loop regulates x to r = 0
     diff = np.max(np.abs(np.asarray(runs["jacobi"]["plant.x"]) - np.asarray(runs["gauss-seidel"]["plant.x"])))
     assert 0 < diff < 0.05  # the masters differ by the controller's one-step delay
+
+
+def test_new_component_writes_two_files_and_never_overwrites(tmp_path, capsys):
+    assert main(["new", "component", "my_gain_pi", "--out", str(tmp_path)]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["my_gain_pi.py", "test_my_gain_pi.py"]
+    assert "class MyGainPi(Component):" in (tmp_path / "my_gain_pi.py").read_text()
+    before = (tmp_path / "my_gain_pi.py").read_text()
+    capsys.readouterr()
+    assert main(["new", "component", "MyGainPi", "--kind", "plant", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and re.match(r"error: .*my_gain_pi\.py: exists already; not overwritten", err[0]), err
+    assert (tmp_path / "my_gain_pi.py").read_text() == before
+    assert main(["new", "component", "1st"]) == 2
+
+
+NAN_OUTPUT = '''from dobsim import Component, Output
+
+
+class SdkNanOut(Component):
+    description = "writes nan"
+    output_reads_inputs = False
+    outputs = (Output("y", description="nan"),)
+
+    def output(self):
+        self.y["y"][...] = float("nan")
+
+    def step(self, t, h):
+        pass
+'''
+
+
+def test_build_check_runs_the_strict_check_on_what_it_built(tmp_path, capsys):
+    good = new_component("SdkCheckedPlant", "plant", tmp_path)[0]
+    assert main(["build", str(good), "--fmi", "2", "--out", str(tmp_path / "out"), "--check"]) == 0
+    assert "dobsim check --strict: 1 FMUs, no problems" in capsys.readouterr().out
+    bad = _write(tmp_path, "sdk_nan_out.py", NAN_OUTPUT)
+    assert main(["build", str(bad), "--fmi", "3", "--out", str(tmp_path / "out"), "--check"]) == 1
+    out = capsys.readouterr().out
+    assert "SdkNanOut.fmu" in out and "dynamic-finite" in out, out

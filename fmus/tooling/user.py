@@ -145,9 +145,12 @@ def build_files(paths, out="build", fmi=("2", "3"), name=None, progress=print):
             start = time.perf_counter()
             try:
                 path = pipeline.build(model, Path(out) / STANDARDS[version], standard, classes)
-            except (LookupError, ValueError) as err:  # an import the FMU cannot carry
+            except (LookupError, ValueError) as err:  # an import the FMU cannot carry, say
                 text = str(err)
                 raise ComponentSourceError(text if text.startswith(str(source)) else f"{source}: {text}") from None
+            except Exception as err:  # the class itself fails (pythonfmu instantiates it to describe it)
+                raise ComponentSourceError(f"{source}: building {model} for FMI {standard.version} failed: "
+                                           f"{type(err).__name__}: {err}") from None
             progress(f"built {path} ({time.perf_counter() - start:.1f} s, {path.stat().st_size / 1e3:.0f} kB)")
             built.append(path)
     return built

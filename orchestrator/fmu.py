@@ -43,11 +43,17 @@ PYTHON = {"Real": float, "Boolean": bool, "String": str, "Integer": int, "Enumer
 
 
 def _tail(log):
-    """The last three log messages for a fault's text, each by its headline: the first line (a
-    component's error message puts the error and where it was raised there, a traceback below
-    it), the last one of a Python traceback."""
-    lines = [[ln for ln in m.splitlines() if ln.strip()] for m in log[-3:]]
-    return " | ".join(ls[-1] if ls[0].startswith("Traceback (most recent") else ls[0] for ls in lines if ls)
+    """The last three log messages for a fault's text, each on one line: a message's lines before
+    a traceback in it (a component's error message puts the error and where it was raised on its
+    first line, the traceback below it), the last line of a bare Python traceback."""
+    heads = []
+    for message in log[-3:]:
+        lines = [ln.strip() for ln in message.splitlines() if ln.strip()]
+        cut = next((i for i, ln in enumerate(lines) if ln.startswith("Traceback (")), len(lines))
+        head = lines[:cut] or lines[-1:]
+        if head:
+            heads.append(" ".join(head))
+    return " | ".join(heads)
 
 
 class Port:

@@ -19,6 +19,8 @@ from dobsim.orchestrator import SimulationError, simulate
 from dobsim.orchestrator import sspwriter as ssp
 
 NUMPY_ONLY = '''"""A gain on a vector: numpy only."""
+from __future__ import annotations
+
 import numpy as np
 
 from dobsim import Component, Input, Output, Parameter
@@ -61,9 +63,18 @@ class SdkScipyLag(Component):
             a, b = cont2discrete((np.array([[-1.0]]), np.array([[1.0]]), np.eye(1), np.zeros((1, 1))), h)[:2]
             self.a, self.b, self.h = float(a[0, 0]), float(b[0, 0]), h
         self.x = self.a * self.x + self.b * float(self.u["u"])
+
+
+class SdkScipyLagTwice(SdkScipyLag):  # deeper: its FMU is not built (--name), nor taken for the other
+    description = "twice the lag's state"
+
+    def output(self):
+        self.y["x"][...] = 2 * self.x
 '''
 
 FAULTY = '''"""Fails on purpose: a ZeroDivisionError in step, a TypeError in a helper."""
+from __future__ import annotations
+
 from dobsim import Component, Output, Parameter
 
 
@@ -124,10 +135,12 @@ def test_bad_component_files_get_one_error_line(tmp_path, monkeypatch, capsys, a
 
 def test_requirements_are_exactly_what_the_file_imports(tmp_path, monkeypatch):
     """numpy only -> numpy; scipy.signal -> scipy and numpy (the base imports numpy); the FMU
-    carries the base and no other dobsim module; a vector port is one FMI 3.0 array."""
+    carries the base and no other dobsim module; a vector port is one FMI 3.0 array; --name
+    builds one class of a file that has a deeper one."""
     monkeypatch.chdir(tmp_path)  # any folder: the files are not in dobsim
     built = build_files([_write(tmp_path / "src", "gain.py", NUMPY_ONLY)], "out", progress=lambda msg: None)
-    built += build_files([_write(tmp_path / "src", "lag.py", WITH_SCIPY)], "out", fmi=("2",), progress=lambda msg: None)
+    built += build_files([_write(tmp_path / "src", "lag.py", WITH_SCIPY)], "out", fmi=("2",), name="SdkScipyLag",
+                         progress=lambda msg: None)
     assert [p.relative_to("out").as_posix() for p in built] == [
         "fmus/SdkVectorGain.fmu", "fmus3/SdkVectorGain.fmu", "fmus/SdkScipyLag.fmu"]
     pin = {d: f"{d}=={metadata.version(d)}" for d in ("numpy", "scipy")}

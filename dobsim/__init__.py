@@ -4,6 +4,7 @@ The public API, imported on first use so that ``import dobsim`` stays cheap:
 
 - :func:`simulate` runs an SSP system (or one FMU) and returns a :class:`Result`;
 - :class:`RunOptions`, :class:`Result`, :func:`read_csv`;
+- :class:`System` composes FMUs into an SSP system (connect, parameters, write, simulate);
 - :func:`check` runs the compliance checks on FMUs and SSP archives;
 - :func:`sweep` runs a parameter sweep / Monte-Carlo campaign (``pip install 'dobsim[sweep]'``);
 - :mod:`dobsim.errors` holds every exception dobsim raises on purpose.
@@ -22,6 +23,7 @@ _LAZY = {
     "read_csv": ("dobsim.orchestrator.results", "read_csv"),
     "Problem": ("dobsim.orchestrator.problems", "Problem"),
     "check": ("dobsim.orchestrator.check", "check_paths"),
+    "System": ("dobsim.orchestrator.compose", "System"),
     "sweep": ("dobsim.orchestrator.campaign", "sweep"),
     "errors": ("dobsim.errors", None),
 }

@@ -77,6 +77,12 @@ class DescriptionError(DobsimError, ValueError):
     component, connector, connection or parameter and what SSP cannot say about it."""
 
 
+class CompositionError(SSPError):
+    """A :class:`dobsim.System` call that cannot be done (a connection, a value, a component):
+    the message is the one the SSP reader would give for the written file; ``problems`` holds
+    the :class:`~dobsim.orchestrator.problems.Problem` objects."""
+
+
 class MissingExtra(DobsimError, ImportError):
     """A command needs an optional part of dobsim that is not installed; the message names the
     extra to install (``pip install 'dobsim[sweep]'``)."""

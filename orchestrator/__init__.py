@@ -9,6 +9,7 @@ place that calls FMUs), :mod:`~dobsim.orchestrator.algorithms` (Jacobi, Gauss-Se
 :mod:`~dobsim.orchestrator.kernel` (the compiled loop), :mod:`~dobsim.orchestrator.observers` (CSV,
 MCAP, progress, memory), :mod:`~dobsim.orchestrator.results`, :mod:`~dobsim.orchestrator.check`
 (compliance rules), :mod:`~dobsim.orchestrator.pack` (SSD + FMUs into an .ssp),
+:mod:`~dobsim.orchestrator.compose` (:class:`System`: compose FMUs into an SSP in Python),
 :mod:`~dobsim.orchestrator.campaign` (sweeps on Dask).
 
 The names below are imported on first use (``import dobsim.orchestrator`` stays cheap).
@@ -18,8 +19,9 @@ _LAZY = {
     "Simulation": "execution", "request_stop": "execution",
     "Result": "results", "read_csv": "results",
     "Problem": "problems",
+    "System": "compose",
 }
-_ERRORS = ("SimulationError", "Interrupted", "SSPError", "FMUError", "OutputError")
+_ERRORS = ("SimulationError", "Interrupted", "SSPError", "FMUError", "OutputError", "CompositionError")
 
 __all__ = [*_LAZY, *_ERRORS]
 

@@ -465,41 +465,9 @@ def resolve(ssd, label_of=None):
             units = {**f.units, **units}
     wires, fed = [], {}
     elements = {n: _elements(c.fmu) for n, c in comps.items()}
+    connectors = {n: c.connectors for n, c in ssd.components.items()}
     for con in ssd.connections:
-        el = f"connection {con} (line {con.line})"
-        if con.start_element is None or con.end_element is None:
-            P.append(Problem(ssd.label, el, "dobsim-unsupported",
-                             "connections to the system's own connectors are not supported"))
-            continue
-        ends = []
-        for e, cn, ix in ((con.start_element, con.start_connector, con.start_indices),
-                          (con.end_element, con.end_connector, con.end_indices)):
-            if e not in ssd.components:
-                P.append(Problem(ssd.label, el, "ssp-connection", f'no component "{e}"'))
-            elif cn not in ssd.components[e].connectors:
-                P.append(Problem(ssd.label, el, "ssp-connection", f'component "{e}" has no connector "{cn}"'))
-            elif e in comps and cn in elements[e]:
-                found, why = _select(elements[e][cn], ix)
-                if why:
-                    P.append(Problem(ssd.label, el, "ssp-connection", f"{e}.{cn}: {why}"))
-                else:
-                    ends.append(found)
-        if len(ends) != 2:
-            continue
-        a, b = ends
-        if len(a) != len(b) or (len(a) > 1 and a[0].shape != b[0].shape and not (con.start_indices or con.end_indices)):
-            shape = [x[0].shape if len(x) > 1 else () for x in (a, b)]
-            P.append(Problem(ssd.label, el, "ssp-connection",
-                             f"connects an array of shape {shape[0]} to one of shape {shape[1]} (same shapes, or "
-                             "one element per connection with startIndices/endIndices)"))
-            continue
-        kinds = (ssd.components[con.start_element].connectors[con.start_connector],
-                 ssd.components[con.end_element].connectors[con.end_connector])
-        for va, vb in zip(a, b):
-            wire = _wire(ssd, con, kinds, va, vb, f"{el}, {va.name} -> {vb.name}" if len(a) > 1 else el,
-                         units, fed, P)
-            if wire is not None:
-                wires.append(wire)
+        wires += connection_wires(ssd.label, connectors, elements, con, units, fed, P)
     exp = ssd.experiment
     for cname, every in exp.rates.items():
         if cname not in ssd.components or every < 1:
@@ -508,6 +476,72 @@ def resolve(ssd, label_of=None):
     if len(comps) != len(ssd.components):
         return None, P
     return System(ssd.name, ssd.path, ssd.label, comps, tuple(wires), exp, ssd.path.parent), P
+
+
+def connection_wires(label, connectors, elements, con, units, fed, P):
+    """The Wires of one connection (one per element for arrays), its problems appended to P.
+
+    The rules of a connection, shared by the reader (:func:`resolve`) and the composer
+    (:class:`dobsim.orchestrator.compose.System`, at its ``connect`` call).
+
+    Parameters
+    ----------
+    label : str
+        The file (or system) named in the problems.
+    connectors : dict
+        ``{component: {connector name: Connector}}``: what the SSD declares.
+    elements : dict
+        ``{component: {connector name: [Variable, ...]}}`` of the components whose FMU was
+        read (:func:`_elements`).
+    con : SsdConnection
+        The connection.
+    units : dict
+        ``{unit name: SI base-unit exponents}`` known to the system.
+    fed : dict
+        ``{(component, input): wire text}`` of the inputs already driven (updated).
+    P : list of Problem
+        Problems found (appended to).
+
+    Returns
+    -------
+    list of Wire
+        Empty after an error.
+    """
+    wires = []
+    el = f"connection {con}" + (f" (line {con.line})" if con.line else "")
+    if con.start_element is None or con.end_element is None:
+        P.append(Problem(label, el, "dobsim-unsupported",
+                         "connections to the system's own connectors are not supported"))
+        return wires
+    ends = []
+    for e, cn, ix in ((con.start_element, con.start_connector, con.start_indices),
+                      (con.end_element, con.end_connector, con.end_indices)):
+        if e not in connectors:
+            P.append(Problem(label, el, "ssp-connection", f'no component "{e}"'))
+        elif cn not in connectors[e]:
+            P.append(Problem(label, el, "ssp-connection", f'component "{e}" has no connector "{cn}"'))
+        elif e in elements and cn in elements[e]:
+            found, why = _select(elements[e][cn], ix)
+            if why:
+                P.append(Problem(label, el, "ssp-connection", f"{e}.{cn}: {why}"))
+            else:
+                ends.append(found)
+    if len(ends) != 2:
+        return wires
+    a, b = ends
+    if len(a) != len(b) or (len(a) > 1 and a[0].shape != b[0].shape and not (con.start_indices or con.end_indices)):
+        shape = [x[0].shape if len(x) > 1 else () for x in (a, b)]
+        P.append(Problem(label, el, "ssp-connection",
+                         f"connects an array of shape {shape[0]} to one of shape {shape[1]} (same shapes, or "
+                         "one element per connection with startIndices/endIndices)"))
+        return wires
+    kinds = (connectors[con.start_element][con.start_connector], connectors[con.end_element][con.end_connector])
+    for va, vb in zip(a, b):
+        wire = _wire(label, con, kinds, va, vb, f"{el}, {va.name} -> {vb.name}" if len(a) > 1 else el,
+                     units, fed, P)
+        if wire is not None:
+            wires.append(wire)
+    return wires
 
 
 def _elements(fmu):
@@ -554,39 +588,39 @@ def _select(variables, indices):
     return [variables[int(np.ravel_multi_index(tuple(i - 1 for i in indices), shape))]], None
 
 
-def _wire(ssd, con, connectors, a, b, el, units, fed, P):
+def _wire(label, con, connectors, a, b, el, units, fed, P):
     """The Wire a -> b of connection con (output a, input b), or None with its problems in P."""
     ka, kb = connectors[0].kind, connectors[1].kind
     if ka not in ("output", "calculatedParameter", "parameter") or kb not in ("input", "parameter"):
-        P.append(Problem(ssd.label, el, "ssp-connection", f"must go from an output to an input (is {ka} -> {kb})"))
+        P.append(Problem(label, el, "ssp-connection", f"must go from an output to an input (is {ka} -> {kb})"))
         return None
     if ka not in SOURCE_KINDS or kb not in SINK_KINDS:
-        P.append(Problem(ssd.label, el, "dobsim-unsupported",
+        P.append(Problem(label, el, "dobsim-unsupported",
                          f"{ka} -> {kb} connections are not supported (output -> input only)"))
         return None
     why = _type_problem(a.type, b.type)
     if why:
-        P.append(Problem(ssd.label, el, "ssp-connection-type", why))
+        P.append(Problem(label, el, "ssp-connection-type", why))
         return None
     if a.type != b.type and b.type == "Real":
-        P.append(Problem(ssd.label, el, "ssp-connection-type", f"{_a(a.type)} output drives a Real input "
+        P.append(Problem(label, el, "ssp-connection-type", f"{_a(a.type)} output drives a Real input "
                          "(converted exactly)", "note"))
     if con.transformed and (a.type not in NUMERIC or b.type not in NUMERIC):
-        P.append(Problem(ssd.label, el, "ssp-connection", f"a LinearTransformation needs numbers, not {a.type}"))
+        P.append(Problem(label, el, "ssp-connection", f"a LinearTransformation needs numbers, not {a.type}"))
         return None
     if con.transformed and b.type != "Real" and (con.factor != 1 or con.offset != 0):
-        P.append(Problem(ssd.label, el, "ssp-connection-type",
+        P.append(Problem(label, el, "ssp-connection-type",
                          f"a LinearTransformation into {_a(b.type)} input would round"))
         return None
     ua, ub = connectors[0].unit or a.unit, connectors[1].unit or b.unit
     if a.type == "Real" and not con.transformed and not _unit_compatible(ua, ub, units):
-        P.append(Problem(ssd.label, el, "ssp-connection-units",
+        P.append(Problem(label, el, "ssp-connection-units",
                          f'units "{ua}" and "{ub}" are not compatible '
                          "(no LinearTransformation, different SI base units)"))
         return None
     key = (con.end_element, b.name)
     if key in fed:
-        P.append(Problem(ssd.label, el, "ssp-connection",
+        P.append(Problem(label, el, "ssp-connection",
                          f"input {con.end_element}.{b.name} is already driven by {fed[key]}"))
         return None
     wire = Wire(con.start_element, a, con.end_element, b, con.factor, con.offset)

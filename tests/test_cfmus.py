@@ -359,11 +359,12 @@ def test_make_ssp_types_connectors_and_writes_dobsim_step_only_when_asked(c_fmus
 
 def test_make_ssp_names_what_is_wrong(c_fmus, tmp_path):
     comps = {"g": c_fmus["Gain"]}
-    with pytest.raises(ValueError, match="'g.w': Gain.fmu has no variable 'w'"):
+    # the SSP reader's messages (dobsim.System checks with its rules)
+    with pytest.raises(ValueError, match='connection g.y -> g.w: component "g" has no connector "w"'):
         make_ssp(tmp_path / "x.ssp", comps, [("g.y", "g.w")])
-    with pytest.raises(ValueError, match="'h.y': expected 'component.variable'"):
+    with pytest.raises(ValueError, match='connection h.y -> g.u: no component "h"'):
         make_ssp(tmp_path / "x.ssp", comps, [("h.y", "g.u")])
-    with pytest.raises(ValueError, match=r"'g.y': only parameters and inputs can be bound \(causality is 'output'\)"):
+    with pytest.raises(ValueError, match=r'parameter "g.y": is not a settable parameter \(causality="output"'):
         make_ssp(tmp_path / "x.ssp", comps, parameters={"g.y": 1.0})
 
 

@@ -255,10 +255,10 @@ def test_make_ssp_writes_ssp2_array_connectors_element_connections_and_array_par
 
 
 @pytest.mark.parametrize("connections, version, message", [
-    ([("g.y", "h.u")], "1.0", "g.y: an FMI 3.0 array; SSP 1.0 has no array connectors"),
-    ([("g.My", "h.u")], "2.0", "'g.My' -> 'h.u': shapes (2,) and (3,) differ"),
-    ([("g.My[3]", "h.u[1]")], "2.0", "'g.My[3]': expected My[i] with 1-based indices within the shape (2,)"),
-    ([("g.count[1]", "h.u[1]")], "2.0", "'g.count[1]': count is not an array"),
+    ([("g.y", "h.u")], "1.0", "g.y: an array of shape (3,); SSP 1.0 has no arrays (write SSP 2.0)"),
+    ([("g.My", "h.u")], "2.0", "connects an array of shape (2,) to one of shape (3,)"),
+    ([("g.My[3]", "h.u[1]")], "2.0", "g.My: indices 3 do not name an element of shape (2,) (1-based)"),
+    ([("g.count[1]", "h.u[1]")], "2.0", "g.count: indices 1 do not name an element of shape () (1-based)"),
 ])
 def test_make_ssp_refuses_what_the_ssp_version_cannot_say(c_fmus3, tmp_path, connections, version, message):
     with pytest.raises(ValueError, match=re.escape(message)):

@@ -1,0 +1,196 @@
+"""dobsim.System (orchestrator/compose.py) and ``dobsim compose`` / ``dobsim info``: systems of
+third-party-style C FMUs composed without XML, checked at the call with the reader's rules,
+run, and compared with FMPy's own run of each FMU."""
+import json
+import re
+import zipfile
+
+import fmpy
+import numpy as np
+import pytest
+
+from dobsim import System
+from dobsim.cli import main
+from dobsim.errors import CompositionError
+from dobsim.orchestrator import sspwriter as W
+from dobsim.orchestrator.problems import errors
+from dobsim.orchestrator.system import open_system
+
+pytestmark = pytest.mark.filterwarnings("ignore:inputs? .* (is|are) not connected:UserWarning")
+H, STOP = 0.01, 1.0
+
+
+def chain(c_fmus):
+    """lag1 (open input: decays from 1) -> gain (k = -2) -> lag2, Jacobi (FMPy's timing)."""
+    s = System("chain")
+    s.add("lag1", c_fmus["Lag"], parameters={"T": 0.5})
+    s.add("gain", c_fmus["Gain"], parameters={"k": -2.0})
+    s.add("lag2", c_fmus["Lag"], parameters={"T": 0.2})
+    s.connect("lag1.y", "gain.u")
+    s.connect("gain.y", "lag2.u")
+    s.experiment(step=H, stop=STOP, master="jacobi")
+    return s
+
+
+def fmpy_chain(c_fmus):
+    """Each FMU run by fmpy.simulate_fmu, driven by the upstream FMU's FMPy result."""
+    kw = dict(stop_time=STOP, step_size=H, output_interval=H, output=["y"])
+
+    def fed(r):
+        a = np.zeros(len(r), dtype=[("time", float), ("u", float)])
+        a["time"], a["u"] = r["time"], r["y"]
+        return a
+    lag1 = fmpy.simulate_fmu(str(c_fmus["Lag"]), start_values={"T": 0.5}, **kw)
+    gain = fmpy.simulate_fmu(str(c_fmus["Gain"]), start_values={"k": -2.0}, input=fed(lag1), **kw)
+    lag2 = fmpy.simulate_fmu(str(c_fmus["Lag"]), start_values={"T": 0.2}, input=fed(gain), **kw)
+    return {"lag1.y": lag1["y"], "gain.y": gain["y"], "lag2.y": lag2["y"]}
+
+
+def assert_matches_fmpy(res, ref):
+    assert res.rows == len(ref["lag1.y"]) == 101
+    for name, y in ref.items():
+        np.testing.assert_allclose(np.asarray(res[name]), y, rtol=0, atol=1e-12, err_msg=name)
+    assert abs(ref["lag2.y"][-1]) > 0.1  # the chain moved: not a trivial comparison
+
+
+def test_api_chain_of_three_fmus_runs_as_fmpy_runs_each_fmu(c_fmus):
+    s = chain(c_fmus)
+    assert s.version == "1.0"
+    assert_matches_fmpy(s.simulate(), fmpy_chain(c_fmus))
+
+
+def test_written_ssp_passes_check_and_runs_unmodified_in_fmpy_simulate_ssp(c_fmus, tmp_path):
+    from fmpy.ssp.simulation import simulate_ssp
+
+    from dobsim import check
+    ssp = chain(c_fmus).write(tmp_path / "chain.ssp")
+    assert errors(check([ssp], dynamic=False)) == []
+    assert sorted(zipfile.ZipFile(ssp).namelist()) == ["SystemStructure.ssd", "resources/Gain.fmu",
+                                                       "resources/Lag.fmu"]
+    theirs = simulate_ssp(str(ssp), stop_time=STOP, step_size=H)
+    # FMPy 0.3's SSP runner ignores inline bindings (lag1 decays with Lag's own T = 1, exactly)
+    # and records each row after the step from it
+    np.testing.assert_allclose(theirs["lag1.y"], np.exp(-(theirs["time"] + H)), rtol=0, atol=1e-12)
+    assert theirs["lag2.y"][-1] != theirs["lag2.y"][0]
+
+
+def test_ssd_output_beside_the_fmus_runs_the_same(c_fmus, tmp_path):
+    from dobsim import simulate
+    ssd = chain(c_fmus).write(tmp_path / "sys" / "chain.ssd")
+    assert 'source="../' in ssd.read_text()
+    assert_matches_fmpy(simulate(ssd), fmpy_chain(c_fmus))
+
+
+def test_read_replace_add_remove_and_write_again(c_fmus, tmp_path):
+    first = chain(c_fmus).write(tmp_path / "chain.ssp")
+    s = System.read(first)
+    assert s.describe() == chain(c_fmus).describe()
+    s.replace("lag2", c_fmus["NoDeps"])  # same ports u -> y, one more output z = k u
+    s.add("tail", c_fmus["Gain"], parameters={"k": 3.0})
+    s.connect("lag2.z", "tail.u")
+    second = s.write(tmp_path / "changed.ssp")
+    again = System.read(second)
+    d = again.describe()
+    assert [c["fmu"] for c in d["components"]] == ["Lag.fmu", "Gain.fmu", "NoDeps.fmu", "Gain.fmu"]
+    assert [c["text"] for c in d["connections"]] == ["lag1.y -> gain.u", "gain.y -> lag2.u", "lag2.z -> tail.u"]
+    assert d["components"][1]["parameters"] == {"k": -2.0} and d["experiment"]["master"] == "jacobi"
+    res = again.simulate()
+    # Jacobi: what tail reads at t is lag2's output of t, recorded after tail's step
+    np.testing.assert_allclose(res["tail.y"][1:], 3 * np.asarray(res["lag2.z"][:-1]), rtol=0, atol=1e-12)
+    again.remove("gain")
+    assert [c["text"] for c in again.describe()["connections"]] == ["lag2.z -> tail.u"]
+    with pytest.raises(CompositionError, match='component "lag2" has no connector "z"'):
+        again.replace("lag2", c_fmus["Lag"])  # Lag has no z: refused, nothing changed
+    assert again.components["lag2"].path.name == "NoDeps.fmu"
+
+
+def reader_problems(s, start, end, tmp_path):
+    """The errors `dobsim run` reports for s with the connection start -> end added by hand
+    to its SSD (its ports declared), i.e. the reader's own messages."""
+    st = s.structure("1.0")
+    (a, va), (b, vb) = start.split("."), end.split(".")
+    for comp in st.components:
+        for cname, port in ((a, va), (b, vb)):
+            part = s.components.get(cname)
+            if comp.name == cname and port in part.ports() and port not in {c.name for c in comp.connectors}:
+                comp.connectors.append(s._connector(part, port, "1.0", set(), {}))
+    xml = W.to_bytes(st, "1.0").decode()
+    extra = f'<ssd:Connection startElement="{a}" startConnector="{va}" endElement="{b}" endConnector="{vb}"/>'
+    xml = xml.replace("</ssd:Connections>", extra + "</ssd:Connections>") if "</ssd:Connections>" in xml else \
+        xml.replace("</ssd:Elements>", f"</ssd:Elements><ssd:Connections>{extra}</ssd:Connections>")
+    ssp = tmp_path / "bad.ssp"
+    with zipfile.ZipFile(ssp, "w") as z:
+        z.writestr("SystemStructure.ssd", xml)
+        for cname, part in s.components.items():
+            if f"resources/{part.path.name}" not in z.namelist():
+                z.write(part.path, f"resources/{part.path.name}")
+    _, P = open_system(ssp, tmp_path / "x")
+    return errors(P)
+
+
+@pytest.mark.parametrize("start, end, rule, message", [
+    ("a.real_out", "b.bool_in", "ssp-connection-type", "a Real output cannot drive a Boolean input"),
+    ("a.string_out", "b.int_in", "ssp-connection-type", "a String output cannot drive an Integer input"),
+    ("a.real_in", "b.real_in", "ssp-connection", "must go from an output to an input (is input -> input)"),
+    ("osc.x", "osc2.F", "ssp-connection-units", 'units "m" and "N" are not compatible'),
+    ("a.real_out", "b.nope", "ssp-connection", 'component "b" has no connector "nope"'),
+])
+def test_connect_refuses_with_the_readers_message(c_fmus, tmp_path, start, end, rule, message):
+    s = System("bad")
+    for name, fmu in (("a", "Feedthrough"), ("b", "Feedthrough"), ("osc", "Oscillator"), ("osc2", "Oscillator")):
+        s.add(name, c_fmus[fmu])
+    s.connect("a.bool_out", "b.bool_in")
+    with pytest.raises(CompositionError) as err:
+        s.connect(start, end)
+    assert err.value.problems[0].rule == rule and message in str(err.value)
+    assert len(s.connections) == 1  # nothing added
+    found = reader_problems(s, start, end, tmp_path)
+    assert [(p.rule, p.message) for p in found] == [(p.rule, p.message) for p in err.value.problems]
+
+
+def test_values_are_checked_at_the_call_and_typed_in_the_ssd(c_fmus, tmp_path):
+    s = System("ft")
+    s.add("ft", c_fmus["Feedthrough"], parameters={"enum_in": "blue", "bool_in": True, "string_in": "hi",
+                                                   "int_in": 4, "real_in": 0.5})
+    with pytest.raises(CompositionError, match=r'"purple" is not an item of its enumeration \(red, green, blue\)'):
+        s.parameters({"ft.enum_in": "purple"})
+    with pytest.raises(CompositionError, match='is not a settable parameter'):
+        s.parameters({"ft.real_out": 1.0})
+    res = s.simulate(stop=0.2, step=0.1)
+    assert res["ft.real_out"][-1] == 0.5 and res["ft.int_out"][-1] == 4 and res["ft.enum_out"][-1] == 3
+    text = zipfile.ZipFile(s.write(tmp_path / "ft.ssp")).read("SystemStructure.ssd").decode()
+    for snippet in ('<ssv:Enumeration value="blue" name="Colour"/>', '<ssv:Boolean value="true"/>',
+                    '<ssv:String value="hi"/>', '<ssv:Integer value="4"/>'):
+        assert snippet in text
+
+
+def test_fmi3_arrays_are_ssp2_connectors_and_auto_connect_joins_equal_names(c_fmus, c_fmus3, tmp_path):
+    s = System("arrays")
+    s.add("g", c_fmus3["Gain3"], parameters={"M": [[1.0, 0.0], [0.0, 2.0]]})
+    s.add("g2", c_fmus3["Gain3"])
+    s.add("lag", c_fmus3["Lag3"])
+    s.connect("g.y[2]", "lag.u")
+    assert s.version == "2.0"
+    with pytest.raises(CompositionError, match=re.escape("connects an array of shape (2,) to one of shape (3,)")):
+        s.connect("g.My", "g2.u")
+    s.connect("g.y", "g2.u")
+    assert s.auto_connect() == []  # Gain3 inputs u, outputs y ...: no equal names
+    f = System("names")
+    f.add("lag", c_fmus["Lag"])
+    f.add("nd", c_fmus["NoDeps"])  # inputs u, outputs y and z
+    f.add("g", c_fmus["Gain"])
+    made = f.auto_connect()  # no output is named u: nothing to join
+    assert made == []
+    root = zipfile.ZipFile(s.write(tmp_path / "a.ssp")).read("SystemStructure.ssd").decode()
+    assert 'version="2.0"' in root and '<ssc:Dimension size="3"/>' in root and 'startIndices="2"' in root
+    res = s.simulate(stop=0.3, step=0.1)
+    np.testing.assert_allclose(res["g2.y[3]"], 4 * 3.0, atol=0)  # k u with u = k (1, -2, 3), k = 2
+
+
+def test_auto_connect_lists_equal_names_output_to_input(stock_fmus, tmp_path):
+    s = System("loop")
+    s.add("plant", stock_fmus["FirstOrderPlant"])
+    s.add("ctrl", stock_fmus["PController"])
+    made = [str(c) for c in s.auto_connect()]
+    assert made == ["ctrl.u -> plant.u", "plant.y -> ctrl.y"]  # in component order of the inputs
+    assert s.auto_connect() == []  # those inputs are driven now

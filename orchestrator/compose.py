@@ -43,7 +43,9 @@ is the writer the paper systems use, so a second one would only add a way to dis
 from __future__ import annotations
 
 import os
+import shutil
 import tempfile
+import weakref
 import zipfile
 from dataclasses import replace as _replace
 from pathlib import Path, PurePosixPath
@@ -741,8 +743,8 @@ class System:
         label = str(path)
         tmp = None
         if path.suffix.lower() == ".ssp":
-            tmp = tempfile.TemporaryDirectory(prefix="dobsim-read-")
-            root = archive.safe_extract(path, Path(tmp.name), label)
+            tmp = tempfile.mkdtemp(prefix="dobsim-read-")
+            root = archive.safe_extract(path, Path(tmp), label)
             ssd_path = root / "SystemStructure.ssd"
             ssd_label = f"{label}:SystemStructure.ssd"
         else:
@@ -753,7 +755,8 @@ class System:
         if not isinstance(model, W.SystemStructure):
             raise CompositionError(f"{label}: an .ssv file, not a system")
         s = cls(model.name, model.description)
-        s._tmp = tmp
+        if tmp is not None:  # the extracted FMUs live as long as the System
+            s._tmp = weakref.finalize(s, shutil.rmtree, tmp, ignore_errors=True)
         for comp in model.components:
             fmu = root / PurePosixPath(comp.source)
             if not fmu.is_file():

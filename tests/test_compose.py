@@ -194,3 +194,125 @@ def test_auto_connect_lists_equal_names_output_to_input(stock_fmus, tmp_path):
     made = [str(c) for c in s.auto_connect()]
     assert made == ["ctrl.u -> plant.u", "plant.y -> ctrl.y"]  # in component order of the inputs
     assert s.auto_connect() == []  # those inputs are driven now
+
+
+def structural(gain3, tmp_path):
+    """Gain3 whose u and y take their size from a structural parameter n (start 3): the same
+    binary, its modelDescription rewritten."""
+    xml = zipfile.ZipFile(gain3).read("modelDescription.xml").decode()
+    xml = xml.replace('''    <Float64 name="u" valueReference="1"''', '''    <UInt64 name="n" valueReference="8" causality="structuralParameter" variability="fixed" start="3"/>
+    <Float64 name="u" valueReference="1"''', 1)
+    xml = re.sub(r'(name="(u|y)" valueReference="[12]".*?)<Dimension start="3"/>', r'\1<Dimension valueReference="8"/>',
+                 xml, flags=re.S)
+    assert xml.count('<Dimension valueReference="8"/>') == 2
+    out = tmp_path / "GainN.fmu"
+    with zipfile.ZipFile(gain3) as src, zipfile.ZipFile(out, "w") as dst:
+        for item in src.infolist():
+            dst.writestr(item, xml if item.filename == "modelDescription.xml" else src.read(item))
+    return out
+
+
+def test_fmi3_dimensions_from_a_structural_parameter(c_fmus3, tmp_path):
+    fmu = structural(c_fmus3["Gain3"], tmp_path)
+    s = System("n")
+    s.add("g", fmu)
+    s.add("h", c_fmus3["Gain3"])
+    s.connect("g.y", "h.u")  # shape (3,) from n's start value = Gain3's (3,)
+    root = zipfile.ZipFile(s.write(tmp_path / "n.ssp")).read("SystemStructure.ssd").decode()
+    assert root.count('<ssc:Dimension size="3"/>') >= 2
+    u = next(v for v in json.loads(json.dumps(__import__("dobsim.orchestrator.info", fromlist=["x"]).fmu_info(fmu)))
+             ["variables"] if v["name"] == "u")
+    assert u["dimensions"] == [{"valueReference": "8"}] and u["shape"] == [3]
+
+
+# --- the command line --------------------------------------------------------------------------
+def run_cli(*argv):
+    return main(list(map(str, argv)))
+
+
+def test_cli_compose_chain_runs_as_fmpy_runs_each_fmu(c_fmus, tmp_path, capsys):
+    ssp = tmp_path / "chain.ssp"
+    assert run_cli("compose", ssp, f"lag1={c_fmus['Lag']}", f"gain={c_fmus['Gain']}", f"lag2={c_fmus['Lag']}",
+                   "--connect", "lag1.y:gain.u", "--connect", "gain.y:lag2.u", "--param", "lag1.T=0.5",
+                   "--param", "gain.k=-2", "--param", "lag2.T=0.2", "--step", H, "--stop", STOP,
+                   "--master", "jacobi") == 0
+    out = capsys.readouterr().out
+    assert f"{ssp}: SSP 1.0, 3 component(s), 2 connection(s); open inputs (keep their start values): lag1.u" in out
+    assert run_cli("run", ssp, "--out", tmp_path / "r", "-q") == 0
+    from dobsim.orchestrator.results import read_csv
+    assert_matches_fmpy(read_csv(tmp_path / "r" / "results.csv"), fmpy_chain(c_fmus))
+    capsys.readouterr()
+    assert run_cli("info", ssp, "--json") == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["kind"] == "system" and [c["text"] for c in d["connections"]] == ["lag1.y -> gain.u", "gain.y -> lag2.u"]
+    assert d["experiment"]["step"] == H and d["components"][1]["parameters"] == {"k": -2}
+
+
+def test_cli_compose_auto_connect_lists_what_it_joins(stock_fmus, tmp_path, capsys):
+    assert run_cli("compose", tmp_path / "loop.ssp", f"plant={stock_fmus['FirstOrderPlant']}",
+                   f"ctrl={stock_fmus['PController']}", "--auto-connect", "--stop", 0.1) == 0
+    out = capsys.readouterr().out
+    assert "auto-connect: 2 connection(s)\n  ctrl.u -> plant.u\n  plant.y -> ctrl.y\n" in out
+    assert run_cli("compose", tmp_path / "x.ssp", f"p={stock_fmus['FirstOrderPlant']}", "--connect", "p.u:p.y") == 2
+    assert "must go from an output to an input (is input -> output)" in capsys.readouterr().err
+
+
+def _attributes_round_trip(fmu, data):
+    from lxml import etree
+    root = etree.fromstring(zipfile.ZipFile(fmu).read("modelDescription.xml"))
+    assert data["attributes"] == dict(root.attrib)
+    for el in root:
+        if isinstance(el.tag, str) and el.tag in ("CoSimulation", "ModelExchange"):
+            assert data["interfaces"][el.tag] == dict(el.attrib)
+    assert data["default_experiment"] == dict(root.find("DefaultExperiment").attrib)
+    variables = list(root.iterfind("ModelVariables/*"))
+    assert len(variables) == len(data["variables"])
+    for el, var in zip(variables, data["variables"]):
+        typed = [c for c in el if isinstance(c.tag, str) and c.tag != "Dimension"] if root.get("fmiVersion") == "2.0" \
+            else [el]
+        for item in [el, *typed]:
+            for key, value in item.attrib.items():
+                assert var[key] == value, (el.get("name"), key)
+        assert var["type"] == (typed[0].tag if typed else None)
+        dims = [dict(d.attrib) for d in el.iterfind("Dimension")]
+        assert var.get("dimensions", []) == dims
+    return root
+
+
+def test_info_json_round_trips_every_attribute_of_feedthrough_fmus(c_fmus, c_fmus3, capsys):
+    for fmu in (c_fmus["Feedthrough"], c_fmus3["Gain3"]):
+        assert run_cli("info", fmu, "--json") == 0
+        data = json.loads(capsys.readouterr().out)
+        _attributes_round_trip(fmu, data)
+    ft = {v["name"]: v for v in json.loads((run_cli("info", c_fmus["Feedthrough"], "--json"),
+                                            capsys.readouterr().out)[1])["variables"]}
+    assert {v["type"] for v in ft.values()} == {"Real", "Integer", "Boolean", "String", "Enumeration"}
+    assert ft["enum_in"]["items"][2] == {"name": "blue", "value": "3"} or ft["enum_in"]["items"][2]["name"] == "blue"
+    assert run_cli("info", c_fmus3["Gain3"]) == 0
+    text = capsys.readouterr().out
+    assert "Gain3 (FMI 3.0)" in text and "Float64[2,2]" in text and "canGetAndSetFMUState=true" in text
+
+
+README_LOOP = ["info Gain.fmu", "compose loop.ssp gain=Gain.fmu lag=Lag.fmu --connect gain.y:lag.u "
+               "--connect lag.y:gain.u --param gain.k=-2 --stop 5", "run loop.ssp --plot"]
+
+
+def test_readme_three_commands_give_a_plotted_closed_loop_run(c_fmus, tmp_path, monkeypatch, capsys):
+    """The README's "Run your own FMUs": info, compose, run --plot, as written there."""
+    import shlex
+    import shutil
+    from pathlib import Path
+    readme = (Path(__file__).parents[1] / "README.md").read_text()
+    for command in README_LOOP:
+        assert f"dobsim {command}" in readme, command
+    for name in ("Gain", "Lag"):
+        shutil.copy(c_fmus[name], tmp_path / f"{name}.fmu")
+    monkeypatch.chdir(tmp_path)
+    for command in README_LOOP:
+        assert run_cli(*shlex.split(command)) == 0, command
+    out = capsys.readouterr().out
+    assert "loop: gauss-seidel, step 0.001 s, t = 0 .. 5 s, 5001 rows" in out
+    assert (tmp_path / "results" / "loop" / "results.png").stat().st_size > 0
+    from dobsim.orchestrator.results import read_csv
+    res = read_csv(tmp_path / "results" / "loop" / "results.csv")
+    assert 0 < abs(res["lag.y"][-1]) < 0.01 < abs(res["lag.y"][0])  # closed loop with k = -2: decays

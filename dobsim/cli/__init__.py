@@ -7,6 +7,9 @@
     dobsim sweep SYSTEM.ssp [design] [options] parameter sweep / Monte-Carlo campaign on Dask
     dobsim plot RESULT.csv [SIGNAL ...]       PNG of recorded signals (cases.parquet: --x, --y)
     dobsim check PATH ... [--format F]        FMU / SSP compliance checks (exit 0/1/2)
+    dobsim compose OUT.ssp NAME=X.fmu ... [--connect SRC:DST] [--auto-connect] [--param C.V=X]
+                                              write a system of your FMUs (SSP 1.0, 2.0 for arrays)
+    dobsim info FMU_OR_SSP [--json]           variables, capabilities, experiment; a system's parts
     dobsim reproduce PAPER [args] | --list    run a paper's study (studies/PAPER/reproduce.py)
     dobsim synth PAPER [args]                 controller synthesis (studies/PAPER/synth.py)
 """
@@ -196,6 +199,14 @@ def _dispatch(argv):
     pl.set_defaults(fn=_cmd_plot)
 
     sub.add_parser("check", help="FMU and SSP compliance checks: dobsim check PATH ... (--help for more)")
+
+    from dobsim.cli import compose as _compose
+    co = sub.add_parser("compose", help="write an SSP archive of your FMUs: components, connections, parameters")
+    _compose.add_compose_arguments(co)
+    co.set_defaults(fn=_compose.compose)
+    inf = sub.add_parser("info", help="what an FMU (variables, capabilities) or a system declares")
+    _compose.add_info_arguments(inf)
+    inf.set_defaults(fn=_compose.info)
 
     sub.add_parser("reproduce", help="run a paper's scenarios: dobsim reproduce PAPER")
     sub.add_parser("synth", help="controller synthesis: dobsim synth PAPER")

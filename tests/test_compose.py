@@ -316,3 +316,22 @@ def test_readme_three_commands_give_a_plotted_closed_loop_run(c_fmus, tmp_path, 
     from dobsim.orchestrator.results import read_csv
     res = read_csv(tmp_path / "results" / "loop" / "results.csv")
     assert 0 < abs(res["lag.y"][-1]) < 0.01 < abs(res["lag.y"][0])  # closed loop with k = -2: decays
+
+
+def test_layout_has_one_panel_per_component_of_recorded_outputs(c_fmus, tmp_path, capsys):
+    from dobsim.orchestrator.results import read_csv
+    ssp = chain(c_fmus).write(tmp_path / "chain.ssp")
+    assert run_cli("run", ssp, "--out", tmp_path / "r", "--layout", "-q") == 0
+    assert run_cli("layout", ssp, "-o", tmp_path / "l.json") == 0
+    doc = json.loads((tmp_path / "l.json").read_text())
+    assert doc == json.loads((tmp_path / "r" / "layout.foxglove.json").read_text())
+    names = read_csv(tmp_path / "r" / "results.csv").names
+    panels = list(doc["configById"].values())
+    assert [p["title"] for p in panels] == ["lag1 (Lag.fmu)", "gain (Gain.fmu)", "lag2 (Lag.fmu)"]
+    for p in panels:
+        for item in p["paths"]:
+            comp, var = re.match(r'^/(\w+)\."([^"]+)"$', item["value"]).groups()
+            assert f"{comp}.{var}" in names
+    out = tmp_path / "api"
+    chain(c_fmus).simulate(out_dir=out, layout=True)
+    assert json.loads((out / "layout.foxglove.json").read_text()) == doc

@@ -33,3 +33,11 @@ def test_layout_plots_recorded_signals(layout, built):
     # every panel of the mosaic is placed, and only those
     placed = re.findall(r'"(Plot![^"]+)"', json.dumps(doc["layout"]))
     assert sorted(placed) == sorted(doc["configById"])
+
+
+def test_paper_layouts_are_written_by_the_one_layout_generator():
+    """ssp/layouts.py holds each paper layout's panels; orchestrator/layout.py writes the JSON."""
+    from dobsim.ssp import layouts
+    assert sorted(layouts.PANELS) == sorted(f"{p.parent.name}/{p.name.split('.')[0]}" for p in LAYOUTS)
+    for path in LAYOUTS:
+        assert path.read_text(encoding="utf-8") == layouts.text(f"{path.parent.name}/{path.name.split('.')[0]}")

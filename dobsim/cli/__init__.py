@@ -10,6 +10,7 @@
     dobsim compose OUT.ssp NAME=X.fmu ... [--connect SRC:DST] [--auto-connect] [--param C.V=X]
                                               write a system of your FMUs (SSP 1.0, 2.0 for arrays)
     dobsim info FMU_OR_SSP [--json]           variables, capabilities, experiment; a system's parts
+    dobsim layout SYSTEM.ssp [-o FILE]        Foxglove layout: one plot panel per component
     dobsim reproduce PAPER [args] | --list    run a paper's study (studies/PAPER/reproduce.py)
     dobsim synth PAPER [args]                 controller synthesis (studies/PAPER/synth.py)
 """
@@ -80,6 +81,9 @@ def _cmd_run(args):
     if args.plot:
         from dobsim.orchestrator.plot import plot
         print(f"plot: {plot(out / 'results.csv', out=out / 'results.png', title=m['system'])}")
+    if args.layout:
+        from dobsim.orchestrator.layout import write_layout
+        print(f"layout: {write_layout(args.system, out / 'layout.foxglove.json')}")
     return 0
 
 
@@ -180,6 +184,7 @@ def _dispatch(argv):
     r.add_argument("--kernel", choices=["compiled", "python"], default="compiled",
                    help="stepping loop: compiled (default) or the Python reference (identical results)")
     r.add_argument("--plot", action="store_true", help="also write results.png")
+    r.add_argument("--layout", action="store_true", help="also write layout.foxglove.json (a panel per component)")
     r.add_argument("--force", action="store_true", help="replace the results of an earlier run in --out")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     r.set_defaults(fn=_cmd_run)
@@ -207,6 +212,9 @@ def _dispatch(argv):
     inf = sub.add_parser("info", help="what an FMU (variables, capabilities) or a system declares")
     _compose.add_info_arguments(inf)
     inf.set_defaults(fn=_compose.info)
+    lay = sub.add_parser("layout", help="a Foxglove layout for a system: one plot panel per component")
+    _compose.add_layout_arguments(lay)
+    lay.set_defaults(fn=_compose.layout)
 
     sub.add_parser("reproduce", help="run a paper's scenarios: dobsim reproduce PAPER")
     sub.add_parser("synth", help="controller synthesis: dobsim synth PAPER")

@@ -113,3 +113,34 @@ def info(args):
     data = read(args.path)
     sys.stdout.write((json.dumps(data, indent=2) if args.json else text(data)) + "\n")
     return 0
+
+
+def add_layout_arguments(p):
+    """The ``dobsim layout`` options.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The subcommand's parser.
+    """
+    p.add_argument("system", metavar="SYSTEM", help="an .ssp / .ssd system or one .fmu")
+    p.add_argument("-o", "--output", default="layout.foxglove.json",
+                   help="the layout file (default: layout.foxglove.json)")
+
+
+def layout(args):
+    """Run ``dobsim layout``: one Foxglove plot panel per component (its recorded outputs).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options.
+
+    Returns
+    -------
+    int
+        0.
+    """
+    from dobsim.orchestrator.layout import write_layout
+    print(f"layout: {write_layout(args.system, args.output)} (Foxglove: Layouts > Import from file)")
+    return 0

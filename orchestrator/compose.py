@@ -65,7 +65,7 @@ PORTS = ("input", "output")
 _SKIPPED_TYPES = ("Binary", "Clock")  # neither dobsim's masters nor SSP 1.0 tools exchange them
 
 
-def _raise(problems, what):
+def _raise(problems):
     bad = errors(problems)
     if bad:
         more = f" (and {len(bad) - 1} more)" if len(bad) > 1 else ""
@@ -127,7 +127,8 @@ class System:
         self.components = {}          # name -> _Part, in the order added
         self.connections = []         # sspwriter.Connection
         self.parameter_sets = {}      # .ssv name -> {"comp.var": value}
-        self.experiment_ = None       # sspwriter Experiment or None
+        self.ssv_files = {}           # an archive's .ssv files, kept as they are: path in it -> bytes
+        self._experiment = None       # sspwriter Experiment or None
         self._tmp = None              # an archive read: where its FMUs were extracted
 
     def __repr__(self):
@@ -137,7 +138,7 @@ class System:
     # --- components -----------------------------------------------------------------------------
     def _read(self, name, fmu):
         model, problems = read_fmu(Path(fmu), str(fmu))
-        _raise(problems, f"component {name!r}")
+        _raise(problems)
         return _Part(name, fmu, model)
 
     def add(self, name: str, fmu, parameters: dict | None = None):
@@ -199,10 +200,10 @@ class System:
         for values in self.parameter_sets.values():
             for key in [k for k in values if k.partition(".")[0] == name]:
                 del values[key]
-        if self.experiment_ is not None:
-            self.experiment_ = _replace(self.experiment_, rates={k: v for k, v in self.experiment_.rates.items()
+        if self._experiment is not None:
+            self._experiment = _replace(self._experiment, rates={k: v for k, v in self._experiment.rates.items()
                                                                  if k != name},
-                                        order=tuple(c for c in self.experiment_.order if c != name))
+                                        order=tuple(c for c in self._experiment.order if c != name))
         return self
 
     def replace(self, name: str, fmu):
@@ -269,7 +270,7 @@ class System:
         for name, part in self.components.items():
             for var, value in part.parameters.items():
                 P += self._binding(name, var, value)[0]
-        _raise(P, "system")
+        _raise(P)
 
     def connect(self, start: str, end: str, factor: float | None = None, offset: float | None = None):
         """Connect an output to an input: ``end := start`` (times ``factor`` plus ``offset``).
@@ -300,7 +301,7 @@ class System:
         fed = self._wires(self.connections, [])
         P = []
         self._wires([con], P, fed)
-        _raise(P, "connection")
+        _raise(P)
         self.connections.append(con)
         return con
 
@@ -396,7 +397,7 @@ class System:
                 raise CompositionError(f"parameter {key!r}: expected 'component.variable'")
             self._part(cname)
             P, out[(cname, var)] = self._binding(cname, var, value)
-            _raise(P, "parameter")
+            _raise(P)
         return out
 
     def parameters(self, values: dict | None = None, **named):
@@ -479,7 +480,7 @@ class System:
             An unknown master, a component that is not in the system, a step or rate that is not positive.
         """
         from dobsim.orchestrator.algorithms import ALGORITHMS
-        exp = self.experiment_ or Experiment()
+        exp = self._experiment or Experiment()
         if master is not None and master not in ALGORITHMS:
             raise CompositionError(f"master {master!r}: expected one of {', '.join(ALGORITHMS)}")
         if step is not None and not float(step) > 0:
@@ -490,13 +491,13 @@ class System:
             raise CompositionError(f"rates {rates!r}: expected whole numbers >= 1")
         if start is None and exp.start is None and stop is not None:
             start = 0.0
-        self.experiment_ = Experiment(
+        self._experiment = Experiment(
             start=exp.start if start is None else float(start), stop=exp.stop if stop is None else float(stop),
             step=exp.step if step is None else float(step), algorithm=master or exp.algorithm,
             divergence_limit=exp.divergence_limit,
             rates=exp.rates if rates is None else {k: int(v) for k, v in rates.items()},
             order=exp.order if order is None else tuple(order))
-        return self.experiment_
+        return self._experiment
 
     # --- what is written ------------------------------------------------------------------------
     @property
@@ -579,7 +580,7 @@ class System:
             comps.append(W.Component(cname, sources.get(cname, f"resources/{part.path.name}"), connectors,
                                      W.ParameterSet(f"{cname} parameters", values) if values else None))
         definitions = {u.name: u for p in self.components.values() for u in p.fmu.md.unitDefinitions}
-        return W.SystemStructure(self.name, comps, list(self.connections), self.experiment_, self.description,
+        return W.SystemStructure(self.name, comps, list(self.connections), self._experiment, self.description,
                                  generation_tool="dobsim.System", units=[_unit(u, definitions) for u in sorted(units)],
                                  enumerations=[W.Enumeration(e, tuple(items)) for e, items in enums.items()])
 
@@ -667,8 +668,9 @@ class System:
                     if src not in done:
                         z.write(self.components[cname].path, src)
                         done.add(src)
-                for name, data in sets.items():
-                    z.writestr(f"resources/{name}.ssv", data)
+                files = {**self.ssv_files, **{f"resources/{n}.ssv": data for n, data in sets.items()}}
+                for name, data in files.items():  # a set made here replaces the archive's of its name
+                    z.writestr(name, data)
             os.replace(part, path)
         finally:
             Path(part).unlink(missing_ok=True)
@@ -769,10 +771,11 @@ class System:
                     for e, c, ix in ((con.start_element, con.start_connector, con.start_indices),
                                      (con.end_element, con.end_connector, con.end_indices))]
             s.connect(*ends, factor=con.factor, offset=con.offset)
-        s.experiment_ = model.experiment
-        for ssv in sorted(root.rglob("*.ssv")) if tmp is not None else sorted(root.glob("*.ssv")):
-            pset = W.parse(ssv.read_bytes(), f"{label}:{ssv.name}")
-            s.ssv(ssv.stem, {p.name: _plain(p.value) for p in pset.parameters})
+        s._experiment = model.experiment
+        # an archive's .ssv files may name other systems' components (a paper folder's variants):
+        # kept as they are, written back unchanged (``dobsim run --ssv`` checks them when used)
+        for ssv in sorted(root.rglob("*.ssv")) if tmp is not None else ():
+            s.ssv_files[ssv.relative_to(root).as_posix()] = ssv.read_bytes()
         return s
 
     # --- a description (``dobsim info``) -------------------------------------------------------
@@ -786,7 +789,7 @@ class System:
             parameters bound), ``connections`` (text and ends), ``parameter_sets`` and
             ``experiment``.
         """
-        exp = self.experiment_
+        exp = self._experiment
         return {
             "name": self.name, "description": self.description, "ssp_version": self.version,
             "components": [{"name": n, "fmu": p.path.name, "fmi_version": p.fmu.fmi_version,
@@ -798,11 +801,17 @@ class System:
             "connections": [{"start": f"{c.start_element}.{c.start_connector}", "end": f"{c.end_element}.{c.end_connector}",
                              "start_indices": list(c.start_indices), "end_indices": list(c.end_indices),
                              "factor": c.factor, "offset": c.offset, "text": str(c)} for c in self.connections],
-            "parameter_sets": {n: {k: _jsonable(v) for k, v in vals.items()} for n, vals in self.parameter_sets.items()},
+            "parameter_sets": {**{n: {k: _jsonable(v) for k, v in vals.items()} for n, vals in self.parameter_sets.items()},
+                               **{n: _set_values(data, n) for n, data in self.ssv_files.items()}},
             "experiment": None if exp is None else {
                 "start": exp.start, "stop": exp.stop, "step": exp.step, "master": exp.algorithm,
                 "divergence_limit": exp.divergence_limit, "rates": dict(exp.rates), "order": list(exp.order)},
         }
+
+
+def _set_values(data, label):
+    """{name: value} of an .ssv file (values as JSON takes them)."""
+    return {p.name: _jsonable(p.value) for p in W.parse(data, label).parameters}
 
 
 def _plain(value):

@@ -335,3 +335,19 @@ def test_layout_has_one_panel_per_component_of_recorded_outputs(c_fmus, tmp_path
     out = tmp_path / "api"
     chain(c_fmus).simulate(out_dir=out, layout=True)
     assert json.loads((out / "layout.foxglove.json").read_text()) == doc
+
+
+@pytest.mark.parametrize("folder", ["ssp", "ssp3"])
+def test_a_paper_archive_read_and_written_again_runs_bit_identically(example_built, folder, tmp_path):
+    """System.read keeps what a run uses: bindings, connections, dobsim's annotation, .ssv files
+    (every packed paper system does, FMI 2.0 and 3.0; the example here, the fast lane's build)."""
+    from dobsim import simulate
+    original = example_built / folder / "example" / "msd_pd.ssp"
+    s = System.read(original)
+    assert f'version="{s.version}"' in zipfile.ZipFile(original).read("SystemStructure.ssd").decode()
+    copy = s.write(tmp_path / "msd_pd.ssp")
+    a, b = simulate(original, stop=0.2), simulate(copy, stop=0.2)
+    assert a.names == b.names and a.rows == b.rows == 201
+    for name in a.names:
+        assert np.array_equal(np.asarray(a[name]), np.asarray(b[name])), name
+    assert System.read(copy).describe() == s.describe()

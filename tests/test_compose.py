@@ -351,3 +351,23 @@ def test_a_paper_archive_read_and_written_again_runs_bit_identically(example_bui
     for name in a.names:
         assert np.array_equal(np.asarray(a[name]), np.asarray(b[name])), name
     assert System.read(copy).describe() == s.describe()
+
+
+@pytest.mark.slow  # libcosim and ecos load their native libraries (a few seconds)
+def test_composed_ssp_runs_unmodified_in_libcosim_and_ecos(c_fmus, tmp_path):
+    """The chain's archive as dobsim.System writes it, in libcosim and ecos (test_interop's
+    drivers): both match dobsim's run in their convention (Jacobi, read after each step)."""
+    pytest.importorskip("libcosimpy")
+    from test_interop import TOL, ecos_in_process, for_ecos, libcosim, worst
+    from dobsim import simulate
+    ssp = chain(c_fmus).write(tmp_path / "chain.ssp")
+    n = int(round(STOP / H))
+    ours = simulate(ssp, stop=STOP, convention="libcosim")
+    names = ["lag1.y", "gain.y", "lag2.y"]
+    ref = {k: np.asarray(ours[k])[1:] for k in names}
+    theirs = libcosim(ssp, H, n)
+    assert worst(ref, theirs, names)[0] <= TOL, worst(ref, theirs, names)
+    lags = ["lag1.y", "lag2.y"]  # ecos reads a feedthrough output before its inputs are set
+    (tmp_path / "ecos").mkdir()
+    theirs = ecos_in_process(for_ecos(ssp, tmp_path / "ecos"), H, n, lags)
+    assert worst(ref, theirs, lags)[0] <= TOL, worst(ref, theirs, lags)

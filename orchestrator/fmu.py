@@ -629,7 +629,8 @@ class Instance3(Instance):
             self._fn["fmi3FreeInstance"](self.c)
 
     def _function(self, verb, port):
-        return f"fmi3{verb}{port.fmi_type}"
+        # FMI 3.0 has no fmi3GetEnumeration: Enumeration values go through fmi3Get/SetInt64
+        return f"fmi3{verb}{'Int64' if port.fmi_type == 'Enumeration' else port.fmi_type}"
 
     def _values(self, port):
         return port.vr, port.nvr, port.buffer, port.total

@@ -280,7 +280,7 @@ def _attributes_round_trip(fmu, data):
 
 
 def test_info_json_round_trips_every_attribute_of_feedthrough_fmus(c_fmus, c_fmus3, capsys):
-    for fmu in (c_fmus["Feedthrough"], c_fmus3["Gain3"]):
+    for fmu in (c_fmus["Feedthrough"], c_fmus3["Feedthrough3"], c_fmus3["Gain3"]):
         assert run_cli("info", fmu, "--json") == 0
         data = json.loads(capsys.readouterr().out)
         _attributes_round_trip(fmu, data)
@@ -371,3 +371,22 @@ def test_composed_ssp_runs_unmodified_in_libcosim_and_ecos(c_fmus, tmp_path):
     (tmp_path / "ecos").mkdir()
     theirs = ecos_in_process(for_ecos(ssp, tmp_path / "ecos"), H, n, lags)
     assert worst(ref, theirs, lags)[0] <= TOL, worst(ref, theirs, lags)
+
+
+def test_fmi3_feedthrough_of_every_type_composed_and_run(c_fmus3, tmp_path):
+    s = System("ft3")
+    s.add("a", c_fmus3["Feedthrough3"], parameters={"real_in": 1.5, "f32_in": 0.25, "int_in": -7, "bool_in": True,
+                                                    "enum_in": "blue"})
+    s.add("b", c_fmus3["Feedthrough3"])
+    for name in ("real", "f32", "int", "bool", "enum"):
+        s.connect(f"a.{name}_out", f"b.{name}_in")
+    assert s.version == "2.0"  # its ports include the Int32[2] arrays (declared, as every output)
+    with pytest.raises(CompositionError, match="an Integer output cannot drive a Boolean input"):
+        s.connect("a.int_out", "b.bool_in")
+    res = s.simulate(stop=0.2)
+    assert (res["b.real_out"][-1], res["b.f32_out"][-1], res["b.int_out"][-1], res["b.bool_out"][-1],
+            res["b.enum_out"][-1]) == (1.5, 0.25, -7, True, 3)
+    s.connect("a.arr_out", "b.arr_in")
+    root = zipfile.ZipFile(s.write(tmp_path / "ft3.ssp")).read("SystemStructure.ssd").decode()
+    assert '<ssc:Float32/>' in root and '<ssc:Int32/>' in root and '<ssc:Enumeration name="Colour"/>' in root
+    assert System.read(tmp_path / "ft3.ssp").simulate(stop=0.2)["b.arr_out[2]"][-1] == 2

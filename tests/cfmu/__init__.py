@@ -66,6 +66,12 @@ lastSuccessfulTime; get/set of arrays are row-major copies, nValues checked.
 - ``Lag3``: input ``u`` [1] (start 1), output ``y`` [2] (start 0, depends on no input),
   parameter ``T`` [3] (0.5 s, > 0 checked at fmi3ExitInitializationMode); stepped exactly like
   Lag. DefaultExperiment stop 5, stepSize 0.01.
+- ``Feedthrough3``: inputs ``real_in`` [1] (Float64, unit m, min -10, max 10), ``f32_in``
+  [2] (Float32), ``int_in`` [3] (Int32, min -100, max 100), ``bool_in`` [4] (Boolean),
+  ``enum_in`` [5] (Enumeration ``Colour``: red 1, green 2, blue 3; fmi3Get/SetInt64) and
+  ``arr_in`` [6] (Int32[2], start 1 2), each copied to ``real_out`` [11] .. ``arr_out`` [16]
+  (declared direct dependencies; visible right after fmi3Set*). No String (fmi3.c has none).
+  DefaultExperiment stop 1, stepSize 0.1.
 - ``Stop3``: Int32 output ``count`` [1] (+1 per doStep); parameters ``t_end`` [2] (1) and
   Boolean ``fail`` [3] (false). The doStep that reaches t_end (t + h >= t_end up to 1e-9 h) is
   taken and returns fmi3OK with terminateSimulation true and lastSuccessfulTime t + h (fmpy's
@@ -91,7 +97,7 @@ __all__ = ["MODELS", "MODELS3", "BuildError", "build", "build3", "build_all", "b
 
 HERE = Path(__file__).resolve().parent
 MODELS = ("Counter", "Feedthrough", "Oscillator", "NoDeps", "Crash", "Hang", "Gain", "Lag", "Once")
-MODELS3 = ("Gain3", "Lag3", "Stop3")
+MODELS3 = ("Gain3", "Lag3", "Stop3", "Feedthrough3")
 HEADERS = Path(fmpy.__file__).parent / "c-code"
 CFLAGS = ("-fPIC", "-O2", "-Wall", "-Wextra", "-Werror", "-fvisibility=hidden")
 

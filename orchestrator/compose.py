@@ -400,7 +400,7 @@ class System:
             _raise(P)
         return out
 
-    def parameters(self, values: dict | None = None, **named):
+    def parameters(self, values: dict | None = None):
         """Bind parameter (or start) values to the components, inline in the SSD.
 
         Parameters
@@ -408,8 +408,6 @@ class System:
         values : dict, optional
             ``{"component.variable": value}``: a number, bool, str (String; an Enumeration's item
             name), an int for an Enumeration's value, a nested list / array for an FMI 3.0 array.
-        **named
-            More values as ``component__variable=value`` (``__`` for the dot).
 
         Returns
         -------
@@ -423,7 +421,6 @@ class System:
             wrong type, an item not in the enumeration.
         """
         merged = dict(values or {})
-        merged.update({k.replace("__", ".", 1): v for k, v in named.items()})
         for (cname, var), value in self._checked(merged).items():
             self.components[cname].parameters[var] = value
         return {f"{n}.{v}": x for n, p in self.components.items() for v, x in p.parameters.items()}

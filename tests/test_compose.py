@@ -390,3 +390,17 @@ def test_fmi3_feedthrough_of_every_type_composed_and_run(c_fmus3, tmp_path):
     root = zipfile.ZipFile(s.write(tmp_path / "ft3.ssp")).read("SystemStructure.ssd").decode()
     assert '<ssc:Float32/>' in root and '<ssc:Int32/>' in root and '<ssc:Enumeration name="Colour"/>' in root
     assert System.read(tmp_path / "ft3.ssp").simulate(stop=0.2)["b.arr_out[2]"][-1] == 2
+
+
+def test_cli_compose_param_of_every_type(c_fmus, tmp_path, capsys):
+    ssp = tmp_path / "ft.ssp"
+    assert run_cli("compose", ssp, f"ft={c_fmus['Feedthrough']}", "--param", "ft.real_in=2.5", "--param", "ft.int_in=3",
+                   "--param", "ft.bool_in=true", "--param", "ft.string_in=hello world", "--param", "ft.enum_in=green",
+                   "--stop", 0.2) == 0
+    d = System.read(ssp).describe()["components"][0]["parameters"]
+    assert d == {"real_in": 2.5, "int_in": 3, "bool_in": True, "string_in": "hello world", "enum_in": "green"}
+    capsys.readouterr()
+    assert run_cli("compose", ssp, f"ft={c_fmus['Feedthrough']}", "--param", "ft.bool_in=yes") == 2
+    assert "--param ft.bool_in=yes: expected true, false, 1 or 0 for Boolean variable ft.bool_in" in capsys.readouterr().err
+    assert run_cli("compose", ssp, f"ft={c_fmus['Feedthrough']}", "--param", "ft.enum_in=purple") == 2
+    assert '"purple" is not an item of its enumeration (red, green, blue)' in capsys.readouterr().err

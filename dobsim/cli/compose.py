@@ -5,7 +5,38 @@ import argparse
 import json
 import sys
 
-from dobsim.cli.args import parameter
+
+
+def assignment(text):
+    """``COMP.VAR=VALUE`` -> (name, value text); the text is typed from the FMU's variable."""
+    name, sep, value = text.partition("=")
+    if not sep or "." not in name:
+        raise argparse.ArgumentTypeError(f"expected component.variable=value, got {text!r}")
+    return name, value
+
+
+def typed(system, name, text):
+    """The value of ``--param name=text`` for the variable's type (Real, Integer, Boolean
+    true/false/1/0, String as given, Enumeration by item name or value); a ValueError names
+    what was expected."""
+    comp, _, var = name.partition(".")
+    part = system.components.get(comp)
+    v = None if part is None else next((x for x in part.fmu.variables if var in (x.name, x.array)), None)
+    if v is None:
+        return text  # System.parameters names what is missing, with the reader's message
+    try:
+        if v.type == "Real":
+            return float(text)
+        if v.type == "Integer":
+            return int(text)
+        if v.type == "Boolean":
+            return {"true": True, "false": False, "1": True, "0": False}[text.strip().lower()]
+        if v.type == "Enumeration":
+            return int(text) if text.strip().lstrip("+-").isdigit() else text
+    except (KeyError, ValueError):
+        expected = {"Real": "a number", "Integer": "a whole number", "Boolean": "true, false, 1 or 0"}[v.type]
+        raise ValueError(f"--param {name}={text}: expected {expected} for {v.type} variable {name}") from None
+    return text
 
 
 def component(text):
@@ -38,8 +69,8 @@ def add_compose_arguments(p):
                    help="connect comp.output to comp.input (comp.array[i] for one element)")
     p.add_argument("--auto-connect", action="store_true",
                    help="connect every output to the inputs of other components with its name (listed)")
-    p.add_argument("--param", type=parameter, action="append", default=[], metavar="COMP.VAR=VALUE",
-                   help="a parameter value bound in the SSD")
+    p.add_argument("--param", type=assignment, action="append", default=[], metavar="COMP.VAR=VALUE",
+                   help="a value bound in the SSD (any type: Boolean true/false/1/0, an Enumeration's item name)")
     p.add_argument("--step", type=float, help="communication step [s] (dobsim's annotation)")
     p.add_argument("--stop", type=float, help="stop time [s] (DefaultExperiment stopTime)")
     p.add_argument("--master", choices=["gauss-seidel", "jacobi"], help="master algorithm (dobsim's annotation)")
@@ -71,7 +102,7 @@ def compose(args):
     if args.auto_connect:
         made = s.auto_connect()
         print(f"auto-connect: {len(made)} connection(s)" + "".join(f"\n  {c}" for c in made))
-    s.parameters(dict(args.param))
+    s.parameters({name: typed(s, name, text) for name, text in args.param})
     if args.step is not None or args.stop is not None or args.master is not None:
         s.experiment(step=args.step, stop=args.stop, master=args.master)
     version = args.ssp_version or s.version

@@ -721,7 +721,8 @@ class System:
         ----------
         path : str or pathlib.Path
             The archive (its FMUs are extracted into a folder that lives as long as the
-            System) or an .ssd (its sources resolve against its folder).
+            System) or an .ssd (its sources resolve against its folder); an .fmu gives a
+            system of that one component, named after the file (as ``dobsim run X.fmu``).
 
         Returns
         -------
@@ -741,6 +742,8 @@ class System:
         path = Path(path)
         label = str(path)
         tmp = None
+        if path.suffix.lower() == ".fmu":
+            return cls(path.stem).add(path.stem, path)
         if path.suffix.lower() == ".ssp":
             tmp = tempfile.mkdtemp(prefix="dobsim-read-")
             root = archive.safe_extract(path, Path(tmp), label)

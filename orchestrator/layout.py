@@ -119,8 +119,8 @@ def write_layout(system, out, extra=()) -> Path:
 
     Parameters
     ----------
-    system : dobsim.System or str or pathlib.Path
-        The system, or an .ssp / .ssd / .fmu file to read it from.
+    system : dobsim.System
+        The system (``dobsim.System.read(path)`` of a file).
     out : str or pathlib.Path
         The .json file to write.
     extra : sequence of (str, iterable of (str, str)), optional
@@ -131,15 +131,6 @@ def write_layout(system, out, extra=()) -> Path:
     pathlib.Path
         ``out``.
     """
-    from dobsim.orchestrator.compose import System
-    if not isinstance(system, System):
-        path = Path(system)
-        if path.suffix.lower() == ".fmu":
-            one = System(path.stem)
-            one.add(path.stem, path)
-            system = one
-        else:
-            system = System.read(path)
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(to_text(layout([*system_panels(system), *extra])), encoding="utf-8")

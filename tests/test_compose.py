@@ -332,6 +332,9 @@ def test_layout_has_one_panel_per_component_of_recorded_outputs(c_fmus, tmp_path
         for item in p["paths"]:
             comp, var = re.match(r'^/(\w+)\."([^"]+)"$', item["value"]).groups()
             assert f"{comp}.{var}" in names
+    assert run_cli("layout", c_fmus["Lag"], "-o", tmp_path / "one.json") == 0  # one FMU: one panel
+    one = json.loads((tmp_path / "one.json").read_text())["configById"]
+    assert [(p["title"], [i["value"] for i in p["paths"]]) for p in one.values()] == [("Lag (Lag.fmu)", ['/Lag."y"'])]
     out = tmp_path / "api"
     chain(c_fmus).simulate(out_dir=out, layout=True)
     assert json.loads((out / "layout.foxglove.json").read_text()) == doc

@@ -82,8 +82,9 @@ def _cmd_run(args):
         from dobsim.orchestrator.plot import plot
         print(f"plot: {plot(out / 'results.csv', out=out / 'results.png', title=m['system'])}")
     if args.layout:
+        from dobsim.orchestrator.compose import System
         from dobsim.orchestrator.layout import write_layout
-        print(f"layout: {write_layout(args.system, out / 'layout.foxglove.json')}")
+        print(f"layout: {write_layout(System.read(args.system), out / 'layout.foxglove.json')}")
     return 0
 
 

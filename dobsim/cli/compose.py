@@ -172,6 +172,8 @@ def layout(args):
     int
         0.
     """
+    from dobsim.orchestrator.compose import System
     from dobsim.orchestrator.layout import write_layout
-    print(f"layout: {write_layout(args.system, args.output)} (Foxglove: Layouts > Import from file)")
+    out = write_layout(System.read(args.system), args.output)
+    print(f"layout: {out} (Foxglove: Layouts > Import from file)")
     return 0

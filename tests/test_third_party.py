@@ -138,8 +138,10 @@ def test_every_type_crosses_connections_and_is_recorded(c_fmus, tmp_path, master
 
 
 def test_a_real_output_cannot_drive_an_integer_input(c_fmus, tmp_path):
-    ssp = make_ssp(tmp_path / "bad.ssp", {"a": c_fmus["Feedthrough"], "b": c_fmus["Feedthrough"]},
-                   [("a.real_out", "b.int_in")], stop=1.0)
+    comps = {"a": c_fmus["Feedthrough"], "b": c_fmus["Feedthrough"]}
+    with pytest.raises(SSPError, match=r"a Real output cannot drive an Integer input \[ssp-connection-type\]"):
+        make_ssp(tmp_path / "bad.ssp", comps, [("a.real_out", "b.int_in")], stop=1.0)  # dobsim.System refuses it
+    ssp = make_ssp(tmp_path / "bad.ssp", comps, [("a.real_out", "b.int_in")], stop=1.0, checked=False)
     with pytest.raises(SSPError, match=r"connection a.real_out -> b.int_in .*a Real output cannot drive an "
                                        r"Integer input \[ssp-connection-type\]"):
         simulate(ssp)

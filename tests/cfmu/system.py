@@ -20,7 +20,7 @@ __all__ = ["make_ssp"]
 
 
 def make_ssp(path, components, connections=(), parameters=None, stop=None, step=None, master=None,
-             version=None) -> Path:
+             version=None, checked=True) -> Path:
     """Write an SSP archive: ``SystemStructure.ssd`` plus the FMUs under ``resources/``.
 
     Parameters
@@ -42,6 +42,9 @@ def make_ssp(path, components, connections=(), parameters=None, stop=None, step=
         annotation. With neither, no annotation is written: a plain third-party SSP.
     version : {"1.0", "2.0"}, optional
         The SSP version written (default: 1.0 where every declared port is a scalar).
+    checked : bool, optional
+        False: write the connections without the reader's rules (a bad system, as a tool
+        that does not check would write it, for the reader's tests).
 
     Returns
     -------
@@ -60,7 +63,12 @@ def make_ssp(path, components, connections=(), parameters=None, stop=None, step=
     for name, fmu in components.items():
         s.add(name, fmu)
     for start, end, *transform in connections:
-        s.connect(start, end, *transform)
+        if checked:
+            s.connect(start, end, *transform)
+        else:
+            from dobsim.orchestrator.sspwriter import Connection
+            (a, va, ia), (b, vb, ib) = s._end(start), s._end(end)
+            s.connections.append(Connection(a, va, b, vb, ia, ib, *transform))
     s.parameters(parameters or {})
     if stop is not None or step is not None or master is not None:
         s.experiment(step=step, stop=stop, master=master)

@@ -14,7 +14,7 @@
     s.replace("lag", "Lag2.fmu"); s.remove("gain"); s.write("other.ssp")
 
 :meth:`System.add` reads the FMU (FMI 2.0 or 3.0, :func:`~dobsim.orchestrator.fmumodel.read_fmu`,
-so array dimensions given by structural parameters are resolved) and declares its ports: every
+so an array dimension given by a structural parameter takes its start value) and declares its ports: every
 input and output, an FMI 3.0 array as one connector with its dimensions. :meth:`System.connect`
 checks a connection with the reader's own rules (:func:`~dobsim.orchestrator.system.connection_wires`:
 an output drives an input, types, units, shapes, one driver per input) and raises
@@ -33,12 +33,15 @@ component); named sets (:meth:`System.ssv`) become ``resources/<name>.ssv``. The
 the DefaultExperiment (startTime, stopTime) plus dobsim's ``org.dobsim.master`` annotation (step,
 master) that other tools ignore.
 
-Why dobsim's own writer and not ``pyssp-standard`` (PyPI, 0.9.1, evaluated for this module): it
-models the SSP files, not the FMUs (connectors are typed by hand, nothing is read from a
-modelDescription), it has no ``ssc:Dimension`` (no SSP 2.0 arrays), brings ``xmlschema`` and
-``pint`` as dependencies, and reads/writes through file-mode objects rather than plain data;
-:mod:`~dobsim.orchestrator.sspwriter` already writes and parses both versions, schema-checked, and
-is the writer the paper systems use, so a second one would only add a way to disagree.
+Why dobsim's own writer and not ``pyssp-standard`` (PyPI 0.9.1, alpha, read for this module):
+its model of the SSP files has no ``ssc:Dimension`` (no SSP 2.0 array connectors or
+parameters, though it ships the 2.0 schemas); its FMU reader takes FMI 2.0 ScalarVariables
+only (no FMI 3.0 variables, no structural-parameter dimensions) and types nothing for you
+(connectors and connections are built by hand, unchecked against the FMUs); it works through
+file-mode objects (``SSD(path, mode="w")``) rather than plain data, and brings ``xmlschema``
+and ``pint``. :mod:`~dobsim.orchestrator.sspwriter` already writes and parses SSP 1.0 and 2.0,
+schema-checked, and is the writer of the paper systems: a second writer would only add a way
+for two files of one system to disagree.
 """
 from __future__ import annotations
 

@@ -261,7 +261,8 @@ class System:
         fed = {} if fed is None else fed
         for c in connections:
             con = SsdConnection(c.start_element, c.start_connector, c.end_element, c.end_connector,
-                                1.0 if c.factor is None else float(c.factor), 0.0 if c.offset is None else float(c.offset),
+                                1.0 if c.factor is None else float(c.factor),
+                                0.0 if c.offset is None else float(c.offset),
                                 c.factor is not None or c.offset is not None, 0, tuple(c.start_indices),
                                 tuple(c.end_indices))
             connection_wires(self.name, connectors, elements, con, units, fed, P)
@@ -801,10 +802,12 @@ class System:
                             "outputs": [k for k, vs in p.ports().items() if vs[0].causality == "output"],
                             "parameters": {k: _jsonable(v) for k, v in p.parameters.items()}}
                            for n, p in self.components.items()],
-            "connections": [{"start": f"{c.start_element}.{c.start_connector}", "end": f"{c.end_element}.{c.end_connector}",
+            "connections": [{"start": f"{c.start_element}.{c.start_connector}",
+                             "end": f"{c.end_element}.{c.end_connector}",
                              "start_indices": list(c.start_indices), "end_indices": list(c.end_indices),
                              "factor": c.factor, "offset": c.offset, "text": str(c)} for c in self.connections],
-            "parameter_sets": {**{n: {k: _jsonable(v) for k, v in vals.items()} for n, vals in self.parameter_sets.items()},
+            "parameter_sets": {**{n: {k: _jsonable(v) for k, v in vals.items()}
+                                  for n, vals in self.parameter_sets.items()},
                                **{n: _set_values(data, n) for n, data in self.ssv_files.items()}},
             "experiment": None if exp is None else {
                 "start": exp.start, "stop": exp.stop, "step": exp.step, "master": exp.algorithm,

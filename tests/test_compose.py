@@ -200,8 +200,9 @@ def structural(gain3, tmp_path):
     """Gain3 whose u and y take their size from a structural parameter n (start 3): the same
     binary, its modelDescription rewritten."""
     xml = zipfile.ZipFile(gain3).read("modelDescription.xml").decode()
-    xml = xml.replace('''    <Float64 name="u" valueReference="1"''', '''    <UInt64 name="n" valueReference="8" causality="structuralParameter" variability="fixed" start="3"/>
-    <Float64 name="u" valueReference="1"''', 1)
+    n = '<UInt64 name="n" valueReference="8" causality="structuralParameter" variability="fixed" start="3"/>'
+    u = '<Float64 name="u" valueReference="1"'
+    xml = xml.replace(u, f"{n}\n    {u}", 1)
     xml = re.sub(r'(name="(u|y)" valueReference="[12]".*?)<Dimension start="3"/>', r'\1<Dimension valueReference="8"/>',
                  xml, flags=re.S)
     assert xml.count('<Dimension valueReference="8"/>') == 2
@@ -404,6 +405,7 @@ def test_cli_compose_param_of_every_type(c_fmus, tmp_path, capsys):
     assert d == {"real_in": 2.5, "int_in": 3, "bool_in": True, "string_in": "hello world", "enum_in": "green"}
     capsys.readouterr()
     assert run_cli("compose", ssp, f"ft={c_fmus['Feedthrough']}", "--param", "ft.bool_in=yes") == 2
-    assert "--param ft.bool_in=yes: expected true, false, 1 or 0 for Boolean variable ft.bool_in" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "--param ft.bool_in=yes: expected true, false, 1 or 0 for Boolean variable ft.bool_in" in err
     assert run_cli("compose", ssp, f"ft={c_fmus['Feedthrough']}", "--param", "ft.enum_in=purple") == 2
     assert '"purple" is not an item of its enumeration (red, green, blue)' in capsys.readouterr().err

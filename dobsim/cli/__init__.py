@@ -10,6 +10,10 @@
     dobsim sweep SYSTEM.ssp [design] [options] parameter sweep / Monte-Carlo campaign on Dask
     dobsim plot RESULT.csv [SIGNAL ...]       PNG of recorded signals (cases.parquet: --x, --y)
     dobsim check PATH ... [--format F]        FMU / SSP compliance checks (exit 0/1/2)
+    dobsim compose OUT.ssp NAME=X.fmu ... [--connect SRC:DST] [--auto-connect] [--param C.V=X]
+                                              write a system of your FMUs (SSP 1.0, 2.0 for arrays)
+    dobsim info FMU_OR_SSP [--json]           variables, capabilities, experiment; a system's parts
+    dobsim layout SYSTEM.ssp [-o FILE]        Foxglove layout: one plot panel per component
     dobsim reproduce PAPER [args] | --list    run a paper's study (studies/PAPER/reproduce.py)
     dobsim synth PAPER [args]                 controller synthesis (studies/PAPER/synth.py)
 """
@@ -128,6 +132,10 @@ def _cmd_run(args):
     if args.plot:
         from dobsim.orchestrator.plot import plot
         print(f"plot: {plot(out / 'results.csv', out=out / 'results.png', title=m['system'])}")
+    if args.layout:
+        from dobsim.orchestrator.compose import System
+        from dobsim.orchestrator.layout import write_layout
+        print(f"layout: {write_layout(System.read(args.system), out / 'layout.foxglove.json')}")
     return 0
 
 
@@ -241,6 +249,7 @@ def _dispatch(argv):
     r.add_argument("--kernel", choices=["compiled", "python"], default="compiled",
                    help="stepping loop: compiled (default) or the Python reference (identical results)")
     r.add_argument("--plot", action="store_true", help="also write results.png")
+    r.add_argument("--layout", action="store_true", help="also write layout.foxglove.json (a panel per component)")
     r.add_argument("--force", action="store_true", help="replace the results of an earlier run in --out")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     r.set_defaults(fn=_cmd_run)
@@ -260,6 +269,17 @@ def _dispatch(argv):
     pl.set_defaults(fn=_cmd_plot)
 
     sub.add_parser("check", help="FMU and SSP compliance checks: dobsim check PATH ... (--help for more)")
+
+    from dobsim.cli import compose as _compose
+    co = sub.add_parser("compose", help="write an SSP archive of your FMUs: components, connections, parameters")
+    _compose.add_compose_arguments(co)
+    co.set_defaults(fn=_compose.compose)
+    inf = sub.add_parser("info", help="what an FMU (variables, capabilities) or a system declares")
+    _compose.add_info_arguments(inf)
+    inf.set_defaults(fn=_compose.info)
+    lay = sub.add_parser("layout", help="a Foxglove layout for a system: one plot panel per component")
+    _compose.add_layout_arguments(lay)
+    lay.set_defaults(fn=_compose.layout)
 
     sub.add_parser("reproduce", help="run a paper's scenarios: dobsim reproduce PAPER")
     sub.add_parser("synth", help="controller synthesis: dobsim synth PAPER")

@@ -25,7 +25,7 @@ typedef int fmi2Integer;
 typedef int fmi2Boolean;
 typedef int fmi2Status; /* enum: OK, Warning, Discard, Error, Fatal, Pending */
 enum { fmi2OK = 0, fmi2Warning = 1, fmi2Discard = 2 };
-enum { fmi2Terminated = 3 }; /* fmi2StatusKind */
+enum { fmi2LastSuccessfulTime = 2, fmi2Terminated = 3 }; /* fmi2StatusKind */
 
 typedef fmi2Status (*SetRealFn)(fmi2Component, const fmi2ValueReference *, size_t, const fmi2Real *);
 typedef fmi2Status (*SetIntFn)(fmi2Component, const fmi2ValueReference *, size_t, const fmi2Integer *);
@@ -33,6 +33,7 @@ typedef fmi2Status (*GetRealFn)(fmi2Component, const fmi2ValueReference *, size_
 typedef fmi2Status (*GetIntFn)(fmi2Component, const fmi2ValueReference *, size_t, fmi2Integer *);
 typedef fmi2Status (*DoStepFn)(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean);
 typedef fmi2Status (*GetBoolStatusFn)(fmi2Component, int, fmi2Boolean *);
+typedef fmi2Status (*GetRealStatusFn)(fmi2Component, int, fmi2Real *);
 
 /* FMI 3.0 types (fmi3PlatformTypes.h / fmi3FunctionTypes.h): the status values are those of
  * FMI 2.0; value references are uint32 like fmi2ValueReference; fmi3Boolean is C99 bool. Every
@@ -86,6 +87,7 @@ typedef struct {
             GetIntFn get_integer, get_boolean;
             DoStepFn do_step;
             GetBoolStatusFn get_boolean_status;
+            GetRealStatusFn get_real_status;
         } f2;
         struct {
             Set3RealFn set_float64;
@@ -299,7 +301,7 @@ static int make_comp(Kernel *self, Comp *c, PyObject *t, Py_ssize_t i)
                                        "real outputs", "integer outputs", "boolean outputs"};
     char what[64];
     PyObject *fns;
-    void *f[8];
+    void *f[9];
     if (!PyTuple_Check(t) || PyTuple_GET_SIZE(t) != 11) {
         PyErr_Format(PyExc_TypeError, "component %zd: expected an 11-tuple", i);
         return -1;
@@ -308,7 +310,7 @@ static int make_comp(Kernel *self, Comp *c, PyObject *t, Py_ssize_t i)
     if (PyErr_Occurred()) return -1;
     c->fmi3 = PyObject_IsTrue(PyTuple_GET_ITEM(t, 3));
     if (c->fmi3 < 0) return -1;
-    const Py_ssize_t n_fn = c->fmi3 ? 7 : 8;
+    const Py_ssize_t n_fn = c->fmi3 ? 7 : 9;
     fns = PyTuple_GET_ITEM(t, 1);
     if (!PyTuple_Check(fns) || PyTuple_GET_SIZE(fns) != n_fn) {
         PyErr_Format(PyExc_TypeError, "component %zd: expected %zd function addresses", i, n_fn);
@@ -317,7 +319,7 @@ static int make_comp(Kernel *self, Comp *c, PyObject *t, Py_ssize_t i)
     for (Py_ssize_t j = 0; j < n_fn; j++) {
         f[j] = PyLong_AsVoidPtr(PyTuple_GET_ITEM(fns, j));
         if (PyErr_Occurred()) return -1;
-        if (f[j] == NULL && j < 7) { /* only fmi2GetBooleanStatus may be missing */
+        if (f[j] == NULL && j < 7) { /* only fmi2GetBooleanStatus / fmi2GetRealStatus may be missing */
             PyErr_Format(PyExc_ValueError, "component %zd: a required FMI function address is 0", i);
             return -1;
         }
@@ -339,6 +341,7 @@ static int make_comp(Kernel *self, Comp *c, PyObject *t, Py_ssize_t i)
         c->fn.f2.get_boolean = (GetIntFn)f[5];
         c->fn.f2.do_step = (DoStepFn)f[6];
         c->fn.f2.get_boolean_status = (GetBoolStatusFn)f[7]; /* may be NULL */
+        c->fn.f2.get_real_status = (GetRealStatusFn)f[8];       /* may be NULL */
     }
     c->rate = PyLong_AsLongLong(PyTuple_GET_ITEM(t, 2));
     if (PyErr_Occurred()) return -1;
@@ -478,19 +481,31 @@ static int set_inputs(Kernel *K, Py_ssize_t ci, int zero, double t, Stop *stop)
     return 0;
 }
 
-/* fmi2DoStep; 0 after a normal step. */
+/* fmi2DoStep; 0 after a normal step, and after a step the FMU ended the simulation at its end
+ * (fmi2LastSuccessfulTime = t + h: as orchestrator/fmu.py's Instance2.do_step, the macro step
+ * finishes and the run stops after it, like FMI 3.0's terminateSimulation). */
 static int do_step2(Kernel *K, Py_ssize_t ci, double t, Stop *stop)
 {
     Comp *c = &K->comps[ci];
     const int64_t errors_before = c->errors ? *c->errors : 0;
-    fmi2Status s = c->fn.f2.do_step(c->c, t, (double)c->rate * K->h, 1);
+    const double h = (double)c->rate * K->h;
+    fmi2Status s = c->fn.f2.do_step(c->c, t, h, 1);
     if (s > fmi2Warning) {
         fmi2Boolean done = 0;
+        fmi2Real last = t;
         /* an end the FMU explains with an error-level log message is a fault (pythonfmu
          * reports every failed step as fmi2Discard with fmi2Terminated true) */
         if (s == fmi2Discard && (c->errors == NULL || *c->errors == errors_before) &&
             c->fn.f2.get_boolean_status != NULL &&
             c->fn.f2.get_boolean_status(c->c, fmi2Terminated, &done) == fmi2OK && done) {
+            if (c->fn.f2.get_real_status != NULL &&
+                c->fn.f2.get_real_status(c->c, fmi2LastSuccessfulTime, &last) == fmi2OK &&
+                last >= t + h * (1 - 1e-9)) {
+                if (K->ending < 0) {
+                    K->ending = ci; K->ending_t = t + h;
+                }
+                return 0;
+            }
             stop->code = K_TERMINATED; stop->comp = ci; stop->t = t;
             return -1;
         }

@@ -7,9 +7,10 @@ master :mod:`algorithm <orchestrator.algorithms>` while :mod:`observers <orchest
 record. :func:`simulate` is the public entry point.
 
 Signals: every numeric output (Real, Integer, Enumeration, Boolean as 0/1) has one slot in the
-float64 vector ``sig``; String outputs have slots in the list ``strings``. An input fed by a wire
-gets ``sig[slot] * factor + offset`` (Real), the integer or boolean value (Integer, Enumeration,
-Boolean) or the string. An FMI 3.0 array is one slot per element (``q[1]`` ..), as the FMI 2.0
+float64 vector ``sig``; values a float64 cannot carry exactly (String, Binary, FMI 3.0 Int64 and
+UInt64: :data:`~orchestrator.fmumodel.OBJECT_KINDS`) have slots in the list ``strings``, as
+Python str, bytes and int. An input fed by a wire gets ``sig[slot] * factor + offset`` (Real),
+the integer or boolean value (Integer, Enumeration, Boolean) or the object. An FMI 3.0 array is one slot per element (``q[1]`` ..), as the FMI 2.0
 build of the same component has one scalar per element.
 
 Initialisation: parameters (SSD bindings, then .ssv files, then explicit values) are set after
@@ -31,6 +32,7 @@ import numpy as np
 
 from dobsim.orchestrator.algorithms import ALGORITHMS, GaussSeidel, dependency_order
 from dobsim.orchestrator.fmu import FMUError, open_instance
+from dobsim.orchestrator.fmumodel import OBJECT_KINDS, column_kind
 from dobsim.orchestrator.observers import Columns, CsvWriter, McapWriter, Observer, Progress, Recorder, Summary
 from dobsim.orchestrator.problems import SSPError, raise_errors
 from dobsim.orchestrator.results import Result
@@ -47,6 +49,7 @@ CONVENTIONS = {
 }
 DEFAULT_DIVERGENCE_LIMIT = 1e8
 NUMERIC = ("Real", "Integer", "Enumeration", "Boolean")
+_ZERO = {"String": "", "Binary": b"", "Int64": 0, "Integer": 0, "Enumeration": 0, "Boolean": 0, "Real": 0.0}
 
 
 _STOP = {"signal": None}
@@ -291,22 +294,22 @@ class _Wired:
     """One component's ports and where they read and write the signals.
 
     ``out``: (Port, destination slots) per declared type; ``inp``: (Port, source slots, factor,
-    offset, pos) where pos says where the wired values go in the port's buffer (None: all of
-    it, in order; an FMI 3.0 array input wired element by element keeps its other elements'
-    bound or start values).
+    offset, pos, objects) where pos says where the wired values go in the port's buffer (None:
+    all of it, in order; an FMI 3.0 array input wired element by element keeps its other
+    elements' bound or start values) and objects whether the sources are slots of ``strings``.
     """
 
     def __init__(self, inst, system, name, slots, str_slots):
         fmu = inst.fmu_model
         self.inst = inst
         self.out = []      # (Port, destination slots)
-        for typ in ("Real", "Integer", "Enumeration", "Boolean", "String"):
+        for typ in ("Real", "Integer", "Enumeration", "Boolean", "String", "Binary"):
             for ftype in dict.fromkeys(v.fmi_type for v in fmu.outputs if v.type == typ):
                 variables = [v for v in fmu.outputs if v.type == typ and v.fmi_type == ftype]
-                table = str_slots if typ == "String" else slots
+                table = str_slots if column_kind(variables[0]) in OBJECT_KINDS else slots
                 self.out.append((inst.port(typ, variables), np.array([table[name, v.name] for v in variables], dtype=int)))
         self.real_out = next((p for p, _ in self.out if p.type == "Real"), None)
-        self.inp = []      # (Port, source slots, factor, offset, pos)
+        self.inp = []      # (Port, source slots, factor, offset, pos, objects)
         bound = system.components[name].parameters
         by_type, loose = {}, {}
         for v in fmu.inputs:
@@ -315,8 +318,10 @@ class _Wired:
                 if v.name not in bound:
                     loose.setdefault(v.array or v.name, []).append(v)
                 continue
-            table = str_slots if v.type == "String" else slots
-            by_type.setdefault((v.type, v.fmi_type), []).append((v, table[w.start, w.output.name], w.factor, w.offset))
+            objects = column_kind(w.output) in OBJECT_KINDS
+            table = str_slots if objects else slots
+            by_type.setdefault((v.type, v.fmi_type, objects), []).append(
+                (v, table[w.start, w.output.name], w.factor, w.offset))
         for var, elements in loose.items():  # one warning per input (an array: per array)
             starts = " ".join(str(v.start) for v in elements)
             whole = elements[0].array and len(elements) == elements[0].size
@@ -328,14 +333,14 @@ class _Wired:
                 what = "inputs " + ", ".join(f"{name}.{v.name}" for v in elements)
                 what += " are not connected; they keep their start values"
             warnings.warn(f"{what} {starts}", stacklevel=4)
-        for (typ, _), items in by_type.items():
+        for (typ, _, objects), items in by_type.items():
             wired = {i[0].name for i in items}
             arrays = {i[0].vr for i in items if i[0].shape}
             fill = [(v, inst.typed_value(v, bound.get(v.name, v.start if v.start is not None else 0)))
                     for v in fmu.inputs if v.vr in arrays and v.name not in wired]
             port = inst.port(typ, [i[0] for i in items], fill)
             self.inp.append((port, np.array([i[1] for i in items], dtype=int), np.array([i[2] for i in items]),
-                             np.array([i[3] for i in items]), port.pos))
+                             np.array([i[3] for i in items]), port.pos, objects))
 
 
 class Execution:
@@ -391,18 +396,20 @@ class Execution:
         self.order = self.algorithm.order
         self.init_order = dependency_order(system)[0] or list(system.components)
 
-        # signal slots: numeric outputs in sig, String outputs in strings
+        # signal slots: numeric outputs in sig, String, Binary and 64-bit integer outputs in strings
         self.names, self.units, self.types, self.string_names, self.string_units = [], [], [], [], []
+        self.string_kinds = []
         slots, str_slots, groups = {}, {}, []
         for name, comp in system.components.items():
             fields_ = []
             for v in comp.fmu.outputs:
                 key = f"{name}.{v.name}"
-                if v.type == "String":
+                if column_kind(v) in OBJECT_KINDS:
                     str_slots[name, v.name] = len(self.string_names)
-                    fields_.append((v.name, v.type, key))
+                    fields_.append((v.name, column_kind(v), key))
+                    self.string_kinds.append(column_kind(v))
                     self.string_names.append(key)
-                    self.string_units.append("")
+                    self.string_units.append(v.unit)
                 else:
                     slots[name, v.name] = len(self.names)
                     fields_.append((v.name, v.type, len(self.names)))
@@ -410,9 +417,10 @@ class Execution:
                     self.units.append(v.unit)
                     self.types.append(v.type)
             groups.append((name, fields_))
-        self.columns = Columns(self.names, self.units, self.types, self.string_names, self.string_units, groups)
+        self.columns = Columns(self.names, self.units, self.types, self.string_names, self.string_units, groups,
+                               self.string_kinds)
         self.sig = np.zeros(len(self.names))
-        self.strings = [""] * len(self.string_names)
+        self.strings = [_ZERO[k] for k in self.string_kinds]
         for i, (name, comp) in enumerate(system.components.items()):
             inst = open_instance(name, comp.fmu, self.workdir / "fmus" / f"{i:03d}")
             self.instances[name] = inst
@@ -455,10 +463,15 @@ class Execution:
         """
         w = self.wired[name]
         zero = k == 0 and self.settings.zero_first_inputs
-        for port, src, fac, off, pos in w.inp:
+        for port, src, fac, off, pos, objects in w.inp:
             at = slice(None) if pos is None else pos
-            if port.type == "String":
-                new = ["" if zero else self.strings[i] for i in src]
+            if objects:
+                if zero:
+                    new = [_ZERO[port.type]] * len(src)
+                else:
+                    new = [self.strings[i] for i in src]
+                    if port.type == "Real":  # a 64-bit integer into a Real input
+                        new = [float(v) * f + o for v, f, o in zip(new, fac, off)]
                 if pos is None:
                     port.values[:] = new
                 else:
@@ -527,9 +540,12 @@ class Execution:
             for watch in self.watchers:
                 watch.published(name, w.real_out, t)
         for port, dst in w.out:
-            if port.type == "String":
+            if isinstance(port.values, list):  # String, Binary
                 for i, s in zip(dst, port.values):
                     self.strings[i] = s
+            elif port.fmi_type in ("Int64", "UInt64"):
+                for i, value in zip(dst, port.values.tolist()):
+                    self.strings[i] = value
             else:
                 self.sig[dst] = port.values
 

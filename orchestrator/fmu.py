@@ -18,7 +18,7 @@ import fmpy
 import numpy as np
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Discard, fmi2Error,
-                       fmi2Fatal, fmi2FMUstate, fmi2OK, fmi2Pending, fmi2Terminated, fmi2True,
+                       fmi2Fatal, fmi2FMUstate, fmi2LastSuccessfulTime, fmi2OK, fmi2Pending, fmi2Terminated, fmi2True,
                        fmi2Warning, calloc, free)
 
 from fmpy.fmi3 import FMU3Slave, fmi3FMUState
@@ -38,14 +38,17 @@ GETTERS = {k: v.replace("Set", "Get") for k, v in SETTERS.items()}
 C3_TYPES = {"Float64": ctypes.c_double, "Float32": ctypes.c_float, "Boolean": ctypes.c_bool,
             "Enumeration": ctypes.c_int64,
             **{f"{u}Int{n}": getattr(ctypes, f"c_{u.lower()}int{n}") for u in ("", "U") for n in (8, 16, 32, 64)}}
-PYTHON = {"Real": float, "Boolean": bool, "String": str, "Integer": int, "Enumeration": int}
+PYTHON = {"Real": float, "Boolean": bool, "String": str, "Integer": int, "Enumeration": int, "Binary": bytes}
+# FMI 3.0 has no Enumeration get/set functions: enumeration values go through the Int64 ones (2.2.6.1)
+FUNCTION_TYPE3 = {"Enumeration": "Int64"}
 
 
 class Port:
     """Variables of one type read or written together: value references and a value buffer.
 
     ``values`` is a numpy view of the ctypes buffer (FMI 2.0: float64 for Real, int32 otherwise;
-    FMI 3.0: the declared type's C type); String ports keep a Python list. FMI 3.0 reads and
+    FMI 3.0: the declared type's C type); String and Binary ports keep a Python list (of str,
+    of bytes), Binary with ``sizes`` beside the buffer of pointers. FMI 3.0 reads and
     writes an array whole, under one value reference: the buffer holds every element of each
     array a variable belongs to, ``pos[i]`` is where ``variables[i]`` sits in it (None when the
     variables are the buffer, in order), and ``fill`` gives the values of the elements that are
@@ -83,6 +86,11 @@ class Port:
         if type_ == "String":
             self.values = [""] * total
             self.buffer = (ctypes.c_char_p * total)()
+        elif type_ == "Binary":
+            self.values = [b""] * total
+            self.buffer = (ctypes.POINTER(ctypes.c_ubyte) * total)()
+            self.sizes = (ctypes.c_size_t * total)()
+            self.keep = []  # the buffers the pointers of the last set point into
         else:
             self.buffer = ((C3_TYPES[self.fmi_type] if fmi3 else C_TYPES[type_]) * total)()
             self.values = np.ctypeslib.as_array(self.buffer) if total else np.zeros(0)
@@ -217,6 +225,11 @@ class Instance:
         if port.n:
             if port.type == "String":
                 port.buffer[:] = [s.encode() for s in port.values]
+            elif port.type == "Binary":
+                port.keep = [ctypes.create_string_buffer(b, len(b)) for b in port.values]
+                for i, b in enumerate(port.keep):
+                    port.buffer[i] = ctypes.cast(b, ctypes.POINTER(ctypes.c_ubyte))
+                    port.sizes[i] = len(port.values[i])
             self.call(self._function("Set", port), *self._values(port))
 
     def read(self, port):
@@ -236,6 +249,8 @@ class Instance:
             self.call(self._function("Get", port), *self._values(port))
             if port.type == "String":
                 port.values[:] = [(b or b"").decode(errors="replace") for b in port.buffer]
+            elif port.type == "Binary":
+                port.values[:] = [ctypes.string_at(b, n) if n else b"" for b, n in zip(port.buffer, port.sizes)]
 
     def set_value(self, var, value):
         """Set one variable (a parameter, an input or a start value) of any type.
@@ -297,10 +312,12 @@ class Instance:
         SSPError
             A non-integral value for an Integer or Enumeration.
         """
-        if var.type in ("Integer", "Enumeration") and not isinstance(value, str) and float(value) != int(value):
+        if var.type in ("Integer", "Enumeration") and isinstance(value, float) and not value.is_integer():
             raise SSPError(f"component {self.name!r}: {var.name!r} is an {var.type}, got {value!r}")
         if var.type == "Boolean" and isinstance(value, str):
             return value in ("true", "1")
+        if var.type == "Binary":  # a start value is hex text (FMI 3.0 2.4.7.6)
+            return bytes.fromhex(value) if isinstance(value, str) else bytes(value)
         return PYTHON[var.type](int(value) if var.type in ("Integer", "Enumeration") else value)
 
     # --- FMU state ------------------------------------------------------------------------
@@ -468,8 +485,16 @@ class Instance2(Instance):
         if status <= fmi2Warning:
             return True
         if status == fmi2Discard and self.errors_logged.value == errors_before:
-            flag = ctypes.c_int(0)
+            flag, last = ctypes.c_int(0), ctypes.c_double(t)
             if self._fn["fmi2GetBooleanStatus"](self.c, fmi2Terminated, ctypes.byref(flag)) == fmi2OK and flag.value:
+                # it may have got to the step's end first (fmi2LastSuccessfulTime = t + h): its
+                # outputs there are valid, and the macro step finishes as for FMI 3.0's
+                # terminateSimulation (FMPy and fmusim record that last sample too)
+                get_last = self._fn.get("fmi2GetRealStatus")
+                if (get_last is not None and get_last(self.c, fmi2LastSuccessfulTime, ctypes.byref(last)) == fmi2OK
+                        and last.value >= t + h * (1 - 1e-9)):
+                    self.ended_at = t + h
+                    return True
                 return False
         self.fault(f"fmi2DoStep(t={t:.9g}, h={h:g})", status)
 
@@ -629,9 +654,11 @@ class Instance3(Instance):
             self._fn["fmi3FreeInstance"](self.c)
 
     def _function(self, verb, port):
-        return f"fmi3{verb}{port.fmi_type}"
+        return f"fmi3{verb}{FUNCTION_TYPE3.get(port.fmi_type, port.fmi_type)}"
 
     def _values(self, port):
+        if port.type == "Binary":
+            return port.vr, port.nvr, port.sizes, port.buffer, port.total
         return port.vr, port.nvr, port.buffer, port.total
 
     def _array(self, var):

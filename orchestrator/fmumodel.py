@@ -23,12 +23,30 @@ import numpy as np
 from dobsim.orchestrator import _xml, archive
 from dobsim.orchestrator.problems import Problem, SSPError
 
-TYPES = ("Real", "Integer", "Enumeration", "Boolean", "String")
+TYPES = ("Real", "Integer", "Enumeration", "Boolean", "String", "Binary")
 VERSIONS = {"2.0": "fmi2", "3.0": "fmi3"}  # fmiVersion -> schema
 # FMI 3.0 type -> the kind of value it carries (an FMI 2.0 type is its own kind)
 KINDS = {"Float64": "Real", "Float32": "Real", "Boolean": "Boolean", "String": "String",
          "Enumeration": "Enumeration", "Binary": "Binary", "Clock": "Clock",
          **{f"{s}Int{n}": "Integer" for s in ("", "U") for n in (8, 16, 32, 64)}}
+# Values that a float64 cannot carry exactly travel as Python objects, not in the signal vector:
+# String, Binary (bytes) and FMI 3.0's 64-bit integers (beyond 2**53 a double rounds them).
+OBJECT_KINDS = ("String", "Binary", "Int64")
+
+
+def column_kind(v):
+    """How the values of Variable v are carried and recorded: its kind (:data:`TYPES`), or
+    ``"Int64"`` for an FMI 3.0 Int64 / UInt64 (carried as exact Python ints).
+
+    Parameters
+    ----------
+    v : Variable
+
+    Returns
+    -------
+    str
+    """
+    return "Int64" if v.fmi_type in ("Int64", "UInt64") else v.type
 
 
 @dataclass(frozen=True)
@@ -83,10 +101,14 @@ class FmuModel:
     units: dict = field(repr=False)  # unit name -> SI base-unit exponents {'m': 1, 's': -2}
     md: object = field(repr=False, default=None)
     root: object = field(repr=False, default=None)
+    aliases: dict = field(default_factory=dict)  # FMI 3.0 <Alias> name -> the aliased variable's name
 
     @property
     def by_name(self):
-        return {v.name: v for v in self.variables}
+        """{name: Variable}, an FMI 3.0 alias naming the variable it aliases."""
+        names = {v.name: v for v in self.variables}
+        names.update((a, names[b]) for a, b in self.aliases.items() if b in names)
+        return names
 
     @property
     def inputs(self):
@@ -211,7 +233,10 @@ def read_fmu(path, label=None):
         md = fmpy_read(str(path), validate=False)
     except Exception as err:  # fmpy raises plain Exceptions for illegal declarations
         return None, P + [Problem(label, "modelDescription.xml", "fmpy-read", f"fmpy cannot read it: {err}")]
-    variables = tuple(e for v in md.modelVariables for e in _variables(v))
+    # FMI 3.0: fmpy lists each <Alias> as a copy of its variable (same value reference); dobsim
+    # keeps the variable once and resolves the alias's name to it
+    aliases = {v.name: v.alias.name for v in md.modelVariables if getattr(v, "alias", None) is not None}
+    variables = tuple(e for v in md.modelVariables if v.name not in aliases for e in _variables(v))
     inputs = tuple(v.name for v in variables if v.causality == "input")
     elements = {}  # variable name -> its names in `variables` (an array: its elements)
     for v in variables:
@@ -233,5 +258,6 @@ def read_fmu(path, label=None):
         variables=variables, feedthrough=feedthrough,
         default_step=float(exp.stepSize) if exp is not None and exp.stepSize else None,
         can_get_set_state=bool(cs.canGetAndSetFMUstate), can_serialize_state=bool(cs.canSerializeFMUstate),
-        model_exchange=md.modelExchange is not None, units=base_units(md.unitDefinitions), md=md, root=root)
+        model_exchange=md.modelExchange is not None, units=base_units(md.unitDefinitions), md=md, root=root,
+        aliases=aliases)
     return model, P

@@ -95,7 +95,7 @@ OK, TERMINATED, DIVERGED, FMI_ERROR, EARLY_RETURN = 0, 1, 2, 3, 4
 CODES = {OK: "ok", TERMINATED: "terminated", DIVERGED: "diverged", FMI_ERROR: "fmi error",
          EARLY_RETURN: "early return"}
 FUNCTIONS = ("fmi2SetReal", "fmi2SetInteger", "fmi2SetBoolean", "fmi2GetReal", "fmi2GetInteger",
-             "fmi2GetBoolean", "fmi2DoStep", "fmi2GetBooleanStatus")
+             "fmi2GetBoolean", "fmi2DoStep", "fmi2GetBooleanStatus", "fmi2GetRealStatus")
 FUNCTIONS3 = ("fmi3SetFloat64", "fmi3SetInt32", "fmi3SetBoolean", "fmi3GetFloat64", "fmi3GetInt32",
               "fmi3GetBoolean", "fmi3DoStep")
 FMI3_TYPES = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean"}  # kind -> the FMI 3.0 type carried
@@ -105,8 +105,9 @@ MASTERS = ("jacobi", "gauss-seidel")
 def function_addresses(dll, fmi3=False):
     """Addresses of the FMI functions the kernel calls, from a ctypes library.
 
-    FMI 2.0: the eight of ``FUNCTIONS``; fmi2GetBooleanStatus may be missing (address 0):
-    fmi2Discard from its doStep is a fault. FMI 3.0: the seven of ``FUNCTIONS3``.
+    FMI 2.0: the nine of ``FUNCTIONS``; fmi2GetBooleanStatus may be missing (address 0):
+    fmi2Discard from its doStep is a fault; so may fmi2GetRealStatus (an FMU-requested end is
+    then at the step's start). FMI 3.0: the seven of ``FUNCTIONS3``.
 
     Parameters
     ----------
@@ -274,7 +275,7 @@ def components_of(ex):
     for name in names:
         w, inst = ex.wired[name], ex.instances[name]
         ports = {}
-        for port, src, fac, off, _ in w.inp:
+        for port, src, fac, off, _, _ in w.inp:
             kind = FIELD[port.type] + "_in"
             if inst.fmi3:
                 ports[kind] = _port3(port, src, fac, off)
@@ -301,7 +302,7 @@ def components_of(ex):
 
 def unsupported(ex):
     """Why the kernel cannot step this Execution (None when it can): a signal of a type it
-    does not carry (String; FMI 3.0: any type but Float64, Int32 and Boolean).
+    does not carry (String, Binary; FMI 3.0: any type but Float64, Int32 and Boolean).
 
     Parameters
     ----------
@@ -315,8 +316,9 @@ def unsupported(ex):
     for name, w in ex.wired.items():
         fmi3 = ex.instances[name].fmi3
         for port in [p for p, *_ in w.inp] + [p for p, _ in w.out]:
-            if port.type == "String":
-                return f"component {name!r}: String signals ({port.variables[0].name}) are carried by the Python kernel only"
+            if port.type in ("String", "Binary"):
+                return (f"component {name!r}: {port.type} signals ({port.variables[0].name}) are carried by the "
+                        "Python kernel only")
             if fmi3 and FMI3_TYPES.get(port.type) != port.fmi_type:
                 return (f"component {name!r}: FMI 3.0 {port.fmi_type} signals ({port.variables[0].name}) "
                         "are carried by the Python kernel only")

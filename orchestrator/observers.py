@@ -31,14 +31,16 @@ from dobsim.orchestrator.rowtext import MessageLayout, csv_rows, json_messages
 
 @dataclass(frozen=True)
 class Columns:
-    """What is recorded: numeric columns (names, units, types) and String columns, and per
-    component its fields as (variable name, type, numeric column index or String column name)."""
+    """What is recorded: numeric columns (names, units, types) and object columns (String,
+    Binary, 64-bit integers; named ``string_*`` for history), and per component its fields as
+    (variable name, kind, numeric column index or object column name)."""
     names: list
     units: list
     types: list
     string_names: list
     string_units: list
     groups: list   # [(component, [(variable, type, key)])]
+    string_kinds: list = ()  # per String column: String, Binary or Int64 (fmumodel.column_kind)
 
 
 class Observer:
@@ -145,6 +147,7 @@ class CsvWriter(Observer):
             w.writerow(header)
             w.writerow(["s"] + columns.units + columns.string_units)
         self._strings = list(columns.string_names)
+        self._kinds = list(columns.string_kinds) or ["String"] * len(self._strings)
         self._f = open(self.path, "wb", buffering=0)
         self._write((",".join(header) + "\n").encode())
 
@@ -179,7 +182,8 @@ class CsvWriter(Observer):
             return
         text = io.StringIO()
         w = csv.writer(text, quoting=csv.QUOTE_MINIMAL, lineterminator="\n")
-        cols = [strings[n] for n in self._strings]
+        cols = [[v.hex() for v in strings[n]] if kind == "Binary" else strings[n]
+                for n, kind in zip(self._strings, self._kinds)]
         for i, row in enumerate(np.column_stack([times, data])):
             w.writerow([f"{v:.17g}" for v in row] + [c[i] for c in cols])
         self._write(text.getvalue().encode())
@@ -198,8 +202,12 @@ class CsvWriter(Observer):
 
 
 class McapWriter(Observer):
-    JSON_TYPES = {"Real": "number", "Integer": "integer", "Enumeration": "integer", "Boolean": "boolean",
-                  "String": "string"}
+    # Binary is base64 text; a 64-bit integer is a JSON integer within +-2**53 (what a double,
+    # and so a JavaScript reader such as Foxglove, holds exactly), its decimal text beyond
+    JSON_TYPES = {"Real": {"type": "number"}, "Integer": {"type": "integer"}, "Enumeration": {"type": "integer"},
+                  "Boolean": {"type": "boolean"}, "String": {"type": "string"},
+                  "Binary": {"type": "string", "contentEncoding": "base64"},
+                  "Int64": {"type": ["integer", "string"]}}
 
     def __init__(self, out_dir):
         self.path = Path(out_dir) / "results.mcap"
@@ -219,7 +227,7 @@ class McapWriter(Observer):
         for comp, fields in columns.groups:
             schema = {"type": "object", "title": comp,
                       "properties": {"time": {"type": "number", "description": "simulation time [s]"},
-                                     **{v: {"type": self.JSON_TYPES[t]} for v, t, _ in fields}}}
+                                     **{v: self.JSON_TYPES[t] for v, t, _ in fields}}}
             sid = self._mcap.schema(comp, "jsonschema", json.dumps(schema).encode())
             cid = self._mcap.channel(f"/{comp}", "json", sid)
             self._channels.append((cid, MessageLayout.of(fields)))

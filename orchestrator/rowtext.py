@@ -8,6 +8,7 @@ where the extension is not built and for String fields, and tested byte for byte
 """
 from __future__ import annotations
 
+import base64
 import io
 import json
 import struct
@@ -30,9 +31,9 @@ class MessageLayout:
     names : tuple of str
         Field names, in order.
     kinds : tuple of str
-        "Real", "Integer", "Enumeration", "Boolean" or "String" per field.
+        "Real", "Integer", "Enumeration", "Boolean", "String", "Binary" or "Int64" per field.
     keys : tuple
-        Per field the data column (int) or, for a String, the String column's name.
+        Per field the data column (int) or, for String, Binary and Int64, the object column's name.
     """
     names: tuple
     kinds: tuple
@@ -110,7 +111,7 @@ def json_messages(times, data, strings, layout):
     list of bytes, length n
     """
     times, data = _block(times, data)
-    if _rowtext is None or "String" in layout.kinds:
+    if _rowtext is None or any(k in ("String", "Binary", "Int64") for k in layout.kinds):
         return _reference_json_messages(times, data, strings, layout)
     return _rowtext.json_messages(times, data, data.shape[1], layout._parts, layout._codes, tuple(layout.keys))
 
@@ -120,6 +121,10 @@ def _json_values(values, kind):
     (NaN, Infinity, -Infinity as json writes them), integers, true/false, JSON strings."""
     if kind == "String":
         return list(map(json.dumps, values))
+    if kind == "Binary":
+        return ['"' + base64.b64encode(v).decode() + '"' for v in values]
+    if kind == "Int64":
+        return [str(v) if -2**53 <= v <= 2**53 else f'"{v}"' for v in values]
     if kind == "Boolean":
         return ["true" if v else "false" for v in (values != 0).tolist()]
     if kind != "Real":
@@ -132,7 +137,7 @@ def _json_values(values, kind):
 
 def _reference_json_messages(times, data, strings, layout):
     cols = [_json_values(times, "Real")] + [
-        _json_values(strings[key] if kind == "String" else data[:, key], kind)
+        _json_values(strings[key] if kind in ("String", "Binary", "Int64") else data[:, key], kind)
         for kind, key in zip(layout.kinds, layout.keys)]
     return [(layout._format % row).encode() for row in zip(*cols)]
 

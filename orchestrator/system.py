@@ -518,6 +518,7 @@ def _elements(fmu):
         out.setdefault(v.array or v.name, []).append(v)
         if v.array:
             out[v.name] = [v]
+    out.update((alias, out[base]) for alias, base in fmu.aliases.items() if base in out)  # FMI 3.0 <Alias>
     return out
 
 

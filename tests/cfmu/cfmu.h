@@ -62,7 +62,8 @@ typedef struct {
     VarStatus (*set_string)(void *s, fmi2ValueReference vr, fmi2String value, int initializing);
 
     /* Co-Simulation: advance the state from communication point t by h > 0. Returns fmi2OK,
-     * or fmi2Discard after setting c->terminated to end the simulation at t. */
+     * or fmi2Discard after setting c->terminated to end the simulation at c->time (t unless
+     * the model got further: fmi2GetRealStatus(fmi2LastSuccessfulTime) reports it). */
     fmi2Status (*step)(Instance *c, fmi2Real t, fmi2Real h);
 
     /* Model Exchange (nx > 0): states x and their derivatives dx/dt at c->time. */

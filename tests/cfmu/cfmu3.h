@@ -36,10 +36,20 @@ typedef struct {
     void *state;             /* the model's State struct */
 } Instance;
 
-/* The fixed-size FMI 3.0 types, in the order of their element sizes table in fmi3.c. */
+/* The FMI 3.0 types, in the order of their element sizes table in fmi3.c. A String lives in
+ * the State as char[CFMU_STRING_MAX] (NUL-terminated), a Binary as a CfmuBinary: fixed-size
+ * storage, so the State stays plain bytes and a snapshot is still a copy of it. */
 typedef enum {
-    TFloat32, TFloat64, TInt8, TUInt8, TInt16, TUInt16, TInt32, TUInt32, TInt64, TUInt64, TBoolean
+    TFloat32, TFloat64, TInt8, TUInt8, TInt16, TUInt16, TInt32, TUInt32, TInt64, TUInt64, TBoolean,
+    TString, TBinary
 } VarType;
+
+#define CFMU_STRING_MAX 256
+#define CFMU_BINARY_MAX 64
+typedef struct {
+    size_t size;
+    fmi3Byte data[CFMU_BINARY_MAX];
+} CfmuBinary;
 
 /* When fmi3Set* may change a variable (FMI 3.0, 2.3.3): parameters and exact start values
  * only before fmi3ExitInitializationMode, inputs always. */

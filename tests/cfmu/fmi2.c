@@ -425,12 +425,12 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
     CHECK("fmi2DoStep", StepMode, fmi2CoSimulation);
     if (!isfinite(currentCommunicationPoint) || !(communicationStepSize > 0) || !isfinite(communicationStepSize))
         return fail(inst, "fmi2DoStep", "needs a finite currentCommunicationPoint and communicationStepSize > 0");
+    inst->time = currentCommunicationPoint; /* a model that discards part of the step moves it on */
     fmi2Status status = MODEL.step(inst, currentCommunicationPoint, communicationStepSize);
     if (status == fmi2OK) {
         inst->time = currentCommunicationPoint + communicationStepSize;
     } else if (status == fmi2Discard) {
-        inst->time = currentCommunicationPoint; /* the last successful time */
-        inst->phase = StepFailed;
+        inst->phase = StepFailed; /* inst->time is the last successful time */
     }
     return status;
 }

@@ -16,7 +16,8 @@ static const char *const LOG_CATEGORIES[LOG_CATEGORIES_N] = {"logEvents", "logSt
 static const size_t ELEMENT_SIZE[] = {
     sizeof(fmi3Float32), sizeof(fmi3Float64), sizeof(fmi3Int8),   sizeof(fmi3UInt8),
     sizeof(fmi3Int16),   sizeof(fmi3UInt16),  sizeof(fmi3Int32),  sizeof(fmi3UInt32),
-    sizeof(fmi3Int64),   sizeof(fmi3UInt64),  sizeof(fmi3Boolean)};
+    sizeof(fmi3Int64),   sizeof(fmi3UInt64),  sizeof(fmi3Boolean), CFMU_STRING_MAX,
+    sizeof(CfmuBinary)};
 
 #define ANY_PHASE (Instantiated | InitializationMode | StepMode | Terminated)
 #define GETTABLE (InitializationMode | StepMode | Terminated)
@@ -243,6 +244,20 @@ static int resolve(const Instance *c, const char *fn, VarType type, const fmi3Va
     return 1;
 }
 
+/* All or nothing: every variable of a set call is checked before anything is copied. */
+static int settable(const Instance *c, const char *fn, VarType type, const fmi3ValueReference vr[], size_t nvr) {
+    int initializing = (c->phase & (Instantiated | InitializationMode)) != 0;
+    for (size_t i = 0; i < nvr; i++) {
+        const Variable *v = find(vr[i], type);
+        if (!v || v->settable == SetNever || (v->settable == SetInit && !initializing)) {
+            cfmu_log(c, fmi3Error, "logStatusError", "%s: the variable with value reference %u cannot be set in %s",
+                     fn, vr[i], phase_name(c->phase));
+            return 0;
+        }
+    }
+    return 1;
+}
+
 static fmi3Status get_values(fmi3Instance instance, const char *fn, VarType type, const fmi3ValueReference vr[],
                              size_t nvr, void *values, size_t nValues) {
     CHECK(fn, GETTABLE);
@@ -265,16 +280,8 @@ static fmi3Status get_values(fmi3Instance instance, const char *fn, VarType type
 static fmi3Status set_values(fmi3Instance instance, const char *fn, VarType type, const fmi3ValueReference vr[],
                              size_t nvr, const void *values, size_t nValues) {
     CHECK(fn, SETTABLE);
-    if (!resolve(inst, fn, type, vr, nvr, values, nValues)) return fmi3Error;
-    int initializing = (inst->phase & (Instantiated | InitializationMode)) != 0;
-    for (size_t i = 0; i < nvr; i++) { /* all or nothing: check every variable first */
-        const Variable *v = find(vr[i], type);
-        if (!v || v->settable == SetNever || (v->settable == SetInit && !initializing)) {
-            cfmu_log(inst, fmi3Error, "logStatusError", "%s: the variable with value reference %u cannot be set in %s",
-                     fn, vr[i], phase_name(inst->phase));
-            return fmi3Error;
-        }
-    }
+    if (!resolve(inst, fn, type, vr, nvr, values, nValues) || !settable(inst, fn, type, vr, nvr))
+        return fmi3Error;
     const unsigned char *in = values;
     for (size_t i = 0; i < nvr; i++) {
         const Variable *v = find(vr[i], type);
@@ -310,34 +317,91 @@ GET_SET(Int64, fmi3Int64)
 GET_SET(UInt64, fmi3UInt64)
 GET_SET(Boolean, fmi3Boolean)
 
-/* No model has String, Binary or Clock variables: only the empty call succeeds. */
-static fmi3Status none_of(fmi3Instance instance, const char *fn, unsigned phases, size_t nvr) {
-    CHECK(fn, phases);
-    return nvr == 0 ? fmi3OK : fail(inst, fn, "this FMU has no variable of this type");
+/* String and Binary: the host gets pointers into the State (valid until the next call on the
+ * instance, FMI 3.0 2.2.6.1) and sets copies; a value longer than its storage is refused. */
+static char *string_at(const Instance *c, const Variable *v, size_t k) {
+    return (char *)c->state + v->offset + k * CFMU_STRING_MAX;
+}
+
+static CfmuBinary *binary_at(const Instance *c, const Variable *v, size_t k) {
+    return (CfmuBinary *)((unsigned char *)c->state + v->offset) + k;
 }
 
 fmi3Status fmi3GetString(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                          fmi3String values[], size_t nValues) {
-    (void)valueReferences, (void)values, (void)nValues;
-    return none_of(instance, "fmi3GetString", GETTABLE, nValueReferences);
+    CHECK("fmi3GetString", GETTABLE);
+    if (!resolve(inst, "fmi3GetString", TString, valueReferences, nValueReferences, values, nValues))
+        return fmi3Error;
+    size_t j = 0;
+    for (size_t i = 0; i < nValueReferences; i++) {
+        const Variable *v = find(valueReferences[i], TString);
+        for (size_t k = 0; k < v->size; k++) values[j++] = string_at(inst, v, k);
+    }
+    return fmi3OK;
 }
 
 fmi3Status fmi3SetString(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                          const fmi3String values[], size_t nValues) {
-    (void)valueReferences, (void)values, (void)nValues;
-    return none_of(instance, "fmi3SetString", SETTABLE, nValueReferences);
+    CHECK("fmi3SetString", SETTABLE);
+    if (!resolve(inst, "fmi3SetString", TString, valueReferences, nValueReferences, values, nValues) ||
+        !settable(inst, "fmi3SetString", TString, valueReferences, nValueReferences))
+        return fmi3Error;
+    for (size_t j = 0; j < nValues; j++)
+        if (!values[j] || strlen(values[j]) >= CFMU_STRING_MAX)
+            return fail(inst, "fmi3SetString", "a value is NULL or longer than 255 bytes");
+    size_t j = 0;
+    for (size_t i = 0; i < nValueReferences; i++) {
+        const Variable *v = find(valueReferences[i], TString);
+        for (size_t k = 0; k < v->size; k++) strcpy(string_at(inst, v, k), values[j++]);
+    }
+    if (MODEL.outputs) MODEL.outputs(inst->state);
+    return fmi3OK;
 }
 
 fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                          size_t valueSizes[], fmi3Binary values[], size_t nValues) {
-    (void)valueReferences, (void)valueSizes, (void)values, (void)nValues;
-    return none_of(instance, "fmi3GetBinary", GETTABLE, nValueReferences);
+    CHECK("fmi3GetBinary", GETTABLE);
+    if (!resolve(inst, "fmi3GetBinary", TBinary, valueReferences, nValueReferences, values, nValues))
+        return fmi3Error;
+    if (nValues > 0 && !valueSizes) return fail(inst, "fmi3GetBinary", "valueSizes is NULL");
+    size_t j = 0;
+    for (size_t i = 0; i < nValueReferences; i++) {
+        const Variable *v = find(valueReferences[i], TBinary);
+        for (size_t k = 0; k < v->size; k++, j++) {
+            valueSizes[j] = binary_at(inst, v, k)->size;
+            values[j] = binary_at(inst, v, k)->data;
+        }
+    }
+    return fmi3OK;
 }
 
 fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                          const size_t valueSizes[], const fmi3Binary values[], size_t nValues) {
-    (void)valueReferences, (void)valueSizes, (void)values, (void)nValues;
-    return none_of(instance, "fmi3SetBinary", SETTABLE, nValueReferences);
+    CHECK("fmi3SetBinary", SETTABLE);
+    if (!resolve(inst, "fmi3SetBinary", TBinary, valueReferences, nValueReferences, values, nValues) ||
+        !settable(inst, "fmi3SetBinary", TBinary, valueReferences, nValueReferences))
+        return fmi3Error;
+    if (nValues > 0 && !valueSizes) return fail(inst, "fmi3SetBinary", "valueSizes is NULL");
+    for (size_t j = 0; j < nValues; j++)
+        if (valueSizes[j] > CFMU_BINARY_MAX || (valueSizes[j] && !values[j]))
+            return fail(inst, "fmi3SetBinary", "a value is NULL or longer than 64 bytes");
+    size_t j = 0;
+    for (size_t i = 0; i < nValueReferences; i++) {
+        const Variable *v = find(valueReferences[i], TBinary);
+        for (size_t k = 0; k < v->size; k++, j++) {
+            CfmuBinary *b = binary_at(inst, v, k);
+            b->size = valueSizes[j];
+            if (b->size) memcpy(b->data, values[j], b->size);
+        }
+    }
+    if (MODEL.outputs) MODEL.outputs(inst->state);
+    return fmi3OK;
+}
+
+/* No model has Clock variables: only the empty call succeeds. */
+static fmi3Status none_of(fmi3Instance instance, const char *fn, unsigned phases, size_t nvr) {
+    CHECK(fn, phases);
+    return nvr == 0 ? fmi3OK : fail(inst, fn, "this FMU has no variable of this type");
 }
 
 fmi3Status fmi3GetClock(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,

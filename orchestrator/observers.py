@@ -201,6 +201,13 @@ class CsvWriter(Observer):
             self._f = None
 
 
+def _hex(value):
+    """JSON for a Binary parameter value in the metadata: its hex text, as in an .ssv file."""
+    if isinstance(value, (bytes, bytearray)):
+        return bytes(value).hex()
+    raise TypeError(f"{type(value).__name__} is not JSON serializable")
+
+
 class McapWriter(Observer):
     # Binary is base64 text; a 64-bit integer is a JSON integer within +-2**53 (what a double,
     # and so a JavaScript reader such as Foxglove, holds exactly), its decimal text beyond
@@ -231,7 +238,8 @@ class McapWriter(Observer):
             sid = self._mcap.schema(comp, "jsonschema", json.dumps(schema).encode())
             cid = self._mcap.channel(f"/{comp}", "json", sid)
             self._channels.append((cid, MessageLayout.of(fields)))
-        self._mcap.metadata("dobsim", {k: v if isinstance(v, str) else json.dumps(v) for k, v in meta.items()})
+        self._mcap.metadata("dobsim", {k: v if isinstance(v, str) else json.dumps(v, default=_hex)
+                                       for k, v in meta.items()})
         self._seq = 0
         self._origin = min(0.0, float(meta.get("start", 0.0)))  # MCAP times are unsigned
 

@@ -266,6 +266,8 @@ def _text(value, typ):
         return str(int(value))
     if typ == "Boolean":
         return "true" if value else "false"
+    if typ == "Binary":  # xs:hexBinary
+        return bytes(value).hex() if isinstance(value, (bytes, bytearray)) else str(value)
     return str(value)
 
 
@@ -483,6 +485,8 @@ def _parsed(raw, typ):
         return float(raw)
     if typ in INTEGERS:
         return int(raw)
+    if typ == "Binary":
+        return bytes.fromhex(raw or "")
     return raw in ("true", "1") if typ == "Boolean" else raw
 
 

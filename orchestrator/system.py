@@ -168,7 +168,7 @@ class System:
 
 # --- SSV / parameter sets ------------------------------------------------------------------------
 def _value(kind, raw):
-    """One SSV value of kind Real/Integer/Boolean/String/Enumeration from its text."""
+    """One SSV value of kind Real/Integer/Boolean/String/Enumeration/Binary from its text."""
     if kind == "Real":
         return float(raw)
     if kind == "Integer":
@@ -177,6 +177,8 @@ def _value(kind, raw):
         if raw not in ("true", "false", "1", "0"):
             raise ValueError
         return raw in ("true", "1")
+    if kind == "Binary":  # xs:hexBinary
+        return bytes.fromhex(raw or "")
     return EnumItem(raw or "") if kind == "Enumeration" else (raw if raw is not None else "")
 
 
@@ -193,7 +195,7 @@ def _parameter_set(ps, label, P):
             continue
         typ, raw = local(value_el), value_el.get("value")
         kind = KINDS.get(typ, typ)
-        if kind not in ("Real", "Integer", "Boolean", "String", "Enumeration"):
+        if kind not in ("Real", "Integer", "Boolean", "String", "Enumeration", "Binary"):
             P.append(Problem(label, el, "ssp-parameter-binding", f"{typ} values are not supported"))
             continue
         try:
@@ -570,8 +572,10 @@ def _wire(ssd, con, connectors, a, b, el, units, fed, P):
         P.append(Problem(ssd.label, el, "ssp-connection-type", why))
         return None
     if a.type != b.type and b.type == "Real":
+        how = ("rounded to the nearest double beyond 2**53" if a.fmi_type in ("Int64", "UInt64")
+               else "converted exactly")
         P.append(Problem(ssd.label, el, "ssp-connection-type", f"{_a(a.type)} output drives a Real input "
-                         "(converted exactly)", "note"))
+                         f"({how})", "note"))
     if con.transformed and (a.type not in NUMERIC or b.type not in NUMERIC):
         P.append(Problem(ssd.label, el, "ssp-connection", f"a LinearTransformation needs numbers, not {a.type}"))
         return None
@@ -621,7 +625,8 @@ def _binding_problems(label, cname, fmu, name, value):
     if not settable or var.variability == "constant":
         return [Problem(label, el, "ssp-parameter-binding", f'is not a settable parameter (causality="{var.causality}", '
                         f'variability="{var.variability}")')]
-    ok = {"Real": (float, int), "Integer": (int,), "Enumeration": (int,), "Boolean": (bool,), "String": (str,)}[var.type]
+    ok = {"Real": (float, int), "Integer": (int,), "Enumeration": (int,), "Boolean": (bool,), "String": (str,),
+          "Binary": (bytes,)}[var.type]
     if isinstance(value, bool) and var.type != "Boolean" or not isinstance(value, ok):
         if not (var.type in ("Integer", "Enumeration") and isinstance(value, float) and value == int(value)):
             return [Problem(label, el, "ssp-parameter-binding", f"{_a(type(value).__name__)} value {value!r} for {_a(var.type)} "

@@ -381,8 +381,21 @@ def check_fmu_static(path, label=None):
     if fmu is None:  # fmpy's complaint repeats what the rules found, if they found it
         return P + rules + [p for p in found if p not in P and not (p.rule == "fmpy-read" and rules)]
     from fmpy.validation import validate_fmu
-    P += [Problem(label, "modelDescription.xml", "fmpy-validate", msg) for msg in validate_fmu(str(path))]
+    P += [Problem(label, "modelDescription.xml", "fmpy-validate", msg) for msg in validate_fmu(str(path))
+          if not _only_aliases(msg, fmu.aliases)]
     return P + rules + check_binary(fmu)
+
+
+def _only_aliases(message, aliases):
+    """Whether fmpy's complaint about a ModelStructure set names nothing but FMI 3.0 aliases:
+    fmpy 0.3 lists each <Alias> as a variable of its own and then expects it among the
+    InitialUnknowns, where it cannot appear (it has no value reference of its own)."""
+    import re
+    sets = re.fullmatch(r".* Expected \{(.*)\} but was \{(.*)\}\.", message)
+    if not sets or not aliases:
+        return False
+    expected, was = ({n.strip() for n in g.split(",") if n.strip()} for g in sets.groups())
+    return bool(expected ^ was) and (expected ^ was) <= set(aliases)
 
 
 # --- FMU: dynamic (runs in a child process) -------------------------------------------------

@@ -1,0 +1,122 @@
+"""Every FMI 3.0 variable type end to end, FMI 3.0 aliases, and the FMI 2.0 FMU-requested end
+(issue 24), on the C test FMUs Feedthrough3 (one input and one output of every FMI 3.0 type, an
+<Alias>) and Stair (FMI 2.0, ends itself inside a communication step).
+
+Compared with FMPy's own run of the same FMU (``fmpy.simulate_fmu``, which hosts FMI 3.0
+co-simulation) where FMPy records the type, otherwise with the values the FMU was given.
+"""
+import base64
+import csv
+import json
+
+import fmpy
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+
+from cfmu.system import make_ssp
+from dobsim import simulate
+from dobsim.orchestrator.check import check_paths
+
+pytestmark = pytest.mark.filterwarnings("ignore:inputs? .* (is|are) not connected:UserWarning")
+
+NUMERIC = ("f32", "f64", "i8", "u8", "i16", "u16", "i32", "u32", "i64", "u64", "bool", "enum")
+BIG_I64, BIG_U64 = 9007199254740993, 18000000000000000000  # Feedthrough3's starts: beyond 2**53
+
+
+@pytest.fixture(scope="module")
+def chain(c_fmus3, tmp_path_factory):
+    """a -> b, two Feedthrough3 wired output to input for every type; a's inputs bound to values
+    a float64 cannot hold (Int64 -2**53 - 3, UInt64 2**64 - 1), Binary and non-ASCII String, and
+    b.f64_in fed through a's alias f64_alias."""
+    fmu = c_fmus3["Feedthrough3"]
+    cons = [(f"a.{n}_out", f"b.{n}_in") for n in NUMERIC + ("str", "bin") if n != "f64"]
+    cons.append(("a.f64_alias", "b.f64_in"))
+    params = {"a.bin_in": bytes.fromhex("deadbeef00"), "a.i64_in": -9007199254740995, "a.u64_in": 2**64 - 1,
+              "a.f64_in": 2.25, "a.enum_in": 3, "a.str_in": "hé, \"quoted\"", "a.i8_in": -128, "a.u32_in": 2**32 - 1}
+    return make_ssp(tmp_path_factory.mktemp("types") / "chain.ssp", {"a": fmu, "b": fmu}, cons, params,
+                    version="2.0", stop=0.3, step=0.1), params
+
+
+@pytest.mark.parametrize("kernel", ["python", "compiled"])
+def test_every_fmi3_type_crosses_a_connection_exactly(chain, kernel, tmp_path):
+    path, params = chain
+    res = simulate(path, kernel=kernel, out_dir=tmp_path / "r", keep=True)
+    assert len(res.time) == 4
+    assert res["b.i64_out"] == [-9007199254740995] * 4  # exact: no float64 round trip
+    assert res["b.u64_out"] == [2**64 - 1] * 4
+    assert res["b.bin_out"] == [bytes.fromhex("deadbeef00")] * 4
+    assert res["b.str_out"] == [params["a.str_in"]] * 4
+    assert np.all(res["b.f64_out"] == 2.25) and np.all(res["b.enum_out"] == 3)
+    assert np.all(res["b.i8_out"] == -128) and np.all(res["b.u32_out"] == 2**32 - 1)
+    # the alias is the variable it aliases: recorded once, under the variable's name
+    assert "a.f64_alias" not in res and "a.f64_out" in res
+
+    rows = list(csv.reader(open(tmp_path / "r" / "results.csv")))
+    head = rows[0]
+    last = dict(zip(head, rows[-1]))
+    assert last["b.i64_out"] == "-9007199254740995" and last["b.u64_out"] == "18446744073709551615"
+    assert last["b.bin_out"] == "deadbeef00"  # Binary as hex text
+    assert last["b.str_out"] == params["a.str_in"]
+
+    with open(tmp_path / "r" / "results.mcap", "rb") as f:
+        reader = make_reader(f)
+        schemas = {c.topic: json.loads(s.data) for s, c, _ in reader.iter_messages() if c.topic == "/b"}
+        f.seek(0)
+        msg = [json.loads(m.data) for _, c, m in make_reader(f).iter_messages() if c.topic == "/b"][-1]
+    props = schemas["/b"]["properties"]
+    assert props["bin_out"] == {"type": "string", "contentEncoding": "base64"}
+    assert base64.b64decode(msg["bin_out"]) == bytes.fromhex("deadbeef00")
+    # a 64-bit integer beyond 2**53 is decimal text (a JSON reader's double would round it)
+    assert msg["i64_out"] == "-9007199254740995" and msg["u64_out"] == "18446744073709551615"
+    assert msg["i8_out"] == -128 and msg["enum_out"] == 3 and msg["str_out"] == params["a.str_in"]
+
+
+def test_feedthrough3_alone_equals_fmpy_on_every_numeric_output(c_fmus3, tmp_path):
+    fmu = str(c_fmus3["Feedthrough3"])
+    ref = fmpy.simulate_fmu(fmu, stop_time=1.0, output_interval=0.1)
+    res = simulate(fmu, stop=1.0, step=0.1, out_dir=tmp_path / "r", keep=True)
+    assert np.array_equal(res.time, ref["time"])
+    for n in NUMERIC:
+        got = np.asarray(res[f"Feedthrough3.{n}_out"])
+        assert np.array_equal(got, ref[f"{n}_out"].astype(got.dtype)), n
+    assert res["Feedthrough3.i64_out"][0] == BIG_I64 == int(ref["i64_out"][0])
+    assert res["Feedthrough3.u64_out"][0] == BIG_U64 == int(ref["u64_out"][0])
+    assert res["Feedthrough3.bin_out"][0] == bytes.fromhex("00ff10") and res["Feedthrough3.str_out"][0] == "abc"
+
+
+def test_an_alias_name_sets_and_reads_the_aliased_variable(c_fmus3, tmp_path):
+    """FMI 3.0 2.4.7.5: an alias has the value of the variable it belongs to."""
+    fmu = c_fmus3["Feedthrough3"]
+    path = make_ssp(tmp_path / "alias.ssp", {"a": fmu, "b": fmu}, [("a.f64_alias", "b.f64_in")],
+                    {"a.f64_in": -4.5}, version="2.0", stop=0.2, step=0.1)
+    res = simulate(path, keep=True)
+    assert np.all(res["b.f64_out"] == -4.5)
+
+
+def test_feedthrough3_passes_check_and_runs(c_fmus3, tmp_path):
+    """Failed before: check passed an FMU whose Alias broke the run, and failed Binary as the
+    FMU's fault ('smoke run not started: Binary [dynamic-status]')."""
+    assert check_paths([c_fmus3["Feedthrough3"]], dynamic=True, strict=True) == []
+
+
+@pytest.mark.parametrize("kernel", ["python", "compiled"])
+def test_fmi2_fmu_requested_end_records_the_last_successful_time(c_fmus, kernel, tmp_path):
+    """Stair ends itself at t_end = 9 inside the step 8.8 -> 9.0 (fmi2Discard, fmi2Terminated,
+    fmi2LastSuccessfulTime = 9): its outputs at 9 are valid and recorded, as FMPy does (46 rows;
+    dobsim gave 45, ending at 8.8)."""
+    fmu = str(c_fmus["Stair"])
+    ref = fmpy.simulate_fmu(fmu, stop_time=10, output_interval=0.2)
+    res = simulate(fmu, stop=10, step=0.2, kernel=kernel, keep=True)
+    assert len(res.time) == len(ref) == 46
+    assert res.time[-1] == ref["time"][-1] == 9.0 and res["Stair.counter"][-1] == ref["counter"][-1] == 10
+    assert np.array_equal(res["Stair.counter"], ref["counter"])
+    assert res.meta["ended_by"] == ["Stair", 9.0] or tuple(res.meta["ended_by"]) == ("Stair", 9.0)
+
+
+@pytest.mark.parametrize("kernel", ["python", "compiled"])
+def test_fmi2_end_at_the_steps_start_adds_no_row(c_fmus, kernel):
+    """Counter's fmi2Discard at t = t_end has fmi2LastSuccessfulTime = t: the run ends at t
+    (FMPy samples t a second time; one row per time here)."""
+    res = simulate(str(c_fmus["Counter"]), parameters={"Counter.t_end": 0.5}, kernel=kernel, keep=True)
+    assert res.time[-1] == 0.5 and len(set(res.time.tolist())) == len(res.time) == 6

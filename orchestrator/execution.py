@@ -45,7 +45,7 @@ CONVENTIONS = {
     "dobsim": dict(),
     "libcosim": dict(master="jacobi", unit_rates=True),
     "fmpy": dict(master="jacobi", unit_rates=True, apply_bindings=False, initial_exchange=False,
-                 zero_first_inputs=True, extra_step="auto"),
+                 zero_first_inputs=True, extra_step="auto", event_mode=False, early_return=False),
 }
 DEFAULT_DIVERGENCE_LIMIT = 1e8
 NUMERIC = ("Real", "Integer", "Enumeration", "Boolean")
@@ -101,6 +101,10 @@ class RunOptions:
         Stop there and put a snapshot of every FMU's state in ``result.snapshot``.
     resume_from : dict, optional
         A snapshot (from ``save_state_at``) of the same system to continue from.
+    event_mode, early_return : bool, optional
+        FMI 3.0: use Event Mode with FMUs that have it (``hasEventMode``), and let FMUs that may
+        return early from fmi3DoStep do so (the step then continues from there); default True,
+        False in the fmpy convention (FMPy's defaults).
     """
     master: str | None = None
     step: float | None = None
@@ -118,6 +122,8 @@ class RunOptions:
     kernel: str = "compiled"
     save_state_at: float | None = None
     resume_from: dict | None = None
+    event_mode: bool | None = None
+    early_return: bool | None = None
 
 
 @dataclass(frozen=True)
@@ -138,6 +144,8 @@ class Settings:
     zero_first_inputs: bool
     kernel: str
     step_source: str
+    event_mode: bool = True
+    early_return: bool = True
 
 
 def _positive(name, value, allow_inf=False):
@@ -232,7 +240,8 @@ def resolve_options(system, o):
                     apply_bindings=bool(pick("apply_bindings", True)),
                     initial_exchange=bool(pick("initial_exchange", True)),
                     zero_first_inputs=bool(pick("zero_first_inputs", False)), kernel=o.kernel,
-                    step_source=source)
+                    step_source=source, event_mode=bool(pick("event_mode", True)),
+                    early_return=bool(pick("early_return", True)))
 
 
 class Watch(Observer):
@@ -423,6 +432,9 @@ class Execution:
         self.strings = [_ZERO[k] for k in self.string_kinds]
         for i, (name, comp) in enumerate(system.components.items()):
             inst = open_instance(name, comp.fmu, self.workdir / "fmus" / f"{i:03d}")
+            if inst.fmi3:  # FMI 3.0 capabilities the run may decline
+                inst.event_mode &= s.event_mode
+                inst.early_return &= s.early_return
             self.instances[name] = inst
         self.wired = {n: _Wired(inst, system, n, slots, str_slots) for n, inst in self.instances.items()}
         self.watchers.append(Watch(s.divergence_limit))

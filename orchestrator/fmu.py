@@ -512,10 +512,15 @@ class Instance3(Instance):
     """An FMI 3.0 co-simulation instance (fmi3InstantiateCoSimulation), with the methods of
     :class:`Instance2`.
 
-    Instantiated without event mode and without early return: dobsim's masters step a fixed
-    grid, so an FMU that returns early from fmi3DoStep is a fault. An array is set and got
-    whole (FMI 3.0 has one value reference per array): setting one element sets the array
-    with the values set so far, starting from its start values.
+    Event Mode is used when the FMU has it (``hasEventMode``): after initialization and after
+    every step that returns ``eventHandlingNeeded``, the instance enters Event Mode, calls
+    fmi3UpdateDiscreteStates until no discrete state needs another update, and returns to Step
+    Mode (FMI 3.0 4.2.3 and 4.2.5). Early return is allowed when the FMU says it may return early
+    (``mightReturnEarlyFromDoStep``): :meth:`do_step` then continues the step from the
+    ``lastSuccessfulTime`` it returned at (after the event it returned for) until the
+    communication point, so the master's fixed grid holds. An array is set and got whole
+    (FMI 3.0 has one value reference per array): setting one element sets the array with the
+    values set so far, starting from its start values.
 
     Parameters
     ----------
@@ -533,13 +538,18 @@ class Instance3(Instance):
     def __init__(self, name, fmu, folder):
         super().__init__(name, fmu, folder)
         self._arrays = {}  # vr -> (elements, values set so far) of arrays set element by element
+        cs = fmu.md.coSimulation
+        self.event_mode = bool(cs.hasEventMode)
+        self.early_return = bool(cs.mightReturnEarlyFromDoStep)
+        self.events = 0  # Event Mode entries after a step
 
     def _logger3(self, env, status, category, message):
         self.log.append(message.decode(errors="replace") if message else "")
         self.errors_logged.value += status >= fmi2Error
 
     def instantiate(self, start, stop=None):
-        """fmi3InstantiateCoSimulation (no visible UI, logging on, no event mode, no early return).
+        """fmi3InstantiateCoSimulation (no visible UI, logging on; Event Mode and early return as
+        the FMU offers them, the intermediate-update callback a no-op).
 
         Parameters
         ----------
@@ -555,7 +565,9 @@ class Instance3(Instance):
         """
         saved_path = list(sys.path)
         try:
-            self.slave.instantiate(loggingOn=True, logMessage=self._logger3)
+            self.slave.instantiate(loggingOn=True, logMessage=self._logger3, eventModeUsed=self.event_mode,
+                                   earlyReturnAllowed=self.early_return,
+                                   intermediateUpdate=self._intermediate_update if self.early_return else None)
         except Exception:
             tail = " | ".join(m for m in self.log[-3:] if m)
             raise FMUError(f"component {self.name!r}: fmi3InstantiateCoSimulation returned NULL (instantiationToken "
@@ -579,14 +591,43 @@ class Instance3(Instance):
                   float(self._stop) if defined else 0.0)
 
     def exit_initialization(self):
-        """fmi3ExitInitializationMode (the FMU enters Step Mode).
+        """fmi3ExitInitializationMode, then (with Event Mode, where the FMU now is) the discrete-state
+        iteration and fmi3EnterStepMode.
 
         Raises
         ------
         FMUError
-            The FMU returned a status above fmi3Warning.
+            The FMU returned a status above fmi3Warning, or asked to end during initialization.
         """
         self.call("fmi3ExitInitializationMode")
+        if self.event_mode and self._update_discrete_states(self._start, entered=True):
+            self.fault("fmi3UpdateDiscreteStates after initialization", "terminateSimulation")
+
+    @staticmethod
+    def _intermediate_update(env, time, variableSetRequested, variableGetAllowed, stepFinished,
+                             canReturnEarly, earlyReturnRequested, lastSuccessfulTime):
+        """fmi3IntermediateUpdateCallback: nothing to exchange mid-step, no early return asked."""
+        earlyReturnRequested[0] = False
+
+    def _update_discrete_states(self, t, entered=False):
+        """Event Mode at t (FMI 3.0 4.2.5): fmi3EnterEventMode unless ``entered``, fmi3UpdateDiscreteStates
+        until discreteStatesNeedUpdate is false, fmi3EnterStepMode. True when the FMU asked to end."""
+        if not entered:
+            self.call("fmi3EnterEventMode", what=f"fmi3EnterEventMode(t={t:.9g})")
+        again, terminate = ctypes.c_bool(True), ctypes.c_bool(False)
+        flags = [ctypes.c_bool() for _ in range(3)]
+        next_time = ctypes.c_double()
+        for _ in range(10000):  # a bound: an FMU that never settles is a fault, not a hang
+            self.call("fmi3UpdateDiscreteStates", ctypes.byref(again), ctypes.byref(terminate),
+                      *map(ctypes.byref, flags), ctypes.byref(next_time), what=f"fmi3UpdateDiscreteStates(t={t:.9g})")
+            if terminate.value:
+                return True
+            if not again.value:
+                break
+        else:
+            self.fault(f"fmi3UpdateDiscreteStates(t={t:.9g})", "discreteStatesNeedUpdate after 10000 iterations")
+        self.call("fmi3EnterStepMode", what=f"fmi3EnterStepMode(t={t:.9g})")
+        return False
 
     def do_step(self, t, h):
         """fmi3DoStep(t, h). True after a completed step, False when the FMU ended the
@@ -613,21 +654,30 @@ class Instance3(Instance):
             A status above fmi3Warning (pythonfmu3 reports a failed step as fmi3Discard with
             terminateSimulation true and an error-level log message), or an early return.
         """
-        errors_before = self.errors_logged.value
-        event, terminate, early = ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool()
-        last = ctypes.c_double()
-        status = self._fn["fmi3DoStep"](self.c, t, h, True, ctypes.byref(event), ctypes.byref(terminate),
-                                        ctypes.byref(early), ctypes.byref(last))
-        quiet = self.errors_logged.value == errors_before
-        if status <= fmi2Warning and early.value:
-            self.early_return(t, h, last.value)
-        if status <= fmi2Warning and terminate.value and quiet:
-            self.ended_at = t + h
-        if status <= fmi2Warning and (quiet or not terminate.value):
-            return True
-        if status == fmi2Discard and terminate.value and quiet:
-            return False
-        self.fault(f"fmi3DoStep(t={t:.9g}, h={h:g})", status)
+        end, now = t + h, t
+        while True:
+            errors_before = self.errors_logged.value
+            event, terminate, early = ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool()
+            last = ctypes.c_double()
+            status = self._fn["fmi3DoStep"](self.c, now, end - now, True, ctypes.byref(event), ctypes.byref(terminate),
+                                            ctypes.byref(early), ctypes.byref(last))
+            quiet = self.errors_logged.value == errors_before
+            if status > fmi2Warning or (terminate.value and not quiet):
+                if status == fmi2Discard and terminate.value and quiet:
+                    return False
+                self.fault(f"fmi3DoStep(t={now:.9g}, h={end - now:g})", status)
+            if early.value and not (self.early_return and now < last.value < end):
+                self.early_return(now, end - now, last.value)
+            reached = last.value if early.value else end
+            if event.value and self.event_mode and not terminate.value:
+                self.events += 1
+                terminate.value = self._update_discrete_states(reached)
+            if terminate.value:  # it completed the (shortened) step and asks to end there
+                self.ended_at = end if reached == end else reached
+                return True
+            if reached == end:
+                return True
+            now = reached  # an early return: the rest of the step from where it stopped
 
     def early_return(self, t, h, last):
         """Raise the fault of an fmi3DoStep(t, h) that returned early at ``last``.
@@ -642,9 +692,11 @@ class Instance3(Instance):
         Raises
         ------
         FMUError
-            Always: dobsim's instances do not allow early return.
+            Always: early return not allowed (mightReturnEarlyFromDoStep is false), or not inside
+            the step.
         """
-        self.fault(f"fmi3DoStep(t={t:.9g}, h={h:g})", f"earlyReturn at t={last:.9g}, which was not allowed")
+        why = "which was not allowed" if not self.early_return else f"outside the step ({t:.9g}, {t + h:.9g})"
+        self.fault(f"fmi3DoStep(t={t:.9g}, h={h:g})", f"earlyReturn at t={last:.9g}, {why}")
 
     def free(self):
         """fmi3Terminate and fmi3FreeInstance (nothing after fmi3Fatal)."""

@@ -226,8 +226,11 @@ def read_fmu(path, label=None):
     if root is None:
         return None, P
     if root.find("CoSimulation") is None:
-        return None, P + [Problem(label, "fmiModelDescription", "co-simulation",
-                                  "no CoSimulation element: not a co-simulation FMU")]
+        offers = [n for tag, n in (("ModelExchange", "Model Exchange"), ("ScheduledExecution", "Scheduled Execution"))
+                  if root.find(tag) is not None]
+        return None, P + [Problem(label, "fmiModelDescription", "unsupported-feature",
+                                  f"the FMU offers {' and '.join(offers) or 'no interface'} only (no CoSimulation "
+                                  "element): dobsim hosts co-simulation FMUs")]
     from fmpy import read_model_description as fmpy_read
     try:
         md = fmpy_read(str(path), validate=False)
@@ -260,4 +263,9 @@ def read_fmu(path, label=None):
         can_get_set_state=bool(cs.canGetAndSetFMUstate), can_serialize_state=bool(cs.canSerializeFMUstate),
         model_exchange=md.modelExchange is not None, units=base_units(md.unitDefinitions), md=md, root=root,
         aliases=aliases)
+    clocks = [v.name for v in variables if v.fmi_type == "Clock"]
+    if clocks:  # clocked partitions need event mode and clock ticks between communication points
+        P.append(Problem(label, "ModelVariables", "unsupported-feature",
+                         f"FMI 3.0 clocks are not hosted by dobsim: Clock variable{'s' * (len(clocks) > 1)} "
+                         + ", ".join(f'"{c}"' for c in clocks)))
     return model, P

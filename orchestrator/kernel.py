@@ -302,7 +302,8 @@ def components_of(ex):
 
 def unsupported(ex):
     """Why the kernel cannot step this Execution (None when it can): a signal of a type it
-    does not carry (String, Binary; FMI 3.0: any type but Float64, Int32 and Boolean).
+    does not carry (String, Binary; FMI 3.0: any type but Float64, Int32 and Boolean), or an
+    FMI 3.0 FMU that uses Event Mode or may return early.
 
     Parameters
     ----------
@@ -315,6 +316,9 @@ def unsupported(ex):
     """
     for name, w in ex.wired.items():
         fmi3 = ex.instances[name].fmi3
+        for flag, what in (("event_mode", "Event Mode (hasEventMode)"), ("early_return", "early return from fmi3DoStep")):
+            if getattr(ex.instances[name], flag, False):
+                return f"component {name!r}: {what} is hosted by the Python kernel only"
         for port in [p for p, *_ in w.inp] + [p for p, _ in w.out]:
             if port.type in ("String", "Binary"):
                 return (f"component {name!r}: {port.type} signals ({port.variables[0].name}) are carried by the "

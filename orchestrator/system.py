@@ -346,12 +346,12 @@ def read_ssd(path, label=None):
         name, tag = comp.get("name"), local(comp)
         el = f'component "{name}" (line {comp.sourceline})'
         if tag != "Component":
-            P.append(Problem(label, el, "dobsim-unsupported",
+            P.append(Problem(label, el, "unsupported-feature",
                              f"{tag} elements are not supported (flat systems of FMU components only)"))
             continue
         ctype = comp.get("type", "application/x-fmu-sharedlibrary")
         if ctype != "application/x-fmu-sharedlibrary":
-            P.append(Problem(label, el, "dobsim-unsupported", f'type "{ctype}" is not an FMU'))
+            P.append(Problem(label, el, "unsupported-feature", f'type "{ctype}" is not an FMU'))
             continue
         connectors = {}
         for con in comp.iterfind("ssd:Connectors/ssd:Connector", NS):
@@ -470,7 +470,7 @@ def resolve(ssd, label_of=None):
     for con in ssd.connections:
         el = f"connection {con} (line {con.line})"
         if con.start_element is None or con.end_element is None:
-            P.append(Problem(ssd.label, el, "dobsim-unsupported",
+            P.append(Problem(ssd.label, el, "unsupported-feature",
                              "connections to the system's own connectors are not supported"))
             continue
         ends = []
@@ -564,7 +564,7 @@ def _wire(ssd, con, connectors, a, b, el, units, fed, P):
         P.append(Problem(ssd.label, el, "ssp-connection", f"must go from an output to an input (is {ka} -> {kb})"))
         return None
     if ka not in SOURCE_KINDS or kb not in SINK_KINDS:
-        P.append(Problem(ssd.label, el, "dobsim-unsupported",
+        P.append(Problem(ssd.label, el, "unsupported-feature",
                          f"{ka} -> {kb} connections are not supported (output -> input only)"))
         return None
     why = _type_problem(a.type, b.type)

@@ -120,3 +120,35 @@ def test_fmi2_end_at_the_steps_start_adds_no_row(c_fmus, kernel):
     (FMPy samples t a second time; one row per time here)."""
     res = simulate(str(c_fmus["Counter"]), parameters={"Counter.t_end": 0.5}, kernel=kernel, keep=True)
     assert res.time[-1] == 0.5 and len(set(res.time.tolist())) == len(res.time) == 6
+
+
+# --- FMI 3.0 Event Mode and early return (Sampler3) -----------------------------------------
+def _fmpy_at_grid(ref, times):
+    """FMPy's row at each time (the last at a time: after its event iteration, as dobsim records)."""
+    last = {round(float(t), 9): row for t, row in zip(ref["time"], ref)}
+    return [last[round(float(t), 9)] for t in times]
+
+
+@pytest.mark.parametrize("event_mode, early_return, held", [
+    (False, False, [0, 0, 0, .25, .25, .5, .5, .5, .75, .75, 1]),  # the FMU samples inside its step
+    (True, False, [0, 0, 0, .3, .3, .5, .5, .5, .8, .8, 1]),       # sampled in Event Mode at the step's end
+    (True, True, [0, 0, 0, .25, .25, .5, .5, .5, .75, .75, 1]),    # returned early at the event, sampled there
+])
+def test_event_mode_and_early_return_equal_fmpy(c_fmus3, event_mode, early_return, held):
+    """FMI 3.0 4.2.3-4.2.5: Sampler3's time events every 0.25 s on a 0.1 s grid, hosted three
+    ways, equal fmpy.simulate_fmu(use_event_mode=, early_return_allowed=) at every grid point."""
+    fmu = str(c_fmus3["Sampler3"])
+    ref = fmpy.simulate_fmu(fmu, stop_time=1.0, output_interval=0.1, use_event_mode=event_mode,
+                            early_return_allowed=early_return)
+    res = simulate(fmu, stop=1.0, step=0.1, event_mode=event_mode, early_return=early_return, keep=True)
+    rows = _fmpy_at_grid(ref, res.time)
+    for name in ("x", "held", "samples"):
+        assert np.allclose(res[f"Sampler3.{name}"], [r[name] for r in rows], rtol=0, atol=1e-12), name
+    assert np.allclose(res["Sampler3.held"], held, rtol=0, atol=1e-12)
+    assert "Sampler3.sample" not in res  # the alias of held is not a second column
+
+
+def test_event_mode_fmu_passes_check_and_the_kernel_names_why_it_steps_in_python(c_fmus3):
+    assert check_paths([c_fmus3["Sampler3"]], dynamic=True, strict=True) == []
+    res = simulate(str(c_fmus3["Sampler3"]), kernel="compiled", keep=True)
+    assert any("Event Mode" in n for n in res.meta.get("notes", [])) or res.meta["kernel"] == "python"

@@ -45,6 +45,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
+import re
 import shutil
 import subprocess
 import sys
@@ -63,7 +64,7 @@ from dobsim.orchestrator.system import open_system
 DYNAMIC_STEPS = 10
 DEFAULT_STEP = 1e-3
 HOUSE_RULES = ("description", "binary-native-host")   # reported with --strict only
-RUNNER_ONLY = ("dobsim-unsupported",)                 # valid SSP, but dobsim cannot run it
+UNSUPPORTED = "unsupported-feature"  # valid, but dobsim cannot run it: a warning, never a fault of the file
 
 FMI2_CS_FUNCTIONS = (
     "fmi2GetTypesPlatform", "fmi2GetVersion", "fmi2SetDebugLogging", "fmi2Instantiate",
@@ -378,6 +379,8 @@ def check_fmu_static(path, label=None):
         return P
     rules = check_model_description(root, label)
     fmu, found = read_fmu(path, label)
+    found = [replace(p, severity="warning") if p.rule == UNSUPPORTED else p for p in found]
+    P += [p for p in found if p.rule == UNSUPPORTED and fmu is not None]
     if fmu is None:  # fmpy's complaint repeats what the rules found, if they found it
         return P + rules + [p for p in found if p not in P and not (p.rule == "fmpy-read" and rules)]
     from fmpy.validation import validate_fmu
@@ -390,7 +393,6 @@ def _only_aliases(message, aliases):
     """Whether fmpy's complaint about a ModelStructure set names nothing but FMI 3.0 aliases:
     fmpy 0.3 lists each <Alias> as a variable of its own and then expects it among the
     InitialUnknowns, where it cannot appear (it has no value reference of its own)."""
-    import re
     sets = re.fullmatch(r".* Expected \{(.*)\} but was \{(.*)\}\.", message)
     if not sets or not aliases:
         return False
@@ -570,8 +572,8 @@ def check_ssp(path, workdir):
         h = hashlib.sha256(fmu_path.read_bytes()).hexdigest()
         fmus.setdefault(h, (f"{path}:{fmu_path.relative_to(root).as_posix()}", fmu_path))
     labels = {lab for lab, _ in fmus.values()}
-    own = [p for p in P if p.rule not in RUNNER_ONLY and p.severity != "note"
-           and p.file.split(":modelDescription.xml")[0] not in labels]
+    own = [replace(p, severity="warning") if p.rule == UNSUPPORTED else p for p in P
+           if p.severity != "note" and p.file.split(":modelDescription.xml")[0] not in labels]
     return own, fmus
 
 
@@ -634,7 +636,7 @@ def check_paths(paths, dynamic=True, strict=False):
         per_hash = {h: check_fmu_static(files[h], "{label}") for h in fmus}
         if dynamic:
             runnable = [h for h, probs in per_hash.items() if not any(
-                q.rule in ("archive", "archive-limits", "xml", "fmi-version", "co-simulation", "fmpy-read",
+                q.rule in ("archive", "archive-limits", "xml", "fmi-version", UNSUPPORTED, "fmpy-read",
                            "binary", "binary-functions") for q in probs)]
             dyn = check_fmus_dynamic([files[h] for h in runnable])
             for h in runnable:

@@ -37,7 +37,6 @@ RULES = {
     "model-structure-initial-unknowns": "ModelStructure lists exactly the initial unknowns (FMI 2.0: "
                                         "InitialUnknowns/Unknown, in order; FMI 3.0: InitialUnknown), once each, "
                                         "with legal dependencies",
-    "co-simulation": "the FMU offers co-simulation (a CoSimulation element)",
     "binary": "a binary for this platform named after the modelIdentifier exists and is readable",
     "binary-functions": "the binary exports every FMI 2.0 (or FMI 3.0: common and co-simulation) function",
     "binary-native-host": "(house rule, --strict) a binary that uses the Python C API lists libpython "
@@ -61,8 +60,9 @@ RULES = {
     "ssp-connection-units": "connected connectors have the same unit or the same SI base-unit exponents",
     "ssp-connection-type": "an output drives an input of its type (Integer/Enumeration may drive Real), "
                            "and no input is driven twice",
-    "dobsim-unsupported": "(dobsim run only; never reported by check) valid SSP that dobsim cannot run: "
-                          "nested systems, system connectors, connections into parameters",
+    "unsupported-feature": "(a warning: dobsim's limit, not a fault of the file) a valid FMU or SSP uses a "
+                           "feature dobsim does not host, which dobsim run refuses by name: FMI 3.0 clocks, Model "
+                           "Exchange only, nested systems, system connectors, connections into parameters",
     "ssp-annotation": "dobsim's org.dobsim.master annotation holds numbers and names this system's components",
     "ssp-parameter-binding": "every parameter binding names an existing, settable variable of matching type",
 }

@@ -22,7 +22,8 @@ typedef enum {
     Instantiated = 1 << 0,
     InitializationMode = 1 << 1,
     StepMode = 1 << 2,
-    Terminated = 1 << 3
+    Terminated = 1 << 3,
+    EventMode = 1 << 4
 } Phase;
 
 typedef struct {
@@ -34,6 +35,12 @@ typedef struct {
     fmi3Float64 time;        /* the current communication point */
     fmi3Boolean terminated;  /* the model asked to end the simulation (terminateSimulation) */
     void *state;             /* the model's State struct */
+    /* as instantiated (a model without an update hook has no event mode: both stay false) */
+    fmi3Boolean event_mode_used, early_return_allowed;
+    /* set by the model's step: it needs Event Mode (eventHandlingNeeded) and, returning early
+     * (only when allowed), the time it stopped at (fmi3.c presets t + h) */
+    fmi3Boolean event_needed;
+    fmi3Float64 stopped_at;
 } Instance;
 
 /* The FMI 3.0 types, in the order of their element sizes table in fmi3.c. A String lives in
@@ -78,6 +85,10 @@ typedef struct {
     /* Advance the state from communication point t by h > 0. Returns fmi3OK (setting
      * c->terminated to ask for the end of the simulation) or fmi3Error after a log line. */
     fmi3Status (*step)(Instance *c, fmi3Float64 t, fmi3Float64 h);
+    /* NULL (hasEventMode false), or the discrete-state update of Event Mode at c->time
+     * (fmi3UpdateDiscreteStates): sets whether another update is needed and the next time
+     * event. */
+    void (*update)(Instance *c, fmi3Boolean *again, fmi3Boolean *nextEventTimeDefined, fmi3Float64 *nextEventTime);
 } Model;
 
 extern const Model MODEL;

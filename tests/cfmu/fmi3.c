@@ -1,7 +1,8 @@
 /* Every function of fmi3Functions.h, once, over the Model descriptor of cfmu3.h (compiled
- * with one models3/<Name>.c into <Name>.so). Co-Simulation only: Model Exchange, Scheduled
- * Execution, Event Mode, clocks, configuration mode, derivatives and per-element
- * dependencies are exported but refused with fmi3Error and a log line. */
+ * with one models3/<Name>.c into <Name>.so). Co-Simulation, with Event Mode and early return
+ * for a model that has an update hook: Model Exchange, Scheduled Execution, clocks,
+ * configuration mode, derivatives and per-element dependencies are exported but refused with
+ * fmi3Error and a log line. */
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -20,8 +21,8 @@ static const size_t ELEMENT_SIZE[] = {
     sizeof(CfmuBinary)};
 
 #define ANY_PHASE (Instantiated | InitializationMode | StepMode | Terminated)
-#define GETTABLE (InitializationMode | StepMode | Terminated)
-#define SETTABLE (Instantiated | InitializationMode | StepMode)
+#define GETTABLE (InitializationMode | StepMode | EventMode | Terminated)
+#define SETTABLE (Instantiated | InitializationMode | StepMode | EventMode)
 
 static const char *phase_name(Phase p) {
     switch (p) {
@@ -29,6 +30,7 @@ static const char *phase_name(Phase p) {
     case InitializationMode: return "Initialization Mode";
     case StepMode: return "Step Mode";
     case Terminated: return "Terminated";
+    case EventMode: return "Event Mode";
     }
     return "?";
 }
@@ -97,9 +99,9 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
                                          fmi3InstanceEnvironment instanceEnvironment,
                                          fmi3LogMessageCallback logMessage,
                                          fmi3IntermediateUpdateCallback intermediateUpdate) {
-    /* hasEventMode and providesIntermediateUpdate are false: eventModeUsed, the early-return
-     * permission and intermediate variables have nothing to act on */
-    (void)resourcePath, (void)visible, (void)eventModeUsed, (void)earlyReturnAllowed;
+    /* providesIntermediateUpdate is false: intermediate variables have nothing to act on;
+     * eventModeUsed and earlyReturnAllowed count only for a model with Event Mode */
+    (void)resourcePath, (void)visible;
     (void)requiredIntermediateVariables, (void)nRequiredIntermediateVariables, (void)intermediateUpdate;
     /* a stack instance only to log the refusals below */
     Instance probe = {.name = (char *)(instanceName ? instanceName : "?"), .env = instanceEnvironment,
@@ -129,6 +131,8 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
     inst->log = logMessage;
     inst->logging = loggingOn;
     inst->phase = Instantiated;
+    inst->event_mode_used = MODEL.update && eventModeUsed;
+    inst->early_return_allowed = MODEL.update && earlyReturnAllowed;
     MODEL.start(inst->state);
     if (MODEL.outputs) MODEL.outputs(inst->state);
     cfmu_log(inst, fmi3OK, "logEvents", "fmi3InstantiateCoSimulation: instance '%s'", inst->name);
@@ -186,16 +190,22 @@ fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) {
     const char *why = MODEL.invalid ? MODEL.invalid(inst->state) : NULL;
     if (why) return fail(inst, "fmi3ExitInitializationMode", why);
     if (MODEL.outputs) MODEL.outputs(inst->state);
-    inst->phase = StepMode; /* hasEventMode is false: straight to Step Mode */
+    /* FMI 3.0 4.2.3: with eventModeUsed the FMU leaves initialization into Event Mode */
+    inst->phase = inst->event_mode_used ? EventMode : StepMode;
     return fmi3OK;
 }
 
+#define NO_EVENT_MODE "hasEventMode is false (or eventModeUsed was false)"
+
 fmi3Status fmi3EnterEventMode(fmi3Instance instance) {
-    UNSUPPORTED("fmi3EnterEventMode", "hasEventMode is false");
+    CHECK("fmi3EnterEventMode", StepMode);
+    if (!inst->event_mode_used) return fail(inst, "fmi3EnterEventMode", NO_EVENT_MODE);
+    inst->phase = EventMode;
+    return fmi3OK;
 }
 
 fmi3Status fmi3Terminate(fmi3Instance instance) {
-    CHECK("fmi3Terminate", StepMode);
+    CHECK("fmi3Terminate", StepMode | EventMode);
     inst->phase = Terminated;
     return fmi3OK;
 }
@@ -605,9 +615,15 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discrete
                                     fmi3Boolean *terminateSimulation, fmi3Boolean *nominalsOfContinuousStatesChanged,
                                     fmi3Boolean *valuesOfContinuousStatesChanged, fmi3Boolean *nextEventTimeDefined,
                                     fmi3Float64 *nextEventTime) {
-    (void)discreteStatesNeedUpdate, (void)terminateSimulation, (void)nominalsOfContinuousStatesChanged;
-    (void)valuesOfContinuousStatesChanged, (void)nextEventTimeDefined, (void)nextEventTime;
-    UNSUPPORTED("fmi3UpdateDiscreteStates", "hasEventMode is false");
+    CHECK("fmi3UpdateDiscreteStates", EventMode);
+    if (!discreteStatesNeedUpdate || !terminateSimulation || !nominalsOfContinuousStatesChanged ||
+        !valuesOfContinuousStatesChanged || !nextEventTimeDefined || !nextEventTime)
+        return fail(inst, "fmi3UpdateDiscreteStates", "an output argument is NULL");
+    MODEL.update(inst, discreteStatesNeedUpdate, nextEventTimeDefined, nextEventTime);
+    if (MODEL.outputs) MODEL.outputs(inst->state);
+    *terminateSimulation = inst->terminated;
+    *nominalsOfContinuousStatesChanged = *valuesOfContinuousStatesChanged = fmi3False;
+    return fmi3OK;
 }
 
 /* Model Exchange */
@@ -666,7 +682,11 @@ fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *nConti
 
 /* ---------------------------------------------------------------- Co-Simulation */
 
-fmi3Status fmi3EnterStepMode(fmi3Instance instance) { UNSUPPORTED("fmi3EnterStepMode", "hasEventMode is false"); }
+fmi3Status fmi3EnterStepMode(fmi3Instance instance) {
+    CHECK("fmi3EnterStepMode", EventMode);
+    inst->phase = StepMode;
+    return fmi3OK;
+}
 
 fmi3Status fmi3GetOutputDerivatives(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                                     size_t nValueReferences, const fmi3Int32 orders[], fmi3Float64 values[],
@@ -690,14 +710,17 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
                  "fmi3DoStep: the FMU asked to end the simulation at t = %g; call fmi3Terminate", inst->time);
         return fmi3Error;
     }
+    const fmi3Float64 end = currentCommunicationPoint + communicationStepSize;
+    inst->event_needed = fmi3False;
+    inst->stopped_at = end;
     fmi3Status status = MODEL.step(inst, currentCommunicationPoint, communicationStepSize);
     if (status == fmi3OK || status == fmi3Warning) {
-        inst->time = currentCommunicationPoint + communicationStepSize;
+        inst->time = inst->early_return_allowed ? inst->stopped_at : end;
         if (MODEL.outputs) MODEL.outputs(inst->state);
     }
-    *eventHandlingNeeded = fmi3False;
+    *eventHandlingNeeded = inst->event_mode_used && inst->event_needed;
     *terminateSimulation = inst->terminated;
-    *earlyReturn = fmi3False;
+    *earlyReturn = inst->time < end;
     *lastSuccessfulTime = inst->time;
     return status;
 }

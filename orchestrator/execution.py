@@ -775,8 +775,18 @@ class Execution:
         """
         s, o = self.settings, self.options
         meta = self.metadata()
-        for ob in observers:
-            ob.started(self.columns, meta)
+        started = []
+        try:
+            for ob in observers:
+                ob.started(self.columns, meta)
+                started.append(ob)
+        except BaseException as err:  # close what was opened: no half-written file left open
+            for ob in started + [ob]:
+                try:
+                    ob.finished("fault", str(err))
+                except Exception:
+                    pass
+            raise
         times, rows, strs = [], np.empty((chunk_rows, len(self.names))), []
         last, alive, failures = [_time.monotonic()], list(observers), []
 

@@ -621,6 +621,9 @@ def _binding_problems(label, cname, fmu, name, value):
                             f'"{name}" is an array of shape {fmu.by_name[elements[0]].shape}: bind its elements '
                             f'({elements[0]} .. {elements[-1]}) or give all its values in an SSP 2.0 .ssv')]
         return [Problem(label, el, "ssp-parameter-binding", f'component "{cname}" has no variable "{name}" to bind')]
+    if var.causality == "structuralParameter":
+        return [Problem(label, el, "unsupported-feature", "is an FMI 3.0 structural parameter: dobsim does not "
+                        "resize arrays (they keep the sizes their start values give)")]
     settable = var.causality in ("parameter", "input") or (var.causality == "local" and var.initial in ("exact", "approx"))
     if not settable or var.variability == "constant":
         return [Problem(label, el, "ssp-parameter-binding", f'is not a settable parameter (causality="{var.causality}", '

@@ -434,7 +434,7 @@ class Execution:
             inst = open_instance(name, comp.fmu, self.workdir / "fmus" / f"{i:03d}")
             if inst.fmi3:  # FMI 3.0 capabilities the run may decline
                 inst.event_mode &= s.event_mode
-                inst.early_return &= s.early_return
+                inst.early_return_allowed &= s.early_return
             self.instances[name] = inst
         self.wired = {n: _Wired(inst, system, n, slots, str_slots) for n, inst in self.instances.items()}
         self.watchers.append(Watch(s.divergence_limit))

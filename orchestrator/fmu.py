@@ -540,7 +540,7 @@ class Instance3(Instance):
         self._arrays = {}  # vr -> (elements, values set so far) of arrays set element by element
         cs = fmu.md.coSimulation
         self.event_mode = bool(cs.hasEventMode)
-        self.early_return = bool(cs.mightReturnEarlyFromDoStep)
+        self.early_return_allowed = bool(cs.mightReturnEarlyFromDoStep)
         self.events = 0  # Event Mode entries after a step
 
     def _logger3(self, env, status, category, message):
@@ -566,8 +566,8 @@ class Instance3(Instance):
         saved_path = list(sys.path)
         try:
             self.slave.instantiate(loggingOn=True, logMessage=self._logger3, eventModeUsed=self.event_mode,
-                                   earlyReturnAllowed=self.early_return,
-                                   intermediateUpdate=self._intermediate_update if self.early_return else None)
+                                   earlyReturnAllowed=self.early_return_allowed,
+                                   intermediateUpdate=self._intermediate_update if self.early_return_allowed else None)
         except Exception:
             tail = " | ".join(m for m in self.log[-3:] if m)
             raise FMUError(f"component {self.name!r}: fmi3InstantiateCoSimulation returned NULL (instantiationToken "
@@ -654,20 +654,20 @@ class Instance3(Instance):
             A status above fmi3Warning (pythonfmu3 reports a failed step as fmi3Discard with
             terminateSimulation true and an error-level log message), or an early return.
         """
-        end, now = t + h, t
+        end, now, size = t + h, t, h  # h itself first: (t + h) - t is not always h
         while True:
             errors_before = self.errors_logged.value
             event, terminate, early = ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool()
             last = ctypes.c_double()
-            status = self._fn["fmi3DoStep"](self.c, now, end - now, True, ctypes.byref(event), ctypes.byref(terminate),
+            status = self._fn["fmi3DoStep"](self.c, now, size, True, ctypes.byref(event), ctypes.byref(terminate),
                                             ctypes.byref(early), ctypes.byref(last))
             quiet = self.errors_logged.value == errors_before
             if status > fmi2Warning or (terminate.value and not quiet):
                 if status == fmi2Discard and terminate.value and quiet:
                     return False
-                self.fault(f"fmi3DoStep(t={now:.9g}, h={end - now:g})", status)
-            if early.value and not (self.early_return and now < last.value < end):
-                self.early_return(now, end - now, last.value)
+                self.fault(f"fmi3DoStep(t={now:.9g}, h={size:g})", status)
+            if early.value and not (self.early_return_allowed and now < last.value < end):
+                self.early_return(now, size, last.value)
             reached = last.value if early.value else end
             if event.value and self.event_mode and not terminate.value:
                 self.events += 1
@@ -677,7 +677,7 @@ class Instance3(Instance):
                 return True
             if reached == end:
                 return True
-            now = reached  # an early return: the rest of the step from where it stopped
+            now, size = reached, end - reached  # an early return: the rest of the step from where it stopped
 
     def early_return(self, t, h, last):
         """Raise the fault of an fmi3DoStep(t, h) that returned early at ``last``.
@@ -695,7 +695,7 @@ class Instance3(Instance):
             Always: early return not allowed (mightReturnEarlyFromDoStep is false), or not inside
             the step.
         """
-        why = "which was not allowed" if not self.early_return else f"outside the step ({t:.9g}, {t + h:.9g})"
+        why = "which was not allowed" if not self.early_return_allowed else f"outside the step ({t:.9g}, {t + h:.9g})"
         self.fault(f"fmi3DoStep(t={t:.9g}, h={h:g})", f"earlyReturn at t={last:.9g}, {why}")
 
     def free(self):

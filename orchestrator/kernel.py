@@ -316,7 +316,7 @@ def unsupported(ex):
     """
     for name, w in ex.wired.items():
         fmi3 = ex.instances[name].fmi3
-        for flag, what in (("event_mode", "Event Mode (hasEventMode)"), ("early_return", "early return from fmi3DoStep")):
+        for flag, what in (("event_mode", "Event Mode (hasEventMode)"), ("early_return_allowed", "early return from fmi3DoStep")):
             if getattr(ex.instances[name], flag, False):
                 return f"component {name!r}: {what} is hosted by the Python kernel only"
         for port in [p for p, *_ in w.inp] + [p for p, _ in w.out]:

@@ -53,7 +53,8 @@ def _cmd_run(args):
                        step=args.step, stop=args.stop, rates=dict(args.rate),
                        order=args.order.split(",") if args.order else None,
                        record_every=args.record_every, divergence_limit=args.divergence_limit,
-                       convention=args.convention, kernel=args.kernel)
+                       convention=args.convention, kernel=args.kernel, event_mode=args.event_mode,
+                       early_return=args.early_return)
     except Interrupted as err:
         name = signal.Signals(err.signum).name
         print(f"{name}: {err}; {_rows(err.result)} rows kept in {out}/results.csv and results.mcap",
@@ -176,6 +177,10 @@ def _dispatch(argv):
                    help="option group reproducing that tool's run (README: Use in other FMI tools)")
     r.add_argument("--kernel", choices=["compiled", "python"], default="compiled",
                    help="stepping loop: compiled (default) or the Python reference (identical results)")
+    r.add_argument("--no-event-mode", dest="event_mode", action="store_false", default=None,
+                   help="FMI 3.0: do not use Event Mode with FMUs that have it")
+    r.add_argument("--no-early-return", dest="early_return", action="store_false", default=None,
+                   help="FMI 3.0: do not let FMUs return early from fmi3DoStep")
     r.add_argument("--plot", action="store_true", help="also write results.png")
     r.add_argument("--force", action="store_true", help="replace the results of an earlier run in --out")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar")

@@ -76,6 +76,51 @@ typedef struct {
     fmi3Boolean *bval; /* value buffer (FMI 3.0 boolean) */
 } Port;
 
+/* FMI 3.0 numeric types beside Float64, Int32 and Boolean (kernel.py's TYPED3); Enumeration
+ * values are Int64 */
+enum { C_F32 = 0, C_I8, C_U8, C_I16, C_U16, C_U32, C_I64, N_CTYPES };
+static const size_t CTYPE_SIZE[N_CTYPES] = {sizeof(float), 1, 1, 2, 2, 4, 8};
+typedef fmi3Status (*Set3AnyFn)(fmi3Instance, const fmi3ValueReference *, size_t, const void *, size_t);
+typedef fmi3Status (*Get3AnyFn)(fmi3Instance, const fmi3ValueReference *, size_t, void *, size_t);
+
+/* A typed FMI 3.0 port: the Port's indices and layout (its rval/ival/bval unused), the values
+ * in their own C type in buf, and the get or set function of that type. */
+typedef struct {
+    Port p;
+    int input, kind, ctype;
+    void *fn;
+    void *buf;
+    char name[32];
+} TypedPort;
+
+/* v as numpy's float64 -> ctype assignment stores it (C casts: round to nearest for float,
+ * truncation toward zero for the integers) */
+static void put_value(void *buf, int ctype, size_t i, double v)
+{
+    switch (ctype) {
+    case C_F32: ((float *)buf)[i] = (float)v; break;
+    case C_I8: ((int8_t *)buf)[i] = (int8_t)v; break;
+    case C_U8: ((uint8_t *)buf)[i] = (uint8_t)v; break;
+    case C_I16: ((int16_t *)buf)[i] = (int16_t)v; break;
+    case C_U16: ((uint16_t *)buf)[i] = (uint16_t)v; break;
+    case C_U32: ((uint32_t *)buf)[i] = (uint32_t)v; break;
+    default: ((int64_t *)buf)[i] = (int64_t)v; break;
+    }
+}
+
+static double get_value(const void *buf, int ctype, size_t i)
+{
+    switch (ctype) {
+    case C_F32: return ((const float *)buf)[i];
+    case C_I8: return ((const int8_t *)buf)[i];
+    case C_U8: return ((const uint8_t *)buf)[i];
+    case C_I16: return ((const int16_t *)buf)[i];
+    case C_U16: return ((const uint16_t *)buf)[i];
+    case C_U32: return ((const uint32_t *)buf)[i];
+    default: return (double)((const int64_t *)buf)[i];
+    }
+}
+
 typedef struct {
     void *c;          /* fmi2Component / fmi3Instance */
     int fmi3;
@@ -102,6 +147,8 @@ typedef struct {
     const volatile int64_t *errors; /* error-level log messages so far (host's logger), or NULL */
     long long rate;
     Port rin, iin, bin, rout, iout, bout; /* out value buffers are the pending buffers */
+    TypedPort *typed; /* FMI 3.0 ports of the other numeric types, outputs after inputs */
+    Py_ssize_t n_typed;
     double *undo;     /* sig values overwritten by this step's publish (restored on a stop) */
     int published;    /* published in the current macro step */
 } Comp;
@@ -283,6 +330,11 @@ static void Kernel_dealloc(Kernel *self)
             Comp *c = &self->comps[i];
             free_port(&c->rin); free_port(&c->iin); free_port(&c->bin);
             free_port(&c->rout); free_port(&c->iout); free_port(&c->bout);
+            for (Py_ssize_t j = 0; j < c->n_typed; j++) {
+                free_port(&c->typed[j].p);
+                PyMem_Free(c->typed[j].buf);
+            }
+            PyMem_Free(c->typed);
             PyMem_Free(c->undo);
         }
         PyMem_Free(self->comps);
@@ -293,8 +345,40 @@ static void Kernel_dealloc(Kernel *self)
     Py_TYPE(self)->tp_free((PyObject *)self);
 }
 
-/* One component from the 11-tuple kernel.py builds: (component, functions, rate, fmi3,
- * error_count, real_in, integer_in, boolean_in, real_out, integer_out, boolean_out). */
+/* A typed port from (input, kind, ctype, function address, function name, port 6-tuple). */
+static int make_typed(TypedPort *tp, PyObject *t, Py_ssize_t n_sig, const char *what)
+{
+    const char *name;
+    if (!PyTuple_Check(t) || PyTuple_GET_SIZE(t) != 6) {
+        PyErr_Format(PyExc_TypeError, "%s: expected a 6-tuple (input, kind, ctype, function, name, port)", what);
+        return -1;
+    }
+    tp->input = PyObject_IsTrue(PyTuple_GET_ITEM(t, 0));
+    tp->kind = (int)PyLong_AsLong(PyTuple_GET_ITEM(t, 1));
+    tp->ctype = (int)PyLong_AsLong(PyTuple_GET_ITEM(t, 2));
+    tp->fn = PyLong_AsVoidPtr(PyTuple_GET_ITEM(t, 3));
+    name = PyUnicode_AsUTF8(PyTuple_GET_ITEM(t, 4));
+    if (PyErr_Occurred() || tp->input < 0 || name == NULL) return -1;
+    if (tp->kind < REAL || tp->kind > BOOLEAN || tp->ctype < 0 || tp->ctype >= N_CTYPES || tp->fn == NULL) {
+        PyErr_Format(PyExc_ValueError, "%s: bad kind, C type or function address", what);
+        return -1;
+    }
+    snprintf(tp->name, sizeof tp->name, "%s", name);
+    /* the Port's own buffer (REAL: doubles) holds the initial values; buf their typed copy */
+    if (make_port(&tp->p, PyTuple_GET_ITEM(t, 5), tp->kind == REAL ? REAL : INTEGER, tp->input, 1, n_sig, what) < 0)
+        return -1;
+    tp->buf = PyMem_Calloc(tp->p.total ? tp->p.total : 1, CTYPE_SIZE[tp->ctype]);
+    if (tp->buf == NULL) {
+        PyErr_NoMemory();
+        return -1;
+    }
+    for (size_t i = 0; i < tp->p.total; i++)
+        put_value(tp->buf, tp->ctype, i, tp->p.rval ? tp->p.rval[i] : (double)tp->p.ival[i]);
+    return 0;
+}
+
+/* One component from the 12-tuple kernel.py builds: (component, functions, rate, fmi3,
+ * error_count, real_in, integer_in, boolean_in, real_out, integer_out, boolean_out, typed). */
 static int make_comp(Kernel *self, Comp *c, PyObject *t, Py_ssize_t i)
 {
     static const char *port_names[] = {"real inputs", "integer inputs", "boolean inputs",
@@ -302,8 +386,8 @@ static int make_comp(Kernel *self, Comp *c, PyObject *t, Py_ssize_t i)
     char what[64];
     PyObject *fns;
     void *f[9];
-    if (!PyTuple_Check(t) || PyTuple_GET_SIZE(t) != 11) {
-        PyErr_Format(PyExc_TypeError, "component %zd: expected an 11-tuple", i);
+    if (!PyTuple_Check(t) || PyTuple_GET_SIZE(t) != 12) {
+        PyErr_Format(PyExc_TypeError, "component %zd: expected a 12-tuple", i);
         return -1;
     }
     c->c = PyLong_AsVoidPtr(PyTuple_GET_ITEM(t, 0));
@@ -357,7 +441,27 @@ static int make_comp(Kernel *self, Comp *c, PyObject *t, Py_ssize_t i)
         if (make_port(ports[j], PyTuple_GET_ITEM(t, 5 + j), j % 3, j < 3, c->fmi3, self->n_sig, what) < 0)
             return -1;
     }
+    PyObject *typed = PyTuple_GET_ITEM(t, 11);
+    if (!PyTuple_Check(typed)) {
+        PyErr_Format(PyExc_TypeError, "component %zd: typed ports must be a tuple", i);
+        return -1;
+    }
+    c->n_typed = PyTuple_GET_SIZE(typed);
+    c->typed = PyMem_Calloc(c->n_typed ? (size_t)c->n_typed : 1, sizeof(TypedPort));
+    if (c->typed == NULL) {
+        PyErr_NoMemory();
+        return -1;
+    }
     size_t n_out = c->rout.n + c->iout.n + c->bout.n;
+    for (Py_ssize_t j = 0; j < c->n_typed; j++) {
+        snprintf(what, sizeof what, "component %zd typed port %zd", i, j);
+        if (!c->fmi3) {
+            PyErr_Format(PyExc_ValueError, "%s: only FMI 3.0 components have typed ports", what);
+            return -1;
+        }
+        if (make_typed(&c->typed[j], PyTuple_GET_ITEM(typed, j), self->n_sig, what) < 0) return -1;
+        if (!c->typed[j].input) n_out += c->typed[j].p.n;
+    }
     c->undo = PyMem_Calloc(n_out ? n_out : 1, sizeof(double));
     if (c->undo == NULL) {
         PyErr_NoMemory();
@@ -478,6 +582,17 @@ static int set_inputs(Kernel *K, Py_ssize_t ci, int zero, double t, Stop *stop)
                 FAIL("fmi2SetBoolean", s);
         }
     }
+    for (Py_ssize_t j = 0; j < c->n_typed; j++) {
+        TypedPort *tp = &c->typed[j];
+        if (!tp->input || !tp->p.n) continue;
+        for (i = 0; i < tp->p.n; i++) {
+            const double v = sig[tp->p.idx[i]];
+            put_value(tp->buf, tp->ctype, AT(tp->p, i),
+                      zero ? 0.0 : tp->kind == REAL ? v * tp->p.factor[i] + tp->p.offset[i] : v);
+        }
+        if ((s = ((Set3AnyFn)tp->fn)(c->c, tp->p.vr, tp->p.nvr, tp->buf, tp->p.total)) > fmi2Warning)
+            FAIL(tp->name, s);
+    }
     return 0;
 }
 
@@ -557,6 +672,11 @@ static int step_comp(Kernel *K, Py_ssize_t ci, double t, Stop *stop)
             FAIL("fmi3GetInt32", s);
         if (c->bout.n && (s = c->fn.f3.get_boolean(c->c, c->bout.vr, c->bout.nvr, c->bout.bval, c->bout.n)) > fmi2Warning)
             FAIL("fmi3GetBoolean", s);
+        for (Py_ssize_t j = 0; j < c->n_typed; j++) {
+            TypedPort *tp = &c->typed[j];
+            if (!tp->input && tp->p.n && (s = ((Get3AnyFn)tp->fn)(c->c, tp->p.vr, tp->p.nvr, tp->buf, tp->p.n)) > fmi2Warning)
+                FAIL(tp->name, s);
+        }
         return 0;
     }
     if (do_step2(K, ci, t, stop) < 0) return -1;
@@ -582,11 +702,32 @@ static int publish(Kernel *K, Py_ssize_t ci, double t, Stop *stop)
             stop->value = c->rout.rval[i]; stop->t = t;
             return -1;
         }
+    Py_ssize_t real_index = (Py_ssize_t)c->rout.n; /* typed Real outputs follow the Float64 ones */
+    for (Py_ssize_t j = 0; j < c->n_typed; j++) {
+        const TypedPort *tp = &c->typed[j];
+        if (tp->input || tp->kind != REAL) continue;
+        for (i = 0; i < tp->p.n; i++, real_index++) {
+            const double v = get_value(tp->buf, tp->ctype, i);
+            if (!(fabs(v) <= K->limit) || isinf(v)) {
+                stop->code = K_DIVERGED; stop->comp = ci; stop->index = real_index;
+                stop->value = v; stop->t = t;
+                return -1;
+            }
+        }
+    }
     for (i = 0; i < c->rout.n; i++) { *u++ = sig[c->rout.idx[i]]; sig[c->rout.idx[i]] = c->rout.rval[i]; }
     for (i = 0; i < c->iout.n; i++) { *u++ = sig[c->iout.idx[i]]; sig[c->iout.idx[i]] = (double)c->iout.ival[i]; }
     for (i = 0; i < c->bout.n; i++) {
         *u++ = sig[c->bout.idx[i]];
         sig[c->bout.idx[i]] = (c->fmi3 ? c->bout.bval[i] : c->bout.ival[i] != 0) ? 1.0 : 0.0;
+    }
+    for (Py_ssize_t j = 0; j < c->n_typed; j++) {
+        const TypedPort *tp = &c->typed[j];
+        if (tp->input) continue;
+        for (i = 0; i < tp->p.n; i++) {
+            *u++ = sig[tp->p.idx[i]];
+            sig[tp->p.idx[i]] = get_value(tp->buf, tp->ctype, i);
+        }
     }
     c->published = 1;
     return 0;
@@ -603,6 +744,8 @@ static void undo(Kernel *K)
         for (i = 0; i < c->rout.n; i++) K->sig[c->rout.idx[i]] = *u++;
         for (i = 0; i < c->iout.n; i++) K->sig[c->iout.idx[i]] = *u++;
         for (i = 0; i < c->bout.n; i++) K->sig[c->bout.idx[i]] = *u++;
+        for (Py_ssize_t m = 0; m < c->n_typed; m++)
+            for (i = 0; !c->typed[m].input && i < c->typed[m].p.n; i++) K->sig[c->typed[m].p.idx[i]] = *u++;
         c->published = 0;
     }
 }

@@ -317,7 +317,8 @@ class _Wired:
                 variables = [v for v in fmu.outputs if v.type == typ and v.fmi_type == ftype]
                 table = str_slots if column_kind(variables[0]) in OBJECT_KINDS else slots
                 self.out.append((inst.port(typ, variables), np.array([table[name, v.name] for v in variables], dtype=int)))
-        self.real_out = next((p for p, _ in self.out if p.type == "Real"), None)
+        # Real outputs as the divergence watch (and the compiled kernel) checks them: Float64 first
+        self.real_outs = sorted((p for p, _ in self.out if p.type == "Real"), key=lambda p: p.fmi_type == "Float32")
         self.inp = []      # (Port, source slots, factor, offset, pos, objects)
         bound = system.components[name].parameters
         by_type, loose = {}, {}
@@ -548,9 +549,9 @@ class Execution:
             Time of its outputs [s].
         """
         w = self.wired[name]
-        if w.real_out is not None:
+        for port in w.real_outs:
             for watch in self.watchers:
-                watch.published(name, w.real_out, t)
+                watch.published(name, port, t)
         for port, dst in w.out:
             if isinstance(port.values, list):  # String, Binary
                 for i, s in zip(dst, port.values):
@@ -740,7 +741,8 @@ class Execution:
             return
         if code == kernel.DIVERGED:
             i, value, t = detail
-            raise self.watchers[0].error(name, self.wired[name].real_out.variables[i].name, value, t)
+            real = [v for port in self.wired[name].real_outs for v in port.variables]
+            raise self.watchers[0].error(name, real[i].name, value, t)
         if code == kernel.EARLY_RETURN:
             t, last = detail
             inst.early_return(t, self.h * rate, last)

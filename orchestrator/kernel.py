@@ -25,8 +25,11 @@ fmi3DoStep; fmi3Boolean is a C bool). FMI 3.0 gets and sets whole arrays under o
 reference each: an input port's value buffer holds every element of its arrays, input i goes
 to buffer position ``pos[i]``, and the positions no input writes keep their initial values
 (the bound or start values of elements not wired) for the whole run; outputs are whole arrays
-in order. Other FMI 3.0 types (Float32, Int8/16/64, UInt*, Enumeration, String, Binary) are
-not carried: :func:`unsupported` names them and the Python loop runs the system.
+in order. The other FMI 3.0 numeric types (Float32, Int8, UInt8, Int16, UInt16, UInt32, and
+Enumeration through fmi3Get/SetInt64) travel in typed ports, converted to and from the doubles
+of sig as numpy converts them (a Float32 output is watched for divergence after the Float64
+ones). Int64, UInt64, String and Binary are not carried (a double cannot hold them exactly):
+:func:`unsupported` names them and the Python loop runs the system.
 
 * Jacobi: for c in order, if active: set its inputs. Then for c in order, if active:
   doStep(t_k, N_c*h) (noSetFMUStatePriorToCurrentPoint true), get its outputs into its pending
@@ -98,7 +101,10 @@ FUNCTIONS = ("fmi2SetReal", "fmi2SetInteger", "fmi2SetBoolean", "fmi2GetReal", "
              "fmi2GetBoolean", "fmi2DoStep", "fmi2GetBooleanStatus", "fmi2GetRealStatus")
 FUNCTIONS3 = ("fmi3SetFloat64", "fmi3SetInt32", "fmi3SetBoolean", "fmi3GetFloat64", "fmi3GetInt32",
               "fmi3GetBoolean", "fmi3DoStep")
-FMI3_TYPES = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean"}  # kind -> the FMI 3.0 type carried
+FMI3_TYPES = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean"}  # kind -> its port's FMI 3.0 type
+# the other FMI 3.0 numeric types, carried in typed ports (their C type code in _kernel.c); an
+# Enumeration's values go through fmi3Get/SetInt64
+TYPED3 = {"Float32": 0, "Int8": 1, "UInt8": 2, "Int16": 3, "UInt16": 4, "UInt32": 5, "Enumeration": 6}
 MASTERS = ("jacobi", "gauss-seidel")
 
 
@@ -153,7 +159,9 @@ class Component:
     buffer, ``values`` the buffer's initial contents (every element of its arrays; those no
     input writes keep them). error_count: address of an int64 that the host's FMI logger
     increments on every message of status >= Error (``ctypes.addressof(c_int64)``), or 0: a
-    doStep end during which it grew is a fault, not an FMU-requested end.
+    doStep end during which it grew is a fault, not an FMU-requested end. typed: FMI 3.0 ports
+    of the other numeric types (:data:`TYPED3`), each ``(input, kind, ctype, function address,
+    function name, port)`` with kind 0 Real, 1 Integer, 2 Boolean and port as the fields above.
     """
     component: int
     functions: tuple
@@ -166,6 +174,7 @@ class Component:
     boolean_out: tuple = ((), ())
     error_count: int = 0
     fmi3: bool = False
+    typed: tuple = ()
 
     def as_tuple(self):
         """The component in the form the extension takes: plain ints and contiguous arrays.
@@ -184,7 +193,8 @@ class Component:
             return _vr(vr), _idx(idx), _real(fac), _real(off), _idx(pos), _real(values)
         return (int(self.component), tuple(int(a or 0) for a in self.functions), int(self.rate),
                 bool(self.fmi3), int(self.error_count), port(self.real_in, True), port(self.integer_in),
-                port(self.boolean_in), port(self.real_out), port(self.integer_out), port(self.boolean_out))
+                port(self.boolean_in), port(self.real_out), port(self.integer_out), port(self.boolean_out),
+                tuple((bool(i), int(k), int(c), int(a), str(n), port(p, k == 0 and i)) for i, k, c, a, n, p in self.typed))
 
 
 def build(sig, components, order, master, start, h, limit, zero_first_inputs, record):
@@ -247,6 +257,14 @@ def _port3(port, src, fac=None, off=None):
     return (vr, list(src), list(fac), list(off), *layout) if port.type == "Real" else (vr, list(src), *layout)
 
 
+def _typed(inst, port, input_, fields):
+    """A Component ``typed`` entry: an FMI 3.0 port of a :data:`TYPED3` type."""
+    name = f"fmi3{'Set' if input_ else 'Get'}{'Int64' if port.fmi_type == 'Enumeration' else port.fmi_type}"
+    fn = getattr(inst.library, name)
+    kind = {"Real": 0, "Integer": 1, "Enumeration": 1, "Boolean": 2}[port.type]
+    return input_, kind, TYPED3[port.fmi_type], ctypes.cast(fn, ctypes.c_void_p).value, name, fields
+
+
 def components_of(ex):
     """The kernel's :class:`Component` list and order for an :class:`~orchestrator.execution.Execution`
     whose instances are instantiated.
@@ -274,9 +292,12 @@ def components_of(ex):
     comps = []
     for name in names:
         w, inst = ex.wired[name], ex.instances[name]
-        ports = {}
+        ports, typed = {}, []
         for port, src, fac, off, _, _ in w.inp:
             kind = FIELD[port.type] + "_in"
+            if inst.fmi3 and port.fmi_type in TYPED3:
+                typed.append(_typed(inst, port, True, _port3(port, src, fac, off)))
+                continue
             if inst.fmi3:
                 ports[kind] = _port3(port, src, fac, off)
                 continue
@@ -285,8 +306,12 @@ def components_of(ex):
             s += list(src)
             f += list(fac)
             o += list(off)
-        for port, dst in w.out:
+        # typed Real outputs in the divergence watch's order (after the Float64 port)
+        for port, dst in sorted(w.out, key=lambda o: o[0].type != "Real"):
             kind = FIELD[port.type] + "_out"
+            if inst.fmi3 and port.fmi_type in TYPED3:
+                typed.append(_typed(inst, port, False, _port3(port, dst)))
+                continue
             if inst.fmi3:
                 ports[kind] = _port3(port, dst)
                 continue
@@ -295,15 +320,15 @@ def components_of(ex):
             d += list(dst)
         comps.append(Component(
             inst.c, function_addresses(inst.library, inst.fmi3), ex.algorithm.rates.get(name, 1),
-            error_count=ctypes.addressof(inst.errors_logged), fmi3=inst.fmi3,
+            error_count=ctypes.addressof(inst.errors_logged), fmi3=inst.fmi3, typed=tuple(typed),
             **{k: v if k == "real_in" or inst.fmi3 else v[:2] for k, v in ports.items()}))
     return comps, [names.index(n) for n in ex.order]
 
 
 def unsupported(ex):
     """Why the kernel cannot step this Execution (None when it can): a signal of a type it
-    does not carry (String, Binary; FMI 3.0: any type but Float64, Int32 and Boolean), or an
-    FMI 3.0 FMU that uses Event Mode or may return early.
+    does not carry (String, Binary; FMI 3.0: Int64 and UInt64, carried exactly by the Python loop),
+    or an FMI 3.0 FMU that uses Event Mode or may return early.
 
     Parameters
     ----------
@@ -323,7 +348,7 @@ def unsupported(ex):
             if port.type in ("String", "Binary"):
                 return (f"component {name!r}: {port.type} signals ({port.variables[0].name}) are carried by the "
                         "Python kernel only")
-            if fmi3 and FMI3_TYPES.get(port.type) != port.fmi_type:
+            if fmi3 and FMI3_TYPES.get(port.type) != port.fmi_type and port.fmi_type not in TYPED3:
                 return (f"component {name!r}: FMI 3.0 {port.fmi_type} signals ({port.variables[0].name}) "
                         "are carried by the Python kernel only")
         if fmi3 and any(p.pos is not None for p, _ in w.out):  # the kernel gets outputs as whole arrays

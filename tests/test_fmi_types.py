@@ -152,3 +152,39 @@ def test_event_mode_fmu_passes_check_and_the_kernel_names_why_it_steps_in_python
     assert check_paths([c_fmus3["Sampler3"]], dynamic=True, strict=True) == []
     res = simulate(str(c_fmus3["Sampler3"]), kernel="compiled", keep=True)
     assert any("Event Mode" in n for n in res.meta.get("notes", [])) or res.meta["kernel"] == "python"
+
+
+# --- the compiled kernel carries every numeric FMI 3.0 type a double holds ------------------
+TYPED = ("f32", "i8", "u8", "i16", "u16", "i32", "u32", "bool", "enum")
+
+
+@pytest.fixture(scope="module")
+def typed_chain(c_fmus3, tmp_path_factory):
+    """a -> b, two Typed3, every numeric type wired (f64 through a's alias, with a
+    LinearTransformation into b's Float32 input too)."""
+    fmu = c_fmus3["Typed3"]
+    cons = [(f"a.{n}_out", f"b.{n}_in") for n in TYPED if n != "f32"]
+    cons += [("a.f64_alias", "b.f64_in"), ("a.f64_out", "b.f32_in", 2.0, 0.125)]
+    params = {"a.f64_in": 0.1, "a.i8_in": -3, "a.u32_in": 2**32 - 1, "a.enum_in": 3, "a.u8_in": 255}
+    return make_ssp(tmp_path_factory.mktemp("typed") / "typed.ssp", {"a": fmu, "b": fmu}, cons, params,
+                    version="2.0", stop=0.3, step=0.1)
+
+
+@pytest.mark.parametrize("master", ["jacobi", "gauss-seidel"])
+def test_the_compiled_kernel_carries_float32_and_small_integers_bit_for_bit(typed_chain, master):
+    runs = [simulate(typed_chain, kernel=k, master=master, keep=True) for k in ("python", "compiled")]
+    assert [r.meta["kernel"] for r in runs] == ["python", "compiled"]  # no fallback
+    assert np.array_equal(runs[0].data, runs[1].data) and runs[0].names == runs[1].names
+    last = runs[1]
+    assert last["b.f32_out"][-1] == np.float32(0.1 * 2.0 + 0.125)  # through Float32, as numpy rounds
+    assert (last["b.i8_out"][-1], last["b.u8_out"][-1], last["b.u32_out"][-1], last["b.enum_out"][-1]) == (
+        -3, 255, 2**32 - 1, 3)
+
+
+def test_a_float32_output_diverges_alike_in_both_kernels(typed_chain):
+    errors = []
+    for k in ("python", "compiled"):
+        with pytest.raises(Exception) as err:
+            simulate(typed_chain, kernel=k, parameters={"a.f32_in": 1e30}, divergence_limit=1e20)
+        errors.append(str(err.value))
+    assert errors[0] == errors[1] and "a.f32_out" in errors[0] and "exceeds the divergence limit" in errors[0]

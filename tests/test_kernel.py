@@ -483,10 +483,10 @@ def test_an_fmi3_type_the_kernel_does_not_carry_keeps_the_python_loop(example_bu
     try:
         assert ex.kernel == "compiled" and kernel.unsupported(ex) is None
         port = ex.wired["plant"].out[0][0]
-        port.fmi_type = "Float32"  # as _Wired lays out a Float32 output
+        port.fmi_type = "UInt64"  # as _Wired lays out a UInt64 output: carried exactly by the Python loop
         why = kernel.unsupported(ex)
-        assert why.startswith("component 'plant': FMI 3.0 Float32 signals (") and "\n" not in why
-        with pytest.raises(ValueError, match="Float32"):
+        assert why.startswith("component 'plant': FMI 3.0 UInt64 signals (") and "\n" not in why
+        with pytest.raises(ValueError, match="UInt64"):
             components_of(ex)
     finally:
         ex.close()

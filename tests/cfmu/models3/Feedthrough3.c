@@ -5,7 +5,10 @@
  * travel through fmi3GetInt64 / fmi3SetInt64, as FMI 3.0 prescribes: there is no
  * fmi3GetEnumeration). The Int64 and UInt64 inputs start beyond 2^53 (9007199254740993 and
  * 18000000000000000000), where a float64 round trip changes them. The Float64 output has an
- * <Alias> `f64_alias` (FMI 3.0 puts aliases inside the variable they alias). */
+ * <Alias> `f64_alias` (FMI 3.0 puts aliases inside the variable they alias).
+ *
+ * Compiled with NUMBERS_ONLY (models3/Typed3.c) it is Typed3: the types a float64 holds exactly
+ * (no String, Binary, Int64, UInt64), which the compiled kernel carries. */
 #include <stddef.h>
 #include <string.h>
 
@@ -76,9 +79,12 @@ static void outputs(void *p) {
 static const Variable VARIABLES[] = {
     PAIR(VR_F32, TFloat32, f32), PAIR(VR_F64, TFloat64, f64), PAIR(VR_I8, TInt8, i8),
     PAIR(VR_U8, TUInt8, u8),     PAIR(VR_I16, TInt16, i16),   PAIR(VR_U16, TUInt16, u16),
-    PAIR(VR_I32, TInt32, i32),   PAIR(VR_U32, TUInt32, u32),  PAIR(VR_I64, TInt64, i64),
-    PAIR(VR_U64, TUInt64, u64),  PAIR(VR_BOOL, TBoolean, b),  PAIR(VR_STR, TString, str),
-    PAIR(VR_BIN, TBinary, bin),  PAIR(VR_ENUM, TInt64, e),
+    PAIR(VR_I32, TInt32, i32),   PAIR(VR_U32, TUInt32, u32),  PAIR(VR_BOOL, TBoolean, b),
+    PAIR(VR_ENUM, TInt64, e),
+#ifndef NUMBERS_ONLY
+    PAIR(VR_I64, TInt64, i64),   PAIR(VR_U64, TUInt64, u64),  PAIR(VR_STR, TString, str),
+    PAIR(VR_BIN, TBinary, bin),
+#endif
 };
 
 static fmi3Status step(Instance *c, fmi3Float64 t, fmi3Float64 h) {
@@ -87,7 +93,11 @@ static fmi3Status step(Instance *c, fmi3Float64 t, fmi3Float64 h) {
 }
 
 const Model MODEL = {
+#ifdef NUMBERS_ONLY
+    .token = "{8a41d2c6-5e3f-4b07-9c18-7f2e6d0b4a93}",
+#else
     .token = "{3f2a9c4e-7d1b-4e8a-b6c5-0d9e8f7a6b51}",
+#endif
     .state_size = sizeof(State),
     .variables = VARIABLES,
     .n_variables = sizeof VARIABLES / sizeof VARIABLES[0],

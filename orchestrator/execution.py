@@ -569,7 +569,9 @@ class Execution:
         for name, inst in self.instances.items():
             inst.instantiate(s.start, s.stop)
             comp = self.system.components[name]
-            for pname, value in comp.parameters.items():
+            # FMI 3.0 structural parameters first: they size the arrays set after them
+            for pname, value in sorted(comp.parameters.items(),
+                                       key=lambda kv: comp.fmu.by_name[kv[0]].causality != "structuralParameter"):
                 inst.set_value(comp.fmu.by_name[pname], value)
         for inst in self.instances.values():
             inst.enter_initialization()

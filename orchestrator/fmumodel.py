@@ -15,7 +15,7 @@ scalars ``q[1]`` .. ``q[4]``.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -119,8 +119,9 @@ class FmuModel:
         return [v for v in self.variables if v.causality == "output"]
 
 
-def _variables(v):
-    """The Variables of an fmpy ModelVariable: itself, or the elements of an FMI 3.0 array."""
+def _variables(v, shape=None):
+    """The Variables of an fmpy ModelVariable: itself, or the elements of an FMI 3.0 array (of
+    ``shape``, default its declared one)."""
     dt = v.declaredType
     unit = v.unit or (dt.unit if dt is not None else None) or ""
     items = tuple((i.name, int(i.value)) for i in dt.items) if v.type == "Enumeration" and dt is not None else ()
@@ -128,7 +129,7 @@ def _variables(v):
     common = dict(vr=int(v.valueReference), type=kind, causality=v.causality, variability=v.variability,
                   initial=v.initial, unit=unit, description=v.description or "", sourceline=v.sourceline or 0,
                   items=items, fmi_type=v.type)
-    shape = tuple(getattr(v, "shape", None) or ())
+    shape = tuple(shape if shape is not None else getattr(v, "shape", None) or ())
     if not shape:
         return [Variable(v.name, start=v.start, **common)]
     size = int(np.prod(shape))
@@ -139,6 +140,61 @@ def _variables(v):
                      start=starts[k] if starts and k < len(starts) else None,
                      index=k, size=size, shape=shape, array=v.name, **common)
             for k, ix in enumerate(np.ndindex(*shape))]
+
+
+def _feedthrough(md, variables):
+    """{output element: the input elements it depends on directly} (FMI 2.0 / 3.0 ModelStructure)."""
+    inputs = tuple(v.name for v in variables if v.causality == "input")
+    elements = {}  # variable name -> its names in `variables` (an array: its elements)
+    for v in variables:
+        elements.setdefault(v.array or v.name, []).append(v.name)
+    feedthrough = {}
+    for u in md.outputs:
+        deps = u.dependencies
+        fed = inputs if deps is None else tuple(e for d in deps if d.causality == "input"
+                                                for e in elements.get(d.name, ()))
+        for e in elements.get(u.variable.name, ()):
+            feedthrough[e] = fed
+    for v in variables:  # an output missing from ModelStructure: assume the worst
+        if v.causality == "output" and v.name not in feedthrough:
+            feedthrough[v.name] = inputs
+    return feedthrough
+
+
+def resized(model, sizes):
+    """``model`` with its FMI 3.0 arrays sized by structural parameter values (FMI 3.0 2.4.7.4).
+
+    Parameters
+    ----------
+    model : FmuModel
+    sizes : dict
+        ``{structural parameter name: value}``; the parameters not given keep their start.
+
+    Returns
+    -------
+    FmuModel
+        The same FMU whose arrays with a ``<Dimension valueReference=...>`` of those parameters
+        have the sizes the values give (the parameters' ``start`` is the value given).
+    """
+    if not sizes:
+        return model
+    given = {model.by_name[n].vr: int(v) for n, v in sizes.items()}
+    md = model.md
+
+    def shape(v):
+        return tuple(int(d.start) if d.start is not None else
+                     given.get(d.valueReference, int(d.variable.start) if d.variable is not None else 0)
+                     for d in v.dimensions)
+    variables = []
+    for v in md.modelVariables:
+        if v.name in model.aliases:
+            continue
+        elements = _variables(v, shape(v) if v.dimensions else None)
+        if int(v.valueReference) in given:
+            elements = [replace(e, start=str(given[int(v.valueReference)])) for e in elements]
+        variables += elements
+    variables = tuple(variables)
+    return replace(model, variables=variables, feedthrough=_feedthrough(md, variables))
 
 
 def base_units(units):
@@ -240,19 +296,7 @@ def read_fmu(path, label=None):
     # keeps the variable once and resolves the alias's name to it
     aliases = {v.name: v.alias.name for v in md.modelVariables if getattr(v, "alias", None) is not None}
     variables = tuple(e for v in md.modelVariables if v.name not in aliases for e in _variables(v))
-    inputs = tuple(v.name for v in variables if v.causality == "input")
-    elements = {}  # variable name -> its names in `variables` (an array: its elements)
-    for v in variables:
-        elements.setdefault(v.array or v.name, []).append(v.name)
-    feedthrough = {}
-    for u in md.outputs:
-        deps = u.dependencies
-        fed = inputs if deps is None else tuple(e for d in deps if d.causality == "input" for e in elements[d.name])
-        for e in elements.get(u.variable.name, ()):
-            feedthrough[e] = fed
-    for v in variables:  # an output missing from ModelStructure: assume the worst
-        if v.causality == "output" and v.name not in feedthrough:
-            feedthrough[v.name] = inputs
+    feedthrough = _feedthrough(md, variables)
     exp = md.defaultExperiment
     cs = md.coSimulation
     model = FmuModel(

@@ -25,7 +25,7 @@ import numpy as np
 
 from dobsim.orchestrator import _xml, archive
 from dobsim.orchestrator._xml import NS, local
-from dobsim.orchestrator.fmumodel import KINDS, read_fmu
+from dobsim.orchestrator.fmumodel import KINDS, read_fmu, resized
 from dobsim.orchestrator.problems import Problem, SSPError, raise_errors
 
 CONNECTOR_TYPES = ("Real", "Integer", "Boolean", "String", "Enumeration", "Binary", "Clock", *KINDS)
@@ -447,6 +447,13 @@ def resolve(ssd, label_of=None):
         fmu = fmus[c.source]
         if fmu is None:
             continue
+        sizes = _structural(fmu, c.parameters)
+        if sizes:  # bound structural parameters size the arrays its connectors are checked against
+            found = [q for k, v in sizes.items() for q in _binding_problems(ssd.label, name, fmu, k, v)]
+            P += found
+            if found:
+                continue
+            fmu = resized(fmu, sizes)
         elements = _elements(fmu)
         for cn in c.connectors.values():
             cel = f'component "{name}" connector "{cn.name}" (line {cn.line})'
@@ -533,7 +540,7 @@ def _connector_types_match(ctype, var):
 def _connector_problems(cn, variables):
     """Why connector cn cannot stand for these FMU variables (a scalar or an array's elements)."""
     var, P = variables[0], []
-    if cn.kind != var.causality:
+    if cn.kind != var.causality and (cn.kind, var.causality) != ("parameter", "structuralParameter"):
         P.append(f'kind="{cn.kind}" but the FMU variable has causality="{var.causality}"')
     if cn.type is not None and not _connector_types_match(cn.type, var):
         P.append(f"type {cn.type} but the FMU variable is {var.fmi_type or var.type}")
@@ -621,9 +628,17 @@ def _binding_problems(label, cname, fmu, name, value):
                             f'"{name}" is an array of shape {fmu.by_name[elements[0]].shape}: bind its elements '
                             f'({elements[0]} .. {elements[-1]}) or give all its values in an SSP 2.0 .ssv')]
         return [Problem(label, el, "ssp-parameter-binding", f'component "{cname}" has no variable "{name}" to bind')]
-    if var.causality == "structuralParameter":
-        return [Problem(label, el, "unsupported-feature", "is an FMI 3.0 structural parameter: dobsim does not "
-                        "resize arrays (they keep the sizes their start values give)")]
+    if var.causality == "structuralParameter":  # an array size: a whole number (the FMU checks its range)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or value != int(value) or value < 0:
+            return [Problem(label, el, "ssp-parameter-binding", f"is an FMI 3.0 structural parameter (an array "
+                            f"size): needs a whole number >= 0, got {value!r}")]
+        # from the XML: fmpy 0.3 reads no min/max of UInt types
+        declared = next(e for e in fmu.root.find("ModelVariables") if e.get("name") == name)
+        low, high = (int(x) if x is not None else None for x in (declared.get("min"), declared.get("max")))
+        if (low is not None and value < low) or (high is not None and value > high):
+            return [Problem(label, el, "ssp-parameter-binding", f"{value!r} is outside the structural parameter's "
+                            f"range {low if low is not None else ''} .. {high if high is not None else ''}")]
+        return []
     settable = var.causality in ("parameter", "input") or (var.causality == "local" and var.initial in ("exact", "approx"))
     if not settable or var.variability == "constant":
         return [Problem(label, el, "ssp-parameter-binding", f'is not a settable parameter (causality="{var.causality}", '
@@ -661,15 +676,52 @@ def with_parameters(system, values, where):
         (e.g. a file name or '--param') is named in the message.
     """
     comps, P = {n: dict(c.parameters) for n, c in system.components.items()}, []
-    for key, value in values.items():
+    for key in values:
         cname, _, var = key.partition(".")
         if cname not in comps or not var:
             raise SSPError(f"{where}: parameter {key!r} does not name a component.variable "
                            f"(components: {', '.join(comps)})")
+    # structural parameters first: the arrays they size are what the other values are checked against
+    for cname, comp in system.components.items():
+        given = {k.partition(".")[2]: v for k, v in values.items() if k.partition(".")[0] == cname}
+        sizes = _structural(comp.fmu, given)
+        if sizes:
+            P += [q for k, v in sizes.items() for q in _binding_problems(where, cname, comp.fmu, k, v)]
+            raise_errors(P)
+            system = _resize(system, cname, {**_structural(comp.fmu, comps[cname]), **sizes}, where)
+            comps[cname].update(sizes)
+    for key, value in values.items():
+        cname, _, var = key.partition(".")
+        if var in comps[cname] and var in _structural(system.components[cname].fmu, {var: value}):
+            continue
         found, comps[cname][var] = _bind(where, cname, system.components[cname].fmu, var, value)
         P += found
     raise_errors(P)
     return replace(system, components={n: replace(c, parameters=comps[n]) for n, c in system.components.items()})
+
+
+def _structural(fmu, values):
+    """The structural parameters among values ({variable: value}) of a component of fmu."""
+    return {k: v for k, v in values.items()
+            if (var := fmu.by_name.get(k)) is not None and var.causality == "structuralParameter"}
+
+
+def _resize(system, cname, sizes, where):
+    """system with component cname's arrays sized by its structural parameters ``sizes``, its
+    wires re-bound to the resized elements (SSPError: a wired element that no longer exists)."""
+    fmu = resized(system.components[cname].fmu, sizes)
+    names = fmu.by_name
+
+    def element(var, wire):
+        if var.name not in names:
+            raise SSPError(f"{where}: with {', '.join(f'{cname}.{k} = {v}' for k, v in sizes.items())} the element "
+                           f"{cname}.{var.name} of connection {wire} does not exist")
+        return names[var.name]
+    wires = tuple(replace(w, output=element(w.output, w) if w.start == cname else w.output,
+                          input=element(w.input, w) if w.end == cname else w.input) for w in system.wires)
+    comps = dict(system.components)
+    comps[cname] = replace(comps[cname], fmu=fmu)
+    return replace(system, components=comps, wires=wires)
 
 
 def single_fmu(path, label=None):

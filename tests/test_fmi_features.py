@@ -148,13 +148,9 @@ def _clocks(c):
 
 
 def _structural(c):
-    fmu = variant(c.fmus3["Gain3"], c.tmp / "Sized.fmu", lambda x: x.replace(
-        "  <ModelVariables>\n", '  <ModelVariables>\n    <UInt64 name="n" valueReference="20" causality="structuralParameter" '
-        'variability="fixed" start="3" description="Size of u and y"/>\n', 1).replace(
-        '<Dimension start="3"/>', '<Dimension valueReference="20"/>'))
-    assert [p for p in check_paths([fmu]) if p.severity == "error"] == []
-    assert simulate(str(fmu), stop=0.2, step=0.1, keep=True)["Sized.y[3]"][-1] == 6  # sized by n's start
-    return refused(lambda: simulate(str(fmu), parameters={"Sized.n": 4}, keep=True), "structural parameter")
+    res = simulate(str(c.fmus3["Integrators3"]), parameters={"Integrators3.n": 3}, stop=0.5, step=0.1, keep=True)
+    assert [res[f"Integrators3.x[{i}]"][-1] for i in (1, 2, 3)] == [pytest.approx(0.5)] * 3
+    return "hosted"
 
 
 def _me_only(c):
@@ -192,5 +188,5 @@ def test_every_row_has_a_scenario_and_every_scenario_a_row():
 @pytest.mark.parametrize("feature", sorted(SCENARIOS))
 def test_the_readme_says_what_dobsim_does(feature, c_fmus, c_fmus3, tmp_path):
     status = table()[feature]
-    expected = "refused" if "refused" in status else "hosted"
+    expected = "refused" if status.startswith("refused") else "hosted"
     assert SCENARIOS[feature](_Fmus(c_fmus, c_fmus3, tmp_path)) == expected

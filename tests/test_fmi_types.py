@@ -16,6 +16,7 @@ from mcap.reader import make_reader
 
 from cfmu.system import make_ssp
 from dobsim import simulate
+from dobsim.orchestrator import SSPError
 from dobsim.orchestrator.check import check_paths
 
 pytestmark = pytest.mark.filterwarnings("ignore:inputs? .* (is|are) not connected:UserWarning")
@@ -188,3 +189,33 @@ def test_a_float32_output_diverges_alike_in_both_kernels(typed_chain):
             simulate(typed_chain, kernel=k, parameters={"a.f32_in": 1e30}, divergence_limit=1e20)
         errors.append(str(err.value))
     assert errors[0] == errors[1] and "a.f32_out" in errors[0] and "exceeds the divergence limit" in errors[0]
+
+
+# --- FMI 3.0 structural parameters (Integrators3: n sizes u, k and x) ------------------------
+@pytest.mark.parametrize("kernel", ["python", "compiled"])
+def test_a_structural_parameter_resizes_the_arrays(c_fmus3, kernel):
+    """FMI 3.0 2.4.7.4: n, set before initialization, is the size of every array declared with
+    <Dimension valueReference="n">: x[i](t) = k[i] u[i] t exactly for u, k held."""
+    res = simulate(str(c_fmus3["Integrators3"]), parameters={"Integrators3.n": 4, "Integrators3.k[4]": 3.0},
+                   kernel=kernel, stop=1.0, step=0.125, keep=True)
+    assert res.meta["kernel"] == kernel
+    assert [n for n in res.names] == [f"Integrators3.x[{i}]" for i in (1, 2, 3, 4)] + ["Integrators3.total"]
+    assert res.data[-1].tolist() == [1.0, 1.0, 1.0, 3.0, 6.0]
+    plain = simulate(str(c_fmus3["Integrators3"]), stop=1.0, step=0.125, keep=True)  # n's start: 2
+    assert plain.names == ["Integrators3.x[1]", "Integrators3.x[2]", "Integrators3.total"]
+
+
+def test_structural_parameters_in_a_system_rewire_and_refuse_by_name(c_fmus3, tmp_path):
+    fmu = c_fmus3["Integrators3"]
+    path = make_ssp(tmp_path / "int.ssp", {"a": fmu, "b": fmu}, [("a.total", "b.u[2]")], version="2.0",
+                    stop=1.0, step=0.1)
+    res = simulate(path, parameters={"a.n": 3}, keep=True)
+    assert res["a.total"][-1] == pytest.approx(3.0) and "a.x[3]" in res and "b.x[3]" not in res
+    with pytest.raises(SSPError, match=r"with b.n = 1 the element b.u\[2\] of connection a.total -> b.u\[2\]"):
+        simulate(path, parameters={"b.n": 1})
+    with pytest.raises(SSPError, match=r"structural parameter \(an array size\): needs a whole number"):
+        simulate(path, parameters={"a.n": 2.5})
+    with pytest.raises(SSPError, match=r"9 is outside the structural parameter's range 1 .. 8"):
+        simulate(path, parameters={"a.n": 9})
+    with pytest.raises(SSPError, match=r'has no variable "k\[3\]"'):
+        simulate(path, parameters={"a.k[3]": 1.0})  # n is 2

@@ -65,7 +65,7 @@ typedef enum { SetNever = 0, SetInit, SetAlways } Settable;
 typedef struct {
     fmi3ValueReference vr;
     VarType type;
-    size_t size;   /* number of elements, row-major */
+    size_t size;   /* number of elements, row-major (the largest, for an array Model.size sizes) */
     size_t offset; /* offsetof(State, field) */
     Settable settable;
 } Variable;
@@ -89,6 +89,10 @@ typedef struct {
      * (fmi3UpdateDiscreteStates): sets whether another update is needed and the next time
      * event. */
     void (*update)(Instance *c, fmi3Boolean *again, fmi3Boolean *nextEventTimeDefined, fmi3Float64 *nextEventTime);
+    /* NULL (every variable has its fixed size), or the number of elements of v now: an array
+     * sized by a structural parameter has the parameter's value (its storage in the State is
+     * for the largest size allowed). */
+    size_t (*size)(const void *s, const Variable *v);
 } Model;
 
 extern const Model MODEL;

@@ -228,6 +228,11 @@ static const Variable *find(fmi3ValueReference vr, VarType type) {
     return NULL;
 }
 
+/* The number of elements of a variable now (an array sized by a structural parameter: its value). */
+static size_t elements(const Instance *c, const Variable *v) {
+    return MODEL.size ? MODEL.size(c->state, v) : v->size;
+}
+
 /* Resolve the value references of one call and check that their elements add up to nValues
  * (FMI 3.0: the values of all variables, arrays row-major, in one flat array). */
 static int resolve(const Instance *c, const char *fn, VarType type, const fmi3ValueReference vr[], size_t nvr,
@@ -243,7 +248,7 @@ static int resolve(const Instance *c, const char *fn, VarType type, const fmi3Va
                      vr[i]);
             return 0;
         } else {
-            n += v->size;
+            n += elements(c, v);
         }
     }
     if (n != nValues) {
@@ -280,7 +285,7 @@ static fmi3Status get_values(fmi3Instance instance, const char *fn, VarType type
             continue;
         }
         const Variable *v = find(vr[i], type);
-        size_t bytes = v->size * ELEMENT_SIZE[type];
+        size_t bytes = elements(inst, v) * ELEMENT_SIZE[type];
         memcpy(out, (const unsigned char *)inst->state + v->offset, bytes);
         out += bytes;
     }
@@ -295,7 +300,7 @@ static fmi3Status set_values(fmi3Instance instance, const char *fn, VarType type
     const unsigned char *in = values;
     for (size_t i = 0; i < nvr; i++) {
         const Variable *v = find(vr[i], type);
-        size_t bytes = v->size * ELEMENT_SIZE[type];
+        size_t bytes = elements(inst, v) * ELEMENT_SIZE[type];
         memcpy((unsigned char *)inst->state + v->offset, in, bytes);
         in += bytes;
     }
@@ -345,7 +350,7 @@ fmi3Status fmi3GetString(fmi3Instance instance, const fmi3ValueReference valueRe
     size_t j = 0;
     for (size_t i = 0; i < nValueReferences; i++) {
         const Variable *v = find(valueReferences[i], TString);
-        for (size_t k = 0; k < v->size; k++) values[j++] = string_at(inst, v, k);
+        for (size_t k = 0; k < elements(inst, v); k++) values[j++] = string_at(inst, v, k);
     }
     return fmi3OK;
 }
@@ -362,7 +367,7 @@ fmi3Status fmi3SetString(fmi3Instance instance, const fmi3ValueReference valueRe
     size_t j = 0;
     for (size_t i = 0; i < nValueReferences; i++) {
         const Variable *v = find(valueReferences[i], TString);
-        for (size_t k = 0; k < v->size; k++) strcpy(string_at(inst, v, k), values[j++]);
+        for (size_t k = 0; k < elements(inst, v); k++) strcpy(string_at(inst, v, k), values[j++]);
     }
     if (MODEL.outputs) MODEL.outputs(inst->state);
     return fmi3OK;
@@ -377,7 +382,7 @@ fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference valueRe
     size_t j = 0;
     for (size_t i = 0; i < nValueReferences; i++) {
         const Variable *v = find(valueReferences[i], TBinary);
-        for (size_t k = 0; k < v->size; k++, j++) {
+        for (size_t k = 0; k < elements(inst, v); k++, j++) {
             valueSizes[j] = binary_at(inst, v, k)->size;
             values[j] = binary_at(inst, v, k)->data;
         }
@@ -398,7 +403,7 @@ fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference valueRe
     size_t j = 0;
     for (size_t i = 0; i < nValueReferences; i++) {
         const Variable *v = find(valueReferences[i], TBinary);
-        for (size_t k = 0; k < v->size; k++, j++) {
+        for (size_t k = 0; k < elements(inst, v); k++, j++) {
             CfmuBinary *b = binary_at(inst, v, k);
             b->size = valueSizes[j];
             if (b->size) memcpy(b->data, values[j], b->size);

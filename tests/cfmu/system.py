@@ -33,8 +33,9 @@ __all__ = ["make_ssp"]
 
 
 def _shape(variable):
-    """The FMI 3.0 array shape of a variable; () for a scalar (and every FMI 2.0 variable)."""
-    return tuple(int(d.start) for d in getattr(variable, "dimensions", None) or ())
+    """The FMI 3.0 array shape of a variable (a structural parameter's dimension: its start); ()
+    for a scalar (and every FMI 2.0 variable)."""
+    return tuple(getattr(variable, "shape", None) or ())
 
 
 def _split(ref, models):
@@ -88,7 +89,8 @@ def _connector(variable, version, units, enums):
     elif vtype == "Enumeration":
         enumeration = variable.declaredType.name
         enums[enumeration] = variable.declaredType.items
-    return Connector(variable.name, variable.causality, _ssp_type(variable, version), unit or None, _shape(variable),
+    kind = "parameter" if variable.causality == "structuralParameter" else variable.causality  # no SSP kind of its own
+    return Connector(variable.name, kind, _ssp_type(variable, version), unit or None, _shape(variable),
                      enumeration=enumeration)
 
 
@@ -161,7 +163,7 @@ def make_ssp(path, components, connections=(), parameters=None, stop=None, step=
         comp, variable, index = _split(ref, models)
         if index:
             raise ValueError(f"{ref!r}: bind the whole array {variable.name} (a row-major value list)")
-        if variable.causality not in ("parameter", "input"):  # an input's binding is its start value
+        if variable.causality not in ("parameter", "structuralParameter", "input"):  # an input's: its start value
             raise ValueError(f"{ref!r}: only parameters and inputs can be bound (causality is {variable.causality!r})")
         bound.setdefault(comp, []).append((variable, value))
 

@@ -65,7 +65,9 @@ from dobsim.orchestrator.system import Connector as _ReaderConnector
 __all__ = ["System"]
 
 PORTS = ("input", "output")
-_SKIPPED_TYPES = ("Binary", "Clock")  # neither dobsim's masters nor SSP 1.0 tools exchange them
+_SKIPPED_TYPES = ("Clock",)  # dobsim does not host clocks
+# FMI 3.0 types whose values SSP 1.0's ssc:Integer (an xs:int) cannot hold: written as SSP 2.0
+_WIDE_INTEGERS = ("UInt32", "Int64", "UInt64")
 
 
 def _raise(problems):
@@ -504,8 +506,11 @@ class System:
     @property
     def version(self) -> str:
         """The SSP version :meth:`write` writes: "2.0" when a declared connector or parameter is
-        an array, or a connection names one element; else "1.0"."""
-        return W.required_version(self._structure("1.0", {}))  # SSP 1.0 types: only shapes decide
+        an array or a 32/64-bit unsigned or 64-bit integer, or a connection names one element;
+        else "1.0"."""
+        wide = any(self._variable(part, n).fmi_type in _WIDE_INTEGERS for part in self.components.values()
+                   for n in [*self._declared(part), *part.parameters])
+        return "2.0" if wide else W.required_version(self._structure("1.0", {}))  # else only shapes decide
 
     def _declared(self, part):
         """The port and parameter names the SSD declares for a component."""

@@ -18,7 +18,7 @@ import fmpy
 import numpy as np
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Discard, fmi2Error,
-                       fmi2Fatal, fmi2FMUstate, fmi2OK, fmi2Pending, fmi2Terminated, fmi2True,
+                       fmi2Fatal, fmi2FMUstate, fmi2LastSuccessfulTime, fmi2OK, fmi2Pending, fmi2Terminated, fmi2True,
                        fmi2Warning, calloc, free)
 
 from fmpy.fmi3 import FMU3Slave, fmi3FMUState
@@ -38,7 +38,9 @@ GETTERS = {k: v.replace("Set", "Get") for k, v in SETTERS.items()}
 C3_TYPES = {"Float64": ctypes.c_double, "Float32": ctypes.c_float, "Boolean": ctypes.c_bool,
             "Enumeration": ctypes.c_int64,
             **{f"{u}Int{n}": getattr(ctypes, f"c_{u.lower()}int{n}") for u in ("", "U") for n in (8, 16, 32, 64)}}
-PYTHON = {"Real": float, "Boolean": bool, "String": str, "Integer": int, "Enumeration": int}
+PYTHON = {"Real": float, "Boolean": bool, "String": str, "Integer": int, "Enumeration": int, "Binary": bytes}
+# FMI 3.0 has no Enumeration get/set functions: enumeration values go through the Int64 ones (2.2.6.1)
+FUNCTION_TYPE3 = {"Enumeration": "Int64"}
 
 
 
@@ -60,7 +62,8 @@ class Port:
     """Variables of one type read or written together: value references and a value buffer.
 
     ``values`` is a numpy view of the ctypes buffer (FMI 2.0: float64 for Real, int32 otherwise;
-    FMI 3.0: the declared type's C type); String ports keep a Python list. FMI 3.0 reads and
+    FMI 3.0: the declared type's C type); String and Binary ports keep a Python list (of str,
+    of bytes), Binary with ``sizes`` beside the buffer of pointers. FMI 3.0 reads and
     writes an array whole, under one value reference: the buffer holds every element of each
     array a variable belongs to, ``pos[i]`` is where ``variables[i]`` sits in it (None when the
     variables are the buffer, in order), and ``fill`` gives the values of the elements that are
@@ -98,6 +101,11 @@ class Port:
         if type_ == "String":
             self.values = [""] * total
             self.buffer = (ctypes.c_char_p * total)()
+        elif type_ == "Binary":
+            self.values = [b""] * total
+            self.buffer = (ctypes.POINTER(ctypes.c_ubyte) * total)()
+            self.sizes = (ctypes.c_size_t * total)()
+            self.keep = []  # the buffers the pointers of the last set point into
         else:
             self.buffer = ((C3_TYPES[self.fmi_type] if fmi3 else C_TYPES[type_]) * total)()
             self.values = np.ctypeslib.as_array(self.buffer) if total else np.zeros(0)
@@ -232,6 +240,11 @@ class Instance:
         if port.n:
             if port.type == "String":
                 port.buffer[:] = [s.encode() for s in port.values]
+            elif port.type == "Binary":
+                port.keep = [ctypes.create_string_buffer(b, len(b)) for b in port.values]
+                for i, b in enumerate(port.keep):
+                    port.buffer[i] = ctypes.cast(b, ctypes.POINTER(ctypes.c_ubyte))
+                    port.sizes[i] = len(port.values[i])
             self.call(self._function("Set", port), *self._values(port))
 
     def read(self, port):
@@ -251,6 +264,8 @@ class Instance:
             self.call(self._function("Get", port), *self._values(port))
             if port.type == "String":
                 port.values[:] = [(b or b"").decode(errors="replace") for b in port.buffer]
+            elif port.type == "Binary":
+                port.values[:] = [ctypes.string_at(b, n) if n else b"" for b, n in zip(port.buffer, port.sizes)]
 
     def set_value(self, var, value):
         """Set one variable (a parameter, an input or a start value) of any type.
@@ -312,10 +327,12 @@ class Instance:
         SSPError
             A non-integral value for an Integer or Enumeration.
         """
-        if var.type in ("Integer", "Enumeration") and not isinstance(value, str) and float(value) != int(value):
+        if var.type in ("Integer", "Enumeration") and isinstance(value, float) and not value.is_integer():
             raise SSPError(f"component {self.name!r}: {var.name!r} is an {var.type}, got {value!r}")
         if var.type == "Boolean" and isinstance(value, str):
             return value in ("true", "1")
+        if var.type == "Binary":  # a start value is hex text (FMI 3.0 2.4.7.6)
+            return bytes.fromhex(value) if isinstance(value, str) else bytes(value)
         return PYTHON[var.type](int(value) if var.type in ("Integer", "Enumeration") else value)
 
     # --- FMU state ------------------------------------------------------------------------
@@ -483,8 +500,16 @@ class Instance2(Instance):
         if status <= fmi2Warning:
             return True
         if status == fmi2Discard and self.errors_logged.value == errors_before:
-            flag = ctypes.c_int(0)
+            flag, last = ctypes.c_int(0), ctypes.c_double(t)
             if self._fn["fmi2GetBooleanStatus"](self.c, fmi2Terminated, ctypes.byref(flag)) == fmi2OK and flag.value:
+                # it may have got to the step's end first (fmi2LastSuccessfulTime = t + h): its
+                # outputs there are valid, and the macro step finishes as for FMI 3.0's
+                # terminateSimulation (FMPy and fmusim record that last sample too)
+                get_last = self._fn.get("fmi2GetRealStatus")
+                if (get_last is not None and get_last(self.c, fmi2LastSuccessfulTime, ctypes.byref(last)) == fmi2OK
+                        and last.value >= t + h * (1 - 1e-9)):
+                    self.ended_at = t + h
+                    return True
                 return False
         self.fault(f"fmi2DoStep(t={t:.9g}, h={h:g})", status)
 
@@ -502,10 +527,15 @@ class Instance3(Instance):
     """An FMI 3.0 co-simulation instance (fmi3InstantiateCoSimulation), with the methods of
     :class:`Instance2`.
 
-    Instantiated without event mode and without early return: dobsim's masters step a fixed
-    grid, so an FMU that returns early from fmi3DoStep is a fault. An array is set and got
-    whole (FMI 3.0 has one value reference per array): setting one element sets the array
-    with the values set so far, starting from its start values.
+    Event Mode is used when the FMU has it (``hasEventMode``): after initialization and after
+    every step that returns ``eventHandlingNeeded``, the instance enters Event Mode, calls
+    fmi3UpdateDiscreteStates until no discrete state needs another update, and returns to Step
+    Mode (FMI 3.0 4.2.3 and 4.2.5). Early return is allowed when the FMU says it may return early
+    (``mightReturnEarlyFromDoStep``): :meth:`do_step` then continues the step from the
+    ``lastSuccessfulTime`` it returned at (after the event it returned for) until the
+    communication point, so the master's fixed grid holds. An array is set and got whole
+    (FMI 3.0 has one value reference per array): setting one element sets the array with the
+    values set so far, starting from its start values.
 
     Parameters
     ----------
@@ -523,13 +553,18 @@ class Instance3(Instance):
     def __init__(self, name, fmu, folder):
         super().__init__(name, fmu, folder)
         self._arrays = {}  # vr -> (elements, values set so far) of arrays set element by element
+        cs = fmu.md.coSimulation
+        self.event_mode = bool(cs.hasEventMode)
+        self.early_return_allowed = bool(cs.mightReturnEarlyFromDoStep)
+        self.events = 0  # Event Mode entries after a step
 
     def _logger3(self, env, status, category, message):
         self.log.append(message.decode(errors="replace") if message else "")
         self.errors_logged.value += status >= fmi2Error
 
     def instantiate(self, start, stop=None):
-        """fmi3InstantiateCoSimulation (no visible UI, logging on, no event mode, no early return).
+        """fmi3InstantiateCoSimulation (no visible UI, logging on; Event Mode and early return as
+        the FMU offers them, the intermediate-update callback a no-op).
 
         Parameters
         ----------
@@ -545,7 +580,9 @@ class Instance3(Instance):
         """
         saved_path = list(sys.path)
         try:
-            self.slave.instantiate(loggingOn=True, logMessage=self._logger3)
+            self.slave.instantiate(loggingOn=True, logMessage=self._logger3, eventModeUsed=self.event_mode,
+                                   earlyReturnAllowed=self.early_return_allowed,
+                                   intermediateUpdate=self._intermediate_update if self.early_return_allowed else None)
         except Exception:
             tail = _tail(self.log)
             raise FMUError(f"component {self.name!r}: fmi3InstantiateCoSimulation returned NULL (instantiationToken "
@@ -569,14 +606,43 @@ class Instance3(Instance):
                   float(self._stop) if defined else 0.0)
 
     def exit_initialization(self):
-        """fmi3ExitInitializationMode (the FMU enters Step Mode).
+        """fmi3ExitInitializationMode, then (with Event Mode, where the FMU now is) the discrete-state
+        iteration and fmi3EnterStepMode.
 
         Raises
         ------
         FMUError
-            The FMU returned a status above fmi3Warning.
+            The FMU returned a status above fmi3Warning, or asked to end during initialization.
         """
         self.call("fmi3ExitInitializationMode")
+        if self.event_mode and self._update_discrete_states(self._start, entered=True):
+            self.fault("fmi3UpdateDiscreteStates after initialization", "terminateSimulation")
+
+    @staticmethod
+    def _intermediate_update(env, time, variableSetRequested, variableGetAllowed, stepFinished,
+                             canReturnEarly, earlyReturnRequested, lastSuccessfulTime):
+        """fmi3IntermediateUpdateCallback: nothing to exchange mid-step, no early return asked."""
+        earlyReturnRequested[0] = False
+
+    def _update_discrete_states(self, t, entered=False):
+        """Event Mode at t (FMI 3.0 4.2.5): fmi3EnterEventMode unless ``entered``, fmi3UpdateDiscreteStates
+        until discreteStatesNeedUpdate is false, fmi3EnterStepMode. True when the FMU asked to end."""
+        if not entered:
+            self.call("fmi3EnterEventMode", what=f"fmi3EnterEventMode(t={t:.9g})")
+        again, terminate = ctypes.c_bool(True), ctypes.c_bool(False)
+        flags = [ctypes.c_bool() for _ in range(3)]
+        next_time = ctypes.c_double()
+        for _ in range(10000):  # a bound: an FMU that never settles is a fault, not a hang
+            self.call("fmi3UpdateDiscreteStates", ctypes.byref(again), ctypes.byref(terminate),
+                      *map(ctypes.byref, flags), ctypes.byref(next_time), what=f"fmi3UpdateDiscreteStates(t={t:.9g})")
+            if terminate.value:
+                return True
+            if not again.value:
+                break
+        else:
+            self.fault(f"fmi3UpdateDiscreteStates(t={t:.9g})", "discreteStatesNeedUpdate after 10000 iterations")
+        self.call("fmi3EnterStepMode", what=f"fmi3EnterStepMode(t={t:.9g})")
+        return False
 
     def do_step(self, t, h):
         """fmi3DoStep(t, h). True after a completed step, False when the FMU ended the
@@ -603,21 +669,30 @@ class Instance3(Instance):
             A status above fmi3Warning (pythonfmu3 reports a failed step as fmi3Discard with
             terminateSimulation true and an error-level log message), or an early return.
         """
-        errors_before = self.errors_logged.value
-        event, terminate, early = ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool()
-        last = ctypes.c_double()
-        status = self._fn["fmi3DoStep"](self.c, t, h, True, ctypes.byref(event), ctypes.byref(terminate),
-                                        ctypes.byref(early), ctypes.byref(last))
-        quiet = self.errors_logged.value == errors_before
-        if status <= fmi2Warning and early.value:
-            self.early_return(t, h, last.value)
-        if status <= fmi2Warning and terminate.value and quiet:
-            self.ended_at = t + h
-        if status <= fmi2Warning and (quiet or not terminate.value):
-            return True
-        if status == fmi2Discard and terminate.value and quiet:
-            return False
-        self.fault(f"fmi3DoStep(t={t:.9g}, h={h:g})", status)
+        end, now, size = t + h, t, h  # h itself first: (t + h) - t is not always h
+        while True:
+            errors_before = self.errors_logged.value
+            event, terminate, early = ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool()
+            last = ctypes.c_double()
+            status = self._fn["fmi3DoStep"](self.c, now, size, True, ctypes.byref(event), ctypes.byref(terminate),
+                                            ctypes.byref(early), ctypes.byref(last))
+            quiet = self.errors_logged.value == errors_before
+            if status > fmi2Warning or (terminate.value and not quiet):
+                if status == fmi2Discard and terminate.value and quiet:
+                    return False
+                self.fault(f"fmi3DoStep(t={now:.9g}, h={size:g})", status)
+            if early.value and not (self.early_return_allowed and now < last.value < end):
+                self.early_return(now, size, last.value)
+            reached = last.value if early.value else end
+            if event.value and self.event_mode and not terminate.value:
+                self.events += 1
+                terminate.value = self._update_discrete_states(reached)
+            if terminate.value:  # it completed the (shortened) step and asks to end there
+                self.ended_at = end if reached == end else reached
+                return True
+            if reached == end:
+                return True
+            now, size = reached, end - reached  # an early return: the rest of the step from where it stopped
 
     def early_return(self, t, h, last):
         """Raise the fault of an fmi3DoStep(t, h) that returned early at ``last``.
@@ -632,9 +707,11 @@ class Instance3(Instance):
         Raises
         ------
         FMUError
-            Always: dobsim's instances do not allow early return.
+            Always: early return not allowed (mightReturnEarlyFromDoStep is false), or not inside
+            the step.
         """
-        self.fault(f"fmi3DoStep(t={t:.9g}, h={h:g})", f"earlyReturn at t={last:.9g}, which was not allowed")
+        why = "which was not allowed" if not self.early_return_allowed else f"outside the step ({t:.9g}, {t + h:.9g})"
+        self.fault(f"fmi3DoStep(t={t:.9g}, h={h:g})", f"earlyReturn at t={last:.9g}, {why}")
 
     def free(self):
         """fmi3Terminate and fmi3FreeInstance (nothing after fmi3Fatal)."""
@@ -644,10 +721,11 @@ class Instance3(Instance):
             self._fn["fmi3FreeInstance"](self.c)
 
     def _function(self, verb, port):
-        # FMI 3.0 has no fmi3GetEnumeration: Enumeration values go through fmi3Get/SetInt64
-        return f"fmi3{verb}{'Int64' if port.fmi_type == 'Enumeration' else port.fmi_type}"
+        return f"fmi3{verb}{FUNCTION_TYPE3.get(port.fmi_type, port.fmi_type)}"
 
     def _values(self, port):
+        if port.type == "Binary":
+            return port.vr, port.nvr, port.sizes, port.buffer, port.total
         return port.vr, port.nvr, port.buffer, port.total
 
     def _array(self, var):

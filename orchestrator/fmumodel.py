@@ -15,7 +15,7 @@ scalars ``q[1]`` .. ``q[4]``.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -23,12 +23,30 @@ import numpy as np
 from dobsim.orchestrator import _xml, archive
 from dobsim.orchestrator.problems import Problem, SSPError
 
-TYPES = ("Real", "Integer", "Enumeration", "Boolean", "String")
+TYPES = ("Real", "Integer", "Enumeration", "Boolean", "String", "Binary")
 VERSIONS = {"2.0": "fmi2", "3.0": "fmi3"}  # fmiVersion -> schema
 # FMI 3.0 type -> the kind of value it carries (an FMI 2.0 type is its own kind)
 KINDS = {"Float64": "Real", "Float32": "Real", "Boolean": "Boolean", "String": "String",
          "Enumeration": "Enumeration", "Binary": "Binary", "Clock": "Clock",
          **{f"{s}Int{n}": "Integer" for s in ("", "U") for n in (8, 16, 32, 64)}}
+# Values that a float64 cannot carry exactly travel as Python objects, not in the signal vector:
+# String, Binary (bytes) and FMI 3.0's 64-bit integers (beyond 2**53 a double rounds them).
+OBJECT_KINDS = ("String", "Binary", "Int64")
+
+
+def column_kind(v):
+    """How the values of Variable v are carried and recorded: its kind (:data:`TYPES`), or
+    ``"Int64"`` for an FMI 3.0 Int64 / UInt64 (carried as exact Python ints).
+
+    Parameters
+    ----------
+    v : Variable
+
+    Returns
+    -------
+    str
+    """
+    return "Int64" if v.fmi_type in ("Int64", "UInt64") else v.type
 
 
 @dataclass(frozen=True)
@@ -83,10 +101,14 @@ class FmuModel:
     units: dict = field(repr=False)  # unit name -> SI base-unit exponents {'m': 1, 's': -2}
     md: object = field(repr=False, default=None)
     root: object = field(repr=False, default=None)
+    aliases: dict = field(default_factory=dict)  # FMI 3.0 <Alias> name -> the aliased variable's name
 
     @property
     def by_name(self):
-        return {v.name: v for v in self.variables}
+        """{name: Variable}, an FMI 3.0 alias naming the variable it aliases."""
+        names = {v.name: v for v in self.variables}
+        names.update((a, names[b]) for a, b in self.aliases.items() if b in names)
+        return names
 
     @property
     def inputs(self):
@@ -97,8 +119,9 @@ class FmuModel:
         return [v for v in self.variables if v.causality == "output"]
 
 
-def _variables(v):
-    """The Variables of an fmpy ModelVariable: itself, or the elements of an FMI 3.0 array."""
+def _variables(v, shape=None):
+    """The Variables of an fmpy ModelVariable: itself, or the elements of an FMI 3.0 array (of
+    ``shape``, default its declared one)."""
     dt = v.declaredType
     unit = v.unit or (dt.unit if dt is not None else None) or ""
     items = tuple((i.name, int(i.value)) for i in dt.items) if v.type == "Enumeration" and dt is not None else ()
@@ -106,7 +129,7 @@ def _variables(v):
     common = dict(vr=int(v.valueReference), type=kind, causality=v.causality, variability=v.variability,
                   initial=v.initial, unit=unit, description=v.description or "", sourceline=v.sourceline or 0,
                   items=items, fmi_type=v.type)
-    shape = tuple(getattr(v, "shape", None) or ())
+    shape = tuple(shape if shape is not None else getattr(v, "shape", None) or ())
     if not shape:
         return [Variable(v.name, start=v.start, **common)]
     size = int(np.prod(shape))
@@ -117,6 +140,61 @@ def _variables(v):
                      start=starts[k] if starts and k < len(starts) else None,
                      index=k, size=size, shape=shape, array=v.name, **common)
             for k, ix in enumerate(np.ndindex(*shape))]
+
+
+def _feedthrough(md, variables):
+    """{output element: the input elements it depends on directly} (FMI 2.0 / 3.0 ModelStructure)."""
+    inputs = tuple(v.name for v in variables if v.causality == "input")
+    elements = {}  # variable name -> its names in `variables` (an array: its elements)
+    for v in variables:
+        elements.setdefault(v.array or v.name, []).append(v.name)
+    feedthrough = {}
+    for u in md.outputs:
+        deps = u.dependencies
+        fed = inputs if deps is None else tuple(e for d in deps if d.causality == "input"
+                                                for e in elements.get(d.name, ()))
+        for e in elements.get(u.variable.name, ()):
+            feedthrough[e] = fed
+    for v in variables:  # an output missing from ModelStructure: assume the worst
+        if v.causality == "output" and v.name not in feedthrough:
+            feedthrough[v.name] = inputs
+    return feedthrough
+
+
+def resized(model, sizes):
+    """``model`` with its FMI 3.0 arrays sized by structural parameter values (FMI 3.0 2.4.7.4).
+
+    Parameters
+    ----------
+    model : FmuModel
+    sizes : dict
+        ``{structural parameter name: value}``; the parameters not given keep their start.
+
+    Returns
+    -------
+    FmuModel
+        The same FMU whose arrays with a ``<Dimension valueReference=...>`` of those parameters
+        have the sizes the values give (the parameters' ``start`` is the value given).
+    """
+    if not sizes:
+        return model
+    given = {model.by_name[n].vr: int(v) for n, v in sizes.items()}
+    md = model.md
+
+    def shape(v):
+        return tuple(int(d.start) if d.start is not None else
+                     given.get(d.valueReference, int(d.variable.start) if d.variable is not None else 0)
+                     for d in v.dimensions)
+    variables = []
+    for v in md.modelVariables:
+        if v.name in model.aliases:
+            continue
+        elements = _variables(v, shape(v) if v.dimensions else None)
+        if int(v.valueReference) in given:
+            elements = [replace(e, start=str(given[int(v.valueReference)])) for e in elements]
+        variables += elements
+    variables = tuple(variables)
+    return replace(model, variables=variables, feedthrough=_feedthrough(md, variables))
 
 
 def base_units(units):
@@ -204,27 +282,21 @@ def read_fmu(path, label=None):
     if root is None:
         return None, P
     if root.find("CoSimulation") is None:
-        return None, P + [Problem(label, "fmiModelDescription", "co-simulation",
-                                  "no CoSimulation element: not a co-simulation FMU")]
+        offers = [n for tag, n in (("ModelExchange", "Model Exchange"), ("ScheduledExecution", "Scheduled Execution"))
+                  if root.find(tag) is not None]
+        return None, P + [Problem(label, "fmiModelDescription", "unsupported-feature",
+                                  f"the FMU offers {' and '.join(offers) or 'no interface'} only (no CoSimulation "
+                                  "element): dobsim hosts co-simulation FMUs")]
     from fmpy import read_model_description as fmpy_read
     try:
         md = fmpy_read(str(path), validate=False)
     except Exception as err:  # fmpy raises plain Exceptions for illegal declarations
         return None, P + [Problem(label, "modelDescription.xml", "fmpy-read", f"fmpy cannot read it: {err}")]
-    variables = tuple(e for v in md.modelVariables for e in _variables(v))
-    inputs = tuple(v.name for v in variables if v.causality == "input")
-    elements = {}  # variable name -> its names in `variables` (an array: its elements)
-    for v in variables:
-        elements.setdefault(v.array or v.name, []).append(v.name)
-    feedthrough = {}
-    for u in md.outputs:
-        deps = u.dependencies
-        fed = inputs if deps is None else tuple(e for d in deps if d.causality == "input" for e in elements[d.name])
-        for e in elements.get(u.variable.name, ()):
-            feedthrough[e] = fed
-    for v in variables:  # an output missing from ModelStructure: assume the worst
-        if v.causality == "output" and v.name not in feedthrough:
-            feedthrough[v.name] = inputs
+    # FMI 3.0: fmpy lists each <Alias> as a copy of its variable (same value reference); dobsim
+    # keeps the variable once and resolves the alias's name to it
+    aliases = {v.name: v.alias.name for v in md.modelVariables if getattr(v, "alias", None) is not None}
+    variables = tuple(e for v in md.modelVariables if v.name not in aliases for e in _variables(v))
+    feedthrough = _feedthrough(md, variables)
     exp = md.defaultExperiment
     cs = md.coSimulation
     model = FmuModel(
@@ -233,5 +305,11 @@ def read_fmu(path, label=None):
         variables=variables, feedthrough=feedthrough,
         default_step=float(exp.stepSize) if exp is not None and exp.stepSize else None,
         can_get_set_state=bool(cs.canGetAndSetFMUstate), can_serialize_state=bool(cs.canSerializeFMUstate),
-        model_exchange=md.modelExchange is not None, units=base_units(md.unitDefinitions), md=md, root=root)
+        model_exchange=md.modelExchange is not None, units=base_units(md.unitDefinitions), md=md, root=root,
+        aliases=aliases)
+    clocks = [v.name for v in variables if v.fmi_type == "Clock"]
+    if clocks:  # clocked partitions need event mode and clock ticks between communication points
+        P.append(Problem(label, "ModelVariables", "unsupported-feature",
+                         f"FMI 3.0 clocks are not hosted by dobsim: Clock variable{'s' * (len(clocks) > 1)} "
+                         + ", ".join(f'"{c}"' for c in clocks)))
     return model, P

@@ -379,21 +379,23 @@ def test_composed_ssp_runs_unmodified_in_libcosim_and_ecos(c_fmus, tmp_path):
 
 def test_fmi3_feedthrough_of_every_type_composed_and_run(c_fmus3, tmp_path):
     s = System("ft3")
-    s.add("a", c_fmus3["Feedthrough3"], parameters={"real_in": 1.5, "f32_in": 0.25, "int_in": -7, "bool_in": True,
-                                                    "enum_in": "blue"})
+    s.add("a", c_fmus3["Feedthrough3"], parameters={"f64_in": 1.5, "f32_in": 0.25, "i32_in": -7, "bool_in": True,
+                                                    "enum_in": "blue", "i64_in": 2**62 + 1, "bin_in": b"\x01\x02",
+                                                    "str_in": "x y"})
     s.add("b", c_fmus3["Feedthrough3"])
-    for name in ("real", "f32", "int", "bool", "enum"):
+    for name in ("f64", "f32", "i32", "bool", "enum", "i64", "str", "bin"):
         s.connect(f"a.{name}_out", f"b.{name}_in")
-    assert s.version == "2.0"  # its ports include the Int32[2] arrays (declared, as every output)
+    assert s.version == "2.0"  # Float32, Int64, Binary: SSP 2.0 types
     with pytest.raises(CompositionError, match="an Integer output cannot drive a Boolean input"):
-        s.connect("a.int_out", "b.bool_in")
+        s.connect("a.i32_out", "b.bool_in")
     res = s.simulate(stop=0.2)
-    assert (res["b.real_out"][-1], res["b.f32_out"][-1], res["b.int_out"][-1], res["b.bool_out"][-1],
-            res["b.enum_out"][-1]) == (1.5, 0.25, -7, True, 3)
-    s.connect("a.arr_out", "b.arr_in")
+    assert (res["b.f64_out"][-1], res["b.f32_out"][-1], res["b.i32_out"][-1], res["b.bool_out"][-1],
+            res["b.enum_out"][-1], res["b.i64_out"][-1], res["b.str_out"][-1], res["b.bin_out"][-1]) == (
+        1.5, 0.25, -7, True, 3, 2**62 + 1, "x y", b"\x01\x02")
     root = zipfile.ZipFile(s.write(tmp_path / "ft3.ssp")).read("SystemStructure.ssd").decode()
-    assert '<ssc:Float32/>' in root and '<ssc:Int32/>' in root and '<ssc:Enumeration name="Colour"/>' in root
-    assert System.read(tmp_path / "ft3.ssp").simulate(stop=0.2)["b.arr_out[2]"][-1] == 2
+    assert '<ssc:Float32/>' in root and '<ssc:Int64/>' in root and '<ssc:Enumeration name="Colour"/>' in root
+    assert '<ssc:Binary/>' in root
+    assert System.read(tmp_path / "ft3.ssp").simulate(stop=0.2)["b.i64_out"][-1] == 2**62 + 1
 
 
 def test_cli_compose_param_of_every_type(c_fmus, tmp_path, capsys):

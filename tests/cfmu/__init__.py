@@ -42,6 +42,10 @@ FMI 2.0 models (``MODELS``; value references in brackets; full variable lists in
 - ``Lag``: input ``u`` [1], output ``y`` [2] (start 1, depends on no input), parameter ``T``
   [3] (1); y' = (u - y)/T stepped exactly for u held constant: y += (u - y)(1 - exp(-h/T)).
 
+- ``Stair``: Integer output ``counter`` [1] = 1 + floor(t); parameter ``t_end`` [2] (9). The
+  doStep whose interval reaches t_end integrates to t_end and returns fmi2Discard with
+  fmi2Terminated true and fmi2LastSuccessfulTime = t_end (the Reference-FMUs' Stair).
+  DefaultExperiment stop 10, stepSize 0.2.
 - ``Once``: Gain's variables and behaviour, with canBeInstantiatedOnlyOncePerProcess: a second
   fmi2Instantiate while an instance of the same loaded library is alive returns NULL (logged).
 
@@ -66,12 +70,24 @@ lastSuccessfulTime; get/set of arrays are row-major copies, nValues checked.
 - ``Lag3``: input ``u`` [1] (start 1), output ``y`` [2] (start 0, depends on no input),
   parameter ``T`` [3] (0.5 s, > 0 checked at fmi3ExitInitializationMode); stepped exactly like
   Lag. DefaultExperiment stop 5, stepSize 0.01.
-- ``Feedthrough3``: inputs ``real_in`` [1] (Float64, unit m, min -10, max 10), ``f32_in``
-  [2] (Float32), ``int_in`` [3] (Int32, min -100, max 100), ``bool_in`` [4] (Boolean),
-  ``enum_in`` [5] (Enumeration ``Colour``: red 1, green 2, blue 3; fmi3Get/SetInt64) and
-  ``arr_in`` [6] (Int32[2], start 1 2), each copied to ``real_out`` [11] .. ``arr_out`` [16]
-  (declared direct dependencies; visible right after fmi3Set*). No String (fmi3.c has none).
-  DefaultExperiment stop 1, stepSize 0.1.
+- ``Feedthrough3``: one input and one output of every FMI 3.0 type, each output a copy of its
+  input (declared direct dependencies): ``f32_in`` [1] .. ``enum_in`` [14] -> ``f32_out`` [101]
+  .. ``enum_out`` [114] for Float32, Float64, Int8, UInt8, Int16, UInt16, Int32, UInt32, Int64,
+  UInt64, Boolean, String (up to 255 bytes), Binary (up to 64 bytes), Enumeration ``Colour``
+  (red 1, green 2, blue 3; through fmi3Get/SetInt64). Starts 0.5, 1.5, -8, 200, -16000, 60000,
+  -2000000000, 4000000000, 2**53 + 1, 18000000000000000000, true, "abc", 00ff10, 2. ``f64_out``
+  has an ``<Alias>`` ``f64_alias``. DefaultExperiment stop 1, stepSize 0.1.
+- ``Typed3``: Feedthrough3 without Int64, UInt64, String and Binary (the same source compiled
+  with NUMBERS_ONLY): the types a float64 holds exactly, which the compiled kernel carries.
+- ``Sampler3``: x' = u (input ``u`` [1], start 1; output ``x`` [2]); every ``period`` [5]
+  (0.25 s) a time event sets ``held`` [3] (alias ``sample``) = x and counts ``samples`` [4].
+  hasEventMode and mightReturnEarlyFromDoStep: without Event Mode it samples inside its step at
+  the event time; with Event Mode it returns eventHandlingNeeded and samples in
+  fmi3UpdateDiscreteStates (at the step's end, or, with early return allowed, at the event
+  time it returned at). DefaultExperiment stop 1, stepSize 0.1.
+- ``Integrators3``: UInt64 structural parameter ``n`` [1] (1 .. 8, start 2) sizes Float64[n]
+  input ``u`` [2] (start 1), parameter ``k`` [3] (start 1) and output ``x`` [4]: x' = k u
+  (exact for u held); ``total`` [5] = sum of x. DefaultExperiment stop 1, stepSize 0.1.
 - ``Stop3``: Int32 output ``count`` [1] (+1 per doStep); parameters ``t_end`` [2] (1) and
   Boolean ``fail`` [3] (false). The doStep that reaches t_end (t + h >= t_end up to 1e-9 h) is
   taken and returns fmi3OK with terminateSimulation true and lastSuccessfulTime t + h (fmpy's
@@ -96,8 +112,8 @@ import fmpy
 __all__ = ["MODELS", "MODELS3", "BuildError", "build", "build3", "build_all", "build_all3"]
 
 HERE = Path(__file__).resolve().parent
-MODELS = ("Counter", "Feedthrough", "Oscillator", "NoDeps", "Crash", "Hang", "Gain", "Lag", "Once")
-MODELS3 = ("Gain3", "Lag3", "Stop3", "Feedthrough3")
+MODELS = ("Counter", "Feedthrough", "Oscillator", "NoDeps", "Crash", "Hang", "Gain", "Lag", "Once", "Stair")
+MODELS3 = ("Gain3", "Lag3", "Stop3", "Feedthrough3", "Sampler3", "Typed3", "Integrators3")
 HEADERS = Path(fmpy.__file__).parent / "c-code"
 CFLAGS = ("-fPIC", "-O2", "-Wall", "-Wextra", "-Werror", "-fvisibility=hidden")
 

@@ -22,7 +22,8 @@ typedef enum {
     Instantiated = 1 << 0,
     InitializationMode = 1 << 1,
     StepMode = 1 << 2,
-    Terminated = 1 << 3
+    Terminated = 1 << 3,
+    EventMode = 1 << 4
 } Phase;
 
 typedef struct {
@@ -34,12 +35,28 @@ typedef struct {
     fmi3Float64 time;        /* the current communication point */
     fmi3Boolean terminated;  /* the model asked to end the simulation (terminateSimulation) */
     void *state;             /* the model's State struct */
+    /* as instantiated (a model without an update hook has no event mode: both stay false) */
+    fmi3Boolean event_mode_used, early_return_allowed;
+    /* set by the model's step: it needs Event Mode (eventHandlingNeeded) and, returning early
+     * (only when allowed), the time it stopped at (fmi3.c presets t + h) */
+    fmi3Boolean event_needed;
+    fmi3Float64 stopped_at;
 } Instance;
 
-/* The fixed-size FMI 3.0 types, in the order of their element sizes table in fmi3.c. */
+/* The FMI 3.0 types, in the order of their element sizes table in fmi3.c. A String lives in
+ * the State as char[CFMU_STRING_MAX] (NUL-terminated), a Binary as a CfmuBinary: fixed-size
+ * storage, so the State stays plain bytes and a snapshot is still a copy of it. */
 typedef enum {
-    TFloat32, TFloat64, TInt8, TUInt8, TInt16, TUInt16, TInt32, TUInt32, TInt64, TUInt64, TBoolean
+    TFloat32, TFloat64, TInt8, TUInt8, TInt16, TUInt16, TInt32, TUInt32, TInt64, TUInt64, TBoolean,
+    TString, TBinary
 } VarType;
+
+#define CFMU_STRING_MAX 256
+#define CFMU_BINARY_MAX 64
+typedef struct {
+    size_t size;
+    fmi3Byte data[CFMU_BINARY_MAX];
+} CfmuBinary;
 
 /* When fmi3Set* may change a variable (FMI 3.0, 2.3.3): parameters and exact start values
  * only before fmi3ExitInitializationMode, inputs always. */
@@ -48,7 +65,7 @@ typedef enum { SetNever = 0, SetInit, SetAlways } Settable;
 typedef struct {
     fmi3ValueReference vr;
     VarType type;
-    size_t size;   /* number of elements, row-major */
+    size_t size;   /* number of elements, row-major (the largest, for an array Model.size sizes) */
     size_t offset; /* offsetof(State, field) */
     Settable settable;
 } Variable;
@@ -68,6 +85,14 @@ typedef struct {
     /* Advance the state from communication point t by h > 0. Returns fmi3OK (setting
      * c->terminated to ask for the end of the simulation) or fmi3Error after a log line. */
     fmi3Status (*step)(Instance *c, fmi3Float64 t, fmi3Float64 h);
+    /* NULL (hasEventMode false), or the discrete-state update of Event Mode at c->time
+     * (fmi3UpdateDiscreteStates): sets whether another update is needed and the next time
+     * event. */
+    void (*update)(Instance *c, fmi3Boolean *again, fmi3Boolean *nextEventTimeDefined, fmi3Float64 *nextEventTime);
+    /* NULL (every variable has its fixed size), or the number of elements of v now: an array
+     * sized by a structural parameter has the parameter's value (its storage in the State is
+     * for the largest size allowed). */
+    size_t (*size)(const void *s, const Variable *v);
 } Model;
 
 extern const Model MODEL;

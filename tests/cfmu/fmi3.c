@@ -1,7 +1,8 @@
 /* Every function of fmi3Functions.h, once, over the Model descriptor of cfmu3.h (compiled
- * with one models3/<Name>.c into <Name>.so). Co-Simulation only: Model Exchange, Scheduled
- * Execution, Event Mode, clocks, configuration mode, derivatives and per-element
- * dependencies are exported but refused with fmi3Error and a log line. */
+ * with one models3/<Name>.c into <Name>.so). Co-Simulation, with Event Mode and early return
+ * for a model that has an update hook: Model Exchange, Scheduled Execution, clocks,
+ * configuration mode, derivatives and per-element dependencies are exported but refused with
+ * fmi3Error and a log line. */
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -16,11 +17,12 @@ static const char *const LOG_CATEGORIES[LOG_CATEGORIES_N] = {"logEvents", "logSt
 static const size_t ELEMENT_SIZE[] = {
     sizeof(fmi3Float32), sizeof(fmi3Float64), sizeof(fmi3Int8),   sizeof(fmi3UInt8),
     sizeof(fmi3Int16),   sizeof(fmi3UInt16),  sizeof(fmi3Int32),  sizeof(fmi3UInt32),
-    sizeof(fmi3Int64),   sizeof(fmi3UInt64),  sizeof(fmi3Boolean)};
+    sizeof(fmi3Int64),   sizeof(fmi3UInt64),  sizeof(fmi3Boolean), CFMU_STRING_MAX,
+    sizeof(CfmuBinary)};
 
 #define ANY_PHASE (Instantiated | InitializationMode | StepMode | Terminated)
-#define GETTABLE (InitializationMode | StepMode | Terminated)
-#define SETTABLE (Instantiated | InitializationMode | StepMode)
+#define GETTABLE (InitializationMode | StepMode | EventMode | Terminated)
+#define SETTABLE (Instantiated | InitializationMode | StepMode | EventMode)
 
 static const char *phase_name(Phase p) {
     switch (p) {
@@ -28,6 +30,7 @@ static const char *phase_name(Phase p) {
     case InitializationMode: return "Initialization Mode";
     case StepMode: return "Step Mode";
     case Terminated: return "Terminated";
+    case EventMode: return "Event Mode";
     }
     return "?";
 }
@@ -96,9 +99,9 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
                                          fmi3InstanceEnvironment instanceEnvironment,
                                          fmi3LogMessageCallback logMessage,
                                          fmi3IntermediateUpdateCallback intermediateUpdate) {
-    /* hasEventMode and providesIntermediateUpdate are false: eventModeUsed, the early-return
-     * permission and intermediate variables have nothing to act on */
-    (void)resourcePath, (void)visible, (void)eventModeUsed, (void)earlyReturnAllowed;
+    /* providesIntermediateUpdate is false: intermediate variables have nothing to act on;
+     * eventModeUsed and earlyReturnAllowed count only for a model with Event Mode */
+    (void)resourcePath, (void)visible;
     (void)requiredIntermediateVariables, (void)nRequiredIntermediateVariables, (void)intermediateUpdate;
     /* a stack instance only to log the refusals below */
     Instance probe = {.name = (char *)(instanceName ? instanceName : "?"), .env = instanceEnvironment,
@@ -128,6 +131,8 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
     inst->log = logMessage;
     inst->logging = loggingOn;
     inst->phase = Instantiated;
+    inst->event_mode_used = MODEL.update && eventModeUsed;
+    inst->early_return_allowed = MODEL.update && earlyReturnAllowed;
     MODEL.start(inst->state);
     if (MODEL.outputs) MODEL.outputs(inst->state);
     cfmu_log(inst, fmi3OK, "logEvents", "fmi3InstantiateCoSimulation: instance '%s'", inst->name);
@@ -185,16 +190,22 @@ fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) {
     const char *why = MODEL.invalid ? MODEL.invalid(inst->state) : NULL;
     if (why) return fail(inst, "fmi3ExitInitializationMode", why);
     if (MODEL.outputs) MODEL.outputs(inst->state);
-    inst->phase = StepMode; /* hasEventMode is false: straight to Step Mode */
+    /* FMI 3.0 4.2.3: with eventModeUsed the FMU leaves initialization into Event Mode */
+    inst->phase = inst->event_mode_used ? EventMode : StepMode;
     return fmi3OK;
 }
 
+#define NO_EVENT_MODE "hasEventMode is false (or eventModeUsed was false)"
+
 fmi3Status fmi3EnterEventMode(fmi3Instance instance) {
-    UNSUPPORTED("fmi3EnterEventMode", "hasEventMode is false");
+    CHECK("fmi3EnterEventMode", StepMode);
+    if (!inst->event_mode_used) return fail(inst, "fmi3EnterEventMode", NO_EVENT_MODE);
+    inst->phase = EventMode;
+    return fmi3OK;
 }
 
 fmi3Status fmi3Terminate(fmi3Instance instance) {
-    CHECK("fmi3Terminate", StepMode);
+    CHECK("fmi3Terminate", StepMode | EventMode);
     inst->phase = Terminated;
     return fmi3OK;
 }
@@ -217,6 +228,11 @@ static const Variable *find(fmi3ValueReference vr, VarType type) {
     return NULL;
 }
 
+/* The number of elements of a variable now (an array sized by a structural parameter: its value). */
+static size_t elements(const Instance *c, const Variable *v) {
+    return MODEL.size ? MODEL.size(c->state, v) : v->size;
+}
+
 /* Resolve the value references of one call and check that their elements add up to nValues
  * (FMI 3.0: the values of all variables, arrays row-major, in one flat array). */
 static int resolve(const Instance *c, const char *fn, VarType type, const fmi3ValueReference vr[], size_t nvr,
@@ -232,13 +248,27 @@ static int resolve(const Instance *c, const char *fn, VarType type, const fmi3Va
                      vr[i]);
             return 0;
         } else {
-            n += v->size;
+            n += elements(c, v);
         }
     }
     if (n != nValues) {
         cfmu_log(c, fmi3Error, "logStatusError", "%s: nValues is %zu, the variables have %zu elements", fn,
                  nValues, n);
         return 0;
+    }
+    return 1;
+}
+
+/* All or nothing: every variable of a set call is checked before anything is copied. */
+static int settable(const Instance *c, const char *fn, VarType type, const fmi3ValueReference vr[], size_t nvr) {
+    int initializing = (c->phase & (Instantiated | InitializationMode)) != 0;
+    for (size_t i = 0; i < nvr; i++) {
+        const Variable *v = find(vr[i], type);
+        if (!v || v->settable == SetNever || (v->settable == SetInit && !initializing)) {
+            cfmu_log(c, fmi3Error, "logStatusError", "%s: the variable with value reference %u cannot be set in %s",
+                     fn, vr[i], phase_name(c->phase));
+            return 0;
+        }
     }
     return 1;
 }
@@ -255,7 +285,7 @@ static fmi3Status get_values(fmi3Instance instance, const char *fn, VarType type
             continue;
         }
         const Variable *v = find(vr[i], type);
-        size_t bytes = v->size * ELEMENT_SIZE[type];
+        size_t bytes = elements(inst, v) * ELEMENT_SIZE[type];
         memcpy(out, (const unsigned char *)inst->state + v->offset, bytes);
         out += bytes;
     }
@@ -265,20 +295,12 @@ static fmi3Status get_values(fmi3Instance instance, const char *fn, VarType type
 static fmi3Status set_values(fmi3Instance instance, const char *fn, VarType type, const fmi3ValueReference vr[],
                              size_t nvr, const void *values, size_t nValues) {
     CHECK(fn, SETTABLE);
-    if (!resolve(inst, fn, type, vr, nvr, values, nValues)) return fmi3Error;
-    int initializing = (inst->phase & (Instantiated | InitializationMode)) != 0;
-    for (size_t i = 0; i < nvr; i++) { /* all or nothing: check every variable first */
-        const Variable *v = find(vr[i], type);
-        if (!v || v->settable == SetNever || (v->settable == SetInit && !initializing)) {
-            cfmu_log(inst, fmi3Error, "logStatusError", "%s: the variable with value reference %u cannot be set in %s",
-                     fn, vr[i], phase_name(inst->phase));
-            return fmi3Error;
-        }
-    }
+    if (!resolve(inst, fn, type, vr, nvr, values, nValues) || !settable(inst, fn, type, vr, nvr))
+        return fmi3Error;
     const unsigned char *in = values;
     for (size_t i = 0; i < nvr; i++) {
         const Variable *v = find(vr[i], type);
-        size_t bytes = v->size * ELEMENT_SIZE[type];
+        size_t bytes = elements(inst, v) * ELEMENT_SIZE[type];
         memcpy((unsigned char *)inst->state + v->offset, in, bytes);
         in += bytes;
     }
@@ -310,34 +332,91 @@ GET_SET(Int64, fmi3Int64)
 GET_SET(UInt64, fmi3UInt64)
 GET_SET(Boolean, fmi3Boolean)
 
-/* No model has String, Binary or Clock variables: only the empty call succeeds. */
-static fmi3Status none_of(fmi3Instance instance, const char *fn, unsigned phases, size_t nvr) {
-    CHECK(fn, phases);
-    return nvr == 0 ? fmi3OK : fail(inst, fn, "this FMU has no variable of this type");
+/* String and Binary: the host gets pointers into the State (valid until the next call on the
+ * instance, FMI 3.0 2.2.6.1) and sets copies; a value longer than its storage is refused. */
+static char *string_at(const Instance *c, const Variable *v, size_t k) {
+    return (char *)c->state + v->offset + k * CFMU_STRING_MAX;
+}
+
+static CfmuBinary *binary_at(const Instance *c, const Variable *v, size_t k) {
+    return (CfmuBinary *)((unsigned char *)c->state + v->offset) + k;
 }
 
 fmi3Status fmi3GetString(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                          fmi3String values[], size_t nValues) {
-    (void)valueReferences, (void)values, (void)nValues;
-    return none_of(instance, "fmi3GetString", GETTABLE, nValueReferences);
+    CHECK("fmi3GetString", GETTABLE);
+    if (!resolve(inst, "fmi3GetString", TString, valueReferences, nValueReferences, values, nValues))
+        return fmi3Error;
+    size_t j = 0;
+    for (size_t i = 0; i < nValueReferences; i++) {
+        const Variable *v = find(valueReferences[i], TString);
+        for (size_t k = 0; k < elements(inst, v); k++) values[j++] = string_at(inst, v, k);
+    }
+    return fmi3OK;
 }
 
 fmi3Status fmi3SetString(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                          const fmi3String values[], size_t nValues) {
-    (void)valueReferences, (void)values, (void)nValues;
-    return none_of(instance, "fmi3SetString", SETTABLE, nValueReferences);
+    CHECK("fmi3SetString", SETTABLE);
+    if (!resolve(inst, "fmi3SetString", TString, valueReferences, nValueReferences, values, nValues) ||
+        !settable(inst, "fmi3SetString", TString, valueReferences, nValueReferences))
+        return fmi3Error;
+    for (size_t j = 0; j < nValues; j++)
+        if (!values[j] || strlen(values[j]) >= CFMU_STRING_MAX)
+            return fail(inst, "fmi3SetString", "a value is NULL or longer than 255 bytes");
+    size_t j = 0;
+    for (size_t i = 0; i < nValueReferences; i++) {
+        const Variable *v = find(valueReferences[i], TString);
+        for (size_t k = 0; k < elements(inst, v); k++) strcpy(string_at(inst, v, k), values[j++]);
+    }
+    if (MODEL.outputs) MODEL.outputs(inst->state);
+    return fmi3OK;
 }
 
 fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                          size_t valueSizes[], fmi3Binary values[], size_t nValues) {
-    (void)valueReferences, (void)valueSizes, (void)values, (void)nValues;
-    return none_of(instance, "fmi3GetBinary", GETTABLE, nValueReferences);
+    CHECK("fmi3GetBinary", GETTABLE);
+    if (!resolve(inst, "fmi3GetBinary", TBinary, valueReferences, nValueReferences, values, nValues))
+        return fmi3Error;
+    if (nValues > 0 && !valueSizes) return fail(inst, "fmi3GetBinary", "valueSizes is NULL");
+    size_t j = 0;
+    for (size_t i = 0; i < nValueReferences; i++) {
+        const Variable *v = find(valueReferences[i], TBinary);
+        for (size_t k = 0; k < elements(inst, v); k++, j++) {
+            valueSizes[j] = binary_at(inst, v, k)->size;
+            values[j] = binary_at(inst, v, k)->data;
+        }
+    }
+    return fmi3OK;
 }
 
 fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                          const size_t valueSizes[], const fmi3Binary values[], size_t nValues) {
-    (void)valueReferences, (void)valueSizes, (void)values, (void)nValues;
-    return none_of(instance, "fmi3SetBinary", SETTABLE, nValueReferences);
+    CHECK("fmi3SetBinary", SETTABLE);
+    if (!resolve(inst, "fmi3SetBinary", TBinary, valueReferences, nValueReferences, values, nValues) ||
+        !settable(inst, "fmi3SetBinary", TBinary, valueReferences, nValueReferences))
+        return fmi3Error;
+    if (nValues > 0 && !valueSizes) return fail(inst, "fmi3SetBinary", "valueSizes is NULL");
+    for (size_t j = 0; j < nValues; j++)
+        if (valueSizes[j] > CFMU_BINARY_MAX || (valueSizes[j] && !values[j]))
+            return fail(inst, "fmi3SetBinary", "a value is NULL or longer than 64 bytes");
+    size_t j = 0;
+    for (size_t i = 0; i < nValueReferences; i++) {
+        const Variable *v = find(valueReferences[i], TBinary);
+        for (size_t k = 0; k < elements(inst, v); k++, j++) {
+            CfmuBinary *b = binary_at(inst, v, k);
+            b->size = valueSizes[j];
+            if (b->size) memcpy(b->data, values[j], b->size);
+        }
+    }
+    if (MODEL.outputs) MODEL.outputs(inst->state);
+    return fmi3OK;
+}
+
+/* No model has Clock variables: only the empty call succeeds. */
+static fmi3Status none_of(fmi3Instance instance, const char *fn, unsigned phases, size_t nvr) {
+    CHECK(fn, phases);
+    return nvr == 0 ? fmi3OK : fail(inst, fn, "this FMU has no variable of this type");
 }
 
 fmi3Status fmi3GetClock(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
@@ -541,9 +620,15 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discrete
                                     fmi3Boolean *terminateSimulation, fmi3Boolean *nominalsOfContinuousStatesChanged,
                                     fmi3Boolean *valuesOfContinuousStatesChanged, fmi3Boolean *nextEventTimeDefined,
                                     fmi3Float64 *nextEventTime) {
-    (void)discreteStatesNeedUpdate, (void)terminateSimulation, (void)nominalsOfContinuousStatesChanged;
-    (void)valuesOfContinuousStatesChanged, (void)nextEventTimeDefined, (void)nextEventTime;
-    UNSUPPORTED("fmi3UpdateDiscreteStates", "hasEventMode is false");
+    CHECK("fmi3UpdateDiscreteStates", EventMode);
+    if (!discreteStatesNeedUpdate || !terminateSimulation || !nominalsOfContinuousStatesChanged ||
+        !valuesOfContinuousStatesChanged || !nextEventTimeDefined || !nextEventTime)
+        return fail(inst, "fmi3UpdateDiscreteStates", "an output argument is NULL");
+    MODEL.update(inst, discreteStatesNeedUpdate, nextEventTimeDefined, nextEventTime);
+    if (MODEL.outputs) MODEL.outputs(inst->state);
+    *terminateSimulation = inst->terminated;
+    *nominalsOfContinuousStatesChanged = *valuesOfContinuousStatesChanged = fmi3False;
+    return fmi3OK;
 }
 
 /* Model Exchange */
@@ -602,7 +687,11 @@ fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *nConti
 
 /* ---------------------------------------------------------------- Co-Simulation */
 
-fmi3Status fmi3EnterStepMode(fmi3Instance instance) { UNSUPPORTED("fmi3EnterStepMode", "hasEventMode is false"); }
+fmi3Status fmi3EnterStepMode(fmi3Instance instance) {
+    CHECK("fmi3EnterStepMode", EventMode);
+    inst->phase = StepMode;
+    return fmi3OK;
+}
 
 fmi3Status fmi3GetOutputDerivatives(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                                     size_t nValueReferences, const fmi3Int32 orders[], fmi3Float64 values[],
@@ -626,14 +715,17 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
                  "fmi3DoStep: the FMU asked to end the simulation at t = %g; call fmi3Terminate", inst->time);
         return fmi3Error;
     }
+    const fmi3Float64 end = currentCommunicationPoint + communicationStepSize;
+    inst->event_needed = fmi3False;
+    inst->stopped_at = end;
     fmi3Status status = MODEL.step(inst, currentCommunicationPoint, communicationStepSize);
     if (status == fmi3OK || status == fmi3Warning) {
-        inst->time = currentCommunicationPoint + communicationStepSize;
+        inst->time = inst->early_return_allowed ? inst->stopped_at : end;
         if (MODEL.outputs) MODEL.outputs(inst->state);
     }
-    *eventHandlingNeeded = fmi3False;
+    *eventHandlingNeeded = inst->event_mode_used && inst->event_needed;
     *terminateSimulation = inst->terminated;
-    *earlyReturn = fmi3False;
+    *earlyReturn = inst->time < end;
     *lastSuccessfulTime = inst->time;
     return status;
 }

@@ -45,7 +45,9 @@ CONVENTIONS = {
     "fmpy": dict(master="jacobi", unit_rates=True, apply_bindings=False, initial_exchange=False,
                  zero_first_inputs=True, extra_step="auto"),
 }
-DEFAULT_DIVERGENCE_LIMIT = 1e8
+# no limit unless the system (dobsim's SSD annotation) or the user asks for one: only a
+# non-finite value is a fault, as in FMPy, libcosim and OMSimulator (a pressure in Pa exceeds 1e8)
+DEFAULT_DIVERGENCE_LIMIT = math.inf
 NUMERIC = ("Real", "Integer", "Enumeration", "Boolean")
 
 
@@ -81,7 +83,8 @@ class RunOptions:
     order : list of str, optional
         Gauss-Seidel order (default: dependency order).
     divergence_limit : float, optional
-        Stop when |output| exceeds it (default: the SSD's, else 1e8). Non-finite outputs always stop.
+        Stop when |output| exceeds it (default: the SSD's annotation, else none). Non-finite
+        outputs always stop.
     record_every : int
         Keep every N-th macro step (and the last).
     convention : {'dobsim', 'fmpy', 'libcosim'}

@@ -70,7 +70,8 @@ def _is_integer(cls, flat_name):
 
 class System:
     def __init__(self, name, description, stop, step, start=0.0, master="gauss-seidel",
-                 rates=None, order=None, divergence_limit=None):
+                 rates=None, order=None, divergence_limit=1e8):
+        # the paper systems keep the limit every system had before dobsim 0.3 (none by default now)
         self.name, self.description = name, description
         self.divergence_limit = divergence_limit
         self.start, self.stop, self.step, self.master = start, stop, step, master

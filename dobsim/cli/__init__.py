@@ -171,7 +171,8 @@ def _dispatch(argv):
     r.add_argument("--out", help="results folder (default: results/<system>)")
     r.add_argument("--record-every", type=int, default=1, help="keep every N-th step")
     r.add_argument("--divergence-limit", type=float,
-                   help="stop when |output| exceeds it (default: the SSD's, else 1e8)")
+                   help="stop when a Real |output| exceeds it (default: the SSD's annotation, else no limit; "
+                        "non-finite outputs always stop the run)")
     r.add_argument("--convention", choices=["dobsim", "fmpy", "libcosim"], default="dobsim",
                    help="option group reproducing that tool's run (README: Use in other FMI tools)")
     r.add_argument("--kernel", choices=["compiled", "python"], default="compiled",

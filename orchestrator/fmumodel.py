@@ -57,6 +57,8 @@ class Variable:
     size: int = 1
     shape: tuple = ()
     array: str = ""           # an element: the array variable's name
+    min: float | None = None  # Real/Integer bounds, the variable's or its declared type's
+    max: float | None = None
 
 
 @dataclass(frozen=True)
@@ -103,9 +105,17 @@ def _variables(v):
     unit = v.unit or (dt.unit if dt is not None else None) or ""
     items = tuple((i.name, int(i.value)) for i in dt.items) if v.type == "Enumeration" and dt is not None else ()
     kind = KINDS.get(v.type, v.type)
+
+    def bound(attr):
+        raw = getattr(v, attr, None)
+        raw = raw if raw not in (None, "") else getattr(dt, attr, None)
+        try:
+            return float(raw) if raw not in (None, "") and kind in ("Real", "Integer") else None
+        except (TypeError, ValueError):
+            return None
     common = dict(vr=int(v.valueReference), type=kind, causality=v.causality, variability=v.variability,
                   initial=v.initial, unit=unit, description=v.description or "", sourceline=v.sourceline or 0,
-                  items=items, fmi_type=v.type)
+                  items=items, fmi_type=v.type, min=bound("min"), max=bound("max"))
     shape = tuple(getattr(v, "shape", None) or ())
     if not shape:
         return [Variable(v.name, start=v.start, **common)]

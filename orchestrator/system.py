@@ -595,18 +595,115 @@ def _wire(ssd, con, connectors, a, b, el, units, fed, P):
 
 
 def _bind(label, cname, fmu, name, value):
-    """(problems, the value to set) for a binding of value to cname.name."""
-    var = fmu.by_name.get(name)
-    if isinstance(value, EnumItem) and var is not None and var.type == "Enumeration":
+    """(problems, the value to set) for a binding of value to cname.name: the value converted
+    to the variable's type (text as ``--param`` gives it: Boolean true/false/1/0, an
+    Enumeration item by name or value), then checked against its min and max."""
+    problems = _binding_problems(label, cname, fmu, name)
+    if problems:
+        return problems, value
+    var = fmu.by_name[name]
+    el = f'parameter "{cname}.{name}"'
+    typed, why = typed_value(var, value)
+    if why:
+        return [Problem(label, el, "ssp-parameter-binding", why)], value
+    if var.min is not None and typed < var.min or var.max is not None and typed > var.max:
+        side = f"below its min {var.min:g}" if var.min is not None and typed < var.min else f"above its max {var.max:g}"
+        return [Problem(label, el, "ssp-parameter-binding", f"{typed!r} is {side}")], value
+    return [], typed
+
+
+def typed_value(var, value):
+    """(``value`` as the Python value of ``var``'s type, None) or (None, why it is not one).
+
+    Parameters
+    ----------
+    var : orchestrator.fmumodel.Variable
+        The variable.
+    value : float, int, bool, str or EnumItem
+        The value; text is read as the variable's type (a Boolean: true, false, 1 or 0; an
+        Enumeration: an item's name or value; a String: as given).
+
+    Returns
+    -------
+    (object, str or None)
+    """
+    t = var.type
+    if isinstance(value, EnumItem):
+        value = value.name
+    if t == "String":
+        return (value, None) if isinstance(value, str) else (None, f"{_a(type(value).__name__)} value {value!r} "
+                                                                   "for a String variable")
+    if t == "Boolean":
+        text = str(value).strip().lower() if isinstance(value, (str, bool, int)) else None
+        if text in ("true", "1", "false", "0"):
+            return text in ("true", "1"), None
+        return None, f"{value!r} is not a Boolean (true, false, 1 or 0)"
+    if t == "Enumeration":
         items = dict(var.items)
-        if value.name not in items:
-            return [Problem(label, f'parameter "{cname}.{name}"', "ssp-parameter-binding",
-                            f'"{value.name}" is not an item of its enumeration ({", ".join(items)})')], value
-        return [], items[value.name]
-    return _binding_problems(label, cname, fmu, name, value), value
+        if isinstance(value, str) and value.strip() in items:
+            return items[value.strip()], None
+        number = _number(value, integer=True)
+        if number is None or items and number not in items.values():
+            listed = ", ".join(f"{k}={v}" for k, v in items.items())
+            return None, f"{value!r} is not an item of its enumeration ({listed})"
+        return number, None
+    number = _number(value, integer=t == "Integer")
+    if number is None:
+        return None, f"{_a(type(value).__name__)} value {value!r} for {_a(t)} variable" if not isinstance(value, str) \
+            else f"{value!r} is not {'an integer' if t == 'Integer' else 'a number'} ({t})"
+    return number, None
 
 
-def _binding_problems(label, cname, fmu, name, value):
+def _number(value, integer):
+    """value (a number or its text) as a float, or an int when ``integer`` (None: not one)."""
+    if isinstance(value, bool):
+        return None
+    if isinstance(value, str):
+        try:
+            value = int(value) if integer and value.strip().lstrip("+-").isdigit() else float(value)
+        except ValueError:
+            return None
+    if not isinstance(value, (int, float, np.integer, np.floating)):
+        return None
+    if integer:
+        return int(value) if float(value) == int(value) else None
+    return float(value)
+
+
+def settable_problem(var, fmi_version="2.0"):
+    """Why ``var`` cannot be set before initialisation (None: it can).
+
+    FMI 2.0 (section 3.2.3) and FMI 3.0 (section 4.2.2) let an importer set, after
+    instantiation, every variable whose variability is not constant and whose initial is
+    "exact" or "approx" (parameters, inputs, and states such as a position with a start value);
+    FMI 3.0 structural parameters need Configuration Mode, which dobsim does not enter.
+
+    Parameters
+    ----------
+    var : orchestrator.fmumodel.Variable
+        The variable.
+    fmi_version : str, optional
+        The FMU's fmiVersion, named in the message.
+
+    Returns
+    -------
+    str or None
+    """
+    what = f'is not a settable parameter (causality="{var.causality}", variability="{var.variability}"'
+    what += f', initial="{var.initial}")' if var.initial else ")"
+    fmi = f"FMI {fmi_version[:3]}"
+    if var.causality == "independent":
+        return f"{what}: the independent variable is the time"
+    if var.variability == "constant":
+        return f"{what}: {fmi} never sets a constant"
+    if var.causality == "structuralParameter":
+        return f"{what}: a structural parameter needs FMI 3.0 Configuration Mode, which dobsim does not enter"
+    if var.causality in ("parameter", "input") or var.initial in ("exact", "approx"):
+        return None
+    return f'{what}: {fmi} sets a variable before initialisation only when its initial is "exact" or "approx"'
+
+
+def _binding_problems(label, cname, fmu, name):
     var = fmu.by_name.get(name)
     el = f'parameter "{cname}.{name}"'
     if var is None:
@@ -616,16 +713,8 @@ def _binding_problems(label, cname, fmu, name, value):
                             f'"{name}" is an array of shape {fmu.by_name[elements[0]].shape}: bind its elements '
                             f'({elements[0]} .. {elements[-1]}) or give all its values in an SSP 2.0 .ssv')]
         return [Problem(label, el, "ssp-parameter-binding", f'component "{cname}" has no variable "{name}" to bind')]
-    settable = var.causality in ("parameter", "input") or (var.causality == "local" and var.initial in ("exact", "approx"))
-    if not settable or var.variability == "constant":
-        return [Problem(label, el, "ssp-parameter-binding", f'is not a settable parameter (causality="{var.causality}", '
-                        f'variability="{var.variability}")')]
-    ok = {"Real": (float, int), "Integer": (int,), "Enumeration": (int,), "Boolean": (bool,), "String": (str,)}[var.type]
-    if isinstance(value, bool) and var.type != "Boolean" or not isinstance(value, ok):
-        if not (var.type in ("Integer", "Enumeration") and isinstance(value, float) and value == int(value)):
-            return [Problem(label, el, "ssp-parameter-binding", f"{_a(type(value).__name__)} value {value!r} for {_a(var.type)} "
-                            "variable")]
-    return []
+    why = settable_problem(var, fmu.fmi_version)
+    return [Problem(label, el, "ssp-parameter-binding", why)] if why else []
 
 
 def with_parameters(system, values, where):
@@ -636,7 +725,8 @@ def with_parameters(system, values, where):
     system : System
         The system.
     values : dict
-        ``{"component.variable": value}``.
+        ``{"component.variable": value}`` (a system of one component: ``{"variable": value}``
+        too); a value may be text, read as the variable's type (:func:`typed_value`).
     where : str
         Where the values come from, for messages.
 
@@ -648,12 +738,17 @@ def with_parameters(system, values, where):
     Raises
     ------
     SSPError
-        A key that names no component.variable, or a value the variable cannot take; ``where``
+        A key that names no component.variable, a variable that cannot be set before
+        initialisation (the rule is named), a value the variable cannot take or outside its
+        min/max; ``where``
         (e.g. a file name or '--param') is named in the message.
     """
     comps, P = {n: dict(c.parameters) for n, c in system.components.items()}, []
+    only = next(iter(comps)) if len(comps) == 1 else None
     for key, value in values.items():
         cname, _, var = key.partition(".")
+        if only is not None and (cname != only or not var):  # one FMU: its variables need no prefix
+            cname, var = only, key
         if cname not in comps or not var:
             raise SSPError(f"{where}: parameter {key!r} does not name a component.variable "
                            f"(components: {', '.join(comps)})")

@@ -34,8 +34,10 @@ def test_run_reports_a_fault_and_the_rows_kept(example_ssp, tmp_path, capsys):
 
 def test_bad_arguments_are_named(example_ssp, capsys):
     with pytest.raises(SystemExit):
-        run_cli("run", example_ssp, "--param", "kp=3")
+        run_cli("run", example_ssp, "--param", "kp")
     assert "expected component.variable=value" in capsys.readouterr().err
+    assert run_cli("run", example_ssp, "--param", "kp=3", "-q") == 2  # a prefix is needed with two or more FMUs
+    assert "parameter 'kp' does not name a component.variable" in capsys.readouterr().err
     assert run_cli("run", example_ssp, "--step", "0", "-q") == 2
     assert "communication step must be a positive, finite number, got 0" in capsys.readouterr().err
     for bad, why in (("--step=inf", "communication step must be a positive, finite number, got inf"),

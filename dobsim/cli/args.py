@@ -5,14 +5,13 @@ import argparse
 
 
 def parameter(text):
-    """``COMP.VAR=VALUE`` -> (name, int or float)."""
+    """``COMP.VAR=VALUE`` -> (name, the value's text), read as the variable's type when the
+    system is loaded (Real, Integer, Boolean true/false/1/0, an Enumeration item's name or
+    value, a String as given); a one-FMU run also takes ``VAR=VALUE``."""
     name, sep, value = text.partition("=")
-    if not sep or "." not in name:
+    if not sep or not name.strip():
         raise argparse.ArgumentTypeError(f"expected component.variable=value, got {text!r}")
-    try:
-        return name, int(value) if value.strip().lstrip("+-").isdigit() else float(value)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: value {value!r} is not a number") from None
+    return name.strip(), value
 
 
 def rate(text):

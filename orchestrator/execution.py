@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from dobsim.orchestrator import inputs
 from dobsim.orchestrator.algorithms import ALGORITHMS, GaussSeidel, dependency_order
 from dobsim.orchestrator.fmu import FMUError, open_instance
 from dobsim.orchestrator.observers import Columns, CsvWriter, McapWriter, Observer, Progress, Recorder, Summary
@@ -101,6 +102,15 @@ class RunOptions:
         Stop there and put a snapshot of every FMU's state in ``result.snapshot``.
     resume_from : dict, optional
         A snapshot (from ``save_state_at``) of the same system to continue from.
+    input : str, pathlib.Path or numpy structured array, optional
+        A table driving unconnected inputs: a CSV file (``time`` then ``component.variable``
+        columns; one FMU: ``variable``) or an array as FMPy's ``input=`` takes it. Continuous
+        Reals are interpolated linearly, other inputs take the previous sample, as FMPy does
+        (:mod:`orchestrator.inputs`).
+    record : sequence of str, optional
+        What is recorded: glob patterns on ``component.variable`` (one FMU: on ``variable``
+        too; an FMI 3.0 array by its name), over outputs, locals, parameters and inputs.
+        Default: every output.
     """
     master: str | None = None
     step: float | None = None
@@ -118,6 +128,8 @@ class RunOptions:
     kernel: str = "compiled"
     save_state_at: float | None = None
     resume_from: dict | None = None
+    input: object = None
+    record: tuple = ()
 
 
 @dataclass(frozen=True)
@@ -260,7 +272,7 @@ class Watch(Observer):
         FMUError
             A value is NaN, infinite or larger than the limit in magnitude.
         """
-        v = port.values
+        v = port.values if port.pos is None else port.values[port.pos]  # pos: some elements of an array
         m = np.abs(v).max()
         if not m <= self.limit or m == math.inf:  # NaN fails the first test
             bad = ~np.isfinite(v) | (np.abs(v) > self.limit)
@@ -299,13 +311,14 @@ class _Wired:
     bound or start values).
     """
 
-    def __init__(self, inst, system, name, slots, str_slots):
+    def __init__(self, inst, system, name, slots, str_slots, observed=(), driven=()):
         fmu = inst.fmu_model
         self.inst = inst
-        self.out = []      # (Port, destination slots)
+        self.out = []      # (Port, destination slots): the outputs, and the other variables recorded
+        read = [v for v in fmu.variables if v.causality == "output" or v.name in observed]
         for typ in ("Real", "Integer", "Enumeration", "Boolean", "String"):
-            for ftype in dict.fromkeys(v.fmi_type for v in fmu.outputs if v.type == typ):
-                variables = [v for v in fmu.outputs if v.type == typ and v.fmi_type == ftype]
+            for ftype in dict.fromkeys(v.fmi_type for v in read if v.type == typ):
+                variables = [v for v in read if v.type == typ and v.fmi_type == ftype]
                 table = str_slots if typ == "String" else slots
                 self.out.append((inst.port(typ, variables), np.array([table[name, v.name] for v in variables], dtype=int)))
         self.real_out = next((p for p, _ in self.out if p.type == "Real"), None)
@@ -314,6 +327,8 @@ class _Wired:
         by_type, loose = {}, {}
         for v in fmu.inputs:
             w = system.wire_into(name, v.name)
+            if v.name in driven:
+                continue
             if w is None:
                 if v.name not in bound:
                     loose.setdefault(v.array or v.name, []).append(v)
@@ -339,6 +354,34 @@ class _Wired:
             port = inst.port(typ, [i[0] for i in items], fill)
             self.inp.append((port, np.array([i[1] for i in items], dtype=int), np.array([i[2] for i in items]),
                              np.array([i[3] for i in items]), port.pos))
+
+
+def _observed(system, patterns):
+    """{component: names of the variables other than outputs that ``patterns`` (globs on
+    ``component.variable``) select to be recorded}; SSPError for a pattern that selects nothing."""
+    observed = {}
+    for pattern in patterns or ():
+        found = False
+        for name, comp in system.components.items():
+            for v in comp.fmu.variables:
+                if v.type not in NUMERIC + ("String",) or v.causality == "independent":
+                    continue
+                if _selects(pattern, name, v, len(system.components) == 1):
+                    found = True
+                    if v.causality != "output":
+                        observed.setdefault(name, {})[v.name] = None
+        if not found:
+            raise SSPError(f"--record {pattern!r} selects no variable (patterns are globs on component.variable)")
+    return {n: list(v) for n, v in observed.items()}
+
+
+def _selects(pattern, component, var, single):
+    """Whether a --record pattern selects ``component.var`` (an array element also by its array's name)."""
+    from fnmatch import fnmatchcase
+    names = [f"{component}.{var.name}"] + ([f"{component}.{var.array}"] if var.array else [])
+    if single:
+        names += [var.name] + ([var.array] if var.array else [])
+    return any(pattern == n or fnmatchcase(n, pattern) for n in names)
 
 
 class Execution:
@@ -388,6 +431,8 @@ class Execution:
             f = f if f.is_file() or not (base / f).is_file() else base / f
             system = with_parameters(system, read_ssv(f), str(f))
         self.system = system = with_parameters(system, parameters, "--param")
+        times, driven = inputs.drive(system, self.options.input) if self.options.input is not None else (None, {})
+        observed = _observed(system, self.options.record)
         self.h, self.start = s.step, s.start
         algo = ALGORITHMS[s.master]
         self.algorithm = algo(system, s.rates, s.order) if algo is GaussSeidel else algo(system, s.rates)
@@ -399,7 +444,9 @@ class Execution:
         slots, str_slots, groups = {}, {}, []
         for name, comp in system.components.items():
             fields_ = []
-            for v in comp.fmu.outputs:
+            for v in comp.fmu.variables:
+                if v.causality != "output" and v.name not in observed.get(name, ()):
+                    continue
                 key = f"{name}.{v.name}"
                 if v.type == "String":
                     str_slots[name, v.name] = len(self.string_names)
@@ -413,21 +460,66 @@ class Execution:
                     self.units.append(v.unit)
                     self.types.append(v.type)
             groups.append((name, fields_))
-        self.columns = Columns(self.names, self.units, self.types, self.string_names, self.string_units, groups)
         self.sig = np.zeros(len(self.names))
         self.strings = [""] * len(self.string_names)
+        self._select_recorded(groups, observed)
         for i, (name, comp) in enumerate(system.components.items()):
             inst = open_instance(name, comp.fmu, self.workdir / "fmus" / f"{i:03d}")
             self.instances[name] = inst
-        self.wired = {n: _Wired(inst, system, n, slots, str_slots) for n, inst in self.instances.items()}
+        self.wired = {n: _Wired(inst, system, n, slots, str_slots, observed.get(n, ()),
+                                {v.name for v, _ in driven.get(n, ())}) for n, inst in self.instances.items()}
+        self.driven = {}  # component -> [(Port, table (n_vars, n_times), discrete)]
+        for name, pairs in driven.items():
+            inst, bound = self.instances[name], system.components[name].parameters
+            for key in dict.fromkeys((v.type, v.fmi_type, inputs.continuous(v)) for v, _ in pairs):
+                group = [(v, values) for v, values in pairs if (v.type, v.fmi_type, inputs.continuous(v)) == key]
+                names = {v.name for v, _ in group}
+                arrays = {v.vr for v, _ in group if v.shape}
+                fill = [(v, inst.typed_value(v, bound.get(v.name, v.start if v.start is not None else 0)))
+                        for v in inst.fmu_model.inputs if v.vr in arrays and v.name not in names]
+                port = inst.port(key[0], [v for v, _ in group], fill)
+                self.driven.setdefault(name, []).append((port, np.array([vals for _, vals in group]), not key[2]))
+        self.input_times = times
         self.watchers.append(Watch(s.divergence_limit))
         self.kernel = s.kernel
         if s.kernel == "compiled":
             from dobsim.orchestrator import kernel
-            why = kernel.UNAVAILABLE or kernel.unsupported(self)
+            why = kernel.UNAVAILABLE or kernel.unsupported(self) or (
+                self.driven and "inputs driven from a table are set by the Python kernel")
             if why:
                 self.kernel = "python"
                 self.notes.append(why)
+
+    def _select_recorded(self, groups, observed):
+        """Keep only the columns the --record patterns select (all of them without patterns):
+        :attr:`record` / :attr:`record_strings` index the signals recorded (None: all)."""
+        patterns = self.options.record
+        self.record = self.record_strings = None
+        if patterns:
+            single = len(self.system.components) == 1
+            keep_groups, num, strs = [], [], []
+            for comp, fields_ in groups:
+                fmu = self.system.components[comp].fmu
+                kept = []
+                for vname, typ, key in fields_:
+                    if not any(_selects(p, comp, fmu.by_name[vname], single) for p in patterns):
+                        continue
+                    if typ == "String":
+                        strs.append(self.string_names.index(key))
+                        kept.append((vname, typ, key))
+                    else:
+                        kept.append((vname, typ, len(num)))
+                        num.append(key)
+                if kept:
+                    keep_groups.append((comp, kept))
+            self.record, self.record_strings = np.array(num, dtype=np.intp), strs
+            self.names = [self.names[i] for i in num]
+            self.units = [self.units[i] for i in num]
+            self.types = [self.types[i] for i in num]
+            self.string_names = [self.string_names[i] for i in strs]
+            self.string_units = [self.string_units[i] for i in strs]
+            groups = keep_groups
+        self.columns = Columns(self.names, self.units, self.types, self.string_names, self.string_units, groups)
 
     # --- the four operations the algorithms use ------------------------------------------
     def time(self, k):
@@ -474,6 +566,16 @@ class Execution:
             else:
                 port.values[at] = self.sig[src]
             w.inst.write(port)
+        self._drive(name, k)
+
+    def _drive(self, name, k):
+        """Set a component's table-driven inputs to their values at t_k (initialisation: at
+        the start time, before an event there), as FMPy does."""
+        for port, table, discrete in self.driven.get(name, ()):
+            t = self.start if k is None else self.time(k)
+            value = inputs.value_at(t, self.input_times, table, discrete, after_event=k is not None)
+            port.values[slice(None) if port.pos is None else port.pos] = value
+            self.wired[name].inst.write(port)
 
     def do_step(self, name, t, h):
         """The doStep of one component; False (and :attr:`ended_by` set) when it ended the run
@@ -530,11 +632,12 @@ class Execution:
             for watch in self.watchers:
                 watch.published(name, w.real_out, t)
         for port, dst in w.out:
+            values = port.values if port.pos is None else [port.values[i] for i in port.pos]
             if port.type == "String":
-                for i, s in zip(dst, port.values):
+                for i, s in zip(dst, values):
                     self.strings[i] = s
             else:
-                self.sig[dst] = port.values
+                self.sig[dst] = values
 
     # --- life cycle ---------------------------------------------------------------------
     def initialize(self):
@@ -545,8 +648,9 @@ class Execution:
             comp = self.system.components[name]
             for pname, value in comp.parameters.items():
                 inst.set_value(comp.fmu.by_name[pname], value)
-        for inst in self.instances.values():
+        for name, inst in self.instances.items():
             inst.enter_initialization()
+            self._drive(name, None)
         if s.initial_exchange:
             for _ in range(len(self.init_order) + 1):
                 before, before_s = self.sig.copy(), list(self.strings)
@@ -669,13 +773,13 @@ class Execution:
         """The same loop in compiled code (:mod:`orchestrator.kernel`), a chunk of steps per call
         (sized to take about 0.1 s, so rows still reach the observers every second)."""
         from dobsim.orchestrator import kernel
-        K = kernel.for_execution(self)
+        K = kernel.for_execution(self, self.record)
         steps, cap = 64, 0
         while self.k < stop_k and _STOP["signal"] is None:
             k_end = min(stop_k, self.k + steps)
             if (k_end - self.k) // every + 2 > cap:
                 cap = 2 * ((k_end - self.k) // every + 2)
-                t_buf, r_buf = np.empty(cap), np.empty((cap, len(self.sig)))
+                t_buf, r_buf = np.empty(cap), np.empty((cap, len(self.names)))
             t0 = _time.monotonic()
             code, k, n, c, detail = K.run(self.k, k_end, stop_k, every, t_buf, r_buf)
             self.k, self.t = k, self.time(k)
@@ -753,12 +857,13 @@ class Execution:
         for ob in observers:
             ob.started(self.columns, meta)
         times, rows, strs = [], np.empty((chunk_rows, len(self.names))), []
+        rec, rec_s = self.record, self.record_strings
         last, alive, failures = [_time.monotonic()], list(observers), []
 
         def keep(t):
-            rows[len(times)] = self.sig
+            rows[len(times)] = self.sig if rec is None else self.sig[rec]
             times.append(t)
-            strs.append(list(self.strings))
+            strs.append(list(self.strings) if rec_s is None else [self.strings[i] for i in rec_s])
 
         def deliver():
             if times:

@@ -325,13 +325,16 @@ def unsupported(ex):
     return None
 
 
-def for_execution(ex):
-    """The kernel over an Execution with its settings, recording every numeric signal.
+def for_execution(ex, record=None):
+    """The kernel over an Execution with its settings, recording every numeric signal (or those
+    named by ``record``).
 
     Parameters
     ----------
     ex : orchestrator.execution.Execution
         The execution, its instances instantiated.
+    record : sequence of int, optional
+        The signals recorded, as indices into ``ex.sig`` (default: all).
 
     Returns
     -------
@@ -341,4 +344,4 @@ def for_execution(ex):
     s = ex.settings
     comps, order = components_of(ex)
     return build(ex.sig, comps, order, s.master, s.start, s.step, s.divergence_limit,
-                 s.zero_first_inputs, np.arange(len(ex.sig)))
+                 s.zero_first_inputs, np.arange(len(ex.sig)) if record is None else record)

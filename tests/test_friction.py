@@ -94,3 +94,79 @@ def test_values_outside_min_max_are_refused(c_fmus, c_fmus3, tmp_path, capsys):
     assert 'parameter "Oscillator.m": 0.0 is below its min 1e-09' in capsys.readouterr().err
     with pytest.raises(ValueError, match=r'"Lag3.T": -1.0 is below its min 1e-09'):
         simulate(c_fmus3["Lag3"], parameters={"T": -1})
+
+
+# --- --input and --record (item 4) ------------------------------------------------------------
+def _table(path, header, rows):
+    path.write_text(",".join(header) + "\n" + "".join(",".join(map(str, r)) + "\n" for r in rows))
+    return path
+
+
+def test_input_matches_fmpy_continuous_with_an_event(c_fmus, tmp_path):
+    import fmpy
+    from fmpy.util import read_csv as fmpy_csv
+    # a ramp, a step at t = 0.3 (two rows with one time) and a hold after the last row
+    table = _table(tmp_path / "u.csv", ["time", "Lag.u"], [(0, 0), (0.3, 1), (0.3, 2), (0.62, -1), (0.9, 0.5)])
+    assert run_cli("run", c_fmus["Lag"], "--input", table, "--stop", "1.2", "--step", "0.1",
+                   "--out", tmp_path / "r", "-q") == 0
+    from dobsim.orchestrator.results import read_csv
+    res = read_csv(tmp_path / "r" / "results.csv")
+    ref = fmpy.simulate_fmu(str(c_fmus["Lag"]), input=fmpy_csv(str(_table(tmp_path / "f.csv", ["time", "u"],
+                            [(0, 0), (0.3, 1), (0.3, 2), (0.62, -1), (0.9, 0.5)]))), stop_time=1.2, output_interval=0.1)
+    assert res.rows == len(ref) == 13
+    np.testing.assert_allclose(res["Lag.y"], ref["y"], rtol=0, atol=1e-12)
+
+
+def test_input_matches_fmpy_for_discrete_types(c_fmus, tmp_path):
+    import fmpy
+    header = ["time", "real_in", "int_in", "bool_in", "enum_in"]
+    rows = [(0, 0.0, 1, 0, 1), (0.3, 1.0, 5, 1, 3), (0.5, -2.0, -3, 0, 2), (0.8, 4.0, 7, 1, 1)]  # on the 0.1 s grid
+    res = simulate(c_fmus["Feedthrough"], input=_table(tmp_path / "in.csv", header, rows), kernel="python")
+    signals = np.array(rows, dtype=[("time", float), ("real_in", float), ("int_in", np.int32),
+                                    ("bool_in", np.bool_), ("enum_in", np.int32)])
+    ref = fmpy.simulate_fmu(str(c_fmus["Feedthrough"]), input=signals, output_interval=0.1,
+                            output=["real_out", "int_out", "bool_out", "enum_out"])
+    assert res.rows == len(ref)
+    for v in ("real", "int", "bool", "enum"):
+        np.testing.assert_allclose(res[f"Feedthrough.{v}_out"], ref[f"{v}_out"].astype(float), rtol=0, atol=1e-12)
+    assert set(res["Feedthrough.int_out"]) == {1, 5, -3, 7}  # previous value, not interpolated
+
+
+def test_input_refuses_connected_unknown_and_string_inputs(c_fmus, tmp_path):
+    from cfmu.system import make_ssp
+    ssp = make_ssp(tmp_path / "loop.ssp", {"gain": c_fmus["Gain"], "lag": c_fmus["Lag"]},
+                   [("lag.y", "gain.u"), ("gain.y", "lag.u")], stop=1.0)
+    with pytest.raises(ValueError, match=r"column 'lag.u': input lag.u is connected \(gain.y -> lag.u\)"):
+        simulate(ssp, input=_table(tmp_path / "a.csv", ["time", "lag.u"], [(0, 1)]), step=0.1)
+    with pytest.raises(ValueError, match=r"column 'lag.nope' names no input of the system"):
+        simulate(ssp, input=_table(tmp_path / "b.csv", ["time", "lag.nope"], [(0, 1)]), step=0.1)
+    with pytest.raises(ValueError, match=r"column 'string_in': String inputs cannot be driven"):
+        simulate(c_fmus["Feedthrough"], input=_table(tmp_path / "c.csv", ["time", "string_in"], [(0, 1)]))
+    with pytest.raises(ValueError, match=r"expected a header line 'time,"):
+        simulate(c_fmus["Lag"], input=_table(tmp_path / "d.csv", ["t", "u"], [(0, 1)]))
+
+
+def test_record_chooses_columns_locals_and_parameters(c_fmus, tmp_path):
+    full = simulate(c_fmus["Oscillator"], stop=1)
+    for kernel in ("compiled", "python"):
+        res = simulate(c_fmus["Oscillator"], stop=1, record=["x", "Oscillator.v", "Oscillator.[mk]"], kernel=kernel)
+        assert res.names == ["Oscillator.x", "Oscillator.v", "Oscillator.m", "Oscillator.k"]
+        np.testing.assert_array_equal(res["Oscillator.x"], full["Oscillator.x"])
+        assert set(res["Oscillator.k"]) == {4.0} and res["Oscillator.v"][0] == 0 and res["Oscillator.v"][-1] != 0
+    assert run_cli("run", c_fmus["Feedthrough"], "--record", "*_out", "--param", "string_in=s",
+                   "--out", tmp_path / "r", "-q") == 0
+    header = (tmp_path / "r" / "results.csv").read_text().splitlines()[0]
+    assert header == "time,Feedthrough.real_out,Feedthrough.int_out,Feedthrough.bool_out,Feedthrough.enum_out," \
+                     "Feedthrough.string_out"
+    with pytest.raises(ValueError, match=r"--record 'nothing\*' selects no variable"):
+        simulate(c_fmus["Oscillator"], record=["nothing*"])
+
+
+def test_fmi3_input_and_record(c_fmus3):
+    sig = np.array([(0, 1., 2., 3.), (0.5, 2., 3., 4.)],
+                   dtype=[("time", float), ("Gain3.u[1]", float), ("u[2]", float), ("u[3]", float)])
+    res = simulate(c_fmus3["Gain3"], input=sig, record=["y", "Gain3.M"])
+    assert res.names == [f"Gain3.y[{i}]" for i in (1, 2, 3)] + [f"Gain3.M[{i},{j}]" for i in (1, 2) for j in (1, 2)]
+    u1 = np.interp(np.maximum(res.time - 0.1, 0), [0, 0.5], [1, 2])  # y = k u, read after the step from t - h
+    np.testing.assert_allclose(res["Gain3.y[1]"], 2 * u1, rtol=0, atol=1e-12)
+    assert list(res.data[-1, 3:]) == [1, 2, 3, 4]

@@ -53,7 +53,8 @@ def _cmd_run(args):
                        step=args.step, stop=args.stop, rates=dict(args.rate),
                        order=args.order.split(",") if args.order else None,
                        record_every=args.record_every, divergence_limit=args.divergence_limit,
-                       convention=args.convention, kernel=args.kernel)
+                       convention=args.convention, kernel=args.kernel, input=args.input,
+                       record=tuple(args.record))
     except Interrupted as err:
         name = signal.Signals(err.signum).name
         print(f"{name}: {err}; {_rows(err.result)} rows kept in {out}/results.csv and results.mcap",
@@ -170,6 +171,12 @@ def _dispatch(argv):
     r.add_argument("--order", help="Gauss-Seidel order, comma-separated component names")
     r.add_argument("--out", help="results folder (default: results/<system>)")
     r.add_argument("--record-every", type=int, default=1, help="keep every N-th step")
+    r.add_argument("--input", metavar="FILE.csv",
+                   help="drive unconnected inputs from a table: time, then component.variable columns "
+                        "(linear for continuous Reals, previous value otherwise, as FMPy)")
+    r.add_argument("--record", nargs="+", action="extend", default=[], metavar="PATTERN",
+                   help="record these (globs on component.variable; locals and parameters too; "
+                        "default: every output)")
     r.add_argument("--divergence-limit", type=float,
                    help="stop when a Real |output| exceeds it (default: the SSD's annotation, else no limit; "
                         "non-finite outputs always stop the run)")

@@ -41,6 +41,9 @@ def add_arguments(p):
     r.add_argument("--rate", type=rate, action="append", default=[], metavar="COMP=N")
     r.add_argument("--order", help="Gauss-Seidel order, comma-separated component names")
     r.add_argument("--record-every", type=int, help="keep every N-th step")
+    r.add_argument("--input", metavar="FILE.csv", help="drive unconnected inputs from a table (as dobsim run)")
+    r.add_argument("--record", nargs="+", action="extend", default=[], metavar="PATTERN",
+                   help="record these (globs on component.variable; default: every output)")
     r.add_argument("--divergence-limit", type=float)
     r.add_argument("--convention", choices=["dobsim", "fmpy", "libcosim"])
     r.add_argument("--kernel", choices=["python", "compiled"])
@@ -76,7 +79,8 @@ def options(args):
     opts = {"master": args.master, "step": args.step, "stop": args.stop, "rates": dict(args.rate) or None,
             "order": args.order.split(",") if args.order else None, "record_every": args.record_every,
             "divergence_limit": args.divergence_limit, "convention": args.convention,
-            "kernel": args.kernel, "parameters": dict(args.param) or None}
+            "kernel": args.kernel, "parameters": dict(args.param) or None, "input": args.input,
+            "record": tuple(args.record) or None}
     return {k: v for k, v in opts.items() if v is not None}
 
 

@@ -3,7 +3,8 @@
 The public API, imported on first use so that ``import dobsim`` stays cheap:
 
 - :func:`simulate` runs an SSP system (or one FMU) and returns a :class:`Result`;
-- :class:`RunOptions`, :class:`Result`, :func:`read_csv`;
+- :class:`RunOptions`, :class:`Result`, :func:`read_results` (results.csv, results.mcap or a
+  campaign's runs/<id>.parquet), :func:`read_csv`;
 - :func:`check` runs the compliance checks on FMUs and SSP archives;
 - :func:`sweep` runs a parameter sweep / Monte-Carlo campaign (``pip install 'dobsim[sweep]'``);
 - :mod:`dobsim.errors` holds every exception dobsim raises on purpose.
@@ -20,6 +21,7 @@ _LAZY = {
     "Simulation": ("dobsim.orchestrator.execution", "Simulation"),
     "Result": ("dobsim.orchestrator.results", "Result"),
     "read_csv": ("dobsim.orchestrator.results", "read_csv"),
+    "read_results": ("dobsim.orchestrator.results", "read_results"),
     "Problem": ("dobsim.orchestrator.problems", "Problem"),
     "check": ("dobsim.orchestrator.check", "check_paths"),
     "sweep": ("dobsim.orchestrator.campaign", "sweep"),

@@ -16,7 +16,7 @@ The names below are imported on first use (``import dobsim.orchestrator`` stays 
 _LAZY = {
     "simulate": "execution", "RunOptions": "execution", "Execution": "execution",
     "Simulation": "execution", "request_stop": "execution",
-    "Result": "results", "read_csv": "results",
+    "Result": "results", "read_csv": "results", "read_results": "results",
     "Problem": "problems",
 }
 _ERRORS = ("SimulationError", "Interrupted", "SSPError", "FMUError", "OutputError")

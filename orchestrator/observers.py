@@ -6,7 +6,8 @@ that), and ``finished(status, message)`` once, also after a fault or an interrup
 
 * :class:`Recorder` keeps the rows in memory as a :class:`~orchestrator.results.Result`.
 * :class:`CsvWriter`: ``results.csv`` (header ``time,component.variable,...``; Boolean as 0/1,
-  String columns quoted) and ``results.units.csv`` (the header, then one row of units).
+  String columns quoted) and ``results.units.csv`` (the header, then one row of units and
+  one of types).
 * :class:`McapWriter`: ``results.mcap`` — one topic per component (``/component``), JSON
   messages holding the simulation ``time`` and that component's outputs (numbers, integers,
   booleans, strings as their types), log_time in ns (of time - start when the start time is
@@ -144,6 +145,7 @@ class CsvWriter(Observer):
             w = csv.writer(f)
             w.writerow(header)
             w.writerow(["s"] + columns.units + columns.string_units)
+            w.writerow(["Real"] + columns.types + ["String"] * len(columns.string_names))  # read_csv's types
         self._strings = list(columns.string_names)
         self._f = open(self.path, "wb", buffering=0)
         self._write((",".join(header) + "\n").encode())
@@ -219,13 +221,21 @@ class McapWriter(Observer):
         for comp, fields in columns.groups:
             schema = {"type": "object", "title": comp,
                       "properties": {"time": {"type": "number", "description": "simulation time [s]"},
-                                     **{v: {"type": self.JSON_TYPES[t]} for v, t, _ in fields}}}
+                                     **{v: self._property(columns, t, key) for v, t, key in fields}}}
             sid = self._mcap.schema(comp, "jsonschema", json.dumps(schema).encode())
             cid = self._mcap.channel(f"/{comp}", "json", sid)
             self._channels.append((cid, MessageLayout.of(fields)))
         self._mcap.metadata("dobsim", {k: v if isinstance(v, str) else json.dumps(v) for k, v in meta.items()})
         self._seq = 0
         self._origin = min(0.0, float(meta.get("start", 0.0)))  # MCAP times are unsigned
+
+    def _property(self, columns, typ, key):
+        """A field's JSON schema: its type, and its unit and FMI type (read back by read_mcap)."""
+        unit = columns.string_units[columns.string_names.index(key)] if typ == "String" else columns.units[key]
+        prop = {"type": self.JSON_TYPES[typ], "fmiType": typ}
+        if unit:
+            prop.update(unit=unit, description=f"[{unit}]")
+        return prop
 
     def recorded(self, times, data, strings, k):
         """One message per component and row (log_time in ns), written as whole chunks.

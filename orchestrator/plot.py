@@ -1,25 +1,29 @@
-"""Plot recorded signals of a results.csv, or a metric of a campaign's cases, to a PNG."""
+"""Plot recorded signals of a run (results.csv, results.mcap, runs/<id>.parquet), or a metric of a campaign's cases, to a PNG."""
 from __future__ import annotations
 
 import re
 from pathlib import Path
 
-from dobsim.orchestrator.results import read_csv
+from dobsim.orchestrator.results import read_results
 
 
-def plot(result_csv, signals=(), out=None, title=None):
-    """One panel per component, the chosen signals (default: all) over time.
+def plot(result_csv, signals=(), out=None, title=None, same_axes=False):
+    """One panel per component (or one for all, ``same_axes``), the chosen signals (default:
+    all numeric ones) over time.
 
     Parameters
     ----------
     result_csv : str or pathlib.Path
-        A results.csv.
+        A run's results: results.csv, results.mcap or a campaign's runs/<case-id>.parquet
+        (:func:`~dobsim.orchestrator.results.read_results`).
     signals : sequence of str, optional
-        ``component.variable`` names to plot (default: every recorded signal).
+        ``component.variable`` names to plot (default: every recorded numeric signal).
     out : str or pathlib.Path, optional
         The PNG (default: results.png next to result_csv).
     title : str, optional
         Figure title (default: the results folder's name).
+    same_axes : bool, optional
+        Every signal on one axis (e.g. a reference and a plant's position).
 
     Returns
     -------
@@ -30,24 +34,31 @@ def plot(result_csv, signals=(), out=None, title=None):
     ------
     KeyError
         A signal is not recorded.
+    ValueError
+        The file is not a run's results (the message names the formats expected), or a signal
+        is a String.
     """
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    res = read_csv(result_csv)
-    names = list(signals) or res.names
+    res = read_results(result_csv)
+    names = list(signals) or res.numeric_names
     missing = [n for n in names if n not in res]
     if missing:
         raise KeyError(f"{result_csv}: no signal(s) {', '.join(missing)}; recorded: {', '.join(res.names)}")
+    text = [n for n in names if n in res.strings]
+    if text:
+        raise ValueError(f"{result_csv}: {', '.join(text)} hold text (String), not numbers to plot")
     groups = {}  # one axis per component; another tool's names may have no "component." part
     for n in names:
-        groups.setdefault(n.split(".", 1)[0] if "." in n else "", []).append(n)
+        groups.setdefault("" if same_axes else n.split(".", 1)[0] if "." in n else "", []).append(n)
     fig, axes = plt.subplots(len(groups), 1, figsize=(9, 2.4 * len(groups) + 0.6), sharex=True, squeeze=False)
     unit = dict(zip(res.names, res.units))
     for ax, (comp, sigs) in zip(axes[:, 0], groups.items()):
         for n in sigs:
-            ax.plot(res.time, res[n], label=n.split(".", 1)[-1] + (f" [{unit[n]}]" if unit.get(n) else ""))
+            label = n if same_axes else n.split(".", 1)[-1]
+            ax.plot(res.time, res[n], label=label + (f" [{unit[n]}]" if unit.get(n) else ""))
         ax.set_ylabel(comp)
         ax.grid(True, alpha=0.3)
         ax.legend(loc="upper right", fontsize=8, ncol=min(4, len(sigs)))

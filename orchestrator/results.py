@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import csv
 import io
+import struct
 import warnings
 from pathlib import Path
 
@@ -17,10 +18,24 @@ import numpy as np
 class Result:
     """Recorded signals of one run.
 
+    Parameters
+    ----------
+    names, units : sequence of str
+        The numeric columns (``component.variable``) and their units.
+    meta : dict
+        The run's metadata.
+    types : sequence of str, optional
+        The numeric columns' types (default: Real).
+    string_names : sequence of str, optional
+        The String columns.
+
     Attributes
     ----------
     names, units, types : list of str
-        Column ``component.variable``, its unit ('' when none) and FMI type, numeric columns first.
+        Every column ``component.variable``, its unit ('' when none) and FMI type: the numeric
+        columns first, then the String columns (type "String").
+    numeric_names : list of str
+        The numeric columns, those of :attr:`data` in order.
     strings : dict
         String column name -> list of values, one per row.
     meta : dict
@@ -28,13 +43,39 @@ class Result:
     """
 
     def __init__(self, names, units, meta, types=None, string_names=()):
-        self.names, self.units, self.meta = list(names), list(units), dict(meta)
-        self.types = list(types) if types is not None else ["Real"] * len(self.names)
-        self._index = {n: i for i, n in enumerate(self.names)}
+        self.numeric_names, self._units, self.meta = list(names), list(units), dict(meta)
+        self._types = list(types) if types is not None else ["Real"] * len(self.numeric_names)
+        self._index = {n: i for i, n in enumerate(self.numeric_names)}
         self.strings = {n: [] for n in string_names}
         self._chunks_t, self._chunks = [], []
-        self._time, self._data = np.empty(0), np.empty((0, len(self.names)))
+        self._time, self._data = np.empty(0), np.empty((0, len(self.numeric_names)))
         self.snapshot = None
+
+    @property
+    def names(self):
+        return self.numeric_names + list(self.strings)
+
+    @property
+    def units(self):
+        return self._units + [""] * len(self.strings)
+
+    @property
+    def types(self):
+        return self._types + ["String"] * len(self.strings)
+
+    def to_pandas(self):
+        """The rows as a pandas DataFrame: column ``time`` [s], then every signal (numbers as
+        float64, Strings as text); ``frame.attrs["units"]`` maps each column to its unit.
+
+        Returns
+        -------
+        pandas.DataFrame
+        """
+        import pandas as pd
+        frame = pd.DataFrame({"time": self.time, **{n: self.data[:, i] for i, n in enumerate(self.numeric_names)},
+                              **{n: list(v) for n, v in self.strings.items()}})
+        frame.attrs["units"] = {"time": "s", **dict(zip(self.names, self.units))}
+        return frame
 
     def add(self, times, data, strings=None):
         """Append rows: times (m,), data (m, n), strings {name: list of m values}.
@@ -50,7 +91,7 @@ class Result:
         """
         if len(times):
             self._chunks_t.append(np.array(times, dtype=float))
-            self._chunks.append(np.array(data, dtype=float).reshape(len(times), len(self.names)))
+            self._chunks.append(np.array(data, dtype=float).reshape(len(times), len(self.numeric_names)))
         for name, values in (strings or {}).items():
             self.strings[name].extend(values)
 
@@ -80,7 +121,7 @@ class Result:
         try:
             i = self._index[name]
         except KeyError:
-            raise KeyError(f"no signal {name!r}; recorded: {', '.join(self.names + list(self.strings))}") from None
+            raise KeyError(f"no signal {name!r}; recorded: {', '.join(self.names)}") from None
         return self.data[:, i]
 
     def __contains__(self, name):
@@ -184,20 +225,172 @@ def read_csv(path):
         if len(r) != len(header):
             raise ValueError(f"{path}, line {k}: {len(r)} fields, expected {len(header)} as in the header")
     units_path = path.with_name(path.stem + ".units.csv")
-    units = [""] * len(header)
+    units, types = [""] * len(header), ["Real"] * len(header)
     if units_path.exists():
         with open(units_path, newline="") as f:
             urows = list(csv.reader(f))
             units = urows[1] if len(urows) > 1 else units
+            types = urows[2] if len(urows) > 2 and len(urows[2]) == len(header) else types
     numeric, strings = [], []
     for j, name in enumerate(header[1:], 1):
+        if types[j] != "Real":  # the types row says (String columns may hold digits)
+            (strings if types[j] == "String" else numeric).append(j)
+            continue
         try:
             [float(r[j]) for r in body[:1]]
             numeric.append(j)
         except ValueError:
             strings.append(j)
-    res = Result([header[j] for j in numeric], [units[j] for j in numeric], {},
+    res = Result([header[j] for j in numeric], [units[j] for j in numeric], {}, [types[j] for j in numeric],
                  string_names=[header[j] for j in strings])
     data = _numbers(path, header, body, [0] + numeric)
     res.add(data[:, 0], data[:, 1:], {header[j]: [r[j] for r in body] for j in strings})
+    return res
+
+
+def read_results(path):
+    """A run's results read back as a :class:`Result`, from any of the files dobsim writes.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        A ``results.csv``, a ``results.mcap``, a campaign's ``runs/<case-id>.parquet``, or a
+        results folder (its results.csv).
+
+    Returns
+    -------
+    Result
+        The same names, units, types and arrays whichever file of a run is read (``meta``: the
+        MCAP's metadata record, else empty).
+
+    Raises
+    ------
+    ValueError
+        The file is not one of these (the message names the format expected), or a campaign's
+        cases.parquet (a table of cases, not a run).
+    """
+    path = Path(path)
+    if path.is_dir() and (path / "results.csv").is_file():
+        path = path / "results.csv"
+    suffix = path.suffix.lower()
+    if not path.is_file():
+        raise ValueError(f"{path}: no such file (expected a results.csv, results.mcap or a campaign's "
+                         "runs/<case-id>.parquet)")
+    if suffix == ".csv":
+        return read_csv(path)
+    if suffix == ".mcap":
+        return read_mcap(path)
+    if suffix == ".parquet":
+        return read_parquet(path)
+    raise ValueError(f"{path}: expected a results.csv, results.mcap or a campaign's runs/<case-id>.parquet")
+
+
+def read_mcap(path):
+    """A results.mcap read back as a :class:`Result` (see :func:`read_results`).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The results.mcap: one JSON topic per component, as :class:`~orchestrator.observers.McapWriter` writes it.
+
+    Returns
+    -------
+    Result
+
+    Raises
+    ------
+    ValueError
+        Not an MCAP file of dobsim's results.
+    """
+    import json
+
+    from mcap.exceptions import McapError
+    from mcap.reader import make_reader
+    path = Path(path)
+    channels, meta, rows = {}, {}, {}
+    try:
+        with open(path, "rb") as f:
+            reader = make_reader(f)
+            summary = reader.get_summary()
+            if summary is None:
+                raise ValueError("no summary (an unfinished run: recover it with `mcap recover`)")
+            for cid, ch in summary.channels.items():
+                schema = json.loads(summary.schemas[ch.schema_id].data)
+                fields = [(k, p) for k, p in schema["properties"].items() if k != "time"]
+                channels[cid] = (ch.topic.lstrip("/"), fields)
+                rows[cid] = []
+            for record in reader.iter_metadata():
+                if record.name == "dobsim":
+                    for k, v in record.metadata.items():
+                        try:
+                            meta[k] = json.loads(v)
+                        except ValueError:
+                            meta[k] = v
+            for _, channel, message in reader.iter_messages(log_time_order=False):
+                rows[channel.id].append((message.sequence, json.loads(message.data)))
+    except (McapError, OSError, KeyError, ValueError, struct.error) as err:
+        raise ValueError(f"{path}: not a results.mcap of dobsim ({err})") from None
+    numeric, units, types, strings, time, data = [], [], [], {}, None, []
+    for cid, (comp, fields) in channels.items():
+        msgs = [m for _, m in sorted(rows[cid], key=lambda r: r[0])]
+        if time is None:
+            time = np.array([m["time"] for m in msgs], dtype=float)
+        for var, prop in fields:
+            key = f"{comp}.{var}"
+            if prop.get("type") == "string":
+                strings[key] = [m[var] for m in msgs]
+                continue
+            numeric.append(key)
+            units.append(prop.get("unit", ""))
+            types.append(prop.get("fmiType", {"integer": "Integer", "boolean": "Boolean"}.get(prop.get("type"), "Real")))
+            data.append([float(m[var]) for m in msgs])
+    res = Result(numeric, units, meta, types, list(strings))
+    time = np.empty(0) if time is None else time
+    res.add(time, np.array(data, dtype=float).T.reshape(len(time), len(numeric)), strings)
+    return res
+
+
+def read_parquet(path):
+    """A campaign's runs/<case-id>.parquet read back as a :class:`Result` (see :func:`read_results`).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The trajectory: column ``time``, then one column per signal (units and types in the
+        file's ``dobsim`` metadata).
+
+    Returns
+    -------
+    Result
+
+    Raises
+    ------
+    ValueError
+        Not a trajectory (a campaign's cases.parquet is named as such), or not a parquet file.
+    """
+    import json
+    path = Path(path)
+    try:
+        import pyarrow.parquet as pq
+    except ImportError:
+        raise ValueError(f"{path}: reading parquet needs pyarrow (pip install 'dobsim[sweep]')") from None
+    try:
+        table = pq.read_table(path)
+    except Exception as err:  # pyarrow raises ArrowInvalid, OSError ...
+        raise ValueError(f"{path}: not a parquet file ({err})") from None
+    cols = table.column_names
+    if "time" not in cols:
+        if "status" in cols:
+            raise ValueError(f"{path}: a campaign's table of cases, not a run's results: plot a metric with "
+                             f"--x PARAM --y METRIC (columns: {', '.join(cols)})")
+        raise ValueError(f"{path}: expected a campaign's runs/<case-id>.parquet (a time column, then the signals)")
+    info = json.loads((table.schema.metadata or {}).get(b"dobsim", b"{}"))
+    units, types = info.get("units", {}), info.get("types", {})
+    numeric = [c for c in cols if c != "time" and types.get(c) != "String"]
+    strings = {c: table.column(c).to_pylist() for c in cols if types.get(c) == "String"}
+    res = Result(numeric, [units.get(c, "") for c in numeric], {}, [types.get(c, "Real") for c in numeric],
+                 list(strings))
+    time = table.column("time").to_numpy()
+    data = np.column_stack([table.column(c).to_numpy() for c in numeric]) if numeric else np.empty((len(time), 0))
+    res.add(time, data, strings)
     return res

@@ -284,3 +284,14 @@ def test_plot_of_cases_line_and_heat_map(grid_campaign, tmp_path, capsys):
     capsys.readouterr()
     assert main(["plot", cases, "--x", "plant.q", "--y", "e"]) == 2
     assert "no column(s) plant.q" in capsys.readouterr().err
+
+
+def test_plot_of_a_kept_run_and_of_cases_without_axes(grid_campaign, tmp_path, capsys):
+    _, out = grid_campaign
+    run = sorted((out / "runs").glob("*.parquet"))[0]
+    assert main(["plot", str(run), "plant.x", "controller.F", "--same-axes", "-o", str(tmp_path / "r.png")]) == 0
+    assert (tmp_path / "r.png").read_bytes()[:4] == b"\x89PNG"
+    capsys.readouterr()
+    assert main(["plot", str(out / "cases.parquet")]) == 2
+    assert "cases.parquet: a campaign's table of cases, not a run's results: plot a metric with --x PARAM " \
+           "--y METRIC" in capsys.readouterr().err

@@ -48,8 +48,7 @@ def test_param_every_type_end_to_end(c_fmus, tmp_path):
     res = read_csv(out / "results.csv")
     last = {n: res[n][-1] for n in res.names}
     assert last == {"Feedthrough.real_out": 2.5, "Feedthrough.int_out": -7, "Feedthrough.bool_out": 1,
-                    "Feedthrough.enum_out": 3}
-    assert list(res.strings["Feedthrough.string_out"])[-1] == "hello, world"
+                    "Feedthrough.enum_out": 3, "Feedthrough.string_out": "hello, world"}
     # Python: the same conversions, and 0/1 for a Boolean, an Enumeration by value
     res = simulate(c_fmus["Feedthrough"], parameters={"bool_in": 1, "enum_in": 2, "int_in": "3"})
     assert res["Feedthrough.bool_out"][-1] == 1 and res["Feedthrough.enum_out"][-1] == 2
@@ -170,3 +169,56 @@ def test_fmi3_input_and_record(c_fmus3):
     u1 = np.interp(np.maximum(res.time - 0.1, 0), [0, 0.5], [1, 2])  # y = k u, read after the step from t - h
     np.testing.assert_allclose(res["Gain3.y[1]"], 2 * u1, rtol=0, atol=1e-12)
     assert list(res.data[-1, 3:]) == [1, 2, 3, 4]
+
+
+# --- reading results back (item 5) -------------------------------------------------------------
+@pytest.mark.parametrize("model, params", [("Oscillator", {"x": 2.0}),
+                                           ("Feedthrough", {"string_in": 'a, "b"', "enum_in": "blue"})])
+def test_read_results_of_one_run_three_ways(c_fmus, tmp_path, model, params):
+    from dobsim import read_results
+    from dobsim.orchestrator.campaign.worker import run_case
+    # one run writes results.csv and results.mcap (out_dir) and, as a campaign's worker, runs/<id>.parquet
+    out = run_case(str(c_fmus[model]), "case1", params, [], {"out_dir": tmp_path / "r"}, [],
+                   str(tmp_path / "c" / "case1"), None)  # written to <parent>/runs/<id>.parquet
+    assert out["status"] == "ok", out["message"]
+    csv_, mcap, parquet = (read_results(p) for p in (tmp_path / "r" / "results.csv", tmp_path / "r" / "results.mcap",
+                                                    tmp_path / "c" / "runs" / "case1.parquet"))
+    for other in (mcap, parquet):
+        assert other.names == csv_.names and other.units == csv_.units and other.types == csv_.types
+        np.testing.assert_array_equal(other.time, csv_.time)
+        np.testing.assert_array_equal(other.data, csv_.data)
+        assert other.strings == csv_.strings
+    frame = mcap.to_pandas()
+    assert list(frame.columns) == ["time"] + csv_.names and len(frame) == csv_.rows
+    if model == "Oscillator":
+        assert csv_.units == ["m"] and frame.attrs["units"]["Oscillator.x"] == "m"
+    else:
+        assert "Feedthrough.string_out" in csv_.names and csv_.types[-2:] == ["Enumeration", "String"]
+        assert frame["Feedthrough.string_out"].iloc[-1] == 'a, "b"'
+
+
+def test_mcap_schemas_carry_units(c_fmus, tmp_path):
+    import json
+
+    from mcap.reader import make_reader
+    simulate(c_fmus["Oscillator"], out_dir=tmp_path, stop=0.1)
+    with open(tmp_path / "results.mcap", "rb") as f:
+        schema = json.loads(next(iter(make_reader(f).get_summary().schemas.values())).data)
+    assert schema["properties"]["x"] == {"type": "number", "fmiType": "Real", "unit": "m", "description": "[m]"}
+
+
+def test_plot_reads_every_format_and_overlays(c_fmus, tmp_path, capsys):
+    from cfmu.system import make_ssp
+    ssp = make_ssp(tmp_path / "chain.ssp", {"osc": c_fmus["Oscillator"], "gain": c_fmus["Gain"]},
+                   [("osc.x", "gain.u")], stop=1.0)
+    assert run_cli("run", ssp, "--step", "0.01", "--out", tmp_path / "r", "-q") == 0
+    for f in ("results.csv", "results.mcap"):
+        png = tmp_path / f"{f}.png"
+        assert run_cli("plot", tmp_path / "r" / f, "osc.x", "gain.y", "--same-axes", "-o", png) == 0
+        assert png.stat().st_size > 0
+    (tmp_path / "bad.mcap").write_bytes(b"not mcap")
+    assert run_cli("plot", tmp_path / "bad.mcap") == 2
+    assert "bad.mcap: not a results.mcap of dobsim" in capsys.readouterr().err
+    (tmp_path / "r.txt").write_text("x")
+    assert run_cli("plot", tmp_path / "r.txt") == 2
+    assert "expected a results.csv, results.mcap or a campaign's runs/<case-id>.parquet" in capsys.readouterr().err

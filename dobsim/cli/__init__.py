@@ -5,7 +5,8 @@
                                               FMI 3.0 into DIR/fmus3, DIR/ssp3 (--fmi: only one)
     dobsim run SYSTEM.ssp [options]           co-simulate, write CSV + MCAP, print a summary
     dobsim sweep SYSTEM.ssp [design] [options] parameter sweep / Monte-Carlo campaign on Dask
-    dobsim plot RESULT.csv [SIGNAL ...]       PNG of recorded signals (cases.parquet: --x, --y)
+    dobsim plot RESULT [SIGNAL ...]           PNG of recorded signals (.csv, .mcap, runs/<id>.parquet;
+                                              --same-axes: one axis; cases.parquet: --x, --y)
     dobsim check PATH ... [--format F]        FMU / SSP compliance checks (exit 0/1/2)
     dobsim reproduce PAPER [args] | --list    run a paper's study (studies/PAPER/reproduce.py)
     dobsim synth PAPER [args]                 controller synthesis (studies/PAPER/synth.py)
@@ -91,7 +92,7 @@ def _cmd_plot(args):
     if args.x or args.y:
         print(plot_cases(args.result, args.x, args.y, args.output))
         return
-    print(plot(args.result, args.signals, args.output))
+    print(plot(args.result, args.signals, args.output, same_axes=args.same_axes))
 
 
 def _plugin(kind, name, argv):
@@ -194,10 +195,12 @@ def _dispatch(argv):
     sweep_arguments(sw)
     sw.set_defaults(fn=_cmd_sweep)
 
-    pl = sub.add_parser("plot", help="plot a results.csv, or a metric of a campaign's cases.parquet")
-    pl.add_argument("result")
-    pl.add_argument("signals", nargs="*")
+    pl = sub.add_parser("plot", help="plot a run's results (results.csv, results.mcap, runs/<id>.parquet), "
+                                     "or a metric of a campaign's cases.parquet")
+    pl.add_argument("result", help="results.csv, results.mcap, a campaign's runs/<id>.parquet or cases.parquet")
+    pl.add_argument("signals", nargs="*", help="component.variable names (default: every numeric signal)")
     pl.add_argument("-o", "--output")
+    pl.add_argument("--same-axes", action="store_true", help="every signal on one axis")
     pl.add_argument("--x", action="append", default=[], metavar="PARAM",
                     help="cases.parquet: the parameter(s) on the axes (two: a heat map)")
     pl.add_argument("--y", metavar="METRIC", help="cases.parquet: the metric plotted")

@@ -54,8 +54,9 @@ def write_cases(out, rows):
     _atomic(folder / name, lambda p: pq.write_table(table, p))
 
 
-def write_trajectory(out, case_id, names, t, data):
-    """OUT/runs/<case_id>.parquet: columns ``time`` [s] and one per signal, float64.
+def write_trajectory(out, case_id, names, t, data, units=(), types=(), strings=None):
+    """OUT/runs/<case_id>.parquet: columns ``time`` [s] and one per signal, float64 (String
+    signals as text); the units and types are in the file's ``dobsim`` metadata.
 
     Parameters
     ----------
@@ -69,12 +70,21 @@ def write_trajectory(out, case_id, names, t, data):
         Sample times [s].
     data : numpy.ndarray of float64, shape (K, len(names))
         The samples, one column per signal.
+    units, types : sequence of str, optional
+        Unit and type of every signal, the numeric ones then the String ones.
+    strings : dict, optional
+        ``{String signal: list of K str}``.
     """
     folder = Path(out) / RUNS
     folder.mkdir(parents=True, exist_ok=True)
+    strings = strings or {}
     cols = {"time": pa.array(t, pa.float64())}
     cols.update({n: pa.array(data[:, i], pa.float64()) for i, n in enumerate(names)})
-    _atomic(folder / f"{case_id}.parquet", lambda p: pq.write_table(pa.table(cols), p))
+    cols.update({n: pa.array(v, pa.string()) for n, v in strings.items()})
+    every = list(names) + list(strings)
+    info = {"units": dict(zip(every, units)), "types": dict(zip(every, types))}
+    table = pa.table(cols).replace_schema_metadata({"dobsim": json.dumps(info)})
+    _atomic(folder / f"{case_id}.parquet", lambda p: pq.write_table(table, p))
 
 
 def has_trajectory(out, case_id):

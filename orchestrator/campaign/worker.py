@@ -191,7 +191,8 @@ def run_case(ref, case_id, parameters, ssv, options, metric_texts, keep, timeout
         except (KeyError, ValueError) as err:
             out.update(status="error", message=f"metric: {err}")
     if res is not None and keep:
-        traj = (list(res.names), res.time.copy(), res.data.copy())
+        traj = (list(res.numeric_names), res.time.copy(), res.data.copy(), list(res.units), list(res.types),
+                {n: list(v) for n, v in res.strings.items()})
         if isinstance(keep, str):  # a folder of the shared file system: write it here
             from dobsim.orchestrator.campaign.store import write_trajectory
             write_trajectory(Path(keep).parent, case_id, *traj)

@@ -19,7 +19,9 @@ until nothing changes (at most n+1 sweeps); after exiting initialization mode ev
 from __future__ import annotations
 
 import math
+import re
 import shutil
+import sys
 import tempfile
 import time as _time
 import warnings
@@ -197,25 +199,35 @@ def resolve_options(system, o):
     if step is None:
         declared = {n: c.fmu.default_step for n, c in system.components.items() if c.fmu.default_step}
         if not declared:
-            raise SSPError(f"{system.label}: no communication step: give --step (the SSD has no dobsim "
-                           "annotation and no FMU declares DefaultExperiment stepSize)")
+            why = ("the FMU declares no DefaultExperiment stepSize" if Path(system.path).suffix.lower() == ".fmu"
+                   else "the SSD has no dobsim annotation and no FMU declares DefaultExperiment stepSize")
+            raise SSPError(f"{system.label}: no communication step: give --step ({why})")
         step, source = min(declared.values()), "the FMUs' DefaultExperiment"
         if len(set(declared.values())) > 1:
-            warnings.warn("the FMUs declare different steps (" + ", ".join(f"{n}: {h:g}" for n, h in declared.items())
-                          + f"); using the smallest, {step:g} s", stacklevel=3)
+            warn("the FMUs declare different steps (" + ", ".join(f"{n}: {h:g}" for n, h in declared.items())
+                 + f"); using the smallest, {step:g} s")
     step = _positive("communication step", step)
     start = o.start if o.start is not None else (exp.start or 0.0)
     stop = o.stop if o.stop is not None else exp.stop
+    if stop is None:  # as the step: from the FMUs' DefaultExperiment (the longest, when they differ)
+        declared = {n: float(c.fmu.md.defaultExperiment.stopTime) for n, c in system.components.items()
+                    if c.fmu.md is not None and c.fmu.md.defaultExperiment is not None
+                    and c.fmu.md.defaultExperiment.stopTime not in (None, "")}
+        if declared:
+            stop = max(declared.values())
+            if len(set(declared.values())) > 1:
+                warn("the FMUs declare different stop times (" + ", ".join(f"{n}: {t:g}" for n, t in declared.items())
+                     + f"); using the longest, {stop:g} s")
     if stop is None:
-        raise SSPError(f"{system.label}: no stop time given (--stop) and no DefaultExperiment stopTime")
+        raise SSPError(f"{system.label}: no stop time: give --stop (no DefaultExperiment stopTime in the "
+                       f"{'FMU' if Path(system.path).suffix.lower() == '.fmu' else 'SSD or its FMUs'})")
     if not (math.isfinite(start) and math.isfinite(stop) and stop > start):
         raise SSPError(f"stop time {stop!r} must be finite and greater than the start time {start!r}")
     if step > stop - start:
         raise SSPError(f"communication step {step:g} s is longer than the run ({start:g} .. {stop:g} s)")
     n_steps = int(math.floor((stop - start) / step + 1e-9))
     if n_steps * step < (stop - start) * (1 - 1e-12):
-        warnings.warn(f"stop time {stop} is not a multiple of the step {step}; stopping at "
-                      f"{start + n_steps * step}", stacklevel=3)
+        warn(f"stop time {stop} is not a multiple of the step {step}; stopping at {start + n_steps * step}")
     extra = pick("extra_step", False)
     if extra == "auto":  # FMPy: time += h; while time < stop
         t, count = start, 0
@@ -302,6 +314,26 @@ class Watch(Observer):
         return FMUError(f"diverged at t={t:.9g}: {component}.{variable} = {value:g} {what}")
 
 
+_ELEMENT = re.compile(r"^(.+)\[\d+(,\d+)*\]$")
+
+
+def _array_name(v):
+    """The array a variable is an element of: an FMI 3.0 array, or the vector an FMI 2.0 FMU
+    flattens into scalars q[1], q[2] ...; a scalar's own name."""
+    if v.array:
+        return v.array
+    m = _ELEMENT.match(v.name)
+    return m.group(1) if m else v.name
+
+
+def warn(message):
+    """warnings.warn pointing at the first caller outside dobsim (the user's line, not ours)."""
+    frame, level = sys._getframe(1), 2
+    while frame is not None and frame.f_globals.get("__name__", "").split(".")[0] == "dobsim":
+        frame, level = frame.f_back, level + 1
+    warnings.warn(message, UserWarning, stacklevel=level)
+
+
 class _Wired:
     """One component's ports and where they read and write the signals.
 
@@ -331,13 +363,16 @@ class _Wired:
                 continue
             if w is None:
                 if v.name not in bound:
-                    loose.setdefault(v.array or v.name, []).append(v)
+                    loose.setdefault(_array_name(v), []).append(v)
                 continue
             table = str_slots if v.type == "String" else slots
             by_type.setdefault((v.type, v.fmi_type), []).append((v, table[w.start, w.output.name], w.factor, w.offset))
+        sizes = {}
+        for v in fmu.inputs:
+            sizes[_array_name(v)] = sizes.get(_array_name(v), 0) + 1
         for var, elements in loose.items():  # one warning per input (an array: per array)
             starts = " ".join(str(v.start) for v in elements)
-            whole = elements[0].array and len(elements) == elements[0].size
+            whole = len(elements) == sizes[var] and (elements[0].array or len(elements) > 1)
             if whole or len(elements) == 1:
                 what = f"input {name}.{var if whole else elements[0].name}"
                 what += f" ({len(elements)} element{'s' * (len(elements) > 1)})" if whole else ""
@@ -345,7 +380,7 @@ class _Wired:
             else:  # some elements of an array are wired, these are not
                 what = "inputs " + ", ".join(f"{name}.{v.name}" for v in elements)
                 what += " are not connected; they keep their start values"
-            warnings.warn(f"{what} {starts}", stacklevel=4)
+            warn(f"{what} {starts}")
         for (typ, _), items in by_type.items():
             wired = {i[0].name for i in items}
             arrays = {i[0].vr for i in items if i[0].shape}
@@ -399,6 +434,9 @@ class Execution:
         the system's folder.
     workdir : path, optional
         Where FMUs are unpacked (default: a temporary folder removed by :meth:`close`).
+    where : str or dict, optional
+        Where ``parameters`` come from, named in messages: one label, or ``{name: label}``
+        (default: "--param").
 
     Raises
     ------
@@ -407,18 +445,18 @@ class Execution:
         system is in ``err.problems``).
     """
 
-    def __init__(self, path, options=None, parameters=None, ssv=(), workdir=None):
+    def __init__(self, path, options=None, parameters=None, ssv=(), workdir=None, where=None):
         self.options = options or RunOptions()
         self._own_workdir = workdir is None
         self.workdir = Path(tempfile.mkdtemp(prefix="dobsim_run_")) if workdir is None else Path(workdir)
         self.instances, self.watchers, self.ended_by = {}, [], None
         try:
-            self._load(path, parameters or {}, ssv)
+            self._load(path, parameters or {}, ssv, where or "--param")
         except BaseException:
             self.close()
             raise
 
-    def _load(self, path, parameters, ssv):
+    def _load(self, path, parameters, ssv, where):
         system, problems = open_system(path, self.workdir)
         raise_errors(problems)
         self.notes = [p.message if not p.element else f"{p.element}: {p.message}" for p in problems
@@ -429,8 +467,13 @@ class Execution:
         base = system.base
         for f in map(Path, ssv):
             f = f if f.is_file() or not (base / f).is_file() else base / f
+            if not f.is_file():
+                found = base.rglob("*.ssv") if Path(system.path).suffix.lower() == ".ssp" else base.glob("*.ssv")
+                have = sorted(p.relative_to(base).as_posix() for p in found)
+                raise SSPError(f"--ssv {f}: no such parameter set; the system has "
+                               + (", ".join(have) if have else "no .ssv files"))
             system = with_parameters(system, read_ssv(f), str(f))
-        self.system = system = with_parameters(system, parameters, "--param")
+        self.system = system = with_parameters(system, parameters, where)
         times, driven = inputs.drive(system, self.options.input) if self.options.input is not None else (None, {})
         observed = _observed(system, self.options.record)
         self.h, self.start = s.step, s.start
@@ -936,6 +979,10 @@ class Execution:
                 ob.finished(status, message)
 
 
+# what a run writes into its folder (an earlier run's are replaced; anything else stops the run)
+RESULT_FILES = (".dobsim.lock", "results.csv", "results.units.csv", "results.mcap", "results.png")
+
+
 def _claim(out_dir, replace_finished):
     """Lock the results folder for this run (released when the process ends, however it ends)."""
     import fcntl
@@ -948,7 +995,12 @@ def _claim(out_dir, replace_finished):
         raise SSPError(f"{out_dir}: another dobsim run is writing there; wait for it or choose another --out") from None
     if not replace_finished and (out_dir / "results.csv").exists():
         lock.close()
-        raise SSPError(f"{out_dir}: holds the results of an earlier run; --force replaces them")
+        raise SSPError(f"{out_dir}: holds the results of an earlier run (replace=False)")
+    other = sorted(p.name for p in out_dir.iterdir() if p.name not in RESULT_FILES)
+    if other:  # an earlier run's results are replaced; anything else is the user's
+        lock.close()
+        raise SSPError(f"{out_dir}: holds other files than dobsim's results ({', '.join(other[:3])}"
+                       f"{' ...' if len(other) > 3 else ''}); choose an empty or new folder")
     return lock
 
 
@@ -976,7 +1028,8 @@ def simulate(path, options=None, *, parameters=None, ssv=(), out_dir=None, progr
         Keep every row in memory (the returned Result). False: memory stays bounded for any run
         length and the Result has no rows, only ``meta`` and the row count (``meta["rows"]``).
     replace : bool
-        Replace the results of an earlier, finished run in ``out_dir`` (False: refuse).
+        Replace the results of an earlier, finished run in ``out_dir`` (the default, as
+        ``dobsim run``; False: refuse). A folder holding other files is refused either way.
     **option_fields
         :class:`RunOptions` fields, overriding those of ``options``.
 

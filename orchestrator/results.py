@@ -217,7 +217,7 @@ def read_csv(path):
     if _ends_inside_a_line(path):  # a kill -9 inside a write may cut the last row
         rows.pop()
         warnings.warn(f"{path}: the last line is cut (the run was killed while writing it); "
-                      "it is left out")
+                      "it is left out", stacklevel=2)
     if not rows or not rows[0]:
         raise ValueError(f"{path}: no header line; expected time and the signal names")
     header, body = rows[0], rows[1:]

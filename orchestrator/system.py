@@ -727,8 +727,8 @@ def with_parameters(system, values, where):
     values : dict
         ``{"component.variable": value}`` (a system of one component: ``{"variable": value}``
         too); a value may be text, read as the variable's type (:func:`typed_value`).
-    where : str
-        Where the values come from, for messages.
+    where : str or dict
+        Where the values come from, for messages (a dict: per name, "--param" for the others).
 
     Returns
     -------
@@ -745,7 +745,9 @@ def with_parameters(system, values, where):
     """
     comps, P = {n: dict(c.parameters) for n, c in system.components.items()}, []
     only = next(iter(comps)) if len(comps) == 1 else None
+    labels = where if isinstance(where, dict) else {}
     for key, value in values.items():
+        where = labels.get(key, "--param") if isinstance(labels, dict) and labels else where
         cname, _, var = key.partition(".")
         if only is not None and (cname != only or not var):  # one FMU: its variables need no prefix
             cname, var = only, key
@@ -788,6 +790,17 @@ def single_fmu(path, label=None):
     return system, P
 
 
+def _looks_like_xml(path):
+    """Whether a file starts like XML (after a BOM and blanks), to tell an SSD named otherwise
+    from a file that is no system at all (a campaign's JSON, a CSV)."""
+    try:
+        with open(path, "rb") as f:
+            head = f.read(256)
+    except OSError:
+        return True  # let the reader name the error
+    return head.removeprefix(b"\xef\xbb\xbf").lstrip().startswith(b"<")
+
+
 def open_system(path, workdir, label=None):
     """Read an .ssp archive (extracted into workdir/ssp) or an .ssd file, with its FMUs, or
     one .fmu as a system of its own (:func:`single_fmu`).
@@ -813,6 +826,9 @@ def open_system(path, workdir, label=None):
     if path.suffix.lower() == ".fmu":
         return single_fmu(path, label)
     if path.suffix.lower() != ".ssp":
+        if path.suffix.lower() != ".ssd" and not _looks_like_xml(path):
+            return None, [Problem(label, "", "path", "not a system: expected an .ssp archive, an .ssd file "
+                                  "(SSP XML) or an .fmu")]
         ssd, P = read_ssd(path, label)
         if ssd is None:
             return None, P

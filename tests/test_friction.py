@@ -222,3 +222,114 @@ def test_plot_reads_every_format_and_overlays(c_fmus, tmp_path, capsys):
     (tmp_path / "r.txt").write_text("x")
     assert run_cli("plot", tmp_path / "r.txt") == 2
     assert "expected a results.csv, results.mcap or a campaign's runs/<case-id>.parquet" in capsys.readouterr().err
+
+
+# --- the friction list (item 7) ---------------------------------------------------------------
+def test_rerun_replaces_an_earlier_run_in_cli_and_python_alike(c_fmus, tmp_path, capsys):
+    out = tmp_path / "r"
+    for _ in range(2):  # the same command twice: the second replaces the first's results
+        assert run_cli("run", c_fmus["Lag"], "--stop", "0.5", "--out", out, "-q") == 0
+    assert simulate(c_fmus["Lag"], stop=0.2, out_dir=out).rows == 201
+    assert len((out / "results.csv").read_text().splitlines()) == 202
+    (out / "notes.txt").write_text("mine")  # a folder holding other files is not dobsim's to replace
+    assert run_cli("run", c_fmus["Lag"], "--stop", "0.5", "--out", out, "-q") == 2
+    assert "holds other files than dobsim's results (notes.txt)" in capsys.readouterr().err
+    with pytest.raises(ValueError, match=r"holds other files than dobsim's results \(notes.txt\)"):
+        simulate(c_fmus["Lag"], stop=0.2, out_dir=out)
+    assert (out / "notes.txt").read_text() == "mine"
+
+
+def test_one_warning_per_array_at_the_callers_line(c_fmus):
+    import warnings
+    with warnings.catch_warnings(record=True) as said:
+        warnings.simplefilter("always")
+        simulate(c_fmus["Vector"])  # u[1], u[2], u[3]: one FMI 2.0 vector, one line
+    assert [str(w.message) for w in said] == ["input Vector.u (3 elements) is not connected; it keeps its "
+                                              "start values 1 2 3"]
+    assert said[0].filename == __file__  # this line, not dobsim's
+
+
+def test_quiet_silences_warnings(c_fmus, tmp_path):
+    import warnings
+    for quiet, expected in ((False, 1), (True, 0)):
+        with warnings.catch_warnings(record=True) as said:
+            warnings.simplefilter("always")
+            assert run_cli("run", c_fmus["Vector"], "--out", tmp_path / str(quiet), *["-q"] * quiet) == 0
+        assert len(said) == expected
+
+
+def test_stop_time_from_the_fmus_default_experiment(c_fmus, tmp_path):
+    from cfmu.system import make_ssp
+    ssp = make_ssp(tmp_path / "s.ssp", {"osc": c_fmus["Oscillator"], "v": c_fmus["Vector"]}, [("osc.x", "v.u[1]")])
+    with pytest.warns(UserWarning, match=r"different stop times \(osc: 10, v: 1\); using the longest, 10 s"):
+        res = simulate(ssp, step=0.1)
+    assert res.meta["stop"] == 10 and res.time[-1] == pytest.approx(10)
+
+
+def _without_default_experiment(fmu, out):
+    import re
+    import zipfile
+    with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(out, "w") as dst:
+        for item in src.infolist():
+            data = src.read(item)
+            if item.filename == "modelDescription.xml":
+                data = re.sub(rb"\s*<DefaultExperiment[^>]*/>", b"", data)
+            dst.writestr(item, data)
+    return out
+
+
+def test_missing_step_message_names_the_fmu_not_an_ssd(c_fmus, tmp_path, capsys):
+    fmu = _without_default_experiment(c_fmus["Gain"], tmp_path / "Gain.fmu")
+    assert run_cli("run", fmu, "--stop", "1", "--out", tmp_path / "r", "-q") == 2
+    err = capsys.readouterr().err
+    assert "no communication step: give --step (the FMU declares no DefaultExperiment stepSize)" in err
+    assert "SSD" not in err
+    assert run_cli("run", fmu, "--step", "0.1", "--out", tmp_path / "r", "-q") == 2
+    assert "no stop time: give --stop (no DefaultExperiment stopTime in the FMU)" in capsys.readouterr().err
+
+
+def test_a_file_that_is_no_system_says_what_was_expected(tmp_path, capsys):
+    (tmp_path / "campaign.json").write_text('{"system": "x.ssp"}')
+    assert run_cli("run", tmp_path / "campaign.json", "-q") == 2
+    err = capsys.readouterr().err
+    assert "campaign.json: not a system: expected an .ssp archive, an .ssd file (SSP XML) or an .fmu" in err
+    assert "XML" not in err.replace("(SSP XML)", "")
+
+
+def test_missing_ssv_lists_the_archives_parameter_sets(c_fmus, tmp_path, capsys):
+    import zipfile
+
+    from cfmu.system import make_ssp
+    from dobsim.ssp._writer import write_ssv
+    ssp = make_ssp(tmp_path / "s.ssp", {"lag": c_fmus["Lag"]}, stop=1.0, step=0.1)
+    for name in ("slow", "fast"):
+        write_ssv(tmp_path / f"{name}.ssv", name, {"lag.T": 2.0})
+        with zipfile.ZipFile(ssp, "a") as z:
+            z.write(tmp_path / f"{name}.ssv", f"resources/{name}.ssv")
+    assert run_cli("run", ssp, "--ssv", "resources/slow.ssv", "--out", tmp_path / "r", "-q") == 0
+    assert run_cli("run", ssp, "--ssv", "resources/nope.ssv", "--out", tmp_path / "r", "-q") == 2
+    assert "--ssv resources/nope.ssv: no such parameter set; the system has resources/fast.ssv, " \
+           "resources/slow.ssv" in capsys.readouterr().err
+
+
+def test_help_is_plain_text_and_exits_0(capsys):
+    with pytest.raises(SystemExit) as done:
+        run_cli("--help")
+    text = capsys.readouterr().out
+    assert done.value.code == 0 and "``" not in text
+    assert text.count("The dobsim command line: a thin shell over the Python API.") == 1
+    for cmd, listed in (("synth", "liu2024"), ("reproduce", "liu2024, flexjoint, qcm, oadp"),
+                        ("check", "{text,json,junit,github}")):
+        try:
+            code = run_cli(cmd, "--help")
+        except SystemExit as exit_:
+            code = exit_.code
+        text = capsys.readouterr().out
+        assert code in (0, None) and listed in text and "``" not in text, cmd
+
+
+def test_sweep_names_the_option_of_a_bad_design_parameter(c_fmus, tmp_path, capsys):
+    pytest.importorskip("distributed")
+    assert run_cli("sweep", c_fmus["Lag"], "--grid", "Lag.Tx=1,2", "--out", tmp_path, "-q") == 2
+    err = capsys.readouterr().err
+    assert 'error: --grid: parameter "Lag.Tx": component "Lag" has no variable "Tx"' in err

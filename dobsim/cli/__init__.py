@@ -48,9 +48,11 @@ def _cmd_run(args):
         signal.signal(signum, signal.SIG_DFL)  # a second signal acts at once
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, stop)
+    if args.quiet:  # -q: no progress bar, no warnings
+        warnings.simplefilter("ignore")
     try:
         res = simulate(args.system, parameters=dict(args.param), ssv=args.ssv, out_dir=out,
-                       progress=not args.quiet, keep=False, replace=args.force, master=args.master,
+                       progress=not args.quiet, keep=False, replace=True, master=args.master,
                        step=args.step, stop=args.stop, rates=dict(args.rate),
                        order=args.order.split(",") if args.order else None,
                        record_every=args.record_every, divergence_limit=args.divergence_limit,
@@ -93,6 +95,14 @@ def _cmd_plot(args):
         print(plot_cases(args.result, args.x, args.y, args.output))
         return
     print(plot(args.result, args.signals, args.output, same_axes=args.same_axes))
+
+
+def _papers(kind):
+    """The papers with a studies/<paper>/<kind>.py (found without importing them)."""
+    import importlib.util
+    spec = importlib.util.find_spec("dobsim.studies")
+    folders = [Path(p) for p in (spec.submodule_search_locations or ())] if spec else []
+    return sorted(d.name for f in folders for d in f.iterdir() if (d / f"{kind}.py").is_file())
 
 
 def _plugin(kind, name, argv):
@@ -142,13 +152,19 @@ def _dispatch(argv):
         from dobsim.studies._harness import main as reproduce
         return reproduce(argv[1:])
     if argv and argv[0] == "synth":
+        papers = _papers("synth")
+        usage = f"usage: dobsim synth PAPER [args]  (PAPER: {', '.join(papers)}; dobsim synth PAPER --help for its args)"
+        if len(argv) >= 2 and argv[1] in ("-h", "--help"):
+            print(usage)
+            return 0
         if len(argv) < 2 or argv[1].startswith("-"):
-            raise SystemExit(f"usage: dobsim {argv[0]} PAPER [args]")
+            raise SystemExit(usage)
         require("papers", f"dobsim {argv[0]}")
         return _plugin(argv[0], argv[1], argv[2:]) or 0
 
-    p = argparse.ArgumentParser(prog="dobsim", description=__doc__.split("\n")[0],
-                                formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
+    first, _, usage = __doc__.partition("\n")
+    p = argparse.ArgumentParser(prog="dobsim", description=first.replace("``", ""),
+                                formatter_class=argparse.RawDescriptionHelpFormatter, epilog=usage.strip("\n"))
     from dobsim import __version__
     p.add_argument("--version", action="version", version=f"dobsim {__version__}")
     sub = p.add_subparsers(dest="cmd", required=True)
@@ -186,8 +202,10 @@ def _dispatch(argv):
     r.add_argument("--kernel", choices=["compiled", "python"], default="compiled",
                    help="stepping loop: compiled (default) or the Python reference (identical results)")
     r.add_argument("--plot", action="store_true", help="also write results.png")
-    r.add_argument("--force", action="store_true", help="replace the results of an earlier run in --out")
-    r.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    r.add_argument("--force", action="store_true",
+                   help="accepted for older scripts: an earlier run's results in --out are always replaced "
+                        "(a folder holding other files is refused)")
+    r.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no warnings")
     r.set_defaults(fn=_cmd_run)
 
     from dobsim.cli.sweep import add_arguments as sweep_arguments

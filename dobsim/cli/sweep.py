@@ -113,7 +113,12 @@ def main(args):
                              "lhs" if args.lhs else "sobol" if args.sobol else None,
                              args.lhs or args.sobol, args.design_seed, args.zip)
     out = Path(args.out) if args.out else Path("campaigns") / Path(args.system).stem
-    table = engine.run(args.system, cases, options(args), out, workers=args.workers,
+    # which option gave each design parameter, for messages ("--grid: parameter ...")
+    sources = {text.partition("=")[0].strip(): f"--{flag}" for flag in ("grid", "range", "seeds")
+               for text in getattr(args, flag) if "=" in text}
+    if args.design:
+        sources = {}
+    table = engine.run(args.system, cases, options(args), out, workers=args.workers, sources=sources,
                        scheduler=args.scheduler, metrics=args.metric,
                        keep_trajectories=args.keep_trajectories, progress=not args.quiet,
                        timeout=args.timeout, retry_failed=args.retry_failed, ship=args.ship)

@@ -195,14 +195,14 @@ def case_id(system_sha, parameters, ssv, options):
     return hashlib.sha256(doc.encode()).hexdigest()[:16]
 
 
-def _probe(system, options, parameters, ssv):
+def _probe(system, options, parameters, ssv, labels=None):
     """Names of the recorded signals and the seeds of the system loaded with these parameters
     (read, wired and checked; nothing stepped). Any load error is raised as CampaignError."""
     from dobsim.orchestrator.execution import Execution, RunOptions
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            ex = Execution(system, RunOptions(**options), parameters, ssv)
+            ex = Execution(system, RunOptions(**options), parameters, ssv, where=labels)
     except TypeError as err:  # an option RunOptions does not have
         raise CampaignError(f"run options: {err}") from None
     except (ValueError, KeyError, OSError) as err:
@@ -213,7 +213,7 @@ def _probe(system, options, parameters, ssv):
         ex.close()
 
 
-def plan(system, cases, options, metrics):
+def plan(system, cases, options, metrics, sources=None):
     """Validate a campaign and give its cases ids; raises CampaignError before anything runs.
 
     Parameters
@@ -226,6 +226,8 @@ def plan(system, cases, options, metrics):
         Run options for every case (``parameters`` and ``ssv`` apply under each case's own).
     metrics : sequence of str
         Metric expressions (:mod:`orchestrator.campaign.metrics`).
+    sources : dict, optional
+        ``{parameter: the option that gave it}`` (``"--grid"``), named in messages (default: "design").
 
     Returns
     -------
@@ -270,9 +272,10 @@ def plan(system, cases, options, metrics):
             if k not in (SEEDS, SSV):
                 union.setdefault(k, v)
     first, *others = sorted(ssv_sets)
-    recorded, seed_names = _probe(system, options, {**base_params, **union}, list(first))
+    labels = {k: (sources or {}).get(k, "design") for k in union}
+    recorded, seed_names = _probe(system, options, {**base_params, **union}, list(first), labels)
     for s in others:  # every parameter set must load too
-        _probe(system, options, {**base_params, **union}, list(s))
+        _probe(system, options, {**base_params, **union}, list(s), labels)
     try:
         cases = resolve_seeds(cases, list(seed_names))
     except DesignError as err:
@@ -424,7 +427,7 @@ def _recycle(client, tired):
 
 
 def run(system, cases, options=None, out="campaign", workers=None, scheduler=None, metrics=(),
-        keep_trajectories=False, progress=True, timeout=None, retry_failed=False, ship=None):
+        keep_trajectories=False, progress=True, timeout=None, retry_failed=False, ship=None, sources=None):
     """Run every case of a design on Dask, resumably, and return the case table.
 
     Parameters
@@ -458,6 +461,8 @@ def run(system, cases, options=None, out="campaign", workers=None, scheduler=Non
     ship : {"path", "bytes"}
         How workers get the system: its absolute path (shared file system; the LocalCluster
         default) or its bytes, uploaded once per worker (the default with ``scheduler``).
+    sources : dict, optional
+        ``{parameter: the option that gave it}``, named in messages about it (see :func:`plan`).
 
     Returns
     -------
@@ -477,7 +482,7 @@ def run(system, cases, options=None, out="campaign", workers=None, scheduler=Non
         map_limit()
     except ValueError as err:
         raise CampaignError(str(err)) from None
-    todo_cases, info = plan(system, cases, options, metrics)
+    todo_cases, info = plan(system, cases, options, metrics, sources)
     metric_names = [parse(m).name for m in metrics]
     out = Path(out)
     stored = {r["case_id"]: r for r in store.compact(out).to_dict("records")}  # a killed run's files

@@ -636,7 +636,7 @@ def check_paths(paths, dynamic=True, strict=False):
 
 def _arguments():
     """The ``dobsim check`` command line."""
-    ap = argparse.ArgumentParser(prog="dobsim check", description=__doc__.split("\n")[0],
+    ap = argparse.ArgumentParser(prog="dobsim check", description=__doc__.split("\n")[0].replace("``", ""),
                                  epilog="exit status: 0 clean, 1 problems found, 2 could not check")
     ap.add_argument("paths", nargs="*", help=".fmu, .ssp, or folders holding them")
     ap.add_argument("--format", choices=check_report.FORMATS, default="text", help="report format")

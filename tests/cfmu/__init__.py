@@ -42,6 +42,9 @@ FMI 2.0 models (``MODELS``; value references in brackets; full variable lists in
 - ``Lag``: input ``u`` [1], output ``y`` [2] (start 1, depends on no input), parameter ``T``
   [3] (1); y' = (u - y)/T stepped exactly for u held constant: y += (u - y)(1 - exp(-h/T)).
 
+- ``Vector``: a vector input flattened into scalars ``u[1]`` [1], ``u[2]`` [2], ``u[3]`` [3]
+  (starts 1 2 3), as FMI 2.0 FMUs (pythonfmu's) carry vectors; output ``y`` [4] = their sum
+  (depends on each). DefaultExperiment stop 1, stepSize 0.1.
 - ``Once``: Gain's variables and behaviour, with canBeInstantiatedOnlyOncePerProcess: a second
   fmi2Instantiate while an instance of the same loaded library is alive returns NULL (logged).
 
@@ -90,7 +93,7 @@ import fmpy
 __all__ = ["MODELS", "MODELS3", "BuildError", "build", "build3", "build_all", "build_all3"]
 
 HERE = Path(__file__).resolve().parent
-MODELS = ("Counter", "Feedthrough", "Oscillator", "NoDeps", "Crash", "Hang", "Gain", "Lag", "Once")
+MODELS = ("Counter", "Feedthrough", "Oscillator", "NoDeps", "Crash", "Hang", "Gain", "Lag", "Once", "Vector")
 MODELS3 = ("Gain3", "Lag3", "Stop3")
 HEADERS = Path(fmpy.__file__).parent / "c-code"
 CFLAGS = ("-fPIC", "-O2", "-Wall", "-Wextra", "-Werror", "-fvisibility=hidden")

@@ -143,10 +143,10 @@ def test_a_second_run_on_the_same_folder_is_refused_while_the_first_runs(built, 
     finally:
         p.send_signal(signal.SIGTERM)
         p.communicate(timeout=120)
+    # once the first has finished, a run replaces its results (as simulate() does)
     again = dobsim("run", built / "ssp" / "example" / "msd_pd.ssp", "--out", out, "-q", "--stop", "0.1")
-    assert again.returncode == 2 and "--force replaces them" in one_error_line(again)
-    assert dobsim("run", built / "ssp" / "example" / "msd_pd.ssp", "--out", out, "-q", "--stop", "0.1",
-                  "--force").returncode == 0
+    assert again.returncode == 0, again.stderr
+    assert len((out / "results.csv").read_text().splitlines()) == 102
 
 
 def test_a_unicode_component_name_runs(example_built, tmp_path):

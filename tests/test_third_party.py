@@ -60,7 +60,8 @@ def test_a_single_fmu_gives_what_fmpy_simulate_fmu_gives(c_fmus, tmp_path, name,
     alone = simulate(fmu, parameters={f"{name}.{k}": v for k, v in start.items()}, stop=stop)
     assert alone.meta["step"] == float(h) and np.array_equal(alone.time, ours.time)
     assert alone.names == [n.replace("m.", f"{name}.", 1) for n in ours.names]
-    assert all(np.array_equal(alone[n], ours[m], equal_nan=True) for n, m in zip(alone.names, ours.names))
+    assert all(np.array_equal(alone[n], ours[m], equal_nan=True) if n not in alone.strings else alone[n] == ours[m]
+               for n, m in zip(alone.names, ours.names))
     if name == "Counter":  # fmpy repeats the last row at fmi2LastSuccessfulTime; dobsim does not
         assert ours.meta["ended_by"] == ["m", pytest.approx(0.5)]
         theirs = theirs[:-1]

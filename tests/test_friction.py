@@ -86,6 +86,10 @@ def test_fmi3_initial_state_and_independent(c_fmus3):
     assert res["Lag3.y"][0] == 0.5
     with pytest.raises(ValueError, match=r'"Lag3.time": .*the independent variable is the time'):
         simulate(c_fmus3["Lag3"], parameters={"time": 1.0})
+    # an FMI 3.0 Boolean parameter from text: Stop3 fails the step that reaches t_end
+    with pytest.raises(SimulationError, match=r"fmi3DoStep.* returned fmi3Error"):
+        simulate(c_fmus3["Stop3"], parameters={"fail": "true", "t_end": "0.5"})
+    assert simulate(c_fmus3["Stop3"], parameters={"fail": "0", "t_end": "0.5"}).meta["ended_by"][0] == "Stop3"
 
 
 def test_values_outside_min_max_are_refused(c_fmus, c_fmus3, tmp_path, capsys):

@@ -745,16 +745,16 @@ def with_parameters(system, values, where):
     """
     comps, P = {n: dict(c.parameters) for n, c in system.components.items()}, []
     only = next(iter(comps)) if len(comps) == 1 else None
-    labels = where if isinstance(where, dict) else {}
+    labels, default = (where, "--param") if isinstance(where, dict) else ({}, where)
     for key, value in values.items():
-        where = labels.get(key, "--param") if isinstance(labels, dict) and labels else where
+        label = labels.get(key, default)
         cname, _, var = key.partition(".")
         if only is not None and (cname != only or not var):  # one FMU: its variables need no prefix
             cname, var = only, key
         if cname not in comps or not var:
-            raise SSPError(f"{where}: parameter {key!r} does not name a component.variable "
+            raise SSPError(f"{label}: parameter {key!r} does not name a component.variable "
                            f"(components: {', '.join(comps)})")
-        found, comps[cname][var] = _bind(where, cname, system.components[cname].fmu, var, value)
+        found, comps[cname][var] = _bind(label, cname, system.components[cname].fmu, var, value)
         P += found
     raise_errors(P)
     return replace(system, components={n: replace(c, parameters=comps[n]) for n, c in system.components.items()})

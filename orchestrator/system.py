@@ -634,9 +634,12 @@ def typed_value(var, value):
         return (value, None) if isinstance(value, str) else (None, f"{_a(type(value).__name__)} value {value!r} "
                                                                    "for a String variable")
     if t == "Boolean":
-        text = str(value).strip().lower() if isinstance(value, (str, bool, int)) else None
-        if text in ("true", "1", "false", "0"):
-            return text in ("true", "1"), None
+        if isinstance(value, (bool, np.bool_)):
+            return bool(value), None
+        if isinstance(value, str) and value.strip().lower() in ("true", "1", "false", "0"):
+            return value.strip().lower() in ("true", "1"), None
+        if isinstance(value, (int, float, np.integer, np.floating)) and value in (0, 1):  # a design's 0/1
+            return bool(value), None
         return None, f"{value!r} is not a Boolean (true, false, 1 or 0)"
     if t == "Enumeration":
         items = dict(var.items)

@@ -10,7 +10,8 @@ that), and ``finished(status, message)`` once, also after a fault or an interrup
   one of types).
 * :class:`McapWriter`: ``results.mcap`` — one topic per component (``/component``), JSON
   messages holding the simulation ``time`` and that component's outputs (numbers, integers,
-  booleans, strings as their types), log_time in ns (of time - start when the start time is
+  booleans, strings as their types; each field's schema names its unit and FMI type, which
+  :func:`~orchestrator.results.read_mcap` reads back), log_time in ns (of time - start when the start time is
   negative: MCAP times are unsigned), and a ``dobsim`` metadata record.
 * :class:`Progress`: a progress bar over macro steps.
 * :class:`Summary`: only the row count and the last time (bounded memory for any run length).

@@ -176,13 +176,14 @@ def test_fmi3_input_and_record(c_fmus3):
 
 
 # --- reading results back (item 5) -------------------------------------------------------------
-@pytest.mark.parametrize("model, params", [("Oscillator", {"x": 2.0}),
-                                           ("Feedthrough", {"string_in": 'a, "b"', "enum_in": "blue"})])
-def test_read_results_of_one_run_three_ways(c_fmus, tmp_path, model, params):
+@pytest.mark.parametrize("model, params, record", [
+    ("Oscillator", {"x": 2.0}, ()), ("Oscillator", {}, ("v", "Oscillator.k", "x")),
+    ("Feedthrough", {"string_in": 'a, "b"', "enum_in": "blue"}, ())])
+def test_read_results_of_one_run_three_ways(c_fmus, tmp_path, model, params, record):
     from dobsim import read_results
     from dobsim.orchestrator.campaign.worker import run_case
     # one run writes results.csv and results.mcap (out_dir) and, as a campaign's worker, runs/<id>.parquet
-    out = run_case(str(c_fmus[model]), "case1", params, [], {"out_dir": tmp_path / "r"}, [],
+    out = run_case(str(c_fmus[model]), "case1", params, [], {"out_dir": tmp_path / "r", "record": record}, [],
                    str(tmp_path / "c" / "case1"), None)  # written to <parent>/runs/<id>.parquet
     assert out["status"] == "ok", out["message"]
     csv_, mcap, parquet = (read_results(p) for p in (tmp_path / "r" / "results.csv", tmp_path / "r" / "results.mcap",
@@ -194,7 +195,9 @@ def test_read_results_of_one_run_three_ways(c_fmus, tmp_path, model, params):
         assert other.strings == csv_.strings
     frame = mcap.to_pandas()
     assert list(frame.columns) == ["time"] + csv_.names and len(frame) == csv_.rows
-    if model == "Oscillator":
+    if record:  # a local and a parameter recorded, in the modelDescription's order
+        assert csv_.names == ["Oscillator.x", "Oscillator.v", "Oscillator.k"] and csv_.units == ["m", "m/s", "N/m"]
+    elif model == "Oscillator":
         assert csv_.units == ["m"] and frame.attrs["units"]["Oscillator.x"] == "m"
     else:
         assert "Feedthrough.string_out" in csv_.names and csv_.types[-2:] == ["Enumeration", "String"]

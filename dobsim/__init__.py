@@ -3,7 +3,8 @@
 The public API, imported on first use so that ``import dobsim`` stays cheap:
 
 - :func:`simulate` runs an SSP system (or one FMU) and returns a :class:`Result`;
-- :class:`RunOptions`, :class:`Result`, :func:`read_csv`;
+- :class:`RunOptions`, :class:`Result`, :func:`read_results` (results.csv, results.mcap or a
+  campaign's runs/<id>.parquet), :func:`read_csv`;
 - :class:`System` composes FMUs into an SSP system (connect, parameters, write, simulate);
 - :func:`check` runs the compliance checks on FMUs and SSP archives;
 - :func:`sweep` runs a parameter sweep / Monte-Carlo campaign (``pip install 'dobsim[sweep]'``);
@@ -24,6 +25,7 @@ _LAZY = {
     "Simulation": ("dobsim.orchestrator.execution", "Simulation"),
     "Result": ("dobsim.orchestrator.results", "Result"),
     "read_csv": ("dobsim.orchestrator.results", "read_csv"),
+    "read_results": ("dobsim.orchestrator.results", "read_results"),
     "Problem": ("dobsim.orchestrator.problems", "Problem"),
     "check": ("dobsim.orchestrator.check", "check_paths"),
     "System": ("dobsim.orchestrator.compose", "System"),

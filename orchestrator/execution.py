@@ -20,7 +20,9 @@ until nothing changes (at most n+1 sweeps); after exiting initialization mode ev
 from __future__ import annotations
 
 import math
+import re
 import shutil
+import sys
 import tempfile
 import time as _time
 import warnings
@@ -30,6 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
+from dobsim.orchestrator import inputs
 from dobsim.orchestrator.algorithms import ALGORITHMS, GaussSeidel, dependency_order
 from dobsim.orchestrator.fmu import FMUError, open_instance
 from dobsim.orchestrator.fmumodel import OBJECT_KINDS, column_kind
@@ -47,7 +50,9 @@ CONVENTIONS = {
     "fmpy": dict(master="jacobi", unit_rates=True, apply_bindings=False, initial_exchange=False,
                  zero_first_inputs=True, extra_step="auto", event_mode=False, early_return=False),
 }
-DEFAULT_DIVERGENCE_LIMIT = 1e8
+# no limit unless the system (dobsim's SSD annotation) or the user asks for one: only a
+# non-finite value is a fault, as in FMPy, libcosim and OMSimulator (a pressure in Pa exceeds 1e8)
+DEFAULT_DIVERGENCE_LIMIT = math.inf
 NUMERIC = ("Real", "Integer", "Enumeration", "Boolean")
 _ZERO = {"String": "", "Binary": b"", "Int64": 0, "Integer": 0, "Enumeration": 0, "Boolean": 0, "Real": 0.0}
 
@@ -84,7 +89,8 @@ class RunOptions:
     order : list of str, optional
         Gauss-Seidel order (default: dependency order).
     divergence_limit : float, optional
-        Stop when |output| exceeds it (default: the SSD's, else 1e8). Non-finite outputs always stop.
+        Stop when |output| exceeds it (default: the SSD's annotation, else none). Non-finite
+        outputs always stop.
     record_every : int
         Keep every N-th macro step (and the last).
     convention : {'dobsim', 'fmpy', 'libcosim'}
@@ -105,6 +111,15 @@ class RunOptions:
         FMI 3.0: use Event Mode with FMUs that have it (``hasEventMode``), and let FMUs that may
         return early from fmi3DoStep do so (the step then continues from there); default True,
         False in the fmpy convention (FMPy's defaults).
+    input : str, pathlib.Path or numpy structured array, optional
+        A table driving unconnected inputs: a CSV file (``time`` then ``component.variable``
+        columns; one FMU: ``variable``) or an array as FMPy's ``input=`` takes it. Continuous
+        Reals are interpolated linearly, other inputs take the previous sample, as FMPy does
+        (:mod:`orchestrator.inputs`).
+    record : sequence of str, optional
+        What is recorded: glob patterns on ``component.variable`` (one FMU: on ``variable``
+        too; an FMI 3.0 array by its name), over outputs, locals, parameters and inputs.
+        Default: every output.
     """
     master: str | None = None
     step: float | None = None
@@ -124,6 +139,8 @@ class RunOptions:
     resume_from: dict | None = None
     event_mode: bool | None = None
     early_return: bool | None = None
+    input: object = None
+    record: tuple = ()
 
 
 @dataclass(frozen=True)
@@ -193,25 +210,35 @@ def resolve_options(system, o):
     if step is None:
         declared = {n: c.fmu.default_step for n, c in system.components.items() if c.fmu.default_step}
         if not declared:
-            raise SSPError(f"{system.label}: no communication step: give --step (the SSD has no dobsim "
-                           "annotation and no FMU declares DefaultExperiment stepSize)")
+            why = ("the FMU declares no DefaultExperiment stepSize" if Path(system.path).suffix.lower() == ".fmu"
+                   else "the SSD has no dobsim annotation and no FMU declares DefaultExperiment stepSize")
+            raise SSPError(f"{system.label}: no communication step: give --step ({why})")
         step, source = min(declared.values()), "the FMUs' DefaultExperiment"
         if len(set(declared.values())) > 1:
-            warnings.warn("the FMUs declare different steps (" + ", ".join(f"{n}: {h:g}" for n, h in declared.items())
-                          + f"); using the smallest, {step:g} s", stacklevel=3)
+            warn("the FMUs declare different steps (" + ", ".join(f"{n}: {h:g}" for n, h in declared.items())
+                 + f"); using the smallest, {step:g} s")
     step = _positive("communication step", step)
     start = o.start if o.start is not None else (exp.start or 0.0)
     stop = o.stop if o.stop is not None else exp.stop
+    if stop is None:  # as the step: from the FMUs' DefaultExperiment (the longest, when they differ)
+        declared = {n: float(c.fmu.md.defaultExperiment.stopTime) for n, c in system.components.items()
+                    if c.fmu.md is not None and c.fmu.md.defaultExperiment is not None
+                    and c.fmu.md.defaultExperiment.stopTime not in (None, "")}
+        if declared:
+            stop = max(declared.values())
+            if len(set(declared.values())) > 1:
+                warn("the FMUs declare different stop times (" + ", ".join(f"{n}: {t:g}" for n, t in declared.items())
+                     + f"); using the longest, {stop:g} s")
     if stop is None:
-        raise SSPError(f"{system.label}: no stop time given (--stop) and no DefaultExperiment stopTime")
+        raise SSPError(f"{system.label}: no stop time: give --stop (no DefaultExperiment stopTime in the "
+                       f"{'FMU' if Path(system.path).suffix.lower() == '.fmu' else 'SSD or its FMUs'})")
     if not (math.isfinite(start) and math.isfinite(stop) and stop > start):
         raise SSPError(f"stop time {stop!r} must be finite and greater than the start time {start!r}")
     if step > stop - start:
         raise SSPError(f"communication step {step:g} s is longer than the run ({start:g} .. {stop:g} s)")
     n_steps = int(math.floor((stop - start) / step + 1e-9))
     if n_steps * step < (stop - start) * (1 - 1e-12):
-        warnings.warn(f"stop time {stop} is not a multiple of the step {step}; stopping at "
-                      f"{start + n_steps * step}", stacklevel=3)
+        warn(f"stop time {stop} is not a multiple of the step {step}; stopping at {start + n_steps * step}")
     extra = pick("extra_step", False)
     if extra == "auto":  # FMPy: time += h; while time < stop
         t, count = start, 0
@@ -269,7 +296,7 @@ class Watch(Observer):
         FMUError
             A value is NaN, infinite or larger than the limit in magnitude.
         """
-        v = port.values
+        v = port.values if port.pos is None else port.values[port.pos]  # pos: some elements of an array
         m = np.abs(v).max()
         if not m <= self.limit or m == math.inf:  # NaN fails the first test
             bad = ~np.isfinite(v) | (np.abs(v) > self.limit)
@@ -299,6 +326,26 @@ class Watch(Observer):
         return FMUError(f"diverged at t={t:.9g}: {component}.{variable} = {value:g} {what}")
 
 
+_ELEMENT = re.compile(r"^(.+)\[\d+(,\d+)*\]$")
+
+
+def _array_name(v):
+    """The array a variable is an element of: an FMI 3.0 array, or the vector an FMI 2.0 FMU
+    flattens into scalars q[1], q[2] ...; a scalar's own name."""
+    if v.array:
+        return v.array
+    m = _ELEMENT.match(v.name)
+    return m.group(1) if m else v.name
+
+
+def warn(message):
+    """warnings.warn pointing at the first caller outside dobsim (the user's line, not ours)."""
+    frame, level = sys._getframe(1), 2
+    while frame is not None and frame.f_globals.get("__name__", "").split(".")[0] == "dobsim":
+        frame, level = frame.f_back, level + 1
+    warnings.warn(message, UserWarning, stacklevel=level)
+
+
 class _Wired:
     """One component's ports and where they read and write the signals.
 
@@ -308,13 +355,14 @@ class _Wired:
     elements' bound or start values) and objects whether the sources are slots of ``strings``.
     """
 
-    def __init__(self, inst, system, name, slots, str_slots):
+    def __init__(self, inst, system, name, slots, str_slots, observed=(), driven=()):
         fmu = inst.fmu_model
         self.inst = inst
-        self.out = []      # (Port, destination slots)
+        self.out = []      # (Port, destination slots): the outputs, and the other variables recorded
+        read = [v for v in fmu.variables if v.causality == "output" or v.name in observed]
         for typ in ("Real", "Integer", "Enumeration", "Boolean", "String", "Binary"):
-            for ftype in dict.fromkeys(v.fmi_type for v in fmu.outputs if v.type == typ):
-                variables = [v for v in fmu.outputs if v.type == typ and v.fmi_type == ftype]
+            for ftype in dict.fromkeys(v.fmi_type for v in read if v.type == typ):
+                variables = [v for v in read if v.type == typ and v.fmi_type == ftype]
                 table = str_slots if column_kind(variables[0]) in OBJECT_KINDS else slots
                 self.out.append((inst.port(typ, variables), np.array([table[name, v.name] for v in variables], dtype=int)))
         # Real outputs as the divergence watch (and the compiled kernel) checks them: Float64 first
@@ -324,17 +372,22 @@ class _Wired:
         by_type, loose = {}, {}
         for v in fmu.inputs:
             w = system.wire_into(name, v.name)
+            if v.name in driven:
+                continue
             if w is None:
                 if v.name not in bound:
-                    loose.setdefault(v.array or v.name, []).append(v)
+                    loose.setdefault(_array_name(v), []).append(v)
                 continue
             objects = column_kind(w.output) in OBJECT_KINDS
             table = str_slots if objects else slots
             by_type.setdefault((v.type, v.fmi_type, objects), []).append(
                 (v, table[w.start, w.output.name], w.factor, w.offset))
+        sizes = {}
+        for v in fmu.inputs:
+            sizes[_array_name(v)] = sizes.get(_array_name(v), 0) + 1
         for var, elements in loose.items():  # one warning per input (an array: per array)
             starts = " ".join(str(v.start) for v in elements)
-            whole = elements[0].array and len(elements) == elements[0].size
+            whole = len(elements) == sizes[var] and (elements[0].array or len(elements) > 1)
             if whole or len(elements) == 1:
                 what = f"input {name}.{var if whole else elements[0].name}"
                 what += f" ({len(elements)} element{'s' * (len(elements) > 1)})" if whole else ""
@@ -342,7 +395,7 @@ class _Wired:
             else:  # some elements of an array are wired, these are not
                 what = "inputs " + ", ".join(f"{name}.{v.name}" for v in elements)
                 what += " are not connected; they keep their start values"
-            warnings.warn(f"{what} {starts}", stacklevel=4)
+            warn(f"{what} {starts}")
         for (typ, _, objects), items in by_type.items():
             wired = {i[0].name for i in items}
             arrays = {i[0].vr for i in items if i[0].shape}
@@ -351,6 +404,34 @@ class _Wired:
             port = inst.port(typ, [i[0] for i in items], fill)
             self.inp.append((port, np.array([i[1] for i in items], dtype=int), np.array([i[2] for i in items]),
                              np.array([i[3] for i in items]), port.pos, objects))
+
+
+def _observed(system, patterns):
+    """{component: names of the variables other than outputs that ``patterns`` (globs on
+    ``component.variable``) select to be recorded}; SSPError for a pattern that selects nothing."""
+    observed = {}
+    for pattern in patterns or ():
+        found = False
+        for name, comp in system.components.items():
+            for v in comp.fmu.variables:
+                if v.type not in NUMERIC + ("String", "Binary") or v.causality == "independent":
+                    continue
+                if _selects(pattern, name, v, len(system.components) == 1):
+                    found = True
+                    if v.causality != "output":
+                        observed.setdefault(name, {})[v.name] = None
+        if not found:
+            raise SSPError(f"--record {pattern!r} selects no variable (patterns are globs on component.variable)")
+    return {n: list(v) for n, v in observed.items()}
+
+
+def _selects(pattern, component, var, single):
+    """Whether a --record pattern selects ``component.var`` (an array element also by its array's name)."""
+    from fnmatch import fnmatchcase
+    names = [f"{component}.{var.name}"] + ([f"{component}.{var.array}"] if var.array else [])
+    if single:
+        names += [var.name] + ([var.array] if var.array else [])
+    return any(pattern == n or fnmatchcase(n, pattern) for n in names)
 
 
 class Execution:
@@ -368,6 +449,9 @@ class Execution:
         the system's folder.
     workdir : path, optional
         Where FMUs are unpacked (default: a temporary folder removed by :meth:`close`).
+    where : str or dict, optional
+        Where ``parameters`` come from, named in messages: one label, or ``{name: label}``
+        (default: "--param").
 
     Raises
     ------
@@ -376,18 +460,18 @@ class Execution:
         system is in ``err.problems``).
     """
 
-    def __init__(self, path, options=None, parameters=None, ssv=(), workdir=None):
+    def __init__(self, path, options=None, parameters=None, ssv=(), workdir=None, where=None):
         self.options = options or RunOptions()
         self._own_workdir = workdir is None
         self.workdir = Path(tempfile.mkdtemp(prefix="dobsim_run_")) if workdir is None else Path(workdir)
         self.instances, self.watchers, self.ended_by = {}, [], None
         try:
-            self._load(path, parameters or {}, ssv)
+            self._load(path, parameters or {}, ssv, where or "--param")
         except BaseException:
             self.close()
             raise
 
-    def _load(self, path, parameters, ssv):
+    def _load(self, path, parameters, ssv, where):
         system, problems = open_system(path, self.workdir)
         raise_errors(problems)
         self.notes = [p.message if not p.element else f"{p.element}: {p.message}" for p in problems
@@ -398,8 +482,15 @@ class Execution:
         base = system.base
         for f in map(Path, ssv):
             f = f if f.is_file() or not (base / f).is_file() else base / f
+            if not f.is_file():
+                found = base.rglob("*.ssv") if Path(system.path).suffix.lower() == ".ssp" else base.glob("*.ssv")
+                have = sorted(p.relative_to(base).as_posix() for p in found)
+                raise SSPError(f"--ssv {f}: no such parameter set; the system has "
+                               + (", ".join(have) if have else "no .ssv files"))
             system = with_parameters(system, read_ssv(f), str(f))
-        self.system = system = with_parameters(system, parameters, "--param")
+        self.system = system = with_parameters(system, parameters, where)
+        times, driven = inputs.drive(system, self.options.input) if self.options.input is not None else (None, {})
+        observed = _observed(system, self.options.record)
         self.h, self.start = s.step, s.start
         algo = ALGORITHMS[s.master]
         self.algorithm = algo(system, s.rates, s.order) if algo is GaussSeidel else algo(system, s.rates)
@@ -412,7 +503,9 @@ class Execution:
         slots, str_slots, groups = {}, {}, []
         for name, comp in system.components.items():
             fields_ = []
-            for v in comp.fmu.outputs:
+            for v in comp.fmu.variables:
+                if v.causality != "output" and v.name not in observed.get(name, ()):
+                    continue
                 key = f"{name}.{v.name}"
                 if column_kind(v) in OBJECT_KINDS:
                     str_slots[name, v.name] = len(self.string_names)
@@ -427,25 +520,71 @@ class Execution:
                     self.units.append(v.unit)
                     self.types.append(v.type)
             groups.append((name, fields_))
-        self.columns = Columns(self.names, self.units, self.types, self.string_names, self.string_units, groups,
-                               self.string_kinds)
         self.sig = np.zeros(len(self.names))
         self.strings = [_ZERO[k] for k in self.string_kinds]
+        self._select_recorded(groups, observed)
         for i, (name, comp) in enumerate(system.components.items()):
             inst = open_instance(name, comp.fmu, self.workdir / "fmus" / f"{i:03d}")
             if inst.fmi3:  # FMI 3.0 capabilities the run may decline
                 inst.event_mode &= s.event_mode
                 inst.early_return_allowed &= s.early_return
             self.instances[name] = inst
-        self.wired = {n: _Wired(inst, system, n, slots, str_slots) for n, inst in self.instances.items()}
+        self.wired = {n: _Wired(inst, system, n, slots, str_slots, observed.get(n, ()),
+                                {v.name for v, _ in driven.get(n, ())}) for n, inst in self.instances.items()}
+        self.driven = {}  # component -> [(Port, table (n_vars, n_times), discrete)]
+        for name, pairs in driven.items():
+            inst, bound = self.instances[name], system.components[name].parameters
+            for key in dict.fromkeys((v.type, v.fmi_type, inputs.continuous(v)) for v, _ in pairs):
+                group = [(v, values) for v, values in pairs if (v.type, v.fmi_type, inputs.continuous(v)) == key]
+                names = {v.name for v, _ in group}
+                arrays = {v.vr for v, _ in group if v.shape}
+                fill = [(v, inst.typed_value(v, bound.get(v.name, v.start if v.start is not None else 0)))
+                        for v in inst.fmu_model.inputs if v.vr in arrays and v.name not in names]
+                port = inst.port(key[0], [v for v, _ in group], fill)
+                self.driven.setdefault(name, []).append((port, np.array([vals for _, vals in group]), not key[2]))
+        self.input_times = times
         self.watchers.append(Watch(s.divergence_limit))
         self.kernel = s.kernel
         if s.kernel == "compiled":
             from dobsim.orchestrator import kernel
-            why = kernel.UNAVAILABLE or kernel.unsupported(self)
+            why = kernel.UNAVAILABLE or kernel.unsupported(self) or (
+                self.driven and "inputs driven from a table are set by the Python kernel")
             if why:
                 self.kernel = "python"
                 self.notes.append(why)
+
+    def _select_recorded(self, groups, observed):
+        """Keep only the columns the --record patterns select (all of them without patterns):
+        :attr:`record` / :attr:`record_strings` index the signals recorded (None: all)."""
+        patterns = self.options.record
+        self.record = self.record_strings = None
+        if patterns:
+            single = len(self.system.components) == 1
+            keep_groups, num, strs = [], [], []
+            for comp, fields_ in groups:
+                fmu = self.system.components[comp].fmu
+                kept = []
+                for vname, typ, key in fields_:
+                    if not any(_selects(p, comp, fmu.by_name[vname], single) for p in patterns):
+                        continue
+                    if typ in OBJECT_KINDS:
+                        strs.append(self.string_names.index(key))
+                        kept.append((vname, typ, key))
+                    else:
+                        kept.append((vname, typ, len(num)))
+                        num.append(key)
+                if kept:
+                    keep_groups.append((comp, kept))
+            self.record, self.record_strings = np.array(num, dtype=np.intp), strs
+            self.names = [self.names[i] for i in num]
+            self.units = [self.units[i] for i in num]
+            self.types = [self.types[i] for i in num]
+            self.string_names = [self.string_names[i] for i in strs]
+            self.string_units = [self.string_units[i] for i in strs]
+            self.string_kinds = [self.string_kinds[i] for i in strs]
+            groups = keep_groups
+        self.columns = Columns(self.names, self.units, self.types, self.string_names, self.string_units, groups,
+                               self.string_kinds)
 
     # --- the four operations the algorithms use ------------------------------------------
     def time(self, k):
@@ -497,6 +636,16 @@ class Execution:
             else:
                 port.values[at] = self.sig[src]
             w.inst.write(port)
+        self._drive(name, k)
+
+    def _drive(self, name, k):
+        """Set a component's table-driven inputs to their values at t_k (initialisation: at
+        the start time, before an event there), as FMPy does."""
+        for port, table, discrete in self.driven.get(name, ()):
+            t = self.start if k is None else self.time(k)
+            value = inputs.value_at(t, self.input_times, table, discrete, after_event=k is not None)
+            port.values[slice(None) if port.pos is None else port.pos] = value
+            self.wired[name].inst.write(port)
 
     def do_step(self, name, t, h):
         """The doStep of one component; False (and :attr:`ended_by` set) when it ended the run
@@ -553,14 +702,15 @@ class Execution:
             for watch in self.watchers:
                 watch.published(name, port, t)
         for port, dst in w.out:
+            values = port.values if port.pos is None else [port.values[i] for i in port.pos]
             if isinstance(port.values, list):  # String, Binary
-                for i, s in zip(dst, port.values):
+                for i, s in zip(dst, values):
                     self.strings[i] = s
             elif port.fmi_type in ("Int64", "UInt64"):
-                for i, value in zip(dst, port.values.tolist()):
+                for i, value in zip(dst, np.asarray(values).tolist()):
                     self.strings[i] = value
             else:
-                self.sig[dst] = port.values
+                self.sig[dst] = values
 
     # --- life cycle ---------------------------------------------------------------------
     def initialize(self):
@@ -573,8 +723,9 @@ class Execution:
             for pname, value in sorted(comp.parameters.items(),
                                        key=lambda kv: comp.fmu.by_name[kv[0]].causality != "structuralParameter"):
                 inst.set_value(comp.fmu.by_name[pname], value)
-        for inst in self.instances.values():
+        for name, inst in self.instances.items():
             inst.enter_initialization()
+            self._drive(name, None)
         if s.initial_exchange:
             for _ in range(len(self.init_order) + 1):
                 before, before_s = self.sig.copy(), list(self.strings)
@@ -697,13 +848,13 @@ class Execution:
         """The same loop in compiled code (:mod:`orchestrator.kernel`), a chunk of steps per call
         (sized to take about 0.1 s, so rows still reach the observers every second)."""
         from dobsim.orchestrator import kernel
-        K = kernel.for_execution(self)
+        K = kernel.for_execution(self, self.record)
         steps, cap = 64, 0
         while self.k < stop_k and _STOP["signal"] is None:
             k_end = min(stop_k, self.k + steps)
             if (k_end - self.k) // every + 2 > cap:
                 cap = 2 * ((k_end - self.k) // every + 2)
-                t_buf, r_buf = np.empty(cap), np.empty((cap, len(self.sig)))
+                t_buf, r_buf = np.empty(cap), np.empty((cap, len(self.names)))
             t0 = _time.monotonic()
             code, k, n, c, detail = K.run(self.k, k_end, stop_k, every, t_buf, r_buf)
             self.k, self.t = k, self.time(k)
@@ -792,12 +943,13 @@ class Execution:
                     pass
             raise
         times, rows, strs = [], np.empty((chunk_rows, len(self.names))), []
+        rec, rec_s = self.record, self.record_strings
         last, alive, failures = [_time.monotonic()], list(observers), []
 
         def keep(t):
-            rows[len(times)] = self.sig
+            rows[len(times)] = self.sig if rec is None else self.sig[rec]
             times.append(t)
-            strs.append(list(self.strings))
+            strs.append(list(self.strings) if rec_s is None else [self.strings[i] for i in rec_s])
 
         def deliver():
             if times:
@@ -870,6 +1022,11 @@ class Execution:
                 ob.finished(status, message)
 
 
+# what a run writes into its folder (an earlier run's are replaced; anything else stops the run)
+RESULT_FILES = (".dobsim.lock", "results.csv", "results.units.csv", "results.mcap", "results.png",
+                "layout.foxglove.json")
+
+
 def _claim(out_dir, replace_finished):
     """Lock the results folder for this run (released when the process ends, however it ends)."""
     import fcntl
@@ -882,7 +1039,12 @@ def _claim(out_dir, replace_finished):
         raise SSPError(f"{out_dir}: another dobsim run is writing there; wait for it or choose another --out") from None
     if not replace_finished and (out_dir / "results.csv").exists():
         lock.close()
-        raise SSPError(f"{out_dir}: holds the results of an earlier run; --force replaces them")
+        raise SSPError(f"{out_dir}: holds the results of an earlier run (replace=False)")
+    other = sorted(p.name for p in out_dir.iterdir() if p.name not in RESULT_FILES)
+    if other:  # an earlier run's results are replaced; anything else is the user's
+        lock.close()
+        raise SSPError(f"{out_dir}: holds other files than dobsim's results ({', '.join(other[:3])}"
+                       f"{' ...' if len(other) > 3 else ''}); choose an empty or new folder")
     return lock
 
 
@@ -910,7 +1072,8 @@ def simulate(path, options=None, *, parameters=None, ssv=(), out_dir=None, progr
         Keep every row in memory (the returned Result). False: memory stays bounded for any run
         length and the Result has no rows, only ``meta`` and the row count (``meta["rows"]``).
     replace : bool
-        Replace the results of an earlier, finished run in ``out_dir`` (False: refuse).
+        Replace the results of an earlier, finished run in ``out_dir`` (the default, as
+        ``dobsim run``; False: refuse). A folder holding other files is refused either way.
     **option_fields
         :class:`RunOptions` fields, overriding those of ``options``.
 

@@ -75,6 +75,8 @@ class Variable:
     size: int = 1
     shape: tuple = ()
     array: str = ""           # an element: the array variable's name
+    min: float | None = None  # Real/Integer bounds, the variable's or its declared type's
+    max: float | None = None
 
 
 @dataclass(frozen=True)
@@ -126,9 +128,17 @@ def _variables(v, shape=None):
     unit = v.unit or (dt.unit if dt is not None else None) or ""
     items = tuple((i.name, int(i.value)) for i in dt.items) if v.type == "Enumeration" and dt is not None else ()
     kind = KINDS.get(v.type, v.type)
+
+    def bound(attr):
+        raw = getattr(v, attr, None)
+        raw = raw if raw not in (None, "") else getattr(dt, attr, None)
+        try:
+            return float(raw) if raw not in (None, "") and kind in ("Real", "Integer") else None
+        except (TypeError, ValueError):
+            return None
     common = dict(vr=int(v.valueReference), type=kind, causality=v.causality, variability=v.variability,
                   initial=v.initial, unit=unit, description=v.description or "", sourceline=v.sourceline or 0,
-                  items=items, fmi_type=v.type)
+                  items=items, fmi_type=v.type, min=bound("min"), max=bound("max"))
     shape = tuple(shape if shape is not None else getattr(v, "shape", None) or ())
     if not shape:
         return [Variable(v.name, start=v.start, **common)]
@@ -193,8 +203,22 @@ def resized(model, sizes):
         if int(v.valueReference) in given:
             elements = [replace(e, start=str(given[int(v.valueReference)])) for e in elements]
         variables += elements
-    variables = tuple(variables)
+    variables = _unsigned_bounds(tuple(variables), model.root)
     return replace(model, variables=variables, feedthrough=_feedthrough(md, variables))
+
+
+def _unsigned_bounds(variables, root):
+    """variables with the min and max of FMI 3.0 UInt variables, which fmpy 0.3 does not read."""
+    declared = {e.get("name"): e for e in root.find("ModelVariables")} if root is not None and \
+        root.find("ModelVariables") is not None else {}
+    out = []
+    for v in variables:
+        e = declared.get(v.array or v.name)
+        if v.fmi_type.startswith("UInt") and e is not None and v.min is None and v.max is None:
+            v = replace(v, min=float(e.get("min")) if e.get("min") else None,
+                        max=float(e.get("max")) if e.get("max") else None)
+        out.append(v)
+    return tuple(out)
 
 
 def base_units(units):
@@ -295,7 +319,8 @@ def read_fmu(path, label=None):
     # FMI 3.0: fmpy lists each <Alias> as a copy of its variable (same value reference); dobsim
     # keeps the variable once and resolves the alias's name to it
     aliases = {v.name: v.alias.name for v in md.modelVariables if getattr(v, "alias", None) is not None}
-    variables = tuple(e for v in md.modelVariables if v.name not in aliases for e in _variables(v))
+    variables = _unsigned_bounds(tuple(e for v in md.modelVariables if v.name not in aliases for e in _variables(v)),
+                                 root)
     feedthrough = _feedthrough(md, variables)
     exp = md.defaultExperiment
     cs = md.coSimulation

@@ -18,6 +18,7 @@ every wire joins two scalars.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path, PurePosixPath
 
@@ -449,7 +450,10 @@ def resolve(ssd, label_of=None):
             continue
         sizes = _structural(fmu, c.parameters)
         if sizes:  # bound structural parameters size the arrays its connectors are checked against
-            found = [q for k, v in sizes.items() for q in _binding_problems(ssd.label, name, fmu, k, v)]
+            found = []
+            for k, v in sizes.items():
+                problems, sizes[k] = _bind(ssd.label, name, fmu, k, v)
+                found += problems
             P += found
             if found:
                 continue
@@ -641,18 +645,125 @@ def _wire(label, con, connectors, a, b, el, units, fed, P):
 
 
 def _bind(label, cname, fmu, name, value):
-    """(problems, the value to set) for a binding of value to cname.name."""
-    var = fmu.by_name.get(name)
-    if isinstance(value, EnumItem) and var is not None and var.type == "Enumeration":
+    """(problems, the value to set) for a binding of value to cname.name: the value converted
+    to the variable's type (text as ``--param`` gives it: Boolean true/false/1/0, an
+    Enumeration item by name or value), then checked against its min and max."""
+    problems = _binding_problems(label, cname, fmu, name)
+    if problems:
+        return problems, value
+    var = fmu.by_name[name]
+    el = f'parameter "{cname}.{name}"'
+    typed, why = typed_value(var, value)
+    if why:
+        return [Problem(label, el, "ssp-parameter-binding", why)], value
+    if var.min is not None and typed < var.min or var.max is not None and typed > var.max:
+        side = f"below its min {var.min:g}" if var.min is not None and typed < var.min else f"above its max {var.max:g}"
+        return [Problem(label, el, "ssp-parameter-binding", f"{typed!r} is {side}")], value
+    return [], typed
+
+
+def typed_value(var, value):
+    """(``value`` as the Python value of ``var``'s type, None) or (None, why it is not one).
+
+    Parameters
+    ----------
+    var : orchestrator.fmumodel.Variable
+        The variable.
+    value : float, int, bool, str or EnumItem
+        The value; text is read as the variable's type (a Boolean: true, false, 1 or 0; an
+        Enumeration: an item's name or value; a String: as given; a Binary: hex).
+
+    Returns
+    -------
+    (object, str or None)
+    """
+    t = var.type
+    if isinstance(value, EnumItem):
+        value = value.name
+    if t == "String":
+        return (value, None) if isinstance(value, str) else (None, f"{_a(type(value).__name__)} value {value!r} "
+                                                                   "for a String variable")
+    if t == "Binary":  # bytes, or text as hex (an .ssv's xs:hexBinary, --param bin=deadbeef)
+        if isinstance(value, (bytes, bytearray)):
+            return bytes(value), None
+        try:
+            return bytes.fromhex(value), None
+        except (TypeError, ValueError):
+            return None, f"{value!r} is not Binary (bytes, or hex text such as 00ff10)"
+    if t == "Boolean":
+        if isinstance(value, (bool, np.bool_)):
+            return bool(value), None
+        if isinstance(value, str) and value.strip().lower() in ("true", "1", "false", "0"):
+            return value.strip().lower() in ("true", "1"), None
+        if isinstance(value, (int, float, np.integer, np.floating)) and value in (0, 1):  # a design's 0/1
+            return bool(value), None
+        return None, f"{value!r} is not a Boolean (true, false, 1 or 0)"
+    if t == "Enumeration":
         items = dict(var.items)
-        if value.name not in items:
-            return [Problem(label, f'parameter "{cname}.{name}"', "ssp-parameter-binding",
-                            f'"{value.name}" is not an item of its enumeration ({", ".join(items)})')], value
-        return [], items[value.name]
-    return _binding_problems(label, cname, fmu, name, value), value
+        if isinstance(value, str) and value.strip() in items:
+            return items[value.strip()], None
+        number = _number(value, integer=True)
+        if number is None or items and number not in items.values():
+            listed = ", ".join(f"{k}={v}" for k, v in items.items())
+            return None, f"{value!r} is not an item of its enumeration ({listed})"
+        return number, None
+    number = _number(value, integer=t == "Integer")
+    if number is None:
+        return None, f"{_a(type(value).__name__)} value {value!r} for {_a(t)} variable" if not isinstance(value, str) \
+            else f"{value!r} is not {'an integer' if t == 'Integer' else 'a number'} ({t})"
+    return number, None
 
 
-def _binding_problems(label, cname, fmu, name, value):
+def _number(value, integer):
+    """value (a number or its text) as a float, or an int when ``integer`` (None: not one)."""
+    if isinstance(value, bool):
+        return None
+    if isinstance(value, str):
+        try:
+            value = int(value) if integer and value.strip().lstrip("+-").isdigit() else float(value)
+        except ValueError:
+            return None
+    if not isinstance(value, (int, float, np.integer, np.floating)):
+        return None
+    if integer:  # an int as it is: beyond 2**53 a float round trip would change it
+        if isinstance(value, (int, np.integer)):
+            return int(value)
+        return int(value) if math.isfinite(value) and float(value) == int(value) else None
+    return float(value)
+
+
+def settable_problem(var, fmi_version="2.0"):
+    """Why ``var`` cannot be set before initialisation (None: it can).
+
+    FMI 2.0 (section 3.2.3) and FMI 3.0 (section 4.2.2) let an importer set, after
+    instantiation, every variable whose variability is not constant and whose initial is
+    "exact" or "approx" (parameters, inputs, and states such as a position with a start value);
+    FMI 3.0 structural parameters are set first, in Instantiated state (as FMPy sets them).
+
+    Parameters
+    ----------
+    var : orchestrator.fmumodel.Variable
+        The variable.
+    fmi_version : str, optional
+        The FMU's fmiVersion, named in the message.
+
+    Returns
+    -------
+    str or None
+    """
+    what = f'is not a settable parameter (causality="{var.causality}", variability="{var.variability}"'
+    what += f', initial="{var.initial}")' if var.initial else ")"
+    fmi = f"FMI {fmi_version[:3]}"
+    if var.causality == "independent":
+        return f"{what}: the independent variable is the time"
+    if var.variability == "constant":
+        return f"{what}: {fmi} never sets a constant"
+    if var.causality in ("parameter", "input") or var.initial in ("exact", "approx"):
+        return None
+    return f'{what}: {fmi} sets a variable before initialisation only when its initial is "exact" or "approx"'
+
+
+def _binding_problems(label, cname, fmu, name):
     var = fmu.by_name.get(name)
     el = f'parameter "{cname}.{name}"'
     if var is None:
@@ -662,28 +773,8 @@ def _binding_problems(label, cname, fmu, name, value):
                             f'"{name}" is an array of shape {fmu.by_name[elements[0]].shape}: bind its elements '
                             f'({elements[0]} .. {elements[-1]}) or give all its values in an SSP 2.0 .ssv')]
         return [Problem(label, el, "ssp-parameter-binding", f'component "{cname}" has no variable "{name}" to bind')]
-    if var.causality == "structuralParameter":  # an array size: a whole number (the FMU checks its range)
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or value != int(value) or value < 0:
-            return [Problem(label, el, "ssp-parameter-binding", f"is an FMI 3.0 structural parameter (an array "
-                            f"size): needs a whole number >= 0, got {value!r}")]
-        # from the XML: fmpy 0.3 reads no min/max of UInt types
-        declared = next(e for e in fmu.root.find("ModelVariables") if e.get("name") == name)
-        low, high = (int(x) if x is not None else None for x in (declared.get("min"), declared.get("max")))
-        if (low is not None and value < low) or (high is not None and value > high):
-            return [Problem(label, el, "ssp-parameter-binding", f"{value!r} is outside the structural parameter's "
-                            f"range {low if low is not None else ''} .. {high if high is not None else ''}")]
-        return []
-    settable = var.causality in ("parameter", "input") or (var.causality == "local" and var.initial in ("exact", "approx"))
-    if not settable or var.variability == "constant":
-        return [Problem(label, el, "ssp-parameter-binding", f'is not a settable parameter (causality="{var.causality}", '
-                        f'variability="{var.variability}")')]
-    ok = {"Real": (float, int), "Integer": (int,), "Enumeration": (int,), "Boolean": (bool,), "String": (str,),
-          "Binary": (bytes,)}[var.type]
-    if isinstance(value, bool) and var.type != "Boolean" or not isinstance(value, ok):
-        if not (var.type in ("Integer", "Enumeration") and isinstance(value, float) and value == int(value)):
-            return [Problem(label, el, "ssp-parameter-binding", f"{_a(type(value).__name__)} value {value!r} for {_a(var.type)} "
-                            "variable")]
-    return []
+    why = settable_problem(var, fmu.fmi_version)
+    return [Problem(label, el, "ssp-parameter-binding", why)] if why else []
 
 
 def with_parameters(system, values, where):
@@ -694,9 +785,10 @@ def with_parameters(system, values, where):
     system : System
         The system.
     values : dict
-        ``{"component.variable": value}``.
-    where : str
-        Where the values come from, for messages.
+        ``{"component.variable": value}`` (a system of one component: ``{"variable": value}``
+        too); a value may be text, read as the variable's type (:func:`typed_value`).
+    where : str or dict
+        Where the values come from, for messages (a dict: per name, "--param" for the others).
 
     Returns
     -------
@@ -706,29 +798,39 @@ def with_parameters(system, values, where):
     Raises
     ------
     SSPError
-        A key that names no component.variable, or a value the variable cannot take; ``where``
+        A key that names no component.variable, a variable that cannot be set before
+        initialisation (the rule is named), a value the variable cannot take or outside its
+        min/max; ``where``
         (e.g. a file name or '--param') is named in the message.
     """
     comps, P = {n: dict(c.parameters) for n, c in system.components.items()}, []
-    for key in values:
+    only = next(iter(comps)) if len(comps) == 1 else None
+    labels, default = (where, "--param") if isinstance(where, dict) else ({}, where)
+    entries = []  # (label, component, variable, value)
+    for key, value in values.items():
+        label = labels.get(key, default)
         cname, _, var = key.partition(".")
+        if only is not None and (cname != only or not var):  # one FMU: its variables need no prefix
+            cname, var = only, key
         if cname not in comps or not var:
-            raise SSPError(f"{where}: parameter {key!r} does not name a component.variable "
+            raise SSPError(f"{label}: parameter {key!r} does not name a component.variable "
                            f"(components: {', '.join(comps)})")
+        entries.append((label, cname, var, value))
     # structural parameters first: the arrays they size are what the other values are checked against
     for cname, comp in system.components.items():
-        given = {k.partition(".")[2]: v for k, v in values.items() if k.partition(".")[0] == cname}
-        sizes = _structural(comp.fmu, given)
+        sizes = {}
+        for label, c, var, value in entries:
+            if c == cname and _structural(comp.fmu, {var: value}):
+                found, sizes[var] = _bind(label, cname, comp.fmu, var, value)
+                P += found
+        raise_errors(P)
         if sizes:
-            P += [q for k, v in sizes.items() for q in _binding_problems(where, cname, comp.fmu, k, v)]
-            raise_errors(P)
-            system = _resize(system, cname, {**_structural(comp.fmu, comps[cname]), **sizes}, where)
+            system = _resize(system, cname, {**_structural(comp.fmu, comps[cname]), **sizes}, default)
             comps[cname].update(sizes)
-    for key, value in values.items():
-        cname, _, var = key.partition(".")
-        if var in comps[cname] and var in _structural(system.components[cname].fmu, {var: value}):
+    for label, cname, var, value in entries:
+        if _structural(system.components[cname].fmu, {var: value}):
             continue
-        found, comps[cname][var] = _bind(where, cname, system.components[cname].fmu, var, value)
+        found, comps[cname][var] = _bind(label, cname, system.components[cname].fmu, var, value)
         P += found
     raise_errors(P)
     return replace(system, components={n: replace(c, parameters=comps[n]) for n, c in system.components.items()})
@@ -788,6 +890,17 @@ def single_fmu(path, label=None):
     return system, P
 
 
+def _looks_like_xml(path):
+    """Whether a file starts like XML (after a BOM and blanks), to tell an SSD named otherwise
+    from a file that is no system at all (a campaign's JSON, a CSV)."""
+    try:
+        with open(path, "rb") as f:
+            head = f.read(256)
+    except OSError:
+        return True  # let the reader name the error
+    return head.removeprefix(b"\xef\xbb\xbf").lstrip().startswith(b"<")
+
+
 def open_system(path, workdir, label=None):
     """Read an .ssp archive (extracted into workdir/ssp) or an .ssd file, with its FMUs, or
     one .fmu as a system of its own (:func:`single_fmu`).
@@ -813,6 +926,9 @@ def open_system(path, workdir, label=None):
     if path.suffix.lower() == ".fmu":
         return single_fmu(path, label)
     if path.suffix.lower() != ".ssp":
+        if path.suffix.lower() != ".ssd" and not _looks_like_xml(path):
+            return None, [Problem(label, "", "path", "not a system: expected an .ssp archive, an .ssd file "
+                                  "(SSP XML) or an .fmu")]
         ssd, P = read_ssd(path, label)
         if ssd is None:
             return None, P

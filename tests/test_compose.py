@@ -152,7 +152,7 @@ def test_values_are_checked_at_the_call_and_typed_in_the_ssd(c_fmus, tmp_path):
     s = System("ft")
     s.add("ft", c_fmus["Feedthrough"], parameters={"enum_in": "blue", "bool_in": True, "string_in": "hi",
                                                    "int_in": 4, "real_in": 0.5})
-    with pytest.raises(CompositionError, match=r'"purple" is not an item of its enumeration \(red, green, blue\)'):
+    with pytest.raises(CompositionError, match=r"'purple' is not an item of its enumeration \(red=1, green=2, blue=3\)"):
         s.parameters({"ft.enum_in": "purple"})
     with pytest.raises(CompositionError, match='is not a settable parameter'):
         s.parameters({"ft.real_out": 1.0})
@@ -410,4 +410,4 @@ def test_cli_compose_param_of_every_type(c_fmus, tmp_path, capsys):
     err = capsys.readouterr().err
     assert "--param ft.bool_in=yes: expected true, false, 1 or 0 for Boolean variable ft.bool_in" in err
     assert run_cli("compose", ssp, f"ft={c_fmus['Feedthrough']}", "--param", "ft.enum_in=purple") == 2
-    assert '"purple" is not an item of its enumeration (red, green, blue)' in capsys.readouterr().err
+    assert "'purple' is not an item of its enumeration (red=1, green=2, blue=3)" in capsys.readouterr().err

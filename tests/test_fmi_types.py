@@ -66,7 +66,7 @@ def test_every_fmi3_type_crosses_a_connection_exactly(chain, kernel, tmp_path):
         f.seek(0)
         msg = [json.loads(m.data) for _, c, m in make_reader(f).iter_messages() if c.topic == "/b"][-1]
     props = schemas["/b"]["properties"]
-    assert props["bin_out"] == {"type": "string", "contentEncoding": "base64"}
+    assert props["bin_out"] == {"type": "string", "contentEncoding": "base64", "fmiType": "Binary"}
     assert base64.b64decode(msg["bin_out"]) == bytes.fromhex("deadbeef00")
     # a 64-bit integer beyond 2**53 is decimal text (a JSON reader's double would round it)
     assert msg["i64_out"] == "-9007199254740995" and msg["u64_out"] == "18446744073709551615"
@@ -213,9 +213,9 @@ def test_structural_parameters_in_a_system_rewire_and_refuse_by_name(c_fmus3, tm
     assert res["a.total"][-1] == pytest.approx(3.0) and "a.x[3]" in res and "b.x[3]" not in res
     with pytest.raises(SSPError, match=r"with b.n = 1 the element b.u\[2\] of connection a.total -> b.u\[2\]"):
         simulate(path, parameters={"b.n": 1})
-    with pytest.raises(SSPError, match=r"structural parameter \(an array size\): needs a whole number"):
+    with pytest.raises(SSPError, match=r'"a.n": a float value 2.5 for an Integer variable'):
         simulate(path, parameters={"a.n": 2.5})
-    with pytest.raises(SSPError, match=r"9 is outside the structural parameter's range 1 .. 8"):
+    with pytest.raises(SSPError, match=r'"a.n": 9 is above its max 8'):  # from the XML: fmpy reads no UInt max
         simulate(path, parameters={"a.n": 9})
     with pytest.raises(SSPError, match=r'has no variable "k\[3\]"'):
         simulate(path, parameters={"a.k[3]": 1.0})  # n is 2

@@ -8,7 +8,8 @@
     dobsim new component NAME [--kind K]      a component template and its test (docs/components.md)
     dobsim run SYSTEM.ssp [options]           co-simulate, write CSV + MCAP, print a summary
     dobsim sweep SYSTEM.ssp [design] [options] parameter sweep / Monte-Carlo campaign on Dask
-    dobsim plot RESULT.csv [SIGNAL ...]       PNG of recorded signals (cases.parquet: --x, --y)
+    dobsim plot RESULT [SIGNAL ...]           PNG of recorded signals (.csv, .mcap, runs/<id>.parquet;
+                                              --same-axes: one axis; cases.parquet: --x, --y)
     dobsim check PATH ... [--format F]        FMU / SSP compliance checks (exit 0/1/2)
     dobsim compose OUT.ssp NAME=X.fmu ... [--connect SRC:DST] [--auto-connect] [--param C.V=X]
                                               write a system of your FMUs (SSP 1.0, 2.0 for arrays)
@@ -102,14 +103,16 @@ def _cmd_run(args):
         signal.signal(signum, signal.SIG_DFL)  # a second signal acts at once
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, stop)
+    if args.quiet:  # -q: no progress bar, no warnings
+        warnings.simplefilter("ignore")
     try:
         res = simulate(args.system, parameters=dict(args.param), ssv=args.ssv, out_dir=out,
-                       progress=not args.quiet, keep=False, replace=args.force, master=args.master,
+                       progress=not args.quiet, keep=False, replace=True, master=args.master,
                        step=args.step, stop=args.stop, rates=dict(args.rate),
                        order=args.order.split(",") if args.order else None,
                        record_every=args.record_every, divergence_limit=args.divergence_limit,
                        convention=args.convention, kernel=args.kernel, event_mode=args.event_mode,
-                       early_return=args.early_return)
+                       early_return=args.early_return, input=args.input, record=tuple(args.record))
     except Interrupted as err:
         name = signal.Signals(err.signum).name
         print(f"{name}: {err}; {_rows(err.result)} rows kept in {out}/results.csv and results.mcap",
@@ -150,7 +153,15 @@ def _cmd_plot(args):
     if args.x or args.y:
         print(plot_cases(args.result, args.x, args.y, args.output))
         return
-    print(plot(args.result, args.signals, args.output))
+    print(plot(args.result, args.signals, args.output, same_axes=args.same_axes))
+
+
+def _papers(kind):
+    """The papers with a studies/<paper>/<kind>.py (found without importing them)."""
+    import importlib.util
+    spec = importlib.util.find_spec("dobsim.studies")
+    folders = [Path(p) for p in (spec.submodule_search_locations or ())] if spec else []
+    return sorted(d.name for f in folders for d in f.iterdir() if (d / f"{kind}.py").is_file())
 
 
 def _plugin(kind, name, argv):
@@ -200,13 +211,19 @@ def _dispatch(argv):
         from dobsim.studies._harness import main as reproduce
         return reproduce(argv[1:])
     if argv and argv[0] == "synth":
+        papers = _papers("synth")
+        usage = f"usage: dobsim synth PAPER [args]  (PAPER: {', '.join(papers)}; dobsim synth PAPER --help for its args)"
+        if len(argv) >= 2 and argv[1] in ("-h", "--help"):
+            print(usage)
+            return 0
         if len(argv) < 2 or argv[1].startswith("-"):
-            raise SystemExit(f"usage: dobsim {argv[0]} PAPER [args]")
+            raise SystemExit(usage)
         require("papers", f"dobsim {argv[0]}")
         return _plugin(argv[0], argv[1], argv[2:]) or 0
 
-    p = argparse.ArgumentParser(prog="dobsim", description=__doc__.split("\n")[0],
-                                formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
+    first, _, usage = __doc__.partition("\n")
+    p = argparse.ArgumentParser(prog="dobsim", description=first.replace("``", ""),
+                                formatter_class=argparse.RawDescriptionHelpFormatter, epilog=usage.strip("\n"))
     from dobsim import __version__
     p.add_argument("--version", action="version", version=f"dobsim {__version__}")
     sub = p.add_subparsers(dest="cmd", required=True)
@@ -243,8 +260,15 @@ def _dispatch(argv):
     r.add_argument("--order", help="Gauss-Seidel order, comma-separated component names")
     r.add_argument("--out", help="results folder (default: results/<system>)")
     r.add_argument("--record-every", type=int, default=1, help="keep every N-th step")
+    r.add_argument("--input", metavar="FILE.csv",
+                   help="drive unconnected inputs from a table: time, then component.variable columns "
+                        "(linear for continuous Reals, previous value otherwise, as FMPy)")
+    r.add_argument("--record", nargs="+", action="extend", default=[], metavar="PATTERN",
+                   help="record these (globs on component.variable; locals and parameters too; "
+                        "default: every output)")
     r.add_argument("--divergence-limit", type=float,
-                   help="stop when |output| exceeds it (default: the SSD's, else 1e8)")
+                   help="stop when a Real |output| exceeds it (default: the SSD's annotation, else no limit; "
+                        "non-finite outputs always stop the run)")
     r.add_argument("--convention", choices=["dobsim", "fmpy", "libcosim"], default="dobsim",
                    help="option group reproducing that tool's run (README: Use in other FMI tools)")
     r.add_argument("--kernel", choices=["compiled", "python"], default="compiled",
@@ -255,8 +279,10 @@ def _dispatch(argv):
                    help="FMI 3.0: do not let FMUs return early from fmi3DoStep")
     r.add_argument("--plot", action="store_true", help="also write results.png")
     r.add_argument("--layout", action="store_true", help="also write layout.foxglove.json (a panel per component)")
-    r.add_argument("--force", action="store_true", help="replace the results of an earlier run in --out")
-    r.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    r.add_argument("--force", action="store_true",
+                   help="accepted for older scripts: an earlier run's results in --out are always replaced "
+                        "(a folder holding other files is refused)")
+    r.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no warnings")
     r.set_defaults(fn=_cmd_run)
 
     from dobsim.cli.sweep import add_arguments as sweep_arguments
@@ -264,10 +290,12 @@ def _dispatch(argv):
     sweep_arguments(sw)
     sw.set_defaults(fn=_cmd_sweep)
 
-    pl = sub.add_parser("plot", help="plot a results.csv, or a metric of a campaign's cases.parquet")
-    pl.add_argument("result")
-    pl.add_argument("signals", nargs="*")
+    pl = sub.add_parser("plot", help="plot a run's results (results.csv, results.mcap, runs/<id>.parquet), "
+                                     "or a metric of a campaign's cases.parquet")
+    pl.add_argument("result", help="results.csv, results.mcap, a campaign's runs/<id>.parquet or cases.parquet")
+    pl.add_argument("signals", nargs="*", help="component.variable names (default: every numeric signal)")
     pl.add_argument("-o", "--output")
+    pl.add_argument("--same-axes", action="store_true", help="every signal on one axis")
     pl.add_argument("--x", action="append", default=[], metavar="PARAM",
                     help="cases.parquet: the parameter(s) on the axes (two: a heat map)")
     pl.add_argument("--y", metavar="METRIC", help="cases.parquet: the metric plotted")

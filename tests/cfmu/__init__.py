@@ -46,6 +46,9 @@ FMI 2.0 models (``MODELS``; value references in brackets; full variable lists in
   doStep whose interval reaches t_end integrates to t_end and returns fmi2Discard with
   fmi2Terminated true and fmi2LastSuccessfulTime = t_end (the Reference-FMUs' Stair).
   DefaultExperiment stop 10, stepSize 0.2.
+- ``Vector``: a vector input flattened into scalars ``u[1]`` [1], ``u[2]`` [2], ``u[3]`` [3]
+  (starts 1 2 3), as FMI 2.0 FMUs (pythonfmu's) carry vectors; output ``y`` [4] = their sum
+  (depends on each). DefaultExperiment stop 1, stepSize 0.1.
 - ``Once``: Gain's variables and behaviour, with canBeInstantiatedOnlyOncePerProcess: a second
   fmi2Instantiate while an instance of the same loaded library is alive returns NULL (logged).
 
@@ -112,7 +115,8 @@ import fmpy
 __all__ = ["MODELS", "MODELS3", "BuildError", "build", "build3", "build_all", "build_all3"]
 
 HERE = Path(__file__).resolve().parent
-MODELS = ("Counter", "Feedthrough", "Oscillator", "NoDeps", "Crash", "Hang", "Gain", "Lag", "Once", "Stair")
+MODELS = ("Counter", "Feedthrough", "Oscillator", "NoDeps", "Crash", "Hang", "Gain", "Lag", "Once", "Stair",
+          "Vector")
 MODELS3 = ("Gain3", "Lag3", "Stop3", "Feedthrough3", "Sampler3", "Typed3", "Integrators3")
 HEADERS = Path(fmpy.__file__).parent / "c-code"
 CFLAGS = ("-fPIC", "-O2", "-Wall", "-Wextra", "-Werror", "-fvisibility=hidden")

@@ -30,7 +30,10 @@ def breakdown(ssp, stop):
     import dobsim.orchestrator.fmu as F
     from dobsim.orchestrator import RunOptions as Options, Simulation
     acc = defaultdict(float)
-    originals = {m: getattr(F.Instance, m) for m in ("do_step", "get_outputs", "set_inputs")}
+    # the FMI 2.0 instance's doStep, and the get/set of every port (the base class's read/write)
+    calls = {"do_step": (F.Instance2, "do_step"), "get_outputs": (F.Instance, "read"),
+             "set_inputs": (F.Instance, "write")}
+    originals = {m: getattr(cls, attr) for m, (cls, attr) in calls.items()}
 
     def wrap(meth, orig):
         def w(self, *a):
@@ -40,7 +43,7 @@ def breakdown(ssp, stop):
             return r
         return w
     for m, o in originals.items():
-        setattr(F.Instance, m, wrap(m, o))
+        setattr(calls[m][0], calls[m][1], wrap(m, o))
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -55,7 +58,7 @@ def breakdown(ssp, stop):
         sim.close()
     finally:
         for m, o in originals.items():
-            setattr(F.Instance, m, o)
+            setattr(calls[m][0], calls[m][1], o)
     return total / n * 1e6, {k: v / n * 1e6 for k, v in acc.items()}
 
 

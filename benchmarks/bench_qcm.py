@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import tempfile
+from pathlib import Path
 import time
 import warnings
 
@@ -78,7 +79,7 @@ def direct_split(stop):
     return total, parts
 
 
-def closed_loop(stop, repeat):
+def closed_loop(stop, repeat, build=None):
     from dobsim.orchestrator import simulate
     from dobsim.studies.qcm import direct
     from dobsim.studies._harness import ensure_build
@@ -88,7 +89,8 @@ def closed_loop(stop, repeat):
         direct.run("S2", stop=stop)
         t_direct = min(t_direct, time.perf_counter() - t0)
     with tempfile.TemporaryDirectory() as tmp:
-        ssps = {"s2_dob": ensure_build(tmp, progress=lambda m: None) / "ssp" / "qcm" / "s2_dob.ssp"}
+        folder = Path(build) if build else ensure_build(tmp, progress=lambda m: None)
+        ssps = {"s2_dob": folder / "ssp" / "qcm" / "s2_dob.ssp"}
         t_fmu = np.inf
         for _ in range(repeat):
             with warnings.catch_warnings():
@@ -109,6 +111,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--stop", type=float, default=5.0, help="closed-loop horizon [s] (S2 is 40 s)")
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--build", help="a `dobsim build --out` folder (default: build into a temporary one)")
     args = ap.parse_args(argv)
     print("EKF cost per sample [us] (spec S4: n=4 56 algebra / 130 total; n=7 54 / 205)")
     print(f"  {'n':>3s}{'algebra':>10s}{'M,N,dM,dN':>11s}{'total':>9s}{'spec total':>12s}")
@@ -116,7 +119,7 @@ def main(argv=None):
         a, m, tot = ekf_cost(n, args.repeat)
         print(f"  {n:3d}{a:10.1f}{m:11.1f}{tot:9.1f}{spec:12d}")
     steps = int(round(args.stop / 1e-3))
-    t_direct, t_fmu, t_setup = closed_loop(args.stop, args.repeat)
+    t_direct, t_fmu, t_setup = closed_loop(args.stop, args.repeat, args.build)
     print(f"\nClosed-loop S2 (robot B, DOB bench), {args.stop:g} s = {steps} steps of 1 ms, 7 components")
     print(f"  direct (no FMI):        {t_direct:7.2f} s  = {t_direct / steps * 1e6:6.0f} us/step")
     print(f"  FMUs + orchestrator:    {t_fmu:7.2f} s  = {(t_fmu - t_setup) / steps * 1e6:6.0f} us/step "

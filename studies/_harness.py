@@ -19,6 +19,7 @@ import importlib
 import json
 import math
 import multiprocessing
+import os
 import shlex
 import sys
 import time
@@ -134,7 +135,8 @@ def _scheduler(workers, scheduler):
         return scheduler, None
     # allowed-failures 0: a case whose worker dies fails at once (the campaign engine's rule)
     with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
-        cluster = LocalCluster(n_workers=workers or 1, threads_per_worker=1, processes=True, host="127.0.0.1",
+        cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                               host="127.0.0.1",
                                dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
     return cluster.scheduler_address, cluster
 
@@ -153,7 +155,7 @@ def run_cases(cases, workers=None, scheduler=None, store="campaigns", progress=p
     cases : list of (Case, pathlib.Path)
         Each case with the archive it runs.
     workers : int, optional
-        Worker processes of the local Dask cluster (default 1).
+        Worker processes of the local Dask cluster (default: one per core).
     scheduler : str, optional
         Address of a running Dask scheduler (``tcp://HOST:8786``) instead of a local cluster.
     store : str or pathlib.Path, optional
@@ -737,7 +739,8 @@ def _parser():
     ap.add_argument("--quick", action="store_true", help="the paper's documented quick subset and tolerances")
     ap.add_argument("--only", metavar="SCENARIO,...", help="scenario key prefixes to run")
     g = ap.add_mutually_exclusive_group()
-    g.add_argument("--workers", type=int, metavar="N", help="worker processes of a local Dask cluster (default 1)")
+    g.add_argument("--workers", type=int, metavar="N",
+                   help="worker processes of a local Dask cluster (default: one per core, as dobsim sweep)")
     g.add_argument("--scheduler", metavar="ADDR", help="address of a running Dask scheduler (tcp://HOST:8786)")
     ap.add_argument("--build", default=str(ROOT / "build"),
                     help="build folder, rebuilt when the sources changed (default: the checkout's build/)")

@@ -1129,7 +1129,7 @@ def _result(recorder, summary, ex, keep):
     if keep:
         res = recorder.result
     else:
-        res = Result(ex.names, ex.units, ex.metadata(), ex.types, ex.string_names)
+        res = Result(ex.names, ex.units, ex.metadata(), ex.types, ex.string_names, ex.string_kinds)
         res.meta.update(rows=summary.rows, last_time=summary.last)
     if res is None:
         return None

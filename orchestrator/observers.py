@@ -98,7 +98,8 @@ class Recorder(Observer):
         columns, meta
             As in :class:`Observer`.
         """
-        self.result = Result(columns.names, columns.units, meta, columns.types, columns.string_names)
+        self.result = Result(columns.names, columns.units, meta, columns.types, columns.string_names,
+                             columns.string_kinds)
 
     def recorded(self, times, data, strings, k):
         """Append the rows to :attr:`result`.
@@ -148,7 +149,8 @@ class CsvWriter(Observer):
             w = csv.writer(f)
             w.writerow(header)
             w.writerow(["s"] + columns.units + columns.string_units)
-            w.writerow(["Real"] + columns.types + ["String"] * len(columns.string_names))  # read_csv's types
+            kinds = list(columns.string_kinds) or ["String"] * len(columns.string_names)
+            w.writerow(["Real"] + columns.types + kinds)  # read_csv's types
         self._strings = list(columns.string_names)
         self._kinds = list(columns.string_kinds) or ["String"] * len(self._strings)
         self._f = open(self.path, "wb", buffering=0)

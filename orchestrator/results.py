@@ -27,13 +27,15 @@ class Result:
     types : sequence of str, optional
         The numeric columns' types (default: Real).
     string_names : sequence of str, optional
-        The String columns.
+        The object columns: String, Binary and 64-bit integer signals.
+    string_types : sequence of str, optional
+        Their kinds, "String", "Binary" (values are bytes) or "Int64" (Python ints; default: String).
 
     Attributes
     ----------
     names, units, types : list of str
         Every column ``component.variable``, its unit ('' when none) and FMI type: the numeric
-        columns first, then the String columns (type "String").
+        columns first, then the object columns (type "String", "Binary" or "Int64").
     numeric_names : list of str
         The numeric columns, those of :attr:`data` in order.
     strings : dict
@@ -42,11 +44,12 @@ class Result:
         System, master, step, parameters, seeds and how the run ended.
     """
 
-    def __init__(self, names, units, meta, types=None, string_names=()):
+    def __init__(self, names, units, meta, types=None, string_names=(), string_types=None):
         self.numeric_names, self._units, self.meta = list(names), list(units), dict(meta)
         self._types = list(types) if types is not None else ["Real"] * len(self.numeric_names)
         self._index = {n: i for i, n in enumerate(self.numeric_names)}
         self.strings = {n: [] for n in string_names}
+        self._string_types = list(string_types) if string_types else ["String"] * len(self.strings)
         self._chunks_t, self._chunks = [], []
         self._time, self._data = np.empty(0), np.empty((0, len(self.numeric_names)))
         self.snapshot = None
@@ -61,7 +64,7 @@ class Result:
 
     @property
     def types(self):
-        return self._types + ["String"] * len(self.strings)
+        return self._types + self._string_types
 
     def to_pandas(self):
         """The rows as a pandas DataFrame: column ``time`` [s], then every signal (numbers as
@@ -234,17 +237,18 @@ def read_csv(path):
     numeric, strings = [], []
     for j, name in enumerate(header[1:], 1):
         if types[j] != "Real":  # the types row says (String columns may hold digits)
-            (strings if types[j] == "String" else numeric).append(j)
+            (strings if types[j] in OBJECT_TYPES else numeric).append(j)
             continue
         try:
             [float(r[j]) for r in body[:1]]
             numeric.append(j)
         except ValueError:
             strings.append(j)
+    kinds = [types[j] if types[j] in OBJECT_TYPES else "String" for j in strings]
     res = Result([header[j] for j in numeric], [units[j] for j in numeric], {}, [types[j] for j in numeric],
-                 string_names=[header[j] for j in strings])
+                 string_names=[header[j] for j in strings], string_types=kinds)
     data = _numbers(path, header, body, [0] + numeric)
-    res.add(data[:, 0], data[:, 1:], {header[j]: [r[j] for r in body] for j in strings})
+    res.add(data[:, 0], data[:, 1:], {header[j]: [_from_text(r[j], k) for r in body] for j, k in zip(strings, kinds)})
     return res
 
 
@@ -330,24 +334,42 @@ def read_mcap(path):
                 rows[channel.id].append((message.sequence, json.loads(message.data)))
     except (McapError, OSError, KeyError, ValueError, struct.error) as err:
         raise ValueError(f"{path}: not a results.mcap of dobsim ({err})") from None
-    numeric, units, types, strings, time, data = [], [], [], {}, None, []
+    numeric, units, types, strings, kinds, time, data = [], [], [], {}, [], None, []
     for cid, (comp, fields) in channels.items():
         msgs = [m for _, m in sorted(rows[cid], key=lambda r: r[0])]
         if time is None:
             time = np.array([m["time"] for m in msgs], dtype=float)
         for var, prop in fields:
             key = f"{comp}.{var}"
-            if prop.get("type") == "string":
-                strings[key] = [m[var] for m in msgs]
+            kind = prop.get("fmiType")
+            if prop.get("type") == "string" or kind in OBJECT_TYPES:
+                kind = kind if kind in OBJECT_TYPES else "String"
+                strings[key] = [_from_json(m[var], kind) for m in msgs]
+                kinds.append(kind)
                 continue
             numeric.append(key)
             units.append(prop.get("unit", ""))
             types.append(prop.get("fmiType", {"integer": "Integer", "boolean": "Boolean"}.get(prop.get("type"), "Real")))
             data.append([float(m[var]) for m in msgs])
-    res = Result(numeric, units, meta, types, list(strings))
+    res = Result(numeric, units, meta, types, list(strings), kinds)
     time = np.empty(0) if time is None else time
     res.add(time, np.array(data, dtype=float).T.reshape(len(time), len(numeric)), strings)
     return res
+
+
+OBJECT_TYPES = ("String", "Binary", "Int64")  # the kinds of the object columns
+
+
+def _from_text(text, kind):
+    """A CSV field of an object column as its value (Binary: hex, Int64: decimal)."""
+    return bytes.fromhex(text) if kind == "Binary" else int(text) if kind == "Int64" else text
+
+
+def _from_json(value, kind):
+    """An MCAP JSON field of an object column as its value (Binary: base64; Int64: an integer,
+    or its decimal text beyond 2**53)."""
+    import base64
+    return base64.b64decode(value) if kind == "Binary" else int(value) if kind == "Int64" else value
 
 
 def read_parquet(path):

@@ -219,3 +219,17 @@ def test_structural_parameters_in_a_system_rewire_and_refuse_by_name(c_fmus3, tm
         simulate(path, parameters={"a.n": 9})
     with pytest.raises(SSPError, match=r'has no variable "k\[3\]"'):
         simulate(path, parameters={"a.k[3]": 1.0})  # n is 2
+
+
+def test_read_results_gives_back_binary_and_exact_64_bit_integers(chain, tmp_path):
+    """results.csv (hex, decimal) and results.mcap (base64, JSON integer or decimal text) read back
+    as the run's own Result: bytes and Python ints, equal element for element."""
+    from dobsim import read_results
+    path, _ = chain
+    res = simulate(path, out_dir=tmp_path / "r", keep=True)
+    for name in ("results.csv", "results.mcap"):
+        back = read_results(tmp_path / "r" / name)
+        assert back.types == res.types and back.names == res.names, name
+        for col in ("b.i64_out", "b.u64_out", "b.bin_out", "b.str_out"):
+            assert back[col] == res[col], (name, col)
+        assert np.array_equal(back.data, res.data), name

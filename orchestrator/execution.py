@@ -43,7 +43,7 @@ from dobsim.orchestrator.system import open_system, read_ssv, with_parameters
 from dobsim.errors import Interrupted, OutputError, SimulationError  # noqa: F401 (raised here)
 
 # Each convention is the option group with which dobsim reproduces that tool's run bit for bit
-# (README, "Use in other FMI tools"); explicit options override it.
+# (README, "Use dobsim's FMUs elsewhere"); explicit options override it.
 CONVENTIONS = {
     "dobsim": dict(),
     "libcosim": dict(master="jacobi", unit_rates=True),

@@ -1,4 +1,4 @@
-"""The README's table "What dobsim hosts, feature by feature", walked row by row: each row's
+"""The table "What dobsim hosts, feature by feature" (docs/fmi3-and-ssp2.md), walked row by row: each row's
 feature is exercised on a C test FMU (tests/cfmu), and the outcome — hosted (it runs and gives
 the values the FMU was given) or refused by name (dobsim check: unsupported-feature, a warning,
 exit 0) — must be the one the table states. A row without a scenario here, or a scenario
@@ -17,12 +17,12 @@ from dobsim.orchestrator import SSPError
 from dobsim.orchestrator.check import check_paths
 
 pytestmark = pytest.mark.filterwarnings("ignore:inputs? .* (is|are) not connected:UserWarning")
-README = Path(__file__).resolve().parent.parent / "README.md"
+TABLE = Path(__file__).resolve().parent.parent / "docs" / "fmi3-and-ssp2.md"
 
 
 def table():
-    """{feature: status} of the README's table."""
-    text = README.read_text()
+    """{feature: status} of the table in docs/fmi3-and-ssp2.md."""
+    text = TABLE.read_text()
     body = text.split("| feature | FMI | dobsim |", 1)[1].split("\n\n", 1)[0]
     rows = [line.split("|")[1:-1] for line in body.strip().splitlines()[1:]]
     return {feature.strip(): status.strip() for feature, _, status in rows}

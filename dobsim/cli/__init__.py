@@ -270,7 +270,7 @@ def _dispatch(argv):
                    help="stop when a Real |output| exceeds it (default: the SSD's annotation, else no limit; "
                         "non-finite outputs always stop the run)")
     r.add_argument("--convention", choices=["dobsim", "fmpy", "libcosim"], default="dobsim",
-                   help="option group reproducing that tool's run (README: Use in other FMI tools)")
+                   help="option group reproducing that tool's run (README: Use dobsim's FMUs elsewhere)")
     r.add_argument("--kernel", choices=["compiled", "python"], default="compiled",
                    help="stepping loop: compiled (default) or the Python reference (identical results)")
     r.add_argument("--no-event-mode", dest="event_mode", action="store_false", default=None,

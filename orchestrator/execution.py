@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from dobsim.orchestrator.algorithms import ALGORITHMS, GaussSeidel, dependency_order
+from dobsim.orchestrator import me
 from dobsim.orchestrator.fmu import FMUError, open_instance
 from dobsim.orchestrator.fmumodel import OBJECT_KINDS, column_kind
 from dobsim.orchestrator.observers import Columns, CsvWriter, McapWriter, Observer, Progress, Recorder, Summary
@@ -105,6 +106,15 @@ class RunOptions:
         FMI 3.0: use Event Mode with FMUs that have it (``hasEventMode``), and let FMUs that may
         return early from fmi3DoStep do so (the step then continues from there); default True,
         False in the fmpy convention (FMPy's defaults).
+    interface : {'me', 'cs'} or dict, optional
+        The interface of FMUs that offer both, for every component or as {component: 'me' | 'cs'}
+        (default: co-simulation when offered, else Model Exchange; :mod:`orchestrator.me`).
+    solver : {'cvode', 'euler', 'rk4'}, optional
+        The integrator of Model Exchange components (default 'cvode').
+    rtol, atol : float, optional
+        CVODE's tolerances (default FMPy's: rtol 1e-5, atol rtol times each state's nominal).
+    solver_step : float, optional
+        The fixed step of Euler and RK4 [s] (default: the communication step).
     """
     master: str | None = None
     step: float | None = None
@@ -124,6 +134,11 @@ class RunOptions:
     resume_from: dict | None = None
     event_mode: bool | None = None
     early_return: bool | None = None
+    interface: object = None
+    solver: str | None = None
+    rtol: float | None = None
+    atol: float | None = None
+    solver_step: float | None = None
 
 
 @dataclass(frozen=True)
@@ -431,8 +446,11 @@ class Execution:
                                self.string_kinds)
         self.sig = np.zeros(len(self.names))
         self.strings = [_ZERO[k] for k in self.string_kinds]
+        o = self.options
+        solver = me.solver_options(o.solver, o.rtol, o.atol, o.solver_step, s.stop - s.start, s.step)
+        interface = me.interfaces({n: c.fmu for n, c in system.components.items()}, o.interface)
         for i, (name, comp) in enumerate(system.components.items()):
-            inst = open_instance(name, comp.fmu, self.workdir / "fmus" / f"{i:03d}")
+            inst = open_instance(name, comp.fmu, self.workdir / "fmus" / f"{i:03d}", interface[name], solver)
             if inst.fmi3:  # FMI 3.0 capabilities the run may decline
                 inst.event_mode &= s.event_mode
                 inst.early_return_allowed &= s.early_return

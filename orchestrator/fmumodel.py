@@ -79,7 +79,7 @@ class Variable:
 
 @dataclass(frozen=True)
 class FmuModel:
-    """An FMI 2.0 or FMI 3.0 co-simulation FMU as declared by its modelDescription.xml.
+    """An FMI 2.0 or FMI 3.0 FMU (co-simulation, or FMI 2.0 Model Exchange) as declared by its modelDescription.xml.
 
     ``feedthrough[output]`` names the inputs the output depends on directly (an Unknown without a
     ``dependencies`` attribute depends on every input; an element of an FMI 3.0 array output
@@ -102,6 +102,7 @@ class FmuModel:
     md: object = field(repr=False, default=None)
     root: object = field(repr=False, default=None)
     aliases: dict = field(default_factory=dict)  # FMI 3.0 <Alias> name -> the aliased variable's name
+    co_simulation: bool = True  # offers Co-Simulation (else Model Exchange only)
 
     @property
     def by_name(self):
@@ -261,6 +262,20 @@ def read_model_description(path, label=None):
     return root, P
 
 
+def version_is_2(root):
+    """True for an FMI 2.0 model description (root element).
+
+    Parameters
+    ----------
+    root : Element
+
+    Returns
+    -------
+    bool
+    """
+    return root.get("fmiVersion") == "2.0"
+
+
 def read_fmu(path, label=None):
     """Read an FMU file.
 
@@ -281,12 +296,13 @@ def read_fmu(path, label=None):
     root, P = read_model_description(path, label)
     if root is None:
         return None, P
-    if root.find("CoSimulation") is None:
+    me_only = root.find("CoSimulation") is None and root.find("ModelExchange") is not None
+    if root.find("CoSimulation") is None and not (me_only and version_is_2(root)):
         offers = [n for tag, n in (("ModelExchange", "Model Exchange"), ("ScheduledExecution", "Scheduled Execution"))
                   if root.find(tag) is not None]
         return None, P + [Problem(label, "fmiModelDescription", "unsupported-feature",
                                   f"the FMU offers {' and '.join(offers) or 'no interface'} only (no CoSimulation "
-                                  "element): dobsim hosts co-simulation FMUs")]
+                                  "element): dobsim hosts co-simulation FMUs and FMI 2.0 Model Exchange FMUs")]
     from fmpy import read_model_description as fmpy_read
     try:
         md = fmpy_read(str(path), validate=False)
@@ -298,7 +314,7 @@ def read_fmu(path, label=None):
     variables = tuple(e for v in md.modelVariables if v.name not in aliases for e in _variables(v))
     feedthrough = _feedthrough(md, variables)
     exp = md.defaultExperiment
-    cs = md.coSimulation
+    cs = md.coSimulation or md.modelExchange  # the interface a run uses by default
     model = FmuModel(
         path=path, label=label, fmi_version=root.get("fmiVersion"), guid=md.guid or "",
         model_identifier=cs.modelIdentifier, description=md.description or "",
@@ -306,7 +322,7 @@ def read_fmu(path, label=None):
         default_step=float(exp.stepSize) if exp is not None and exp.stepSize else None,
         can_get_set_state=bool(cs.canGetAndSetFMUstate), can_serialize_state=bool(cs.canSerializeFMUstate),
         model_exchange=md.modelExchange is not None, units=base_units(md.unitDefinitions), md=md, root=root,
-        aliases=aliases)
+        aliases=aliases, co_simulation=md.coSimulation is not None)
     clocks = [v.name for v in variables if v.fmi_type == "Clock"]
     if clocks:  # clocked partitions need event mode and clock ticks between communication points
         P.append(Problem(label, "ModelVariables", "unsupported-feature",

@@ -328,7 +328,7 @@ def components_of(ex):
 def unsupported(ex):
     """Why the kernel cannot step this Execution (None when it can): a signal of a type it
     does not carry (String, Binary; FMI 3.0: Int64 and UInt64, carried exactly by the Python loop),
-    or an FMI 3.0 FMU that uses Event Mode or may return early.
+    an FMI 3.0 FMU that uses Event Mode or may return early, or a Model Exchange component.
 
     Parameters
     ----------
@@ -341,6 +341,8 @@ def unsupported(ex):
     """
     for name, w in ex.wired.items():
         fmi3 = ex.instances[name].fmi3
+        if getattr(ex.instances[name], "interface", "cs") == "me":
+            return f"component {name!r}: Model Exchange components are integrated by the Python kernel only"
         for flag, what in (("event_mode", "Event Mode (hasEventMode)"), ("early_return_allowed", "early return from fmi3DoStep")):
             if getattr(ex.instances[name], flag, False):
                 return f"component {name!r}: {what} is hosted by the Python kernel only"

@@ -54,7 +54,8 @@ def _cmd_run(args):
                        order=args.order.split(",") if args.order else None,
                        record_every=args.record_every, divergence_limit=args.divergence_limit,
                        convention=args.convention, kernel=args.kernel, event_mode=args.event_mode,
-                       early_return=args.early_return)
+                       early_return=args.early_return, interface=args.interface, solver=args.solver,
+                       rtol=args.rtol, atol=args.atol, solver_step=args.solver_step)
     except Interrupted as err:
         name = signal.Signals(err.signum).name
         print(f"{name}: {err}; {_rows(err.result)} rows kept in {out}/results.csv and results.mcap",
@@ -181,6 +182,12 @@ def _dispatch(argv):
                    help="FMI 3.0: do not use Event Mode with FMUs that have it")
     r.add_argument("--no-early-return", dest="early_return", action="store_false", default=None,
                    help="FMI 3.0: do not let FMUs return early from fmi3DoStep")
+    r.add_argument("--interface", choices=["me", "cs"],
+                   help="FMI interface of FMUs that offer both (default: cs; ME-only FMUs run as ME)")
+    r.add_argument("--solver", choices=["cvode", "euler", "rk4"], help="Model Exchange integrator (default cvode)")
+    r.add_argument("--rtol", type=float, help="CVODE relative tolerance (default 1e-5, as FMPy)")
+    r.add_argument("--atol", type=float, help="CVODE absolute tolerance (default rtol x each state's nominal)")
+    r.add_argument("--solver-step", type=float, help="Euler / RK4 step [s] (default: the communication step)")
     r.add_argument("--plot", action="store_true", help="also write results.png")
     r.add_argument("--force", action="store_true", help="replace the results of an earlier run in --out")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar")

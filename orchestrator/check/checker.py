@@ -259,7 +259,37 @@ def check_model_description(root, label):
                     "an input nor a variable with initial exact/approx")
     if init_idx != sorted(init_idx):
         add("ModelStructure/InitialUnknowns", "model-structure-initial-unknowns", "Unknowns are not ordered by index")
+    if root.find("ModelExchange") is not None:
+        P += _model_exchange_problems(root, by_index, deriv_idx, add)
     return P
+
+
+def _model_exchange_problems(root, by_index, deriv_idx, add):
+    """FMI 2.0 Model Exchange (3.1, 2.2.8): every Real with a derivative attribute is a state
+    derivative listed in ModelStructure/Derivatives, naming a continuous Real state;
+    numberOfEventIndicators is a whole number >= 0. Problems go through ``add``; returns []."""
+    derivs = [i for i, sv in by_index.items()
+              if sv.find("Real") is not None and sv.find("Real").get("derivative") is not None]
+    for i in derivs:
+        sv = by_index[i]
+        el = _var_label(sv)
+        ref = sv.find("Real").get("derivative")
+        state = by_index.get(int(ref)) if ref.isdigit() else None
+        if state is None or state.find("Real") is None:
+            add(el, "model-exchange", f'derivative="{ref}" is not the index of a Real variable (the state)')
+        elif state.get("variability", "continuous") != "continuous":
+            add(el, "model-exchange", f'its state "{state.get("name")}" (derivative="{ref}") is not continuous')
+        if i not in deriv_idx:
+            add(el, "model-exchange", "is a state derivative (derivative attribute) missing from "
+                "ModelStructure/Derivatives")
+    for i in deriv_idx:
+        if i not in derivs and i in by_index:
+            add(_var_label(by_index[i]), "model-exchange",
+                "is listed in ModelStructure/Derivatives but has no derivative attribute")
+    n = root.get("numberOfEventIndicators", "0")
+    if not n.isdigit():
+        add("fmiModelDescription", "model-exchange", f'numberOfEventIndicators="{n}" is not a whole number >= 0')
+    return []
 
 
 
@@ -420,7 +450,8 @@ def _dynamic_one(path):
     def run_once(run):
         inst = None
         try:
-            inst = open_instance(f"check{run}", fmu, tmp / f"run{run}")
+            # Model Exchange when the FMU has no co-simulation interface (integrated by dobsim)
+            inst = open_instance(f"check{run}", fmu, tmp / f"run{run}", "cs" if fmu.co_simulation else "me")
             inst.instantiate(start)
             for v in ins:
                 inst.set_value(v, v.start)
@@ -464,6 +495,8 @@ def _dynamic_one(path):
                 inst.call(f["get"], ctypes.byref(state))
                 first = get(t + step) if inst.do_step(t, step) else None
                 inst.call(f["set"], state)
+                if getattr(inst, "interface", "cs") == "me":
+                    inst.restart(t)  # the integrator starts again from the restored states
                 again = get(t + step) if inst.do_step(t, step) else None
                 inst.call(f["free"], ctypes.byref(state))
                 if first is not None and again is not None and not np.array_equal(first, again):

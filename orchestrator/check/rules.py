@@ -42,6 +42,9 @@ RULES = {
     "binary-native-host": "(house rule, --strict) a binary that uses the Python C API lists libpython "
                           "as a dependency, so that it loads in a native host",
     # FMU smoke run
+    "model-exchange": "(FMI 2.0 Model Exchange) every state derivative is a Real with a derivative attribute "
+                      "naming a continuous Real state, listed in ModelStructure/Derivatives; "
+                      "numberOfEventIndicators is a whole number",
     "dynamic-status": "every FMI call of the smoke run (instantiate .. doStep .. free) returns fmi2OK / fmi3OK",
     "dynamic-finite": "every Real (FMI 3.0: Float32/Float64) output of the smoke run is finite",
     "dynamic-repeat": "a second instance in the same process reproduces the first run",

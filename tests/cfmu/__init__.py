@@ -90,7 +90,8 @@ import fmpy
 __all__ = ["MODELS", "MODELS3", "BuildError", "build", "build3", "build_all", "build_all3"]
 
 HERE = Path(__file__).resolve().parent
-MODELS = ("Counter", "Feedthrough", "Oscillator", "NoDeps", "Crash", "Hang", "Gain", "Lag", "Once", "Stair")
+MODELS = ("Counter", "Feedthrough", "Oscillator", "NoDeps", "Crash", "Hang", "Gain", "Lag", "Once", "Stair",
+          "BouncingBall", "VanDerPol", "Dahlquist", "StairME", "Quit", "MassSpringDamper")
 MODELS3 = ("Gain3", "Lag3", "Stop3", "Feedthrough3", "Sampler3", "Typed3", "Integrators3")
 HEADERS = Path(fmpy.__file__).parent / "c-code"
 CFLAGS = ("-fPIC", "-O2", "-Wall", "-Wextra", "-Werror", "-fvisibility=hidden")
@@ -158,7 +159,9 @@ def _build(std, name, out_dir):
         with zipfile.ZipFile(fmu) as z:
             if z.comment == stamp:
                 return fmu
-    identifier = ElementTree.parse(xml).getroot().find("CoSimulation").get("modelIdentifier")
+    root = ElementTree.parse(xml).getroot()
+    identifier = (root.find("CoSimulation") if root.find("CoSimulation") is not None
+                  else root.find("ModelExchange")).get("modelIdentifier")
     out_dir.mkdir(parents=True, exist_ok=True)
     obj = _layer_object(cc, std, out_dir)
     with tempfile.TemporaryDirectory(dir=out_dir) as tmp:

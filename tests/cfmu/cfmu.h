@@ -70,6 +70,14 @@ typedef struct {
     void (*get_x)(const void *s, fmi2Real x[]);
     void (*set_x)(void *s, const fmi2Real x[]);
     void (*get_dx)(const void *s, fmi2Real t, fmi2Real dx[]);
+    /* Model Exchange events (NULL: none). nz event indicators z at c->time; `event` is
+     * fmi2NewDiscreteStates (info zeroed before: set nextEventTime, valuesOfContinuousStatesChanged,
+     * terminateSimulation ...); `completed_step` is fmi2CompletedIntegratorStep (both flags false
+     * before). */
+    size_t nz;
+    void (*get_z)(const void *s, fmi2Real t, fmi2Real z[]);
+    void (*event)(Instance *c, fmi2EventInfo *info);
+    void (*completed_step)(Instance *c, fmi2Boolean *enterEventMode, fmi2Boolean *terminateSimulation);
 } Model;
 
 extern const Model MODEL;

@@ -111,9 +111,9 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                  fmuGUID ? fmuGUID : "(null)", MODEL.guid);
         return NULL;
     }
-    if (fmuType == fmi2ModelExchange ? !MODEL.model_exchange : fmuType != fmi2CoSimulation) {
+    if (fmuType == fmi2ModelExchange ? !MODEL.model_exchange : fmuType != fmi2CoSimulation || !MODEL.step) {
         cfmu_log(&probe, fmi2Error, "logStatusError", "fmi2Instantiate: this FMU offers no %s",
-                 fmuType == fmi2ModelExchange ? "Model Exchange" : "such interface");
+                 fmuType == fmi2ModelExchange ? "Model Exchange" : fmuType == fmi2CoSimulation ? "Co-Simulation" : "such interface");
         return NULL;
     }
     if (MODEL.once && live > 0) {
@@ -334,6 +334,7 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *info) {
     CHECK("fmi2NewDiscreteStates", EventMode, fmi2ModelExchange);
     if (!info) return fail(inst, "fmi2NewDiscreteStates", "fmi2EventInfo is NULL");
     *info = (fmi2EventInfo){fmi2False, fmi2False, fmi2False, fmi2False, fmi2False, 0.0};
+    if (MODEL.event) MODEL.event(inst, info);
     return fmi2OK;
 }
 
@@ -350,6 +351,7 @@ fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetFMUStat
     if (!enterEventMode || !terminateSimulation) return fail(inst, "fmi2CompletedIntegratorStep", "NULL argument");
     *enterEventMode = fmi2False;
     *terminateSimulation = fmi2False;
+    if (MODEL.completed_step) MODEL.completed_step(inst, enterEventMode, terminateSimulation);
     return fmi2OK;
 }
 
@@ -384,9 +386,15 @@ fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real derivatives[], size_t nx
 }
 
 fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real eventIndicators[], size_t ni) {
-    (void)eventIndicators;
     CHECK("fmi2GetEventIndicators", GETTABLE, fmi2ModelExchange);
-    return ni == 0 ? fmi2OK : fail(inst, "fmi2GetEventIndicators", "this FMU has no event indicators");
+    if (ni != MODEL.nz) {
+        cfmu_log(inst, fmi2Error, "logStatusError", "fmi2GetEventIndicators: ni is %zu, this FMU has %zu", ni, MODEL.nz);
+        return fmi2Error;
+    }
+    if (ni == 0) return fmi2OK;
+    if (!eventIndicators) return fail(inst, "fmi2GetEventIndicators", "array is NULL");
+    MODEL.get_z(inst->state, inst->time, eventIndicators);
+    return fmi2OK;
 }
 
 fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx) {

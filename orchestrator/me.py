@@ -1,0 +1,532 @@
+"""Model Exchange: an FMI 2.0 ME instance integrated by dobsim between communication points.
+
+:class:`InstanceME2` has the methods of a co-simulation instance (:class:`~dobsim.orchestrator.fmu.Instance2`),
+so the masters step it like any other component: :meth:`InstanceME2.do_step` integrates the
+continuous states from t to t + h with the inputs held (the values the master set before the
+step), running the FMI 2.0 event loop on the way (FMI 2.0 section 3.1):
+
+- time events: the integrator stops at ``nextEventTime``;
+- state events: a sign change of an event indicator, located by CVODE's root finding (the fixed
+  step solvers: at the end of the step where the sign changed, as FMPy's Euler does);
+- step events: ``fmi2CompletedIntegratorStep`` asking for Event Mode (after each integration
+  to a communication point or an event, unless ``completedIntegratorStepNotNeeded``);
+
+at an event: fmi2EnterEventMode, fmi2NewDiscreteStates until ``newDiscreteStatesNeeded`` is
+false, fmi2EnterContinuousTimeMode, then the integrator restarts from the FMU's (possibly
+re-initialised) states and nominals. ``terminateSimulation`` from either call ends the run
+where the FMU asked (:attr:`ended_at`, as for a co-simulation FMU that ends itself).
+
+Solvers (:data:`SOLVERS`): ``"cvode"`` (SUNDIALS CVODE, BDF with a dense Newton solver, from
+the libraries fmpy ships; FMPy's defaults: rtol 1e-5, atol rtol times each state's nominal,
+maximum step (stop - start) / 50), ``"euler"`` (explicit Euler, FMPy's) and ``"rk4"`` (the
+classical Runge-Kutta method), the fixed-step ones at ``solver_step`` (default: the communication
+step, which must be a whole multiple of it).
+"""
+from __future__ import annotations
+
+import ctypes
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+from fmpy.fmi2 import FMU2Model, fmi2EventInfo, fmi2False, fmi2Warning
+
+from dobsim.errors import FMUError
+from dobsim.orchestrator.fmu import Instance2
+from dobsim.orchestrator.problems import SSPError
+
+SOLVERS = ("cvode", "euler", "rk4")
+INTERFACES = ("me", "cs")
+_DBL = ctypes.POINTER(ctypes.c_double)
+CV_TSTOP_RETURN = 1  # cvode.h (fmpy binds CV_ROOT_RETURN only)
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """How an ME component is integrated.
+
+    Parameters
+    ----------
+    solver : {'cvode', 'euler', 'rk4'}
+    rtol : float
+        CVODE relative tolerance (FMPy's default 1e-5).
+    atol : float, optional
+        CVODE absolute tolerance; None: rtol times each state's nominal (as FMPy).
+    step : float, optional
+        The fixed step of Euler and RK4 [s]; None: the communication step.
+    max_step : float
+        CVODE's largest step [s] (FMPy: (stop - start) / 50).
+    """
+    solver: str = "cvode"
+    rtol: float = 1e-5
+    atol: float | None = None
+    step: float | None = None
+    max_step: float = math.inf
+
+
+def solver_options(solver=None, rtol=None, atol=None, step=None, span=None, h=None):
+    """Checked :class:`SolverOptions` (SSPError naming the bad value).
+
+    Parameters
+    ----------
+    solver : str, optional
+        One of :data:`SOLVERS` (default 'cvode').
+    rtol, atol : float, optional
+        CVODE tolerances (> 0).
+    step : float, optional
+        Euler / RK4 step [s] (> 0).
+    span : float, optional
+        Length of the run [s]: CVODE's maximum step is a fiftieth of it.
+    h : float, optional
+        The communication step [s], a whole multiple of ``step``.
+
+    Returns
+    -------
+    SolverOptions
+    """
+    solver = solver or "cvode"
+    if solver not in SOLVERS:
+        raise SSPError(f"solver must be one of {', '.join(SOLVERS)}, got {solver!r}")
+    for name, value in (("rtol", rtol), ("atol", atol), ("solver step", step)):
+        if value is not None and not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+            raise SSPError(f"{name} must be a positive, finite number, got {value!r}")
+    if step is not None and h is not None and abs(round(h / step) * step - h) > 1e-9 * h:
+        raise SSPError(f"the communication step {h:g} s is not a whole multiple of the solver step {step:g} s")
+    return SolverOptions(solver, float(rtol) if rtol is not None else 1e-5,
+                         float(atol) if atol is not None else None, float(step) if step is not None else None,
+                         span / 50 if span else math.inf)
+
+
+def interfaces(components, chosen=None):
+    """The interface each component runs with: {name: 'cs' | 'me'}.
+
+    Parameters
+    ----------
+    components : dict
+        {name: FmuModel}.
+    chosen : str or dict, optional
+        None: co-simulation when the FMU offers it, else Model Exchange. 'me' / 'cs': that
+        interface for every component that offers it (the others keep theirs; at least one must
+        offer it). {component: 'me' | 'cs'}: for those components, which must offer it.
+
+    Returns
+    -------
+    dict
+
+    Raises
+    ------
+    SSPError
+        An unknown interface or component, or an interface not offered.
+    """
+    def offers(fmu, want):
+        if want == "me":
+            return fmu.model_exchange and fmu.fmi_version.startswith("2.")
+        return fmu.co_simulation
+
+    def name_of(want):
+        return "Model Exchange (FMI 2.0)" if want == "me" else "Co-Simulation"
+    per = chosen if isinstance(chosen, dict) else {}
+    for name, want in [(None, chosen)] if isinstance(chosen, str) or chosen is None else per.items():
+        if want is not None and want not in INTERFACES:
+            raise SSPError(f"{'component ' + repr(name) + ': ' if name else ''}interface must be 'me' or 'cs', "
+                           f"got {want!r}")
+        if name is not None and name not in components:
+            raise SSPError(f"interface given for unknown component {name!r} (components: {', '.join(components)})")
+        if name is not None and not offers(components[name], want):
+            raise SSPError(f"component {name!r}: {components[name].label} offers no {name_of(want)} interface")
+    if isinstance(chosen, str) and not any(offers(f, chosen) for f in components.values()):
+        raise SSPError(f"interface {chosen!r}: no component offers {name_of(chosen)} ("
+                       + ", ".join(f"{n}: {f.label}" for n, f in components.items()) + ")")
+    result = {}
+    for name, fmu in components.items():
+        want = per.get(name, chosen if isinstance(chosen, str) else None)
+        if want is None or not offers(fmu, want):
+            want = "cs" if fmu.co_simulation else "me"
+        result[name] = want
+    return result
+
+
+class InstanceME2(Instance2):
+    """An FMI 2.0 Model Exchange instance stepped like a co-simulation one (see the module).
+
+    Parameters
+    ----------
+    name : str
+        The component (instance) name, passed to fmi2Instantiate.
+    fmu : FmuModel
+    folder : Path
+        Where to unpack the FMU (must be new; its name should be ASCII).
+    options : SolverOptions, optional
+        The integrator (default: CVODE with FMPy's tolerances).
+    """
+    SLAVE = FMU2Model
+    interface = "me"
+
+    def __init__(self, name, fmu, folder, options=None):
+        me = fmu.md.modelExchange
+        super().__init__(name, replace(fmu, model_identifier=me.modelIdentifier), folder)
+        self.options = options or SolverOptions()
+        self.nx = int(fmu.md.numberOfContinuousStates or 0)
+        self.nz = int(fmu.md.numberOfEventIndicators or 0)
+        self.step_events = not me.completedIntegratorStepNotNeeded
+        self.next_event = None  # nextEventTime [s] when defined
+        self.events = 0         # events handled after initialization
+        self.solver = None
+        self._inputs_changed = False
+        self.time = 0.0
+
+    def instantiate(self, start, stop=None):
+        """fmi2Instantiate (Model Exchange) and fmi2SetupExperiment.
+
+        Parameters
+        ----------
+        start : float
+            Start time [s].
+        stop : float, optional
+            Stop time [s]; None leaves it undefined.
+
+        Raises
+        ------
+        FMUError
+            fmi2Instantiate returned NULL, or fmi2SetupExperiment failed.
+        """
+        super().instantiate(start, stop)
+        self.time = float(start)
+
+    def write(self, port):
+        """Set a port's variables (an input change restarts the integrator at the next step).
+
+        Parameters
+        ----------
+        port : Port
+            The variables and their values.
+        """
+        super().write(port)
+        self._inputs_changed = True
+
+    def exit_initialization(self):
+        """fmi2ExitInitializationMode, the event iteration at the start time,
+        fmi2EnterContinuousTimeMode, and the integrator set up on the initial states.
+
+        Raises
+        ------
+        FMUError
+            A call failed, or the FMU asked to end during its initial event iteration.
+        """
+        self.call("fmi2ExitInitializationMode")
+        if self._event_iteration(self.time):
+            self.fault(f"fmi2NewDiscreteStates(t={self.time:.9g}) after initialization", "terminateSimulation")
+        self.call("fmi2EnterContinuousTimeMode")
+        self.solver = (CVode if self.options.solver == "cvode" else FixedStep)(self)
+        self._inputs_changed = False
+
+    def _event_iteration(self, t):
+        """fmi2NewDiscreteStates until no new discrete states are needed (Event Mode at t);
+        True when the FMU asked to end."""
+        info = fmi2EventInfo()
+        for _ in range(10000):  # a bound: an FMU that never settles is a fault, not a hang
+            info.newDiscreteStatesNeeded = fmi2False
+            self.call("fmi2NewDiscreteStates", ctypes.byref(info), what=f"fmi2NewDiscreteStates(t={t:.9g})")
+            if info.terminateSimulation:
+                return True
+            if not info.newDiscreteStatesNeeded:
+                break
+        else:
+            self.fault(f"fmi2NewDiscreteStates(t={t:.9g})", "newDiscreteStatesNeeded after 10000 iterations")
+        self.next_event = float(info.nextEventTime) if info.nextEventTimeDefined else None
+        if self.next_event is not None and self.next_event < t:
+            self.fault(f"fmi2NewDiscreteStates(t={t:.9g})", f"nextEventTime {self.next_event:.9g} in the past")
+        return False
+
+    def do_step(self, t, h):
+        """Integrate from t to t + h with the inputs held, handling every event on the way.
+
+        Parameters
+        ----------
+        t : float
+            Current communication point [s].
+        h : float
+            Communication step size [s].
+
+        Returns
+        -------
+        bool
+            True (the FMU's outputs are those of t + h, or of :attr:`ended_at` when it asked
+            to end inside the step).
+
+        Raises
+        ------
+        FMUError
+            An FMU call or the integrator failed.
+        """
+        end = t + h
+        if self._inputs_changed:  # the right-hand side may jump with the inputs: restart there
+            self.solver.reset(t)
+            self._inputs_changed = False
+        now = t
+        while True:
+            target, time_event = end, False
+            if self.next_event is not None and self.next_event <= end + 1e-12 * max(1.0, abs(end)):
+                target, time_event = min(self.next_event, end), True
+            state_event, now = self.solver.advance(now, target, time_event)
+            self.time = now
+            time_event = time_event and now >= target
+            step_event = False
+            if self.step_events:
+                enter, terminate = ctypes.c_int(0), ctypes.c_int(0)
+                self.call("fmi2CompletedIntegratorStep", 1, ctypes.byref(enter), ctypes.byref(terminate),
+                          what=f"fmi2CompletedIntegratorStep(t={now:.9g})")
+                if terminate.value:
+                    self.ended_at = now
+                    return True
+                step_event = bool(enter.value)
+            if state_event or time_event or step_event:
+                self.events += 1
+                self.call("fmi2EnterEventMode", what=f"fmi2EnterEventMode(t={now:.9g})")
+                if self._event_iteration(now):
+                    self.ended_at = now
+                    return True
+                self.call("fmi2EnterContinuousTimeMode", what=f"fmi2EnterContinuousTimeMode(t={now:.9g})")
+                self.solver.reset(now)
+            if now >= end:
+                return True
+
+    def restart(self, t):
+        """Start the integrator again at t from the FMU's states (after an FMU state was set).
+
+        Parameters
+        ----------
+        t : float
+            The time of the restored state [s].
+        """
+        self.time = float(t)
+        if self.solver is not None:
+            self.solver.reset(self.time)
+
+    def set_state(self, data):
+        """Restore a serialized FMU state and restart the integrator from it.
+
+        Parameters
+        ----------
+        data : bytes
+            The serialized state.
+        """
+        super().set_state(data)
+        if self.solver is not None:
+            self.solver.reset(self.time)
+
+
+class _Solver:
+    """What the ME solvers share: the FMU's ME functions and the event indicators."""
+
+    def __init__(self, inst):
+        self.inst, self.nx, self.nz = inst, inst.nx, inst.nz
+        fn, c = inst._fn, inst.c
+        self._set_time, self._set_x, self._get_x = fn["fmi2SetTime"], fn["fmi2SetContinuousStates"], fn["fmi2GetContinuousStates"]
+        self._get_dx, self._get_z = fn["fmi2GetDerivatives"], fn["fmi2GetEventIndicators"]
+        self._get_nominal = fn["fmi2GetNominalsOfContinuousStates"]
+        self.c = c
+        self.z = np.zeros(self.nz)
+        self._pz = self.z.ctypes.data_as(_DBL)
+
+    def check(self, status, what, t):
+        if status > fmi2Warning:
+            self.inst.fault(f"{what}(t={t:.9g})", status)
+
+    def set_time(self, t):
+        self.check(self._set_time(self.c, t), "fmi2SetTime", t)
+
+    def set_x(self, p, t):
+        if self.nx:
+            self.check(self._set_x(self.c, p, self.nx), "fmi2SetContinuousStates", t)
+
+    def get_x(self, p, t):
+        if self.nx:
+            self.check(self._get_x(self.c, p, self.nx), "fmi2GetContinuousStates", t)
+
+    def get_dx(self, p, t):
+        if self.nx:
+            self.check(self._get_dx(self.c, p, self.nx), "fmi2GetDerivatives", t)
+
+    def get_z(self, p, t):
+        if self.nz:
+            self.check(self._get_z(self.c, p, self.nz), "fmi2GetEventIndicators", t)
+
+
+class FixedStep(_Solver):
+    """Explicit Euler (FMPy's: x += dt f(t, x)) or classical RK4 at a fixed step; a state event
+    is a sign change of an event indicator over a step, handled at that step's end."""
+
+    def __init__(self, inst):
+        super().__init__(inst)
+        self.rk4 = inst.options.solver == "rk4"
+        self.hs = inst.options.step
+        self.x, self.dx = np.zeros(self.nx), np.zeros(self.nx)
+        self.px, self.pdx = self.x.ctypes.data_as(_DBL), self.dx.ctypes.data_as(_DBL)
+        self.reset(inst.time)
+
+    def reset(self, t):
+        self.get_z(self._pz, t)
+
+    def f(self, t, x):
+        """The derivatives at (t, x) (sets the FMU's time and states)."""
+        self.set_time(t)
+        self.x[:] = x
+        self.set_x(self.px, t)
+        self.get_dx(self.pdx, t)
+        return self.dx.copy()
+
+    def advance(self, t, target, time_event):
+        hs = self.hs or (target - t)
+        n = max(1, round((target - t) / hs))
+        if self.hs and not time_event and abs(n * hs - (target - t)) > 1e-9 * max(hs, target - t):
+            raise SSPError(f"component {self.inst.name!r}: the communication step {target - t:g} s is not a "
+                           f"multiple of the solver step {hs:g} s")
+        now = t
+        for j in range(n):
+            nxt = target if j == n - 1 else t + (j + 1) * hs
+            dt = nxt - now
+            self.get_x(self.px, now)
+            if self.rk4:
+                x = self.x.copy()
+                k1 = self.f(now, x)
+                k2 = self.f(now + dt / 2, x + dt / 2 * k1)
+                k3 = self.f(now + dt / 2, x + dt / 2 * k2)
+                k4 = self.f(now + dt, x + dt * k3)
+                self.x[:] = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            else:
+                self.get_dx(self.pdx, now)
+                self.x += dt * self.dx
+            now = nxt
+            self.set_time(now)
+            self.set_x(self.px, now)
+            if self.nz:
+                before = self.z.copy()
+                self.get_z(self._pz, now)
+                if np.any(((before < 0) & (self.z >= 0)) | ((before > 0) & (self.z <= 0))):
+                    return True, now
+        return False, now
+
+
+class CVode(_Solver):
+    """SUNDIALS CVODE (BDF, dense Newton) over the FMU, with root finding on the event
+    indicators; the libraries and ctypes bindings that fmpy ships."""
+
+    def __init__(self, inst):
+        super().__init__(inst)
+        from fmpy import sundials as S
+        from fmpy.sundials.libraries import sundials_cvode, sundials_nvecserial
+        self.S = S
+        o = inst.options
+        self.n = max(self.nx, 1)  # no states: one dummy state (as FMPy), so that time and roots advance
+        self.ctx = S.SUNContext()
+        self._ok(S.SUNContext_Create(S.SUN_COMM_NULL, ctypes.byref(self.ctx)), "SUNContext_Create")
+        self.y = S.N_VNew_Serial(self.n, self.ctx)
+        self.abstol = S.N_VNew_Serial(self.n, self.ctx)
+        data = sundials_nvecserial.N_VGetArrayPointer_Serial
+        data.argtypes, data.restype = [ctypes.c_void_p], _DBL
+        self._data = data
+        self.py, self.patol = data(self.y), data(self.abstol)
+        self.yv = np.ctypeslib.as_array(self.py, (self.n,))
+        self.atolv = np.ctypeslib.as_array(self.patol, (self.n,))
+        self.error = None  # an FMUError raised in a callback, re-raised after CVode returns
+        self.cvode_msg = ""
+        self._f, self._g = S.CVRhsFn(self._rhs), S.CVRootFn(self._roots)
+        self._eh = S.SUNErrHandlerFn(self._error_handler)
+        self.mem = S.CVodeCreate(S.CV_BDF, self.ctx)
+        self._load(inst.time)
+        self._ok(S.CVodeInit(self.mem, self._f, inst.time, self.y), "CVodeInit")
+        self._ok(S.CVodeSVtolerances(self.mem, o.rtol, self.abstol), "CVodeSVtolerances")
+        self._ok(S.CVodeRootInit(self.mem, self.nz, self._g), "CVodeRootInit")
+        self.A = S.SUNDenseMatrix(self.n, self.n, self.ctx)
+        self.LS = S.SUNLinSol_Dense(self.y, self.A, self.ctx)
+        self._ok(S.CVodeSetLinearSolver(self.mem, self.LS, self.A), "CVodeSetLinearSolver")
+        if math.isfinite(o.max_step):
+            self._ok(S.CVodeSetMaxStep(self.mem, o.max_step), "CVodeSetMaxStep")
+        self._ok(S.CVodeSetMaxNumSteps(self.mem, 100000), "CVodeSetMaxNumSteps")
+        self._ok(S.CVodeSetNoInactiveRootWarn(self.mem), "CVodeSetNoInactiveRootWarn")
+        self._ok(S.SUNContext_PushErrHandler(self.ctx, self._eh, None), "SUNContext_PushErrHandler")
+        self._stop_time = sundials_cvode.CVodeSetStopTime
+        self._stop_time.argtypes, self._stop_time.restype = [ctypes.c_void_p, ctypes.c_double], ctypes.c_int
+        self.tret = ctypes.c_double()
+        self._next_stop()
+
+    def _next_stop(self):
+        """Stop CVODE at the next time event (set whenever it is learnt: after an event, at a
+        restart): the model changes there, and CVODE's internal steps must not pass it."""
+        if self.inst.next_event is not None:
+            self._ok(self._stop_time(self.mem, self.inst.next_event), "CVodeSetStopTime")
+
+    def _ok(self, flag, what):
+        if flag < 0:
+            self.inst.fault(what, f"CVODE flag {flag}" + (f": {self.cvode_msg}" if self.cvode_msg else ""))
+
+    def _error_handler(self, line, func, file, msg, code, user_data, ctx):
+        self.cvode_msg = msg.decode(errors="replace") if msg else ""
+
+    def _load(self, t):
+        """y and abstol from the FMU's states and nominals."""
+        o = self.inst.options
+        if self.nx:
+            self.get_x(self.py, t)
+            if o.atol is None:
+                self.get_nominal_checked(t)
+                self.atolv *= o.rtol
+            else:
+                self.atolv[:] = o.atol
+        else:
+            self.yv[:] = 1.0
+            self.atolv[:] = o.atol if o.atol is not None else o.rtol
+
+    def get_nominal_checked(self, t):
+        self.check(self._get_nominal(self.c, self.patol, self.nx), "fmi2GetNominalsOfContinuousStates", t)
+
+    def _rhs(self, t, y, ydot, user_data):
+        try:
+            self.set_time(t)
+            if self.nx:
+                self.set_x(self._data(y), t)
+                self.get_dx(self._data(ydot), t)
+            else:
+                self._data(ydot)[0] = 0.0
+            return 0
+        except FMUError as err:
+            self.error = err
+            return -1
+
+    def _roots(self, t, y, gout, user_data):
+        try:
+            self.set_time(t)
+            if self.nx:
+                self.set_x(self._data(y), t)
+            self.get_z(gout, t)
+            return 0
+        except FMUError as err:
+            self.error = err
+            return -1
+
+    def reset(self, t):
+        self._load(t)
+        self._ok(self.S.CVodeReInit(self.mem, t, self.y), "CVodeReInit")
+        self._next_stop()
+
+    def advance(self, t, target, time_event):
+        S = self.S
+        flag = S.CVode(self.mem, target, self.y, ctypes.byref(self.tret), S.CV_NORMAL)
+        if self.error is not None:
+            err, self.error = self.error, None
+            raise err
+        if flag < 0:
+            self._ok(flag, f"CVode(t={t:.9g}, tout={target:.9g})")
+        now = self.tret.value
+        if flag == CV_TSTOP_RETURN or (flag >= 0 and abs(now - target) <= 1e-14 * max(1.0, abs(target))):
+            now = target
+        self.set_time(now)
+        self.set_x(self.py, now)
+        return flag == S.CV_ROOT_RETURN, now
+
+    def __del__(self):
+        try:
+            self.S.CVodeFree(ctypes.byref(ctypes.c_void_p(self.mem)))
+        except Exception:  # interpreter shutdown
+            pass

@@ -267,7 +267,8 @@ class InstanceME2(Instance2):
         while True:
             target, time_event = end, False
             if self.next_event is not None and self.next_event <= end + 1e-12 * max(1.0, abs(end)):
-                target, time_event = min(self.next_event, end), True
+                # within rounding of the step's end: the event's own time (t + h may round below it)
+                target, time_event = self.next_event, True
             state_event, now = self.solver.advance(now, target, time_event)
             self.time = now
             time_event = time_event and now >= target

@@ -153,9 +153,27 @@ def _structural(c):
     return "hosted"
 
 
-def _me_only(c):
-    fmu = variant(c.fmus["Oscillator"], c.tmp / "OscME.fmu", lambda x: re.sub(r"<CoSimulation[^>]*/>", "", x))
-    assert [(p.rule, p.severity) for p in check_paths([fmu])] == [("unsupported-feature", "warning")]
+def _me(c):
+    fmu = c.fmus["BouncingBall"]  # Model Exchange only: a state event with re-initialisation
+    assert check_paths([fmu]) == []
+    res = simulate(str(fmu), stop=1.0, step=0.01, keep=True)
+    assert res["BouncingBall.bounces"][-1] == 1 and res.meta["kernel"] == "python"
+    return "hosted"
+
+
+def _me_and_cs(c):
+    cs = simulate(str(c.fmus["VanDerPol"]), stop=1.0, keep=True)
+    me = simulate(str(c.fmus["VanDerPol"]), stop=1.0, keep=True, interface="me", rtol=1e-9)
+    assert cs.meta["kernel"] == "compiled" and me.meta["kernel"] == "python"
+    assert np.max(np.abs(cs["VanDerPol.x0"] - me["VanDerPol.x0"])) < 1e-7
+    return "hosted"
+
+
+def _me_only3(c):
+    fmu = variant(c.fmus3["Gain3"], c.tmp / "Gain3ME.fmu", lambda x: x.replace(
+        '<CoSimulation modelIdentifier="Gain3" canHandleVariableCommunicationStepSize="true"',
+        '<ModelExchange modelIdentifier="Gain3"'))
+    assert "unsupported-feature" in [p.rule for p in check_paths([fmu])]
     return refused(lambda: simulate(str(fmu), keep=True), "Model Exchange only")
 
 
@@ -171,7 +189,8 @@ SCENARIOS = {
     "Boolean": _boolean, "String": _string, "Binary": _binary, "Enumeration": _enumeration, "arrays": _arrays,
     "`<Alias>`": _alias, "FMU state get / set / serialize": _state, "FMU-requested end": _end,
     "Event Mode in co-simulation": _event_mode, "early return": _early_return, "intermediate update": _intermediate,
-    "clocks": _clocks, "structural parameters": _structural, "Model Exchange only": _me_only,
+    "clocks": _clocks, "structural parameters": _structural, "Model Exchange": _me,
+    "Model Exchange and Co-Simulation in one FMU": _me_and_cs, "Model Exchange only": _me_only3,
     "Scheduled Execution": _scheduled,
 }
 

@@ -1,0 +1,184 @@
+"""Model Exchange FMUs (FMI 2.0) hosted by dobsim's own integrators (orchestrator/me.py), alone
+and inside a co-simulation system: C test FMUs of tests/cfmu against analytic solutions, FMPy's
+ME path and scipy."""
+import subprocess
+import sys
+import zipfile
+
+import fmpy
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from dobsim.orchestrator import simulate
+from dobsim.orchestrator.problems import SSPError
+
+DOBSIM = [sys.executable, "-m", "dobsim"]
+
+
+def _fmpy(path, **kw):
+    return fmpy.simulate_fmu(str(path), fmi_type="ModelExchange", record_events=False, **kw)
+
+
+def _ball(t, h0=1.0, g=9.81, e=0.7):
+    """Height of the bouncing ball, analytic: (h(t), impact times, apex heights)."""
+    v = np.sqrt(2 * g * h0)
+    impacts, apexes, tb = [np.sqrt(2 * h0 / g)], [], np.sqrt(2 * h0 / g)
+    while tb < t[-1]:
+        v *= e
+        apexes.append(v * v / (2 * g))
+        tb += 2 * v / g
+        impacts.append(tb)
+    h = np.where(t < impacts[0], h0 - g * t * t / 2, 0.0)
+    v = np.sqrt(2 * g * h0)
+    for a, b in zip(impacts, impacts[1:]):
+        v *= e
+        s = t - a
+        h = np.where((t >= a) & (t < b), v * s - g * s * s / 2, h)
+    return h, impacts, apexes
+
+
+def test_bouncing_ball_analytic_and_fmpy(c_fmus):
+    fmu = c_fmus["BouncingBall"]
+    r = simulate(fmu, step=1e-3, rtol=1e-8)
+    t, h, n = r.time, r["BouncingBall.h"], r["BouncingBall.bounces"]
+    exact, impacts, apexes = _ball(t)
+    assert np.max(np.abs(h - exact)) < 1e-6
+    # each bounce is seen at the first grid point after the analytic impact
+    seen = t[np.flatnonzero(np.diff(n)) + 1]
+    assert len(seen) == 4 and np.all(seen >= np.array(impacts[:4]) - 1e-9) and np.all(seen - impacts[:4] < 1e-3)
+    # apex heights e^(2n) h0 (the grid misses the apex by at most g/2 (h/2)^2)
+    for k, (a, b) in enumerate(zip(impacts[:3], impacts[1:4])):
+        assert abs(h[(t > a) & (t < b)].max() - apexes[k]) < 2e-6
+    ref = _fmpy(fmu, solver="CVode", relative_tolerance=1e-8, output_interval=1e-3, stop_time=2)
+    assert np.array_equal(ref["time"], t)
+    assert np.max(np.abs(ref["h"] - h)) < 1e-7
+
+
+def test_van_der_pol_fmpy_and_lsoda(c_fmus):
+    fmu = c_fmus["VanDerPol"]
+    r = simulate(fmu, interface="me", rtol=1e-6)
+    assert r.meta["kernel"] == "python"
+    x = np.c_[r["VanDerPol.x0"], r["VanDerPol.x1"]]
+    ref = _fmpy(fmu, solver="CVode", relative_tolerance=1e-6, output_interval=0.01, stop_time=20)
+    # the same CVODE settings as FMPy's (BDF, rtol, atol = rtol x nominal, maxStep span / 50)
+    assert np.max(np.abs(np.c_[ref["x0"], ref["x1"]] - x)) < 1e-9
+    sol = solve_ivp(lambda t, y: [y[1], (1 - y[0] ** 2) * y[1] - y[0]], (0, 20), [2, 0], method="LSODA",
+                    rtol=1e-10, atol=1e-12, t_eval=r.time)
+    err = np.max(np.abs(sol.y.T - x))
+    assert 1e-7 < err < 1e-3  # rtol 1e-6 over ten periods; tighter rtol gets closer:
+    tight = simulate(fmu, interface="me", rtol=1e-9)
+    assert np.max(np.abs(sol.y[0] - tight["VanDerPol.x0"])) < err / 100
+
+
+def test_dahlquist_exact_and_fixed_steps(c_fmus):
+    fmu = c_fmus["Dahlquist"]
+    t_cv = simulate(fmu, interface="me", rtol=1e-9, atol=1e-12)
+    assert np.max(np.abs(t_cv["Dahlquist.x"] - np.exp(-t_cv.time))) < 1e-8
+    h = 0.1  # Euler and RK4: the stability polynomials, step by step
+    euler = simulate(fmu, interface="me", solver="euler", step=h)
+    k = np.arange(len(euler.time))
+    np.testing.assert_allclose(euler["Dahlquist.x"], (1 - h) ** k, rtol=1e-12)
+    rk4 = simulate(fmu, interface="me", solver="rk4", step=h, solver_step=h / 4)
+    R = 1 - h / 4 + (h / 4) ** 2 / 2 - (h / 4) ** 3 / 6 + (h / 4) ** 4 / 24
+    np.testing.assert_allclose(rk4["Dahlquist.x"], R ** (4 * k), rtol=1e-12)
+    assert np.max(np.abs(rk4["Dahlquist.x"] - np.exp(-rk4.time))) < 3e-9  # O(h^4)
+    with pytest.raises(SSPError, match="not a whole multiple of the solver step 0.03"):
+        simulate(fmu, interface="me", solver="euler", solver_step=0.03)
+
+
+def test_euler_is_fmpys_and_rk4_is_textbook(c_fmus):
+    fmu, h = c_fmus["VanDerPol"], 2.0 ** -7
+    r = simulate(fmu, interface="me", solver="euler", step=h, stop=5)
+    ref = _fmpy(fmu, solver="Euler", step_size=h, output_interval=h, stop_time=5)
+    assert np.array_equal(ref["x0"], r["VanDerPol.x0"]) and np.array_equal(ref["x1"], r["VanDerPol.x1"])
+    r = simulate(fmu, interface="me", solver="rk4", step=h, stop=5)
+
+    def f(x):
+        return np.array([x[1], 1.0 * ((1.0 - x[0] * x[0]) * x[1]) - x[0]])
+    x, rows = np.array([2.0, 0.0]), [np.array([2.0, 0.0])]
+    for _ in range(len(r.time) - 1):
+        k1 = f(x)
+        k2 = f(x + h / 2 * k1)
+        k3 = f(x + h / 2 * k2)
+        k4 = f(x + h * k3)
+        x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        rows.append(x)
+    assert np.array_equal(np.array(rows), np.c_[r["VanDerPol.x0"], r["VanDerPol.x1"]])
+
+
+@pytest.mark.parametrize("solver", ["cvode", "euler"])
+@pytest.mark.parametrize("step", [0.25, 0.3])
+def test_stair_time_events_exact(c_fmus, solver, step):
+    r = simulate(c_fmus["StairME"], step=step, stop=4.8, solver=solver)
+    t = r.time
+    assert np.array_equal(r["StairME.counter"], 1 + np.floor(t + 1e-9))
+    # the integrator stopped at the event times themselves (the FMU saw whole seconds)
+    assert np.array_equal(r["StairME.last_event"], np.floor(t + 1e-9))
+
+
+@pytest.mark.parametrize("how, ended, step_events", [(1, 0.55, 0), (2, 0.6, 0), (3, 0.6, 1)])
+def test_fmu_ends_itself(c_fmus, how, ended, step_events):
+    """1: terminateSimulation from fmi2NewDiscreteStates at its time event; 2: from
+    fmi2CompletedIntegratorStep; 3: a step event whose fmi2NewDiscreteStates ends it."""
+    r = simulate(c_fmus["Quit"], parameters={"Quit.how": how})
+    assert tuple(r.meta["ended_by"]) == ("Quit", pytest.approx(ended, abs=1e-12))
+    assert r["Quit.x"][-1] == pytest.approx(ended, abs=1e-9)
+    assert r["Quit.step_events"][-1] == step_events
+    assert r.time[-1] == pytest.approx(0.6)
+
+
+def test_interface_choice(c_fmus, tmp_path):
+    vdp = c_fmus["VanDerPol"]
+    cs = simulate(vdp, stop=2)
+    assert cs.meta["kernel"] == "compiled"  # co-simulation by default
+    me = simulate(vdp, stop=2, interface="me", rtol=1e-9)
+    assert 0 < np.max(np.abs(cs["VanDerPol.x0"] - me["VanDerPol.x0"])) < 1e-7
+    run = subprocess.run(DOBSIM + ["run", str(c_fmus["BouncingBall"]), "--interface", "cs", "-q",
+                                   "--out", str(tmp_path / "a")], capture_output=True, text=True)
+    assert run.returncode == 2
+    assert run.stderr.strip().splitlines()[-1].startswith("error: interface 'cs': no component offers Co-Simulation")
+    run = subprocess.run(DOBSIM + ["run", str(vdp), "--interface", "me", "--solver", "rk4", "--solver-step", "0.005",
+                                   "-q", "--out", str(tmp_path / "b")], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    with pytest.raises(SSPError, match="component 'nope'"):
+        simulate(vdp, interface={"nope": "me"})
+
+
+def test_check_passes_model_exchange_fmus(c_fmus):
+    names = ["BouncingBall", "StairME", "Quit", "VanDerPol", "Dahlquist", "MassSpringDamper"]
+    run = subprocess.run(DOBSIM + ["check", *(str(c_fmus[n]) for n in names)], capture_output=True, text=True)
+    assert run.returncode == 0, run.stdout + run.stderr
+
+
+def test_check_model_exchange_rules(c_fmus, tmp_path):
+    from dobsim.orchestrator.check import check_paths
+    bad = tmp_path / "Bad.fmu"
+    with zipfile.ZipFile(c_fmus["BouncingBall"]) as zi, zipfile.ZipFile(bad, "w") as zo:
+        for name in zi.namelist():
+            data = zi.read(name)
+            if name == "modelDescription.xml":
+                data = data.replace(b'<Unknown index="4" dependencies=""/>\n    </Derivatives>', b"</Derivatives>")
+            zo.writestr(name, data)
+    problems = [p for p in check_paths([bad], dynamic=False) if p.rule == "model-exchange"]
+    assert [p.element for p in problems] == ['variable "der(v)" (line 26)'], problems
+
+
+def test_model_exchange_plant_in_the_example_system(example_built, c_fmus, tmp_path):
+    """The example's pythonfmu MassSpringDamper replaced by the C ME FMU of the same equations:
+    the closed loop agrees with the all-CS run to the integrator's tolerance, under both masters."""
+    src = example_built / "ssp" / "example" / "msd_pd.ssp"
+    ssp = tmp_path / "msd_me.ssp"
+    with zipfile.ZipFile(src) as zi, zipfile.ZipFile(ssp, "w") as zo:
+        for it in zi.infolist():
+            data = zi.read(it.filename)
+            if it.filename == "resources/MassSpringDamper.fmu":
+                data = c_fmus["MassSpringDamper"].read_bytes()
+            zo.writestr(it, data)
+    for master in ("gauss-seidel", "jacobi"):
+        ref = simulate(src, master=master, stop=1)
+        r = simulate(ssp, master=master, stop=1, interface={"plant": "me"}, rtol=1e-10, atol=1e-12)
+        assert "Model Exchange components are integrated by the Python kernel" in " ".join(r.meta.get("notes", [])) \
+            or r.meta["kernel"] == "python"
+        for name in ("plant.x", "plant.v", "controller.F"):
+            assert np.max(np.abs(r[name] - ref[name])) < 1e-6, (master, name)

@@ -32,7 +32,7 @@ import numpy as np
 
 from dobsim.orchestrator.algorithms import ALGORITHMS, GaussSeidel, dependency_order
 from dobsim.orchestrator import me
-from dobsim.orchestrator.fmu import FMUError, open_instance
+from dobsim.orchestrator.fmu import FMUError
 from dobsim.orchestrator.fmumodel import OBJECT_KINDS, column_kind
 from dobsim.orchestrator.observers import Columns, CsvWriter, McapWriter, Observer, Progress, Recorder, Summary
 from dobsim.orchestrator.problems import SSPError, raise_errors
@@ -450,7 +450,7 @@ class Execution:
         solver = me.solver_options(o.solver, o.rtol, o.atol, o.solver_step, s.stop - s.start, s.step)
         interface = me.interfaces({n: c.fmu for n, c in system.components.items()}, o.interface)
         for i, (name, comp) in enumerate(system.components.items()):
-            inst = open_instance(name, comp.fmu, self.workdir / "fmus" / f"{i:03d}", interface[name], solver)
+            inst = me.open_instance(name, comp.fmu, self.workdir / "fmus" / f"{i:03d}", interface[name], solver)
             if inst.fmi3:  # FMI 3.0 capabilities the run may decline
                 inst.event_mode &= s.event_mode
                 inst.early_return_allowed &= s.early_return

@@ -770,8 +770,8 @@ class Instance3(Instance):
         return PYTHON[var.type](port.values[var.index])
 
 
-def open_instance(name, fmu, folder, interface="cs", solver=None):
-    """The instance class of ``fmu``'s FMI version and interface, loaded.
+def open_instance(name, fmu, folder):
+    """The instance class of ``fmu``'s FMI version, loaded.
 
     Parameters
     ----------
@@ -780,16 +780,9 @@ def open_instance(name, fmu, folder, interface="cs", solver=None):
     fmu : FmuModel
     folder : Path
         Where to unpack the FMU.
-    interface : {'cs', 'me'}
-        Co-Simulation, or Model Exchange integrated by dobsim (:mod:`orchestrator.me`).
-    solver : orchestrator.me.SolverOptions, optional
-        Model Exchange: the integrator.
 
     Returns
     -------
-    Instance2, Instance3 or orchestrator.me.InstanceME2
+    Instance2 or Instance3
     """
-    if interface == "me":
-        from dobsim.orchestrator.me import InstanceME2
-        return InstanceME2(name, fmu, folder, solver)
     return (Instance3 if fmu.fmi_version.startswith("3.") else Instance2)(name, fmu, folder)

@@ -32,6 +32,7 @@ import numpy as np
 from fmpy.fmi2 import FMU2Model, fmi2EventInfo, fmi2False, fmi2Warning
 
 from dobsim.errors import FMUError
+from dobsim.orchestrator import fmu as _fmu
 from dobsim.orchestrator.fmu import Instance2
 from dobsim.orchestrator.problems import SSPError
 
@@ -144,6 +145,31 @@ def interfaces(components, chosen=None):
             want = "cs" if fmu.co_simulation else "me"
         result[name] = want
     return result
+
+
+def open_instance(name, fmu, folder, interface="cs", solver=None):
+    """The instance of ``fmu`` for its FMI version and the interface chosen, loaded.
+
+    Parameters
+    ----------
+    name : str
+        The component (instance) name.
+    fmu : FmuModel
+    folder : Path
+        Where to unpack the FMU.
+    interface : {'cs', 'me'}
+        Co-Simulation (:func:`orchestrator.fmu.open_instance`) or Model Exchange integrated by
+        dobsim (:class:`InstanceME2`).
+    solver : SolverOptions, optional
+        Model Exchange: the integrator.
+
+    Returns
+    -------
+    Instance2, Instance3 or InstanceME2
+    """
+    if interface == "me":
+        return InstanceME2(name, fmu, folder, solver)
+    return _fmu.open_instance(name, fmu, folder)
 
 
 class InstanceME2(Instance2):
@@ -367,6 +393,13 @@ class FixedStep(_Solver):
         self.reset(inst.time)
 
     def reset(self, t):
+        """Restart at t (after an event or an input change): the event indicators there.
+
+        Parameters
+        ----------
+        t : float
+            [s]
+        """
         self.get_z(self._pz, t)
 
     def f(self, t, x):
@@ -378,6 +411,20 @@ class FixedStep(_Solver):
         return self.dx.copy()
 
     def advance(self, t, target, time_event):
+        """Integrate from t towards target; stop early at a state event.
+
+        Parameters
+        ----------
+        t, target : float
+            From, to [s]; the FMU is at t.
+        time_event : bool
+            Target is a time event (the last step may be shorter than the solver step).
+
+        Returns
+        -------
+        (bool, float)
+            A state event happened, and the time reached (the FMU is there).
+        """
         hs = self.hs or (target - t)
         n = max(1, round((target - t) / hs))
         if self.hs and not time_event and abs(n * hs - (target - t)) > 1e-9 * max(hs, target - t):
@@ -471,7 +518,7 @@ class CVode(_Solver):
         if self.nx:
             self.get_x(self.py, t)
             if o.atol is None:
-                self.get_nominal_checked(t)
+                self._nominals(t)
                 self.atolv *= o.rtol
             else:
                 self.atolv[:] = o.atol
@@ -479,7 +526,7 @@ class CVode(_Solver):
             self.yv[:] = 1.0
             self.atolv[:] = o.atol if o.atol is not None else o.rtol
 
-    def get_nominal_checked(self, t):
+    def _nominals(self, t):
         self.check(self._get_nominal(self.c, self.patol, self.nx), "fmi2GetNominalsOfContinuousStates", t)
 
     def _rhs(self, t, y, ydot, user_data):
@@ -507,11 +554,33 @@ class CVode(_Solver):
             return -1
 
     def reset(self, t):
+        """Restart CVODE at t from the FMU's states and nominals (after an event or an input change).
+
+        Parameters
+        ----------
+        t : float
+            [s]
+        """
         self._load(t)
         self._ok(self.S.CVodeReInit(self.mem, t, self.y), "CVodeReInit")
         self._next_stop()
 
     def advance(self, t, target, time_event):
+        """CVODE from t to target (normal mode: interpolated at target), stopping at a root of
+        the event indicators.
+
+        Parameters
+        ----------
+        t, target : float
+            From, to [s].
+        time_event : bool
+            Target is a time event (CVODE's stop time is already set there).
+
+        Returns
+        -------
+        (bool, float)
+            A state event happened, and the time reached (the FMU's time and states are there).
+        """
         S = self.S
         flag = S.CVode(self.mem, target, self.y, ctypes.byref(self.tret), S.CV_NORMAL)
         if self.error is not None:

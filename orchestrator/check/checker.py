@@ -437,7 +437,8 @@ def _dynamic_one(path):
 
     import numpy as np
 
-    from dobsim.orchestrator.fmu import FMUError, open_instance
+    from dobsim.orchestrator.fmu import FMUError
+    from dobsim.orchestrator.me import open_instance
     fmu, _ = read_fmu(path)
     label, P = str(path), []
     exp = fmu.md.defaultExperiment

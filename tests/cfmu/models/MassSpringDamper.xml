@@ -2,9 +2,9 @@
 <fmiModelDescription fmiVersion="2.0" modelName="MassSpringDamper" guid="{b0a1c2d3-0e4f-4a5b-8c6d-7e8f9a0b1c06}"
   description="Mass-spring-damper m x'' + c x' + k x = F (Model Exchange and Co-Simulation)"
   generationTool="dobsim tests/cfmu" variableNamingConvention="structured" numberOfEventIndicators="0">
-  <ModelExchange modelIdentifier="MassSpringDamperC" completedIntegratorStepNotNeeded="true"
+  <ModelExchange modelIdentifier="MassSpringDamper" completedIntegratorStepNotNeeded="true"
     canGetAndSetFMUstate="true" canSerializeFMUstate="true"/>
-  <CoSimulation modelIdentifier="MassSpringDamperC" canHandleVariableCommunicationStepSize="true"
+  <CoSimulation modelIdentifier="MassSpringDamper" canHandleVariableCommunicationStepSize="true"
     canGetAndSetFMUstate="true" canSerializeFMUstate="true"/>
   <UnitDefinitions>
     <Unit name="m"><BaseUnit m="1"/></Unit>

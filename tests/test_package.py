@@ -158,3 +158,14 @@ def test_startup_benchmark_runs():
     assert proc.returncode == 0, proc.stderr
     rows = [line for line in proc.stdout.splitlines() if line.startswith("| ") and "[ms]" not in line]
     assert {r.split(" | ")[0].lstrip("| ") for r in rows} >= {"python -c pass", "import dobsim", "dobsim --help"}
+
+
+def test_model_exchange_benchmark_runs():
+    """benchmarks/bench_me.py (dobsim ME against FMPy ME) runs at a tiny size and prints both rows."""
+    proc = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "bench_me.py"), "--stop", "0.1", "--repeat", "1"],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    rows = [line.split(" | ") for line in proc.stdout.splitlines() if line.startswith("| ") and "[s]" not in line]
+    assert [r[0].lstrip("| ") for r in rows] == ["CVODE rtol 1e-5", "Euler 1 ms"]
+    for r in rows:  # the two engines reach the same x0(0.1)
+        assert abs(float(r[-2]) - float(r[-1].rstrip(" |"))) < 1e-4

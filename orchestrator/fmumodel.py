@@ -262,20 +262,6 @@ def read_model_description(path, label=None):
     return root, P
 
 
-def version_is_2(root):
-    """True for an FMI 2.0 model description (root element).
-
-    Parameters
-    ----------
-    root : Element
-
-    Returns
-    -------
-    bool
-    """
-    return root.get("fmiVersion") == "2.0"
-
-
 def read_fmu(path, label=None):
     """Read an FMU file.
 
@@ -297,12 +283,12 @@ def read_fmu(path, label=None):
     if root is None:
         return None, P
     me_only = root.find("CoSimulation") is None and root.find("ModelExchange") is not None
-    if root.find("CoSimulation") is None and not (me_only and version_is_2(root)):
+    if root.find("CoSimulation") is None and not me_only:
         offers = [n for tag, n in (("ModelExchange", "Model Exchange"), ("ScheduledExecution", "Scheduled Execution"))
                   if root.find(tag) is not None]
         return None, P + [Problem(label, "fmiModelDescription", "unsupported-feature",
                                   f"the FMU offers {' and '.join(offers) or 'no interface'} only (no CoSimulation "
-                                  "element): dobsim hosts co-simulation FMUs and FMI 2.0 Model Exchange FMUs")]
+                                  "element): dobsim hosts Co-Simulation and Model Exchange FMUs")]
     from fmpy import read_model_description as fmpy_read
     try:
         md = fmpy_read(str(path), validate=False)

@@ -29,11 +29,14 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
+import sys
+
 from fmpy.fmi2 import FMU2Model, fmi2EventInfo, fmi2False, fmi2Warning
+from fmpy.fmi3 import FMU3Model
 
 from dobsim.errors import FMUError
 from dobsim.orchestrator import fmu as _fmu
-from dobsim.orchestrator.fmu import Instance2
+from dobsim.orchestrator.fmu import Instance, Instance2, Instance3
 from dobsim.orchestrator.problems import SSPError
 
 SOLVERS = ("cvode", "euler", "rk4")
@@ -120,12 +123,10 @@ def interfaces(components, chosen=None):
         An unknown interface or component, or an interface not offered.
     """
     def offers(fmu, want):
-        if want == "me":
-            return fmu.model_exchange and fmu.fmi_version.startswith("2.")
-        return fmu.co_simulation
+        return fmu.model_exchange if want == "me" else fmu.co_simulation
 
     def name_of(want):
-        return "Model Exchange (FMI 2.0)" if want == "me" else "Co-Simulation"
+        return "Model Exchange" if want == "me" else "Co-Simulation"
     per = chosen if isinstance(chosen, dict) else {}
     for name, want in [(None, chosen)] if isinstance(chosen, str) or chosen is None else per.items():
         if want is not None and want not in INTERFACES:
@@ -168,12 +169,13 @@ def open_instance(name, fmu, folder, interface="cs", solver=None):
     Instance2, Instance3 or InstanceME2
     """
     if interface == "me":
-        return InstanceME2(name, fmu, folder, solver)
+        return (InstanceME3 if fmu.fmi_version.startswith("3.") else InstanceME2)(name, fmu, folder, solver)
     return _fmu.open_instance(name, fmu, folder)
 
 
-class InstanceME2(Instance2):
-    """An FMI 2.0 Model Exchange instance stepped like a co-simulation one (see the module).
+class _ModelExchange:
+    """What the FMI 2.0 and FMI 3.0 Model Exchange instances share: the stepping with the event
+    loop (see the module), over the version's functions named in ``F``.
 
     Parameters
     ----------
@@ -185,39 +187,36 @@ class InstanceME2(Instance2):
     options : SolverOptions, optional
         The integrator (default: CVODE with FMPy's tolerances).
     """
-    SLAVE = FMU2Model
     interface = "me"
 
     def __init__(self, name, fmu, folder, options=None):
         me = fmu.md.modelExchange
-        super().__init__(name, replace(fmu, model_identifier=me.modelIdentifier), folder)
+        self._open(name, replace(fmu, model_identifier=me.modelIdentifier), folder)
         self.options = options or SolverOptions()
         self.nx = int(fmu.md.numberOfContinuousStates or 0)
         self.nz = int(fmu.md.numberOfEventIndicators or 0)
-        self.step_events = not me.completedIntegratorStepNotNeeded
+        self.step_events = bool(me.needsCompletedIntegratorStep)  # fmpy reads both versions' attribute into it
         self.next_event = None  # nextEventTime [s] when defined
         self.events = 0         # events handled after initialization
         self.solver = None
         self._inputs_changed = False
         self.time = 0.0
 
-    def instantiate(self, start, stop=None):
-        """fmi2Instantiate (Model Exchange) and fmi2SetupExperiment.
-
-        Parameters
-        ----------
-        start : float
-            Start time [s].
-        stop : float, optional
-            Stop time [s]; None leaves it undefined.
+    def exit_initialization(self):
+        """fmiXExitInitializationMode, the event iteration at the start time, Continuous-Time
+        Mode, and the integrator set up on the initial states.
 
         Raises
         ------
         FMUError
-            fmi2Instantiate returned NULL, or fmi2SetupExperiment failed.
+            A call failed, or the FMU asked to end during its initial event iteration.
         """
-        super().instantiate(start, stop)
-        self.time = float(start)
+        self.call(self.F["exit_init"])
+        if self._event_iteration(self.time):
+            self.fault(f"{self.F['update']}(t={self.time:.9g}) after initialization", "terminateSimulation")
+        self.call(self.F["enter_ct"])
+        self.solver = (CVode if self.options.solver == "cvode" else FixedStep)(self)
+        self._inputs_changed = False
 
     def write(self, port):
         """Set a port's variables (an input change restarts the integrator at the next step).
@@ -229,40 +228,6 @@ class InstanceME2(Instance2):
         """
         super().write(port)
         self._inputs_changed = True
-
-    def exit_initialization(self):
-        """fmi2ExitInitializationMode, the event iteration at the start time,
-        fmi2EnterContinuousTimeMode, and the integrator set up on the initial states.
-
-        Raises
-        ------
-        FMUError
-            A call failed, or the FMU asked to end during its initial event iteration.
-        """
-        self.call("fmi2ExitInitializationMode")
-        if self._event_iteration(self.time):
-            self.fault(f"fmi2NewDiscreteStates(t={self.time:.9g}) after initialization", "terminateSimulation")
-        self.call("fmi2EnterContinuousTimeMode")
-        self.solver = (CVode if self.options.solver == "cvode" else FixedStep)(self)
-        self._inputs_changed = False
-
-    def _event_iteration(self, t):
-        """fmi2NewDiscreteStates until no new discrete states are needed (Event Mode at t);
-        True when the FMU asked to end."""
-        info = fmi2EventInfo()
-        for _ in range(10000):  # a bound: an FMU that never settles is a fault, not a hang
-            info.newDiscreteStatesNeeded = fmi2False
-            self.call("fmi2NewDiscreteStates", ctypes.byref(info), what=f"fmi2NewDiscreteStates(t={t:.9g})")
-            if info.terminateSimulation:
-                return True
-            if not info.newDiscreteStatesNeeded:
-                break
-        else:
-            self.fault(f"fmi2NewDiscreteStates(t={t:.9g})", "newDiscreteStatesNeeded after 10000 iterations")
-        self.next_event = float(info.nextEventTime) if info.nextEventTimeDefined else None
-        if self.next_event is not None and self.next_event < t:
-            self.fault(f"fmi2NewDiscreteStates(t={t:.9g})", f"nextEventTime {self.next_event:.9g} in the past")
-        return False
 
     def do_step(self, t, h):
         """Integrate from t to t + h with the inputs held, handling every event on the way.
@@ -300,20 +265,17 @@ class InstanceME2(Instance2):
             time_event = time_event and now >= target
             step_event = False
             if self.step_events:
-                enter, terminate = ctypes.c_int(0), ctypes.c_int(0)
-                self.call("fmi2CompletedIntegratorStep", 1, ctypes.byref(enter), ctypes.byref(terminate),
-                          what=f"fmi2CompletedIntegratorStep(t={now:.9g})")
-                if terminate.value:
+                step_event, terminate = self._completed_step(now)
+                if terminate:
                     self.ended_at = now
                     return True
-                step_event = bool(enter.value)
             if state_event or time_event or step_event:
                 self.events += 1
-                self.call("fmi2EnterEventMode", what=f"fmi2EnterEventMode(t={now:.9g})")
+                self.call(self.F["enter_event"], what=f"{self.F['enter_event']}(t={now:.9g})")
                 if self._event_iteration(now):
                     self.ended_at = now
                     return True
-                self.call("fmi2EnterContinuousTimeMode", what=f"fmi2EnterContinuousTimeMode(t={now:.9g})")
+                self.call(self.F["enter_ct"], what=f"{self.F['enter_ct']}(t={now:.9g})")
                 self.solver.reset(now)
             if now >= end:
                 return True
@@ -343,15 +305,163 @@ class InstanceME2(Instance2):
             self.solver.reset(self.time)
 
 
+class InstanceME2(_ModelExchange, Instance2):
+    """An FMI 2.0 Model Exchange instance stepped like a co-simulation one (see the module).
+
+    Parameters
+    ----------
+    name : str
+        The component (instance) name, passed to fmi2Instantiate.
+    fmu : FmuModel
+    folder : Path
+        Where to unpack the FMU (must be new; its name should be ASCII).
+    options : SolverOptions, optional
+        The integrator (default: CVODE with FMPy's tolerances).
+    """
+    SLAVE = FMU2Model
+    F = dict(set_time="fmi2SetTime", set_x="fmi2SetContinuousStates", get_x="fmi2GetContinuousStates",
+             get_dx="fmi2GetDerivatives", get_z="fmi2GetEventIndicators", nominals="fmi2GetNominalsOfContinuousStates",
+             exit_init="fmi2ExitInitializationMode", update="fmi2NewDiscreteStates",
+             enter_event="fmi2EnterEventMode", enter_ct="fmi2EnterContinuousTimeMode")
+
+    def _open(self, name, fmu, folder):
+        Instance2.__init__(self, name, fmu, folder)
+
+    def instantiate(self, start, stop=None):
+        """fmi2Instantiate (Model Exchange) and fmi2SetupExperiment.
+
+        Parameters
+        ----------
+        start : float
+            Start time [s].
+        stop : float, optional
+            Stop time [s]; None leaves it undefined.
+
+        Raises
+        ------
+        FMUError
+            fmi2Instantiate returned NULL, or fmi2SetupExperiment failed.
+        """
+        super().instantiate(start, stop)
+        self.time = float(start)
+
+    def _event_iteration(self, t):
+        """fmi2NewDiscreteStates until no new discrete states are needed (Event Mode at t);
+        True when the FMU asked to end."""
+        info = fmi2EventInfo()
+        for _ in range(10000):  # a bound: an FMU that never settles is a fault, not a hang
+            info.newDiscreteStatesNeeded = fmi2False
+            self.call("fmi2NewDiscreteStates", ctypes.byref(info), what=f"fmi2NewDiscreteStates(t={t:.9g})")
+            if info.terminateSimulation:
+                return True
+            if not info.newDiscreteStatesNeeded:
+                break
+        else:
+            self.fault(f"fmi2NewDiscreteStates(t={t:.9g})", "newDiscreteStatesNeeded after 10000 iterations")
+        self.next_event = float(info.nextEventTime) if info.nextEventTimeDefined else None
+        if self.next_event is not None and self.next_event < t:
+            self.fault(f"fmi2NewDiscreteStates(t={t:.9g})", f"nextEventTime {self.next_event:.9g} in the past")
+        return False
+
+    def _completed_step(self, t):
+        """fmi2CompletedIntegratorStep: (enter Event Mode, terminate)."""
+        enter, terminate = ctypes.c_int(0), ctypes.c_int(0)
+        self.call("fmi2CompletedIntegratorStep", 1, ctypes.byref(enter), ctypes.byref(terminate),
+                  what=f"fmi2CompletedIntegratorStep(t={t:.9g})")
+        return bool(enter.value), bool(terminate.value)
+
+
+class InstanceME3(_ModelExchange, Instance3):
+    """An FMI 3.0 Model Exchange instance (fmi3InstantiateModelExchange) stepped like a
+    co-simulation one (see the module); values and arrays as :class:`~dobsim.orchestrator.fmu.Instance3`.
+
+    Parameters
+    ----------
+    name : str
+        The component (instance) name, passed to fmi3InstantiateModelExchange.
+    fmu : FmuModel
+    folder : Path
+        Where to unpack the FMU (must be new; its name should be ASCII).
+    options : SolverOptions, optional
+        The integrator (default: CVODE with FMPy's tolerances).
+    """
+    SLAVE = FMU3Model
+    F = dict(set_time="fmi3SetTime", set_x="fmi3SetContinuousStates", get_x="fmi3GetContinuousStates",
+             get_dx="fmi3GetContinuousStateDerivatives", get_z="fmi3GetEventIndicators",
+             nominals="fmi3GetNominalsOfContinuousStates", exit_init="fmi3ExitInitializationMode",
+             update="fmi3UpdateDiscreteStates", enter_event="fmi3EnterEventMode",
+             enter_ct="fmi3EnterContinuousTimeMode")
+
+    def _open(self, name, fmu, folder):
+        Instance.__init__(self, name, fmu, folder)
+        self._arrays = {}
+        self.event_mode = self.early_return_allowed = False  # co-simulation capabilities: none here
+        self.events = 0
+
+    def instantiate(self, start, stop=None):
+        """fmi3InstantiateModelExchange (no visible UI, logging on).
+
+        Parameters
+        ----------
+        start : float
+            Start time [s], given at fmi3EnterInitializationMode.
+        stop : float, optional
+            Stop time [s]; None leaves it undefined.
+
+        Raises
+        ------
+        FMUError
+            fmi3InstantiateModelExchange returned NULL.
+        """
+        saved_path = list(sys.path)
+        try:
+            self.slave.instantiate(loggingOn=True, logMessage=self._logger3)
+        except Exception:
+            tail = " | ".join(m for m in self.log[-3:] if m)
+            raise FMUError(f"component {self.name!r}: fmi3InstantiateModelExchange returned NULL (instantiationToken "
+                           f"{self.fmu_model.guid}, modelIdentifier {self.fmu_model.model_identifier})"
+                           + (f": {tail}" if tail else "")) from None
+        finally:
+            sys.path[:] = saved_path
+        self.c, self.alive = self.slave.component, True
+        self._start, self._stop = float(start), stop
+        self.time = float(start)
+
+    def _event_iteration(self, t):
+        """fmi3UpdateDiscreteStates until discreteStatesNeedUpdate is false; True when the FMU asked to end."""
+        flags = [ctypes.c_bool() for _ in range(5)]  # again, terminate, nominals, values, next defined
+        next_time = ctypes.c_double()
+        for _ in range(10000):
+            self.call("fmi3UpdateDiscreteStates", *map(ctypes.byref, flags), ctypes.byref(next_time),
+                      what=f"fmi3UpdateDiscreteStates(t={t:.9g})")
+            if flags[1].value:
+                return True
+            if not flags[0].value:
+                break
+        else:
+            self.fault(f"fmi3UpdateDiscreteStates(t={t:.9g})", "discreteStatesNeedUpdate after 10000 iterations")
+        self.next_event = float(next_time.value) if flags[4].value else None
+        if self.next_event is not None and self.next_event < t:
+            self.fault(f"fmi3UpdateDiscreteStates(t={t:.9g})", f"nextEventTime {self.next_event:.9g} in the past")
+        return False
+
+    def _completed_step(self, t):
+        """fmi3CompletedIntegratorStep: (enter Event Mode, terminate)."""
+        enter, terminate = ctypes.c_bool(False), ctypes.c_bool(False)
+        self.call("fmi3CompletedIntegratorStep", True, ctypes.byref(enter), ctypes.byref(terminate),
+                  what=f"fmi3CompletedIntegratorStep(t={t:.9g})")
+        return enter.value, terminate.value
+
+
 class _Solver:
     """What the ME solvers share: the FMU's ME functions and the event indicators."""
 
     def __init__(self, inst):
         self.inst, self.nx, self.nz = inst, inst.nx, inst.nz
         fn, c = inst._fn, inst.c
-        self._set_time, self._set_x, self._get_x = fn["fmi2SetTime"], fn["fmi2SetContinuousStates"], fn["fmi2GetContinuousStates"]
-        self._get_dx, self._get_z = fn["fmi2GetDerivatives"], fn["fmi2GetEventIndicators"]
-        self._get_nominal = fn["fmi2GetNominalsOfContinuousStates"]
+        self.F = F = inst.F
+        self._set_time, self._set_x, self._get_x = fn[F["set_time"]], fn[F["set_x"]], fn[F["get_x"]]
+        self._get_dx, self._get_z, self._get_nominal = fn[F["get_dx"]], fn[F["get_z"]], fn[F["nominals"]]
         self.c = c
         self.z = np.zeros(self.nz)
         self._pz = self.z.ctypes.data_as(_DBL)
@@ -361,23 +471,23 @@ class _Solver:
             self.inst.fault(f"{what}(t={t:.9g})", status)
 
     def set_time(self, t):
-        self.check(self._set_time(self.c, t), "fmi2SetTime", t)
+        self.check(self._set_time(self.c, t), self.F["set_time"], t)
 
     def set_x(self, p, t):
         if self.nx:
-            self.check(self._set_x(self.c, p, self.nx), "fmi2SetContinuousStates", t)
+            self.check(self._set_x(self.c, p, self.nx), self.F["set_x"], t)
 
     def get_x(self, p, t):
         if self.nx:
-            self.check(self._get_x(self.c, p, self.nx), "fmi2GetContinuousStates", t)
+            self.check(self._get_x(self.c, p, self.nx), self.F["get_x"], t)
 
     def get_dx(self, p, t):
         if self.nx:
-            self.check(self._get_dx(self.c, p, self.nx), "fmi2GetDerivatives", t)
+            self.check(self._get_dx(self.c, p, self.nx), self.F["get_dx"], t)
 
     def get_z(self, p, t):
         if self.nz:
-            self.check(self._get_z(self.c, p, self.nz), "fmi2GetEventIndicators", t)
+            self.check(self._get_z(self.c, p, self.nz), self.F["get_z"], t)
 
 
 class FixedStep(_Solver):
@@ -527,7 +637,7 @@ class CVode(_Solver):
             self.atolv[:] = o.atol if o.atol is not None else o.rtol
 
     def _nominals(self, t):
-        self.check(self._get_nominal(self.c, self.patol, self.nx), "fmi2GetNominalsOfContinuousStates", t)
+        self.check(self._get_nominal(self.c, self.patol, self.nx), self.F["nominals"], t)
 
     def _rhs(self, t, y, ydot, user_data):
         try:

@@ -154,10 +154,10 @@ def _structural(c):
 
 
 def _me(c):
-    fmu = c.fmus["BouncingBall"]  # Model Exchange only: a state event with re-initialisation
-    assert check_paths([fmu]) == []
-    res = simulate(str(fmu), stop=1.0, step=0.01, keep=True)
-    assert res["BouncingBall.bounces"][-1] == 1 and res.meta["kernel"] == "python"
+    for fmu in (c.fmus["BouncingBall"], c.fmus3["BouncingBall3"]):  # ME only: a state event with re-initialisation
+        assert check_paths([fmu]) == []
+        res = simulate(str(fmu), stop=1.0, step=0.01, keep=True)
+        assert res[f"{fmu.stem}.bounces"][-1] == 1 and res.meta["kernel"] == "python"
     return "hosted"
 
 
@@ -167,14 +167,6 @@ def _me_and_cs(c):
     assert cs.meta["kernel"] == "compiled" and me.meta["kernel"] == "python"
     assert np.max(np.abs(cs["VanDerPol.x0"] - me["VanDerPol.x0"])) < 1e-7
     return "hosted"
-
-
-def _me_only3(c):
-    fmu = variant(c.fmus3["Gain3"], c.tmp / "Gain3ME.fmu", lambda x: x.replace(
-        '<CoSimulation modelIdentifier="Gain3" canHandleVariableCommunicationStepSize="true"',
-        '<ModelExchange modelIdentifier="Gain3"'))
-    assert "unsupported-feature" in [p.rule for p in check_paths([fmu])]
-    return refused(lambda: simulate(str(fmu), keep=True), "Model Exchange only")
 
 
 def _scheduled(c):
@@ -190,7 +182,7 @@ SCENARIOS = {
     "`<Alias>`": _alias, "FMU state get / set / serialize": _state, "FMU-requested end": _end,
     "Event Mode in co-simulation": _event_mode, "early return": _early_return, "intermediate update": _intermediate,
     "clocks": _clocks, "structural parameters": _structural, "Model Exchange": _me,
-    "Model Exchange and Co-Simulation in one FMU": _me_and_cs, "Model Exchange only": _me_only3,
+    "Model Exchange and Co-Simulation in one FMU": _me_and_cs,
     "Scheduled Execution": _scheduled,
 }
 

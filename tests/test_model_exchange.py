@@ -55,6 +55,21 @@ def test_bouncing_ball_analytic_and_fmpy(c_fmus):
     assert np.max(np.abs(ref["h"] - h)) < 1e-7
 
 
+def test_fmi3_bouncing_ball_is_the_fmi2_one_and_fmpys(c_fmus, c_fmus3):
+    fmu = c_fmus3["BouncingBall3"]
+    r = simulate(fmu, step=1e-3, rtol=1e-8)
+    r2 = simulate(c_fmus["BouncingBall"], step=1e-3, rtol=1e-8)
+    assert np.array_equal(r["BouncingBall3.h"], r2["BouncingBall.h"])
+    assert np.array_equal(r["BouncingBall3.bounces"], r2["BouncingBall.bounces"])
+    ref = _fmpy(fmu, solver="CVode", relative_tolerance=1e-8, output_interval=1e-3, stop_time=2)
+    assert np.max(np.abs(ref["h"] - r["BouncingBall3.h"])) < 1e-7
+    euler = simulate(fmu, step=1e-3, solver="euler")
+    ref = _fmpy(fmu, solver="Euler", step_size=1e-3, output_interval=1e-3, stop_time=2)
+    assert np.max(np.abs(ref["h"] - euler["BouncingBall3.h"])) < 1e-12
+    run = subprocess.run(DOBSIM + ["check", str(fmu)], capture_output=True, text=True)
+    assert run.returncode == 0, run.stdout + run.stderr
+
+
 def test_van_der_pol_fmpy_and_lsoda(c_fmus):
     fmu = c_fmus["VanDerPol"]
     r = simulate(fmu, interface="me", rtol=1e-6)

@@ -494,10 +494,13 @@ def _dynamic_one(path):
                 f = inst.STATE  # the FMI version's FMU-state type and function names
                 state = f["type"]()
                 inst.call(f["get"], ctypes.byref(state))
+                me = getattr(inst, "interface", "cs") == "me"
+                if me:  # both steps from a fresh integrator at t: its history is not FMU state
+                    inst.restart(t)
                 first = get(t + step) if inst.do_step(t, step) else None
                 inst.call(f["set"], state)
-                if getattr(inst, "interface", "cs") == "me":
-                    inst.restart(t)  # the integrator starts again from the restored states
+                if me:
+                    inst.restart(t)
                 again = get(t + step) if inst.do_step(t, step) else None
                 inst.call(f["free"], ctypes.byref(state))
                 if first is not None and again is not None and not np.array_equal(first, again):

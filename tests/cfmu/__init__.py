@@ -51,6 +51,12 @@ a non-trivial, stable loop even in a tool that ignores the SSD's parameter bindi
 DefaultExperiment stepSize: 1 ms for Gain and Lag (benchmarks), 0.01 s NoDeps and Oscillator,
 0.1 s for Counter, Feedthrough, Crash and Hang.
 
+FMI 2.0 Model Exchange models (``nx``/``nz``, the ``event`` and ``completed_step`` hooks of
+``cfmu.h``): ``BouncingBall`` (ME only; h'' = -g, state event z = h, v := -e v), ``VanDerPol``
+and ``Dahlquist`` (ME and CS), ``StairME`` (ME only, no states: time events every second),
+``Quit`` (ME only, ends itself in three ways, parameter ``how``) and ``MassSpringDamper`` (ME and
+CS, the example system's plant); their .c files say more.
+
 FMI 3.0 models (``MODELS3``): Co-Simulation only, instantiationToken checked,
 binaries/x86_64-linux/<name>.so, value reference 0 is the independent variable ``time``;
 every function of fmi3FunctionTypes.h is exported (Model Exchange, Scheduled Execution, Event
@@ -66,6 +72,8 @@ lastSuccessfulTime; get/set of arrays are row-major copies, nValues checked.
 - ``Lag3``: input ``u`` [1] (start 1), output ``y`` [2] (start 0, depends on no input),
   parameter ``T`` [3] (0.5 s, > 0 checked at fmi3ExitInitializationMode); stepped exactly like
   Lag. DefaultExperiment stop 5, stepSize 0.01.
+- ``BouncingBall3`` (``MODELS3_ME``, Model Exchange only, with ``fmi3.c``'s Model Exchange
+  functions): models/BouncingBall.c in FMI 3.0, plus output ``v``.
 - ``Stop3``: Int32 output ``count`` [1] (+1 per doStep); parameters ``t_end`` [2] (1) and
   Boolean ``fail`` [3] (false). The doStep that reaches t_end (t + h >= t_end up to 1e-9 h) is
   taken and returns fmi3OK with terminateSimulation true and lastSuccessfulTime t + h (fmpy's
@@ -87,12 +95,13 @@ from xml.etree import ElementTree
 
 import fmpy
 
-__all__ = ["MODELS", "MODELS3", "BuildError", "build", "build3", "build_all", "build_all3"]
+__all__ = ["MODELS", "MODELS3", "MODELS3_ME", "BuildError", "build", "build3", "build_all", "build_all3"]
 
 HERE = Path(__file__).resolve().parent
 MODELS = ("Counter", "Feedthrough", "Oscillator", "NoDeps", "Crash", "Hang", "Gain", "Lag", "Once", "Stair",
           "BouncingBall", "VanDerPol", "Dahlquist", "StairME", "Quit", "MassSpringDamper")
 MODELS3 = ("Gain3", "Lag3", "Stop3", "Feedthrough3", "Sampler3", "Typed3", "Integrators3")
+MODELS3_ME = ("BouncingBall3",)  # FMI 3.0 Model Exchange only (MODELS3 are co-simulation FMUs)
 HEADERS = Path(fmpy.__file__).parent / "c-code"
 CFLAGS = ("-fPIC", "-O2", "-Wall", "-Wextra", "-Werror", "-fvisibility=hidden")
 
@@ -113,7 +122,7 @@ class _Standard:
 
 
 _FMI2 = _Standard("fmi2.c", "cfmu.h", "fmi2*.h", MODELS, "models", "linux64")
-_FMI3 = _Standard("fmi3.c", "cfmu3.h", "fmi3*.h", MODELS3, "models3", "x86_64-linux")
+_FMI3 = _Standard("fmi3.c", "cfmu3.h", "fmi3*.h", MODELS3 + MODELS3_ME, "models3", "x86_64-linux")
 
 
 def _compiler():
@@ -232,5 +241,5 @@ def build_all(out_dir: str | os.PathLike) -> dict[str, Path]:
 
 
 def build_all3(out_dir: str | os.PathLike) -> dict[str, Path]:
-    """Build every model of :data:`MODELS3` into ``out_dir``; returns {name: FMU path}."""
-    return {name: build3(name, out_dir) for name in MODELS3}
+    """Build every model of :data:`MODELS3` and :data:`MODELS3_ME` into ``out_dir``; returns {name: FMU path}."""
+    return {name: build3(name, out_dir) for name in MODELS3 + MODELS3_ME}

@@ -23,7 +23,8 @@ typedef enum {
     InitializationMode = 1 << 1,
     StepMode = 1 << 2,
     Terminated = 1 << 3,
-    EventMode = 1 << 4
+    EventMode = 1 << 4,
+    ContinuousTimeMode = 1 << 5 /* Model Exchange */
 } Phase;
 
 typedef struct {
@@ -41,6 +42,8 @@ typedef struct {
      * (only when allowed), the time it stopped at (fmi3.c presets t + h) */
     fmi3Boolean event_needed;
     fmi3Float64 stopped_at;
+    fmi3Boolean me;             /* a Model Exchange instance */
+    fmi3Boolean states_changed; /* set by the update hook: valuesOfContinuousStatesChanged */
 } Instance;
 
 /* The FMI 3.0 types, in the order of their element sizes table in fmi3.c. A String lives in
@@ -93,6 +96,15 @@ typedef struct {
      * sized by a structural parameter has the parameter's value (its storage in the State is
      * for the largest size allowed). */
     size_t (*size)(const void *s, const Variable *v);
+    /* Model Exchange (nx > 0 or nz > 0 with model_exchange): the continuous states x, their
+     * derivatives at c->time and the event indicators z; Event Mode is the update hook (NULL:
+     * no discrete states), which sets c->states_changed after re-initialising x. */
+    fmi3Boolean model_exchange;
+    size_t nx, nz;
+    void (*get_x)(const void *s, fmi3Float64 x[]);
+    void (*set_x)(void *s, const fmi3Float64 x[]);
+    void (*get_dx)(const void *s, fmi3Float64 t, fmi3Float64 dx[]);
+    void (*get_z)(const void *s, fmi3Float64 t, fmi3Float64 z[]);
 } Model;
 
 extern const Model MODEL;

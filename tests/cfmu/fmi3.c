@@ -20,9 +20,9 @@ static const size_t ELEMENT_SIZE[] = {
     sizeof(fmi3Int64),   sizeof(fmi3UInt64),  sizeof(fmi3Boolean), CFMU_STRING_MAX,
     sizeof(CfmuBinary)};
 
-#define ANY_PHASE (Instantiated | InitializationMode | StepMode | Terminated)
-#define GETTABLE (InitializationMode | StepMode | EventMode | Terminated)
-#define SETTABLE (Instantiated | InitializationMode | StepMode | EventMode)
+#define ANY_PHASE (Instantiated | InitializationMode | StepMode | Terminated | EventMode | ContinuousTimeMode)
+#define GETTABLE (InitializationMode | StepMode | EventMode | Terminated | ContinuousTimeMode)
+#define SETTABLE (Instantiated | InitializationMode | StepMode | EventMode | ContinuousTimeMode)
 
 static const char *phase_name(Phase p) {
     switch (p) {
@@ -31,6 +31,7 @@ static const char *phase_name(Phase p) {
     case StepMode: return "Step Mode";
     case Terminated: return "Terminated";
     case EventMode: return "Event Mode";
+    case ContinuousTimeMode: return "Continuous-Time Mode";
     }
     return "?";
 }
@@ -91,28 +92,20 @@ fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn, siz
     return fmi3OK;
 }
 
-fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String instantiationToken,
-                                         fmi3String resourcePath, fmi3Boolean visible, fmi3Boolean loggingOn,
-                                         fmi3Boolean eventModeUsed, fmi3Boolean earlyReturnAllowed,
-                                         const fmi3ValueReference requiredIntermediateVariables[],
-                                         size_t nRequiredIntermediateVariables,
-                                         fmi3InstanceEnvironment instanceEnvironment,
-                                         fmi3LogMessageCallback logMessage,
-                                         fmi3IntermediateUpdateCallback intermediateUpdate) {
-    /* providesIntermediateUpdate is false: intermediate variables have nothing to act on;
-     * eventModeUsed and earlyReturnAllowed count only for a model with Event Mode */
-    (void)resourcePath, (void)visible;
-    (void)requiredIntermediateVariables, (void)nRequiredIntermediateVariables, (void)intermediateUpdate;
+static fmi3Instance instantiate(const char *fn, fmi3String instanceName, fmi3String instantiationToken,
+                                fmi3Boolean loggingOn, fmi3Boolean eventModeUsed, fmi3Boolean earlyReturnAllowed,
+                                fmi3InstanceEnvironment instanceEnvironment, fmi3LogMessageCallback logMessage,
+                                fmi3Boolean me) {
     /* a stack instance only to log the refusals below */
     Instance probe = {.name = (char *)(instanceName ? instanceName : "?"), .env = instanceEnvironment,
                       .log = logMessage, .logging = 1};
     if (!instanceName || !*instanceName) {
-        cfmu_log(&probe, fmi3Error, "logStatusError", "fmi3InstantiateCoSimulation: instanceName is empty");
+        cfmu_log(&probe, fmi3Error, "logStatusError", "%s: instanceName is empty", fn);
         return NULL;
     }
     if (!instantiationToken || strcmp(instantiationToken, MODEL.token)) {
         cfmu_log(&probe, fmi3Error, "logStatusError",
-                 "fmi3InstantiateCoSimulation: instantiationToken '%s' is not this FMU's '%s'",
+                 "%s: instantiationToken '%s' is not this FMU's '%s'", fn,
                  instantiationToken ? instantiationToken : "(null)", MODEL.token);
         return NULL;
     }
@@ -133,16 +126,39 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
     inst->phase = Instantiated;
     inst->event_mode_used = MODEL.update && eventModeUsed;
     inst->early_return_allowed = MODEL.update && earlyReturnAllowed;
+    inst->me = me;
     MODEL.start(inst->state);
     if (MODEL.outputs) MODEL.outputs(inst->state);
-    cfmu_log(inst, fmi3OK, "logEvents", "fmi3InstantiateCoSimulation: instance '%s'", inst->name);
+    cfmu_log(inst, fmi3OK, "logEvents", "%s: instance '%s'", fn, inst->name);
     return inst;
 }
 
 static fmi3Instance no_interface(fmi3String instanceName, fmi3InstanceEnvironment env, fmi3LogMessageCallback log,
-                                 const char *fn) {
+                                 const char *fn, const char *offers);
+
+fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String instantiationToken,
+                                         fmi3String resourcePath, fmi3Boolean visible, fmi3Boolean loggingOn,
+                                         fmi3Boolean eventModeUsed, fmi3Boolean earlyReturnAllowed,
+                                         const fmi3ValueReference requiredIntermediateVariables[],
+                                         size_t nRequiredIntermediateVariables,
+                                         fmi3InstanceEnvironment instanceEnvironment,
+                                         fmi3LogMessageCallback logMessage,
+                                         fmi3IntermediateUpdateCallback intermediateUpdate) {
+    /* providesIntermediateUpdate is false: intermediate variables have nothing to act on;
+     * eventModeUsed and earlyReturnAllowed count only for a model with Event Mode */
+    (void)resourcePath, (void)visible;
+    (void)requiredIntermediateVariables, (void)nRequiredIntermediateVariables, (void)intermediateUpdate;
+    if (!MODEL.step)
+        return no_interface(instanceName, instanceEnvironment, logMessage, "fmi3InstantiateCoSimulation",
+                            "Model Exchange only");
+    return instantiate("fmi3InstantiateCoSimulation", instanceName, instantiationToken, loggingOn, eventModeUsed,
+                       earlyReturnAllowed, instanceEnvironment, logMessage, fmi3False);
+}
+
+static fmi3Instance no_interface(fmi3String instanceName, fmi3InstanceEnvironment env, fmi3LogMessageCallback log,
+                                 const char *fn, const char *offers) {
     Instance probe = {.name = (char *)(instanceName ? instanceName : "?"), .env = env, .log = log, .logging = 1};
-    cfmu_log(&probe, fmi3Error, "logStatusError", "%s: this FMU offers Co-Simulation only", fn);
+    cfmu_log(&probe, fmi3Error, "logStatusError", "%s: this FMU offers %s", fn, offers);
     return NULL;
 }
 
@@ -150,8 +166,12 @@ fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName, fmi3String in
                                           fmi3String resourcePath, fmi3Boolean visible, fmi3Boolean loggingOn,
                                           fmi3InstanceEnvironment instanceEnvironment,
                                           fmi3LogMessageCallback logMessage) {
-    (void)instantiationToken, (void)resourcePath, (void)visible, (void)loggingOn;
-    return no_interface(instanceName, instanceEnvironment, logMessage, "fmi3InstantiateModelExchange");
+    (void)resourcePath, (void)visible;
+    if (!MODEL.model_exchange)
+        return no_interface(instanceName, instanceEnvironment, logMessage, "fmi3InstantiateModelExchange",
+                            "Co-Simulation only");
+    return instantiate("fmi3InstantiateModelExchange", instanceName, instantiationToken, loggingOn, fmi3True,
+                       fmi3False, instanceEnvironment, logMessage, fmi3True);
 }
 
 fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3String instantiationToken,
@@ -162,7 +182,8 @@ fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3Stri
                                                fmi3UnlockPreemptionCallback unlockPreemption) {
     (void)instantiationToken, (void)resourcePath, (void)visible, (void)loggingOn;
     (void)clockUpdate, (void)lockPreemption, (void)unlockPreemption;
-    return no_interface(instanceName, instanceEnvironment, logMessage, "fmi3InstantiateScheduledExecution");
+    return no_interface(instanceName, instanceEnvironment, logMessage, "fmi3InstantiateScheduledExecution",
+                        MODEL.model_exchange ? "no Scheduled Execution" : "Co-Simulation only");
 }
 
 void fmi3FreeInstance(fmi3Instance instance) {
@@ -191,21 +212,21 @@ fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) {
     if (why) return fail(inst, "fmi3ExitInitializationMode", why);
     if (MODEL.outputs) MODEL.outputs(inst->state);
     /* FMI 3.0 4.2.3: with eventModeUsed the FMU leaves initialization into Event Mode */
-    inst->phase = inst->event_mode_used ? EventMode : StepMode;
+    inst->phase = inst->event_mode_used || inst->me ? EventMode : StepMode;
     return fmi3OK;
 }
 
 #define NO_EVENT_MODE "hasEventMode is false (or eventModeUsed was false)"
 
 fmi3Status fmi3EnterEventMode(fmi3Instance instance) {
-    CHECK("fmi3EnterEventMode", StepMode);
-    if (!inst->event_mode_used) return fail(inst, "fmi3EnterEventMode", NO_EVENT_MODE);
+    CHECK("fmi3EnterEventMode", StepMode | ContinuousTimeMode);
+    if (!inst->event_mode_used && !inst->me) return fail(inst, "fmi3EnterEventMode", NO_EVENT_MODE);
     inst->phase = EventMode;
     return fmi3OK;
 }
 
 fmi3Status fmi3Terminate(fmi3Instance instance) {
-    CHECK("fmi3Terminate", StepMode | EventMode);
+    CHECK("fmi3Terminate", StepMode | EventMode | ContinuousTimeMode);
     inst->phase = Terminated;
     return fmi3OK;
 }
@@ -624,65 +645,108 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discrete
     if (!discreteStatesNeedUpdate || !terminateSimulation || !nominalsOfContinuousStatesChanged ||
         !valuesOfContinuousStatesChanged || !nextEventTimeDefined || !nextEventTime)
         return fail(inst, "fmi3UpdateDiscreteStates", "an output argument is NULL");
-    MODEL.update(inst, discreteStatesNeedUpdate, nextEventTimeDefined, nextEventTime);
+    *discreteStatesNeedUpdate = *nextEventTimeDefined = fmi3False;
+    *nextEventTime = 0;
+    inst->states_changed = fmi3False;
+    if (MODEL.update) MODEL.update(inst, discreteStatesNeedUpdate, nextEventTimeDefined, nextEventTime);
     if (MODEL.outputs) MODEL.outputs(inst->state);
     *terminateSimulation = inst->terminated;
-    *nominalsOfContinuousStatesChanged = *valuesOfContinuousStatesChanged = fmi3False;
+    *nominalsOfContinuousStatesChanged = fmi3False;
+    *valuesOfContinuousStatesChanged = inst->states_changed;
     return fmi3OK;
 }
 
 /* Model Exchange */
-#define NO_ME "this FMU offers no Model Exchange"
+#define ME_CHECK(fn, phases)                                                                    \
+    CHECK(fn, phases);                                                                          \
+    if (!inst->me) return fail(inst, fn, "not available in a Co-Simulation instance")
 
-fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance) { UNSUPPORTED("fmi3EnterContinuousTimeMode", NO_ME); }
+static int count_ok(const Instance *c, const char *fn, const void *array, size_t n, size_t expected) {
+    if (n != expected) {
+        cfmu_log(c, fmi3Error, "logStatusError", "%s: the count is %zu, this FMU has %zu", fn, n, expected);
+        return 0;
+    }
+    if (n && !array) return fail(c, fn, "the array is NULL"), 0;
+    return 1;
+}
+
+#define ME_GETTABLE (InitializationMode | EventMode | ContinuousTimeMode | Terminated)
+
+fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance) {
+    ME_CHECK("fmi3EnterContinuousTimeMode", EventMode);
+    inst->phase = ContinuousTimeMode;
+    return fmi3OK;
+}
 
 fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance, fmi3Boolean noSetFMUStatePriorToCurrentPoint,
                                        fmi3Boolean *enterEventMode, fmi3Boolean *terminateSimulation) {
-    (void)noSetFMUStatePriorToCurrentPoint, (void)enterEventMode, (void)terminateSimulation;
-    UNSUPPORTED("fmi3CompletedIntegratorStep", NO_ME);
+    (void)noSetFMUStatePriorToCurrentPoint;
+    ME_CHECK("fmi3CompletedIntegratorStep", ContinuousTimeMode);
+    if (!enterEventMode || !terminateSimulation) return fail(inst, "fmi3CompletedIntegratorStep", "NULL argument");
+    *enterEventMode = fmi3False;
+    *terminateSimulation = inst->terminated;
+    return fmi3OK;
 }
 
 fmi3Status fmi3SetTime(fmi3Instance instance, fmi3Float64 time) {
-    (void)time;
-    UNSUPPORTED("fmi3SetTime", NO_ME);
+    ME_CHECK("fmi3SetTime", EventMode | ContinuousTimeMode);
+    if (!isfinite(time)) return fail(inst, "fmi3SetTime", "time is not finite");
+    inst->time = time;
+    return fmi3OK;
 }
 
 fmi3Status fmi3SetContinuousStates(fmi3Instance instance, const fmi3Float64 continuousStates[],
                                    size_t nContinuousStates) {
-    (void)continuousStates, (void)nContinuousStates;
-    UNSUPPORTED("fmi3SetContinuousStates", NO_ME);
+    ME_CHECK("fmi3SetContinuousStates", ContinuousTimeMode);
+    if (!count_ok(inst, "fmi3SetContinuousStates", continuousStates, nContinuousStates, MODEL.nx)) return fmi3Error;
+    if (MODEL.nx) MODEL.set_x(inst->state, continuousStates);
+    if (MODEL.outputs) MODEL.outputs(inst->state);
+    return fmi3OK;
 }
 
 fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance instance, fmi3Float64 derivatives[],
                                              size_t nContinuousStates) {
-    (void)derivatives, (void)nContinuousStates;
-    UNSUPPORTED("fmi3GetContinuousStateDerivatives", NO_ME);
+    ME_CHECK("fmi3GetContinuousStateDerivatives", ME_GETTABLE);
+    if (!count_ok(inst, "fmi3GetContinuousStateDerivatives", derivatives, nContinuousStates, MODEL.nx))
+        return fmi3Error;
+    if (MODEL.nx) MODEL.get_dx(inst->state, inst->time, derivatives);
+    return fmi3OK;
 }
 
 fmi3Status fmi3GetEventIndicators(fmi3Instance instance, fmi3Float64 eventIndicators[], size_t nEventIndicators) {
-    (void)eventIndicators, (void)nEventIndicators;
-    UNSUPPORTED("fmi3GetEventIndicators", NO_ME);
+    ME_CHECK("fmi3GetEventIndicators", ME_GETTABLE);
+    if (!count_ok(inst, "fmi3GetEventIndicators", eventIndicators, nEventIndicators, MODEL.nz)) return fmi3Error;
+    if (MODEL.nz) MODEL.get_z(inst->state, inst->time, eventIndicators);
+    return fmi3OK;
 }
 
 fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 continuousStates[], size_t nContinuousStates) {
-    (void)continuousStates, (void)nContinuousStates;
-    UNSUPPORTED("fmi3GetContinuousStates", NO_ME);
+    ME_CHECK("fmi3GetContinuousStates", ME_GETTABLE);
+    if (!count_ok(inst, "fmi3GetContinuousStates", continuousStates, nContinuousStates, MODEL.nx)) return fmi3Error;
+    if (MODEL.nx) MODEL.get_x(inst->state, continuousStates);
+    return fmi3OK;
 }
 
 fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 nominals[],
                                              size_t nContinuousStates) {
-    (void)nominals, (void)nContinuousStates;
-    UNSUPPORTED("fmi3GetNominalsOfContinuousStates", NO_ME);
+    ME_CHECK("fmi3GetNominalsOfContinuousStates", ANY_PHASE);
+    if (!count_ok(inst, "fmi3GetNominalsOfContinuousStates", nominals, nContinuousStates, MODEL.nx)) return fmi3Error;
+    for (size_t i = 0; i < nContinuousStates; i++) nominals[i] = 1.0;
+    return fmi3OK;
 }
 
 fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *nEventIndicators) {
-    (void)nEventIndicators;
-    UNSUPPORTED("fmi3GetNumberOfEventIndicators", NO_ME);
+    ME_CHECK("fmi3GetNumberOfEventIndicators", ANY_PHASE);
+    if (!nEventIndicators) return fail(inst, "fmi3GetNumberOfEventIndicators", "NULL argument");
+    *nEventIndicators = MODEL.nz;
+    return fmi3OK;
 }
 
 fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *nContinuousStates) {
-    (void)nContinuousStates;
-    UNSUPPORTED("fmi3GetNumberOfContinuousStates", NO_ME);
+    ME_CHECK("fmi3GetNumberOfContinuousStates", ANY_PHASE);
+    if (!nContinuousStates) return fail(inst, "fmi3GetNumberOfContinuousStates", "NULL argument");
+    *nContinuousStates = MODEL.nx;
+    return fmi3OK;
 }
 
 /* ---------------------------------------------------------------- Co-Simulation */

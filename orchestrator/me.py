@@ -607,6 +607,7 @@ class CVode(_Solver):
         self._stop_time = sundials_cvode.CVodeSetStopTime
         self._stop_time.argtypes, self._stop_time.restype = [ctypes.c_void_p, ctypes.c_double], ctypes.c_int
         self.tret = ctypes.c_double()
+        self._ptret, self._cvode = ctypes.byref(self.tret), S.CVode
         self._next_stop()
 
     def _next_stop(self):
@@ -691,19 +692,20 @@ class CVode(_Solver):
         (bool, float)
             A state event happened, and the time reached (the FMU's time and states are there).
         """
-        S = self.S
-        flag = S.CVode(self.mem, target, self.y, ctypes.byref(self.tret), S.CV_NORMAL)
+        flag = self._cvode(self.mem, target, self.y, self._ptret, self.S.CV_NORMAL)
         if self.error is not None:
             err, self.error = self.error, None
             raise err
         if flag < 0:
             self._ok(flag, f"CVode(t={t:.9g}, tout={target:.9g})")
         now = self.tret.value
-        if flag == CV_TSTOP_RETURN or (flag >= 0 and abs(now - target) <= 1e-14 * max(1.0, abs(target))):
+        if flag == CV_TSTOP_RETURN or abs(now - target) <= 1e-14 * max(1.0, abs(target)):
             now = target
-        self.set_time(now)
-        self.set_x(self.py, now)
-        return flag == S.CV_ROOT_RETURN, now
+        # the FMU at the point reached (the last right-hand side was evaluated elsewhere)
+        self.check(self._set_time(self.c, now), self.F["set_time"], now)
+        if self.nx:
+            self.check(self._set_x(self.c, self.py, self.nx), self.F["set_x"], now)
+        return flag == self.S.CV_ROOT_RETURN, now
 
     def __del__(self):
         try:

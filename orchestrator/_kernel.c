@@ -877,8 +877,102 @@ static PyTypeObject KernelType = {
     .tp_methods = Kernel_methods,
 };
 
+/* ---------------------------------------------------------------- Model Exchange, fixed step
+ * orchestrator/me.py FixedStep: n explicit Euler or classical RK4 steps of an ME FMU (FMI 2.0
+ * or 3.0: the same signatures) from t towards target over the FMU's function pointers, without
+ * a Python frame per call; the arithmetic is numpy's expression by expression (-ffp-contract=off),
+ * so the result is the Python loop's bit for bit. Stops after the step where an event indicator
+ * changed sign. */
+typedef fmi2Status (*MeSetTimeFn)(fmi2Component, double);
+typedef fmi2Status (*MeSetArrayFn)(fmi2Component, const double *, size_t);
+typedef fmi2Status (*MeGetArrayFn)(fmi2Component, double *, size_t);
+
+typedef struct {
+    fmi2Component c;
+    MeSetTimeFn set_time;
+    MeSetArrayFn set_x;
+    MeGetArrayFn get_dx;
+    size_t nx;
+    int failed; /* which call failed: 0 set_time, 1 set_x, 2 get_dx, 3 get_z */
+} MeModel;
+
+static fmi2Status me_f(MeModel *m, double t, const double *x, double *dx)
+{
+    fmi2Status st;
+    if ((st = m->set_time(m->c, t)) > fmi2Warning) return m->failed = 0, st;
+    if (m->nx && (st = m->set_x(m->c, x, m->nx)) > fmi2Warning) return m->failed = 1, st;
+    if (m->nx && (st = m->get_dx(m->c, dx, m->nx)) > fmi2Warning) return m->failed = 2, st;
+    return fmi2OK;
+}
+
+static PyObject *me_fixed_steps(PyObject *mod, PyObject *args)
+{
+    (void)mod;
+    unsigned long long c, set_time, set_x, get_dx, get_z, px, pz, pw;
+    Py_ssize_t nx, nz, n;
+    double t, target, hs;
+    int rk4;
+    if (!PyArg_ParseTuple(args, "KKKKKKKKnnndddp", &c, &set_time, &set_x, &get_dx, &get_z, &px, &pz, &pw, &nx, &nz,
+                          &n, &t, &target, &hs, &rk4))
+        return NULL;
+    MeModel m = {(fmi2Component)(uintptr_t)c, (MeSetTimeFn)(uintptr_t)set_time, (MeSetArrayFn)(uintptr_t)set_x,
+                 (MeGetArrayFn)(uintptr_t)get_dx, (size_t)nx, -1};
+    MeGetArrayFn z_fn = (MeGetArrayFn)(uintptr_t)get_z;
+    double *x = (double *)(uintptr_t)px, *z = (double *)(uintptr_t)pz, *w = (double *)(uintptr_t)pw;
+    double *k1 = w, *k2 = w + nx, *k3 = w + 2 * nx, *k4 = w + 3 * nx, *xs = w + 4 * nx, *znew = w + 5 * nx;
+    double now = t;
+    fmi2Status st = fmi2OK;
+    int event = 0;
+    for (Py_ssize_t j = 0; j < n && !event; j++) {
+        double next = j == n - 1 ? target : t + (double)(j + 1) * hs;
+        double dt = next - now;
+        if (rk4) {
+            if ((st = me_f(&m, now, x, k1)) > fmi2Warning) break;
+            for (Py_ssize_t i = 0; i < nx; i++) xs[i] = x[i] + dt / 2 * k1[i];
+            if ((st = me_f(&m, now + dt / 2, xs, k2)) > fmi2Warning) break;
+            for (Py_ssize_t i = 0; i < nx; i++) xs[i] = x[i] + dt / 2 * k2[i];
+            if ((st = me_f(&m, now + dt / 2, xs, k3)) > fmi2Warning) break;
+            for (Py_ssize_t i = 0; i < nx; i++) xs[i] = x[i] + dt * k3[i];
+            if ((st = me_f(&m, now + dt, xs, k4)) > fmi2Warning) break;
+            for (Py_ssize_t i = 0; i < nx; i++) x[i] = x[i] + dt / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
+        } else {
+            if (nx && (st = m.get_dx(m.c, k1, m.nx)) > fmi2Warning) {
+                m.failed = 2;
+                break;
+            }
+            for (Py_ssize_t i = 0; i < nx; i++) x[i] = x[i] + dt * k1[i];
+        }
+        now = next;
+        if ((st = m.set_time(m.c, now)) > fmi2Warning) {
+            m.failed = 0;
+            break;
+        }
+        if (nx && (st = m.set_x(m.c, x, m.nx)) > fmi2Warning) {
+            m.failed = 1;
+            break;
+        }
+        if (nz) {
+            if ((st = z_fn(m.c, znew, (size_t)nz)) > fmi2Warning) {
+                m.failed = 3;
+                break;
+            }
+            for (Py_ssize_t i = 0; i < nz; i++) {
+                event |= (z[i] < 0 && znew[i] >= 0) || (z[i] > 0 && znew[i] <= 0);
+                z[i] = znew[i];
+            }
+        }
+    }
+    return Py_BuildValue("iidi", (int)st, m.failed, now, event);
+}
+
+static PyMethodDef module_methods[] = {
+    {"me_fixed_steps", me_fixed_steps, METH_VARARGS,
+     "me_fixed_steps(c, set_time, set_x, get_dx, get_z, x, z, work, nx, nz, n, t, target, hs, rk4) "
+     "-> (status, failed call, t reached, state event)"},
+    {NULL, NULL, 0, NULL}};
+
 static struct PyModuleDef kernel_module = {PyModuleDef_HEAD_INIT, "_kernel",
-                                           "Compiled stepping kernel of dobsim's masters.", -1, NULL};
+                                           "Compiled stepping kernel of dobsim's masters.", -1, module_methods};
 
 PyMODINIT_FUNC PyInit__kernel(void)
 {

@@ -492,7 +492,11 @@ class _Solver:
 
 class FixedStep(_Solver):
     """Explicit Euler (FMPy's: x += dt f(t, x)) or classical RK4 at a fixed step; a state event
-    is a sign change of an event indicator over a step, handled at that step's end."""
+    is a sign change of an event indicator over a step, handled at that step's end. The steps
+    run in compiled code (``_kernel.me_fixed_steps``, bit-identical) unless ``compiled`` is False
+    or the extension is not built."""
+    compiled = True
+    CALLS = ("set_time", "set_x", "get_dx", "get_z")  # me_fixed_steps' index of a failed call
 
     def __init__(self, inst):
         super().__init__(inst)
@@ -500,6 +504,20 @@ class FixedStep(_Solver):
         self.hs = inst.options.step
         self.x, self.dx = np.zeros(self.nx), np.zeros(self.nx)
         self.px, self.pdx = self.x.ctypes.data_as(_DBL), self.dx.ctypes.data_as(_DBL)
+        self._work = np.zeros(5 * self.nx + self.nz)
+        self._compiled = None
+        if self.compiled:  # the same steps in compiled code (orchestrator/_kernel.c), when it is built
+            try:
+                from dobsim.orchestrator._kernel import me_fixed_steps
+            except ImportError:
+                me_fixed_steps = None
+            if me_fixed_steps is not None:
+                def address(f):
+                    return ctypes.cast(f, ctypes.c_void_p).value
+                self._compiled = (me_fixed_steps, (
+                    ctypes.cast(self.c, ctypes.c_void_p).value or 0, address(self._set_time), address(self._set_x),
+                    address(self._get_dx), address(self._get_z), self.x.ctypes.data, self.z.ctypes.data,
+                    self._work.ctypes.data, self.nx, self.nz))
         self.reset(inst.time)
 
     def reset(self, t):
@@ -540,6 +558,13 @@ class FixedStep(_Solver):
         if self.hs and not time_event and abs(n * hs - (target - t)) > 1e-9 * max(hs, target - t):
             raise SSPError(f"component {self.inst.name!r}: the communication step {target - t:g} s is not a "
                            f"multiple of the solver step {hs:g} s")
+        if self._compiled is not None:
+            fn, fixed = self._compiled
+            self.get_x(self.px, t)
+            status, failed, now, event = fn(*fixed, n, t, target, hs, self.rk4)
+            if status > fmi2Warning:
+                self.inst.fault(f"{self.F[self.CALLS[failed]]}(t={now:.9g})", status)
+            return bool(event), now
         now = t
         for j in range(n):
             nxt = target if j == n - 1 else t + (j + 1) * hs

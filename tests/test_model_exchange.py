@@ -197,3 +197,18 @@ def test_model_exchange_plant_in_the_example_system(example_built, c_fmus, tmp_p
             or r.meta["kernel"] == "python"
         for name in ("plant.x", "plant.v", "controller.F"):
             assert np.max(np.abs(r[name] - ref[name])) < 1e-6, (master, name)
+
+
+@pytest.mark.parametrize("solver", ["euler", "rk4"])
+def test_compiled_fixed_steps_are_the_python_ones(c_fmus, c_fmus3, monkeypatch, solver):
+    """orchestrator/_kernel.c's me_fixed_steps gives the Python loop's results bit for bit
+    (FMI 2.0 and 3.0, with and without state events)."""
+    from dobsim.orchestrator import me
+    cases = [(c_fmus["VanDerPol"], dict(interface="me", stop=2, solver_step=1e-3)),
+             (c_fmus["BouncingBall"], dict(solver_step=2e-3)), (c_fmus3["BouncingBall3"], {})]
+    for fmu, kw in cases:
+        fast = simulate(fmu, solver=solver, **kw)
+        monkeypatch.setattr(me.FixedStep, "compiled", False)
+        slow = simulate(fmu, solver=solver, **kw)
+        monkeypatch.setattr(me.FixedStep, "compiled", True)
+        assert np.array_equal(fast.data, slow.data), fmu.name

@@ -108,7 +108,8 @@ class RunOptions:
         False in the fmpy convention (FMPy's defaults).
     interface : {'me', 'cs'} or dict, optional
         The interface of FMUs that offer both, for every component or as {component: 'me' | 'cs'}
-        (default: co-simulation when offered, else Model Exchange; :mod:`orchestrator.me`).
+        (over the SSD's ``<dobsim:Interface component="..." use="me"/>`` annotations; default:
+        co-simulation when offered, else Model Exchange; :mod:`orchestrator.me`).
     solver : {'cvode', 'euler', 'rk4'}, optional
         The integrator of Model Exchange components (default 'cvode').
     rtol, atol : float, optional
@@ -448,7 +449,10 @@ class Execution:
         self.strings = [_ZERO[k] for k in self.string_kinds]
         o = self.options
         solver = me.solver_options(o.solver, o.rtol, o.atol, o.solver_step, s.stop - s.start, s.step)
-        interface = me.interfaces({n: c.fmu for n, c in system.components.items()}, o.interface)
+        chosen = o.interface  # the option over the SSD's annotation (per component)
+        if chosen is None or isinstance(chosen, dict):
+            chosen = {**system.experiment.interfaces, **(chosen or {})} or None
+        interface = me.interfaces({n: c.fmu for n, c in system.components.items()}, chosen)
         for i, (name, comp) in enumerate(system.components.items()):
             inst = me.open_instance(name, comp.fmu, self.workdir / "fmus" / f"{i:03d}", interface[name], solver)
             if inst.fmi3:  # FMI 3.0 capabilities the run may decline

@@ -310,7 +310,8 @@ def _fill_set(el, pset, version, where):
 def _experiment(root, exp):
     de = _sub(root, SSD, "DefaultExperiment", startTime=None if exp.start is None else _num(exp.start),
               stopTime=None if exp.stop is None else _num(exp.stop))
-    if exp.algorithm is None and exp.step is None and exp.divergence_limit is None and not exp.rates and not exp.order:
+    if (exp.algorithm is None and exp.step is None and exp.divergence_limit is None and not exp.rates
+            and not exp.order and not exp.interfaces):
         return
     ann = _sub(_sub(de, SSD, "Annotations"), SSC, "Annotation", type=DOBSIM_ANNOTATION)
     master = etree.SubElement(ann, f"{{{DOBSIM_NS}}}Master", nsmap={"dobsim": DOBSIM_NS})
@@ -321,6 +322,8 @@ def _experiment(root, exp):
         _sub(master, DOBSIM_NS, "Rate", component=comp, every=str(int(every)))
     if exp.order:
         _sub(master, DOBSIM_NS, "Order").text = " ".join(exp.order)
+    for comp, use in exp.interfaces.items():
+        _sub(master, DOBSIM_NS, "Interface", component=comp, use=use)
 
 
 def _definitions(root, structure):
@@ -551,13 +554,15 @@ def _experiment_from(el, label):
             raise DescriptionError(f"{label}: line {ann.sourceline}: only dobsim's {DOBSIM_ANNOTATION} annotation "
                                    "is written here")
         master = masters[0]
-        rates, order = {}, ()
-        for kid in _children(master, label, ("algorithm", "step", "divergenceLimit"), ("Rate", "Order")):
+        rates, order, interfaces = {}, (), {}
+        for kid in _children(master, label, ("algorithm", "step", "divergenceLimit"), ("Rate", "Order", "Interface")):
             if local(kid) == "Rate":
                 rates[kid.get("component")] = int(kid.get("every"))
+            elif local(kid) == "Interface":
+                interfaces[kid.get("component")] = kid.get("use")
             else:
                 order = tuple((kid.text or "").split())
-        fields.update(algorithm=master.get("algorithm"), rates=rates, order=order,
+        fields.update(algorithm=master.get("algorithm"), rates=rates, order=order, interfaces=interfaces,
                       **{key: float(master.get(attr)) for attr, key in (("step", "step"), ("divergenceLimit",
                                                                                            "divergence_limit"))
                          if master.get(attr) is not None})

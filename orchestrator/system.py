@@ -91,6 +91,7 @@ class Experiment:
     divergence_limit: float | None = None
     rates: dict = field(default_factory=dict)
     order: tuple = ()
+    interfaces: dict = field(default_factory=dict)  # component -> 'me' | 'cs' (FMUs that offer both)
 
 
 @dataclass(frozen=True)
@@ -297,7 +298,7 @@ def _base(b):
 
 def _annotation(exp, label, P):
     """Experiment fields from dobsim's annotation inside DefaultExperiment."""
-    fields = dict(rates={}, order=())
+    fields = dict(rates={}, order=(), interfaces={})
     for ann in exp.iterfind("ssd:Annotations/ssc:Annotation", NS):
         master = next((e for e in ann if isinstance(e.tag, str)), None)
         if ann.get("type") != _xml.DOBSIM_ANNOTATION or master is None:
@@ -314,6 +315,8 @@ def _annotation(exp, label, P):
                     fields["rates"][e.get("component")] = int(e.get("every"))
                 elif local(e) == "Order":
                     fields["order"] = tuple((e.text or "").split())
+                elif local(e) == "Interface":  # Model Exchange or Co-Simulation for an FMU with both
+                    fields["interfaces"][e.get("component")] = e.get("use")
         except (TypeError, ValueError) as err:
             P.append(Problem(label, el, "ssp-annotation", f"not a number: {err}"))
     return fields

@@ -182,17 +182,28 @@ def test_check_model_exchange_rules(c_fmus, tmp_path):
 def test_model_exchange_plant_in_the_example_system(example_built, c_fmus, tmp_path):
     """The example's pythonfmu MassSpringDamper replaced by the C ME FMU of the same equations:
     the closed loop agrees with the all-CS run to the integrator's tolerance, under both masters."""
+    from dobsim.orchestrator import sspwriter
     src = example_built / "ssp" / "example" / "msd_pd.ssp"
-    ssp = tmp_path / "msd_me.ssp"
-    with zipfile.ZipFile(src) as zi, zipfile.ZipFile(ssp, "w") as zo:
-        for it in zi.infolist():
-            data = zi.read(it.filename)
-            if it.filename == "resources/MassSpringDamper.fmu":
-                data = c_fmus["MassSpringDamper"].read_bytes()
-            zo.writestr(it, data)
+    ssp, annotated = tmp_path / "msd_me.ssp", tmp_path / "msd_me_annotated.ssp"
+    for out, annotate in ((ssp, False), (annotated, True)):
+        with zipfile.ZipFile(src) as zi, zipfile.ZipFile(out, "w") as zo:
+            for it in zi.infolist():
+                data = zi.read(it.filename)
+                if it.filename == "resources/MassSpringDamper.fmu":
+                    data = c_fmus["MassSpringDamper"].read_bytes()
+                if it.filename == "SystemStructure.ssd" and annotate:  # the SSD chooses ME for the plant
+                    data = data.replace(b'step="0.001"/>', b'step="0.001"><dobsim:Interface component="plant" '
+                                        b'use="me"/></dobsim:Master>')
+                    assert b"dobsim:Interface" in data
+                    exp = sspwriter.parse(sspwriter.to_bytes(sspwriter.parse(data))).experiment
+                    assert exp.interfaces == {"plant": "me"}  # written and read back
+                zo.writestr(it, data)
+    assert simulate(annotated, stop=0.01).meta["kernel"] == "python"  # the plant runs as ME
+    assert simulate(annotated, stop=0.01, interface={"plant": "cs"}).meta["kernel"] == "compiled"
     for master in ("gauss-seidel", "jacobi"):
         ref = simulate(src, master=master, stop=1)
-        r = simulate(ssp, master=master, stop=1, interface={"plant": "me"}, rtol=1e-10, atol=1e-12)
+        r = simulate(annotated if master == "jacobi" else ssp, master=master, stop=1, rtol=1e-10, atol=1e-12,
+                     interface=None if master == "jacobi" else {"plant": "me"})
         assert "Model Exchange components are integrated by the Python kernel" in " ".join(r.meta.get("notes", [])) \
             or r.meta["kernel"] == "python"
         for name in ("plant.x", "plant.v", "controller.F"):

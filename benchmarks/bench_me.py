@@ -3,7 +3,9 @@ mu = 1), 100 s with output every 10 ms: CVODE at FMPy's default tolerances (rtol
 x nominal; both use the SUNDIALS libraries fmpy ships), and explicit Euler at 1 ms. Each (case,
 engine) runs in a fresh process (pinned to one core with taskset when there is one), best of N;
 the table gives the simulation time inside the process (after imports), the whole process and
-x0 at the end (the engines agree).
+x0 at the end (the engines agree). A third row is the stiff case (mu = 1000 over 30 times the
+time, output every 1 s), where the right-hand side (compiled in dobsim, Python in FMPy) weighs
+more than the communication points.
 
     python benchmarks/bench_me.py [--stop 100] [--repeat 3]
 
@@ -28,7 +30,10 @@ engine, solver, fmu, stop = sys.argv[1], sys.argv[2], sys.argv[3], float(sys.arg
 if engine == "fmpy":
     import fmpy
     t0 = time.perf_counter()
-    if solver == "cvode":
+    if solver == "stiff":
+        r = fmpy.simulate_fmu(fmu, fmi_type="ModelExchange", solver="CVode", stop_time=30 * stop, output_interval=1.0,
+                              start_values={"mu": 1000.0}, record_events=False)
+    elif solver == "cvode":
         r = fmpy.simulate_fmu(fmu, fmi_type="ModelExchange", solver="CVode", stop_time=stop, output_interval=0.01,
                               record_events=False)
     else:
@@ -38,13 +43,16 @@ if engine == "fmpy":
 else:
     from dobsim.orchestrator import simulate
     t0 = time.perf_counter()
-    kw = {} if solver == "cvode" else dict(solver="euler", solver_step=1e-3)
-    r = simulate(fmu, interface="me", stop=stop, step=0.01, **kw)
+    if solver == "stiff":
+        r = simulate(fmu, interface="me", stop=30 * stop, step=1.0, parameters={"VanDerPol.mu": 1000.0})
+    else:
+        kw = {} if solver == "cvode" else dict(solver="euler", solver_step=1e-3)
+        r = simulate(fmu, interface="me", stop=stop, step=0.01, **kw)
     x = float(r["VanDerPol.x0"][-1])
 print(json.dumps({"sim": time.perf_counter() - t0, "x0": x}))
 """
 
-CASES = (("CVODE rtol 1e-5", "cvode"), ("Euler 1 ms", "euler"))
+CASES = (("CVODE rtol 1e-5", "cvode"), ("Euler 1 ms", "euler"), ("CVODE stiff: mu 1000, 30x longer, output 1 s", "stiff"))
 ENGINES = ("dobsim", "fmpy")
 
 
@@ -72,11 +80,15 @@ def main(argv=None):
     from tests.cfmu import build
     with tempfile.TemporaryDirectory() as tmp:
         fmu = build("VanDerPol", tmp)
+        if args.stop < 1:  # the stiff row needs whole output seconds
+            CASES_RUN = CASES[:2]
+        else:
+            CASES_RUN = CASES
         print(f"Van der Pol (mu = 1), {args.stop:g} s, output every 10 ms; best of {args.repeat}\n")
         print("| case | dobsim sim [s] | FMPy sim [s] | FMPy / dobsim | dobsim process [s] | FMPy process [s] "
               "| x0 dobsim | x0 FMPy |")
         print("|---|---|---|---|---|---|---|---|")
-        for label, solver in CASES:
+        for label, solver in CASES_RUN:
             d, f = (run(e, solver, fmu, args.stop, args.repeat) for e in ENGINES)
             print(f"| {label} | {d[0]:.3f} | {f[0]:.3f} | {f[0] / d[0]:.2f} | {d[1]:.3f} | {f[1]:.3f} "
                   f"| {d[2]:.6f} | {f[2]:.6f} |")

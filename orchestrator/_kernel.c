@@ -965,7 +965,59 @@ static PyObject *me_fixed_steps(PyObject *mod, PyObject *args)
     return Py_BuildValue("iidi", (int)st, m.failed, now, event);
 }
 
+/* ---------------------------------------------------------------- Model Exchange, CVODE
+ * orchestrator/me.py CVode: the right-hand side and root functions CVODE calls, in C over the
+ * FMU's function pointers (set time, set states, get derivatives / event indicators), so that
+ * CVODE's internal steps and Jacobian difference quotients cross no Python frame. user_data is
+ * an MeCvode (laid out by ctypes in me.py); a failed FMU call is recorded there and reported as
+ * CVODE's recoverable -1 / unrecoverable error, which me.py turns into the FMU's fault. */
+typedef double *(*NvDataFn)(void *);
+typedef struct {
+    fmi2Component c;
+    MeSetTimeFn set_time;
+    MeSetArrayFn set_x;
+    MeGetArrayFn get_dx;
+    MeGetArrayFn get_z;
+    NvDataFn data;       /* N_VGetArrayPointer */
+    size_t nx, nz;
+    int status, failed;  /* the first failed call: its status, 0 set_time 1 set_x 2 get_dx 3 get_z */
+} MeCvode;
+
+static int me_cvode_rhs(double t, void *y, void *ydot, void *user_data)
+{
+    MeCvode *m = user_data;
+    fmi2Status st;
+    double *dx = m->data(ydot);
+    if ((st = m->set_time(m->c, t)) > fmi2Warning) return m->status = st, m->failed = 0, -1;
+    if (m->nx == 0) {
+        dx[0] = 0.0; /* the dummy state of an FMU without states */
+        return 0;
+    }
+    if ((st = m->set_x(m->c, m->data(y), m->nx)) > fmi2Warning) return m->status = st, m->failed = 1, -1;
+    if ((st = m->get_dx(m->c, dx, m->nx)) > fmi2Warning) return m->status = st, m->failed = 2, -1;
+    return 0;
+}
+
+static int me_cvode_roots(double t, void *y, double *gout, void *user_data)
+{
+    MeCvode *m = user_data;
+    fmi2Status st;
+    if ((st = m->set_time(m->c, t)) > fmi2Warning) return m->status = st, m->failed = 0, -1;
+    if (m->nx && (st = m->set_x(m->c, m->data(y), m->nx)) > fmi2Warning) return m->status = st, m->failed = 1, -1;
+    if (m->nz && (st = m->get_z(m->c, gout, m->nz)) > fmi2Warning) return m->status = st, m->failed = 3, -1;
+    return 0;
+}
+
+static PyObject *me_cvode_callbacks(PyObject *mod, PyObject *args)
+{
+    (void)mod, (void)args;
+    return Py_BuildValue("KKn", (unsigned long long)(uintptr_t)me_cvode_rhs,
+                         (unsigned long long)(uintptr_t)me_cvode_roots, (Py_ssize_t)sizeof(MeCvode));
+}
+
 static PyMethodDef module_methods[] = {
+    {"me_cvode_callbacks", me_cvode_callbacks, METH_NOARGS,
+     "me_cvode_callbacks() -> (address of the CVRhsFn, address of the CVRootFn, sizeof(MeCvode))"},
     {"me_fixed_steps", me_fixed_steps, METH_VARARGS,
      "me_fixed_steps(c, set_time, set_x, get_dx, get_z, x, z, work, nx, nz, n, t, target, hs, rk4) "
      "-> (status, failed call, t reached, state event)"},

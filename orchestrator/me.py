@@ -591,9 +591,20 @@ class FixedStep(_Solver):
         return False, now
 
 
+class _MeCvode(ctypes.Structure):
+    """orchestrator/_kernel.c's MeCvode: what its CVODE callbacks call, and the first failure."""
+    _fields_ = [("c", ctypes.c_void_p), ("set_time", ctypes.c_void_p), ("set_x", ctypes.c_void_p),
+                ("get_dx", ctypes.c_void_p), ("get_z", ctypes.c_void_p), ("data", ctypes.c_void_p),
+                ("nx", ctypes.c_size_t), ("nz", ctypes.c_size_t), ("status", ctypes.c_int), ("failed", ctypes.c_int)]
+
+
 class CVode(_Solver):
     """SUNDIALS CVODE (BDF, dense Newton) over the FMU, with root finding on the event
-    indicators; the libraries and ctypes bindings that fmpy ships."""
+    indicators; the libraries and ctypes bindings that fmpy ships. The right-hand side and root
+    functions are compiled ones (``_kernel.me_cvode_callbacks``: no Python frame per evaluation)
+    unless ``compiled`` is False or the extension is not built; the results are the same."""
+    compiled = True
+    CALLS = FixedStep.CALLS
 
     def __init__(self, inst):
         super().__init__(inst)
@@ -615,12 +626,32 @@ class CVode(_Solver):
         self.error = None  # an FMUError raised in a callback, re-raised after CVode returns
         self.cvode_msg = ""
         self._f, self._g = S.CVRhsFn(self._rhs), S.CVRootFn(self._roots)
+        self._user = None
+        callbacks = None
+        if self.compiled:
+            try:
+                from dobsim.orchestrator._kernel import me_cvode_callbacks as callbacks
+            except ImportError:
+                pass
+        if callbacks is not None:
+            rhs, roots, size = callbacks()
+            if size == ctypes.sizeof(_MeCvode):  # the layout me.py and _kernel.c share
+                def address(f):
+                    return ctypes.cast(f, ctypes.c_void_p).value
+                self._user = _MeCvode(ctypes.cast(self.c, ctypes.c_void_p).value, address(self._set_time),
+                                      address(self._set_x), address(self._get_dx), address(self._get_z),
+                                      address(data), self.nx, self.nz, 0, -1)
+                self._f, self._g = S.CVRhsFn(rhs), S.CVRootFn(roots)
         self._eh = S.SUNErrHandlerFn(self._error_handler)
         self.mem = S.CVodeCreate(S.CV_BDF, self.ctx)
         self._load(inst.time)
         self._ok(S.CVodeInit(self.mem, self._f, inst.time, self.y), "CVodeInit")
         self._ok(S.CVodeSVtolerances(self.mem, o.rtol, self.abstol), "CVodeSVtolerances")
         self._ok(S.CVodeRootInit(self.mem, self.nz, self._g), "CVodeRootInit")
+        if self._user is not None:
+            set_user = sundials_cvode.CVodeSetUserData
+            set_user.argtypes, set_user.restype = [ctypes.c_void_p, ctypes.c_void_p], ctypes.c_int
+            self._ok(set_user(self.mem, ctypes.addressof(self._user)), "CVodeSetUserData")
         self.A = S.SUNDenseMatrix(self.n, self.n, self.ctx)
         self.LS = S.SUNLinSol_Dense(self.y, self.A, self.ctx)
         self._ok(S.CVodeSetLinearSolver(self.mem, self.LS, self.A), "CVodeSetLinearSolver")
@@ -718,6 +749,9 @@ class CVode(_Solver):
             A state event happened, and the time reached (the FMU's time and states are there).
         """
         flag = self._cvode(self.mem, target, self.y, self._ptret, self.S.CV_NORMAL)
+        if self._user is not None and self._user.failed >= 0:  # an FMU call in the compiled callbacks
+            failed, self._user.failed = self._user.failed, -1
+            self.inst.fault(f"{self.F[self.CALLS[failed]]}(t={t:.9g} .. {target:.9g})", self._user.status)
         if self.error is not None:
             err, self.error = self.error, None
             raise err

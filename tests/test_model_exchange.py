@@ -223,3 +223,17 @@ def test_compiled_fixed_steps_are_the_python_ones(c_fmus, c_fmus3, monkeypatch, 
         slow = simulate(fmu, solver=solver, **kw)
         monkeypatch.setattr(me.FixedStep, "compiled", True)
         assert np.array_equal(fast.data, slow.data), fmu.name
+
+
+def test_compiled_cvode_callbacks_are_the_python_ones(c_fmus, c_fmus3, monkeypatch):
+    """CVODE with the right-hand side and root functions of orchestrator/_kernel.c gives the
+    Python callbacks' results bit for bit (state events, time events, a stiff Van der Pol)."""
+    from dobsim.orchestrator import me
+    cases = [(c_fmus["VanDerPol"], dict(interface="me", stop=50, step=0.5, parameters={"VanDerPol.mu": 100.0})),
+             (c_fmus["BouncingBall"], {}), (c_fmus3["BouncingBall3"], {}), (c_fmus["StairME"], dict(step=0.3, stop=3))]
+    for fmu, kw in cases:
+        fast = simulate(fmu, **kw)
+        monkeypatch.setattr(me.CVode, "compiled", False)
+        slow = simulate(fmu, **kw)
+        monkeypatch.setattr(me.CVode, "compiled", True)
+        assert np.array_equal(fast.data, slow.data), fmu.name

@@ -166,6 +166,6 @@ def test_model_exchange_benchmark_runs():
                           capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     rows = [line.split(" | ") for line in proc.stdout.splitlines() if line.startswith("| ") and "[s]" not in line]
-    assert [r[0].lstrip("| ") for r in rows] == ["CVODE rtol 1e-5", "Euler 1 ms"]
+    assert [r[0].lstrip("| ") for r in rows] == ["CVODE rtol 1e-5", "Euler 1 ms"]  # (the stiff row from 1 s on)
     for r in rows:  # the two engines reach the same x0(0.1)
         assert abs(float(r[-2]) - float(r[-1].rstrip(" |"))) < 1e-4

@@ -670,6 +670,8 @@ class Execution:
         """
         for name, inst in self.instances.items():
             inst.set_state(snapshot["fmus"][name])
+            if getattr(inst, "interface", "cs") == "me":  # its integrator starts again there
+                inst.restart(snapshot["t"])
         self.k, self.t, self.sig[:] = snapshot["k"], snapshot["t"], snapshot["sig"]
         self.strings[:] = snapshot.get("strings", self.strings)
 

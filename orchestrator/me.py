@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import ctypes
 import math
+import struct
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -292,17 +293,30 @@ class _ModelExchange:
         if self.solver is not None:
             self.solver.reset(self.time)
 
+    def get_state(self):
+        """The serialized FMU state, preceded by the next time event the FMU announced (which is
+        the host's to keep in Model Exchange): 1 byte defined, 8 bytes float64.
+
+        Returns
+        -------
+        bytes
+        """
+        head = struct.pack("<?d", self.next_event is not None, self.next_event or 0.0)
+        return head + super().get_state()
+
     def set_state(self, data):
-        """Restore a serialized FMU state and restart the integrator from it.
+        """Restore a state of :meth:`get_state`; the integrator restarts from it at the time given
+        to :meth:`restart` (the master's, which knows the snapshot's time).
 
         Parameters
         ----------
         data : bytes
-            The serialized state.
+            As :meth:`get_state` returns it.
         """
-        super().set_state(data)
-        if self.solver is not None:
-            self.solver.reset(self.time)
+        n = struct.calcsize("<?d")
+        defined, next_event = struct.unpack("<?d", data[:n])
+        self.next_event = next_event if defined else None
+        super().set_state(data[n:])
 
 
 class InstanceME2(_ModelExchange, Instance2):

@@ -237,3 +237,20 @@ def test_compiled_cvode_callbacks_are_the_python_ones(c_fmus, c_fmus3, monkeypat
         slow = simulate(fmu, **kw)
         monkeypatch.setattr(me.CVode, "compiled", True)
         assert np.array_equal(fast.data, slow.data), fmu.name
+
+
+def test_save_and_resume_a_model_exchange_run(c_fmus):
+    """An ME run stopped with a snapshot and resumed from it continues where it stopped (CVODE
+    restarts at the snapshot: equal to the integrator's tolerance, not bit for bit)."""
+    vdp = c_fmus["VanDerPol"]
+    whole = simulate(vdp, interface="me", stop=4, rtol=1e-10, atol=1e-12)
+    first = simulate(vdp, interface="me", stop=4, rtol=1e-10, atol=1e-12, save_state_at=2.0)
+    rest = simulate(vdp, interface="me", stop=4, rtol=1e-10, atol=1e-12, resume_from=first.snapshot)
+    assert first.time[-1] == pytest.approx(2.0) and rest.time[-1] == pytest.approx(4.0)
+    assert np.max(np.abs(rest["VanDerPol.x0"][-1] - whole["VanDerPol.x0"][-1])) < 1e-7
+    # the time events go on after a resume (the next one is part of the snapshot)
+    stair = c_fmus["StairME"]
+    first = simulate(stair, step=0.25, stop=4, save_state_at=2.5)
+    rest = simulate(stair, step=0.25, stop=4, resume_from=first.snapshot)
+    assert np.array_equal(rest["StairME.counter"], 1 + np.floor(rest.time + 1e-9))
+    assert np.array_equal(rest["StairME.last_event"], np.floor(rest.time + 1e-9))

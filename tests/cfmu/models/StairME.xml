@@ -2,7 +2,8 @@
 <fmiModelDescription fmiVersion="2.0" modelName="StairME" guid="{b0a1c2d3-0e4f-4a5b-8c6d-7e8f9a0b1c04}"
   description="Counter stepped up by time events every second (Model Exchange only, no states)"
   generationTool="dobsim tests/cfmu" variableNamingConvention="structured" numberOfEventIndicators="0">
-  <ModelExchange modelIdentifier="StairME" completedIntegratorStepNotNeeded="true"/>
+  <ModelExchange modelIdentifier="StairME" completedIntegratorStepNotNeeded="true"
+    canGetAndSetFMUstate="true" canSerializeFMUstate="true"/>
   <LogCategories>
     <Category name="logEvents"/>
     <Category name="logStatusError"/>

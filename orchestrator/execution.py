@@ -34,7 +34,8 @@ import numpy as np
 
 from dobsim.orchestrator import inputs
 from dobsim.orchestrator.algorithms import ALGORITHMS, GaussSeidel, dependency_order
-from dobsim.orchestrator.fmu import FMUError, open_instance
+from dobsim.orchestrator import me
+from dobsim.orchestrator.fmu import FMUError
 from dobsim.orchestrator.fmumodel import OBJECT_KINDS, column_kind
 from dobsim.orchestrator.observers import Columns, CsvWriter, McapWriter, Observer, Progress, Recorder, Summary
 from dobsim.orchestrator.problems import SSPError, raise_errors
@@ -120,6 +121,16 @@ class RunOptions:
         What is recorded: glob patterns on ``component.variable`` (one FMU: on ``variable``
         too; an FMI 3.0 array by its name), over outputs, locals, parameters and inputs.
         Default: every output.
+    interface : {'me', 'cs'} or dict, optional
+        The interface of FMUs that offer both, for every component or as {component: 'me' | 'cs'}
+        (over the SSD's ``<dobsim:Interface component="..." use="me"/>`` annotations; default:
+        co-simulation when offered, else Model Exchange; :mod:`orchestrator.me`).
+    solver : {'cvode', 'euler', 'rk4'}, optional
+        The integrator of Model Exchange components (default 'cvode').
+    rtol, atol : float, optional
+        CVODE's tolerances (default FMPy's: rtol 1e-5, atol rtol times each state's nominal).
+    solver_step : float, optional
+        The fixed step of Euler and RK4 [s] (default: the communication step).
     """
     master: str | None = None
     step: float | None = None
@@ -141,6 +152,11 @@ class RunOptions:
     early_return: bool | None = None
     input: object = None
     record: tuple = ()
+    interface: object = None
+    solver: str | None = None
+    rtol: float | None = None
+    atol: float | None = None
+    solver_step: float | None = None
 
 
 @dataclass(frozen=True)
@@ -522,9 +538,15 @@ class Execution:
             groups.append((name, fields_))
         self.sig = np.zeros(len(self.names))
         self.strings = [_ZERO[k] for k in self.string_kinds]
+        o = self.options
+        solver = me.solver_options(o.solver, o.rtol, o.atol, o.solver_step, s.stop - s.start, s.step)
+        chosen = o.interface  # the option over the SSD's annotation (per component)
+        if chosen is None or isinstance(chosen, dict):
+            chosen = {**system.experiment.interfaces, **(chosen or {})} or None
+        interface = me.interfaces({n: c.fmu for n, c in system.components.items()}, chosen)
         self._select_recorded(groups, observed)
         for i, (name, comp) in enumerate(system.components.items()):
-            inst = open_instance(name, comp.fmu, self.workdir / "fmus" / f"{i:03d}")
+            inst = me.open_instance(name, comp.fmu, self.workdir / "fmus" / f"{i:03d}", interface[name], solver)
             if inst.fmi3:  # FMI 3.0 capabilities the run may decline
                 inst.event_mode &= s.event_mode
                 inst.early_return_allowed &= s.early_return
@@ -799,6 +821,8 @@ class Execution:
         """
         for name, inst in self.instances.items():
             inst.set_state(snapshot["fmus"][name])
+            if getattr(inst, "interface", "cs") == "me":  # its integrator starts again there
+                inst.restart(snapshot["t"])
         self.k, self.t, self.sig[:] = snapshot["k"], snapshot["t"], snapshot["sig"]
         self.strings[:] = snapshot.get("strings", self.strings)
 

@@ -153,10 +153,20 @@ def _structural(c):
     return "hosted"
 
 
-def _me_only(c):
-    fmu = variant(c.fmus["Oscillator"], c.tmp / "OscME.fmu", lambda x: re.sub(r"<CoSimulation[^>]*/>", "", x))
-    assert [(p.rule, p.severity) for p in check_paths([fmu])] == [("unsupported-feature", "warning")]
-    return refused(lambda: simulate(str(fmu), keep=True), "Model Exchange only")
+def _me(c):
+    for fmu in (c.fmus["BouncingBall"], c.fmus3["BouncingBall3"]):  # ME only: a state event with re-initialisation
+        assert check_paths([fmu]) == []
+        res = simulate(str(fmu), stop=1.0, step=0.01, keep=True)
+        assert res[f"{fmu.stem}.bounces"][-1] == 1 and res.meta["kernel"] == "python"
+    return "hosted"
+
+
+def _me_and_cs(c):
+    cs = simulate(str(c.fmus["VanDerPol"]), stop=1.0, keep=True)
+    me = simulate(str(c.fmus["VanDerPol"]), stop=1.0, keep=True, interface="me", rtol=1e-9)
+    assert cs.meta["kernel"] == "compiled" and me.meta["kernel"] == "python"
+    assert np.max(np.abs(cs["VanDerPol.x0"] - me["VanDerPol.x0"])) < 1e-7
+    return "hosted"
 
 
 def _scheduled(c):
@@ -171,7 +181,8 @@ SCENARIOS = {
     "Boolean": _boolean, "String": _string, "Binary": _binary, "Enumeration": _enumeration, "arrays": _arrays,
     "`<Alias>`": _alias, "FMU state get / set / serialize": _state, "FMU-requested end": _end,
     "Event Mode in co-simulation": _event_mode, "early return": _early_return, "intermediate update": _intermediate,
-    "clocks": _clocks, "structural parameters": _structural, "Model Exchange only": _me_only,
+    "clocks": _clocks, "structural parameters": _structural, "Model Exchange": _me,
+    "Model Exchange and Co-Simulation in one FMU": _me_and_cs,
     "Scheduled Execution": _scheduled,
 }
 

@@ -201,3 +201,17 @@ def test_the_readme_says_what_dobsim_does(feature, c_fmus, c_fmus3, tmp_path):
     status = table()[feature]
     expected = "refused" if status.startswith("refused") else "hosted"
     assert SCENARIOS[feature](_Fmus(c_fmus, c_fmus3, tmp_path)) == expected
+
+
+# The C test FMUs that fail on purpose (a crash, a hang, a second instance refused) are left out.
+FAULTY = ("Crash", "Hang", "Once")
+
+
+def test_check_and_run_agree_on_every_c_test_fmu(c_fmus, c_fmus3, tmp_path, capsys):
+    """Issue 24's acceptance: every FMI 2.0 and FMI 3.0 C test FMU passes `dobsim check` (exit 0;
+    one smoke run each in one child process) and runs with `dobsim run` on its own (exit 0)."""
+    from dobsim.cli import main
+    fmus = {n: p for n, p in {**c_fmus, **c_fmus3}.items() if n not in FAULTY}
+    assert main(["check", *map(str, fmus.values())]) == 0, capsys.readouterr().out
+    for name, fmu in fmus.items():
+        assert main(["run", str(fmu), "--out", str(tmp_path / name), "-q"]) == 0, (name, capsys.readouterr().err)

@@ -180,3 +180,29 @@ def test_fmi3_no_python_is_an_fmi_error_with_a_message(native_host3, example_fmu
         assert f"native_host3: {model}: fmi3InstantiateCoSimulation returned NULL" in proc.stderr
     assert "DOBSIM_PYTHON" in proc.stderr and "resources/requirements.txt" in proc.stderr
     assert "pythonfmu3 deploy -f" in proc.stderr
+
+
+def test_a_users_component_runs_where_only_its_requirements_exist(native_host, native_host3, other_prefix,
+                                                                 tmp_path):
+    """`dobsim build FILE.py` of the PI template (issue 23): its FMI 2.0 and FMI 3.0 FMUs run in the
+    C hosts under `env -i` at another prefix whose only third-party package is numpy, exactly what
+    the FMUs' requirements.txt lists, and give the rows they give here."""
+    from dobsim.fmus.tooling.templates import new_component
+    from dobsim.fmus.tooling.user import build_files
+    source, _ = new_component("PortablePi", "controller", tmp_path / "src")
+    fmus = build_files([source], tmp_path / "out", progress=lambda m: None)
+    assert len(fmus) == 2
+    for fmu, exe, kind, args_of in ((fmus[0], native_host, "Real", host_args), (fmus[1], native_host3, "Float64",
+                                                                               host3_args)):
+        with zipfile.ZipFile(fmu) as z:
+            req = z.read(next(n for n in z.namelist() if n.endswith("requirements.txt"))).decode().split()
+            z.extractall(tmp_path / fmu.parent.name)
+        assert [r.split("==")[0] for r in req] == ["numpy"]
+        md = read_model_description(str(fmu))
+        vrs = [v.valueReference for v in md.modelVariables if v.causality == "output" and v.type == kind]
+        args = args_of(exe, [(tmp_path / fmu.parent.name, md, vrs)])
+        mine = subprocess.run(["env", "-i", *args], capture_output=True, text=True, timeout=300)
+        assert mine.returncode == 0, mine.stderr[-2000:]
+        there = on_another_machine(args, {"PATH": other_prefix.parent}, tmp_path)
+        assert there.returncode == 0, there.stderr[-3000:]
+        assert there.stdout == mine.stdout and len(mine.stdout.splitlines()) >= 20

@@ -359,3 +359,24 @@ def test_xml_entities_are_not_resolved(msd, tmp_path):
     bad = rewrite(msd, tmp_path / "m.fmu", "modelDescription.xml", edit)
     problems = check.check_paths([bad], dynamic=False)
     assert not any("TOPSECRET" in str(p) for p in problems)
+
+
+def test_hanging_fmu_ends_the_check_with_dynamic_timeout_in_every_format(c_fmus, tmp_path):
+    # Hang's doStep never returns from t = 0.5 (DefaultExperiment step 0.1: the 6th step); the
+    # FMU after it in the same batch is still checked (in a new child process)
+    import time
+    from dobsim.orchestrator.check import report
+    files = [c_fmus["Hang"], c_fmus["Gain"]]
+    t0 = time.monotonic()
+    out = tmp_path / "report.json"
+    code = check.main([*map(str, files), "--timeout", "1", "--format", "json", "--output", str(out)])
+    took = time.monotonic() - t0
+    assert code == 1
+    (p,) = json.loads(out.read_text())
+    assert p["rule"] == "dynamic-timeout" and p["file"] == str(c_fmus["Hang"]), p
+    assert "fmi2DoStep at t=0.5 did not return" in p["message"] and "1 s" in p["message"], p
+    assert took < 30, took  # a limit of 1 s per FMU; the rest is two child processes' start-up
+    problems = [check.Problem(**p)]
+    for fmt in report.FORMATS:
+        text = report.render(problems, files, fmt)
+        assert "dynamic-timeout" in text and "fmi2DoStep at t=0.5" in text, (fmt, text)

@@ -26,7 +26,8 @@ approx/calculated, calculated parameters and, for Model Exchange, the states and
 derivatives with initial approx/calculated), in order, with legal dependencies; every unit used
 is defined. FMI 3.0: the same in FMI 3.0's terms, and its Dimensions (:mod:`dobsim.orchestrator.check.fmi3`).
 
-FMU (dynamic, in a subprocess so a crashing FMU cannot take the checker down; through
+FMU (dynamic, in a subprocess so a crashing FMU cannot take the checker down, each FMU's smoke
+run within a time limit so a hanging one cannot hold it up (``--timeout``); through
 :func:`dobsim.orchestrator.fmu.open_instance`, the runner's own FMU interface): twice in one process:
 instantiate, inputs at their start values, enter/exit initialization, N doSteps at the default
 step (an FMU may end the run early, as FMI allows), terminate, free; every status must be
@@ -45,10 +46,14 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
+import math
+import os
 import shutil
 import subprocess
 import sys
 import tempfile
+import threading
+import time
 from dataclasses import asdict, replace
 from pathlib import Path
 
@@ -62,6 +67,7 @@ from dobsim.orchestrator.system import open_system
 
 DYNAMIC_STEPS = 10
 DEFAULT_STEP = 1e-3
+DYNAMIC_TIMEOUT = 30.0  # [s] per FMU smoke run (--timeout): a CI gate must end
 HOUSE_RULES = ("description", "binary-native-host")   # reported with --strict only
 RUNNER_ONLY = ("dobsim-unsupported",)                 # valid SSP, but dobsim cannot run it
 
@@ -386,6 +392,30 @@ def check_fmu_static(path, label=None):
 
 
 # --- FMU: dynamic (runs in a child process) -------------------------------------------------
+# what the smoke run in this (child) process is calling, for the timeout watchdog: fmu, run,
+# call, t and the deadline of this FMU's smoke run (time.monotonic())
+_NOW = {}
+
+
+def _at(call, t):
+    _NOW.update(call=call, t=t)
+
+
+def _watchdog(timeout):
+    """In the child: when an FMU's smoke run passes its deadline, report ``dynamic-timeout``
+    naming the call that has not returned, and end the process (the call cannot be abandoned)."""
+    while True:
+        time.sleep(0.05)
+        now = dict(_NOW)
+        if now and time.monotonic() > now["deadline"]:
+            what = now["call"] + (f" at t={now['t']:.9g}" if now.get("t") is not None else "")
+            p = Problem(now["fmu"], "", "dynamic-timeout",
+                        f"run {now['run']}: {what} did not return: the smoke run did not finish within "
+                        f"{timeout:g} s (--timeout)")
+            print(json.dumps({"fmu": now["fmu"], "problems": [asdict(p)]}), flush=True)
+            os._exit(3)
+
+
 def _dynamic_one(path):
     """The smoke run of one FMU in this process, through open_instance; returns Problem dicts."""
     import ctypes
@@ -404,12 +434,19 @@ def _dynamic_one(path):
 
     def run_once(run):
         inst = None
+        v2 = "fmi3" if fmu.fmi_version.startswith("3.") else "fmi2"
+        _NOW["run"] = run
         try:
+            _at("loading the binary", None)
             inst = open_instance(f"check{run}", fmu, tmp / f"run{run}")
+            _at(f"{v2}InstantiateCoSimulation" if v2 == "fmi3" else "fmi2Instantiate", start)
             inst.instantiate(start)
+            _at(f"{v2}Set* (start values)", start)
             for v in ins:
                 inst.set_value(v, v.start)
+            _at(f"{v2}EnterInitializationMode", start)
             inst.enter_initialization()
+            _at(f"{v2}ExitInitializationMode", start)
             inst.exit_initialization()
             # one port per declared type (FMI 3.0: Float32 and Float64 are read apart)
             groups = {}
@@ -418,6 +455,7 @@ def _dynamic_one(path):
             ports = [(idx, inst.port("Real", [outs[i] for i in idx])) for idx in groups.values()]
 
             def get(t):
+                _at(f"{v2}Get* (outputs)", t)
                 y = np.empty(len(outs))
                 for idx, port in ports:
                     inst.read(port)
@@ -433,6 +471,7 @@ def _dynamic_one(path):
             for k in range(DYNAMIC_STEPS):
                 if rows[-1] is None:
                     break  # not finite (reported)
+                _at(f"{v2}DoStep", t)
                 if not inst.do_step(t, step):
                     ended = True  # the FMU ended the simulation: no further step to compare
                     break
@@ -446,9 +485,13 @@ def _dynamic_one(path):
             if run == 1 and fmu.can_get_set_state and not ended:
                 f = inst.STATE  # the FMI version's FMU-state type and function names
                 state = f["type"]()
+                _at(f["get"], t)
                 inst.call(f["get"], ctypes.byref(state))
+                _at(f"{v2}DoStep", t)
                 first = get(t + step) if inst.do_step(t, step) else None
+                _at(f["set"], t)
                 inst.call(f["set"], state)
+                _at(f"{v2}DoStep", t)
                 again = get(t + step) if inst.do_step(t, step) else None
                 inst.call(f["free"], ctypes.byref(state))
                 if first is not None and again is not None and not np.array_equal(first, again):
@@ -462,6 +505,7 @@ def _dynamic_one(path):
             return None
         finally:
             if inst is not None:
+                _at(f"{v2}Terminate / {v2}FreeInstance", None)
                 inst.free()
 
     try:
@@ -477,40 +521,52 @@ def _dynamic_one(path):
     return [asdict(p) for p in P]
 
 
-def _dynamic_child(paths):
+def _dynamic_child(paths, timeout=DYNAMIC_TIMEOUT):
+    threading.Thread(target=_watchdog, args=(timeout,), daemon=True).start()
     for p in paths:
+        _NOW.update(fmu=str(p), run=1, call="reading the FMU", t=None, deadline=time.monotonic() + timeout)
         try:
             probs = _dynamic_one(p)
         except Exception as err:  # the checker's own failure to drive the FMU
             probs = [asdict(Problem(str(p), "", "dynamic-status", f"smoke run not started: {err}"))]
+        _NOW.clear()
         print(json.dumps({"fmu": str(p), "problems": probs}), flush=True)
 
 
-def check_fmus_dynamic(paths, timeout=600):
+def check_fmus_dynamic(paths, timeout=DYNAMIC_TIMEOUT):
     """{path: [Problem]} from smoke runs of every FMU, in one child process; an FMU that crashes
-    it is rerun alone to name it.
+    it is rerun alone to name it, one that does not finish in time is ``dynamic-timeout``.
 
     Parameters
     ----------
     paths : sequence of str or pathlib.Path
         The .fmu files.
     timeout : float, optional
-        Wall-clock limit of one child process [s].
+        Wall-clock limit of one FMU's smoke run [s]: past it, the child reports the call that
+        has not returned (rule ``dynamic-timeout``) and ends; the FMUs after it run in a new one.
 
     Returns
     -------
     dict
         ``{str(path): list of Problem}`` for every path (rule ``dynamic-crash`` for one that
-        crashed the child).
+        crashed the child, ``dynamic-timeout`` for one that did not finish within ``timeout``).
     """
     results = {}
 
     def run(batch):
+        # the child ends itself at an FMU's deadline; this limit only guards against a child
+        # whose watchdog cannot run (an FMU holding the GIL forever)
         try:
-            proc = subprocess.run([sys.executable, "-m", "dobsim.orchestrator.check", "--_dynamic", *batch],
-                                  capture_output=True, text=True, timeout=timeout)
-        except subprocess.TimeoutExpired:
-            return f"did not finish within {timeout} s"
+            proc = subprocess.run([sys.executable, "-m", "dobsim.orchestrator.check", "--_dynamic",
+                                   "--timeout", repr(float(timeout)), *batch],
+                                  capture_output=True, text=True, timeout=timeout * len(batch) + 30)
+        except subprocess.TimeoutExpired as err:
+            out = err.stdout.decode(errors="replace") if isinstance(err.stdout, bytes) else (err.stdout or "")
+            proc = subprocess.CompletedProcess(err.cmd, -9, out, "")
+            stuck = next((p for p in batch if f'"fmu": {json.dumps(p)}' not in out), None)
+            if stuck is not None:
+                results[stuck] = [Problem(stuck, "", "dynamic-timeout", "the smoke run did not finish within "
+                                          f"{timeout:g} s (--timeout) and the child process did not end itself")]
         for line in proc.stdout.splitlines():
             if line.startswith('{"fmu"'):
                 item = json.loads(line)
@@ -585,7 +641,7 @@ def collect(paths):
     return out
 
 
-def check_paths(paths, dynamic=True, strict=False):
+def check_paths(paths, dynamic=True, strict=False, timeout=DYNAMIC_TIMEOUT):
     """Every problem of the given files and folders (house rules with ``strict``).
 
     Parameters
@@ -596,6 +652,8 @@ def check_paths(paths, dynamic=True, strict=False):
         Also smoke-run every FMU that passes the static checks (in a child process).
     strict : bool, optional
         Also report dobsim's house rules.
+    timeout : float, optional
+        Wall-clock limit of one FMU's smoke run [s] (``dynamic-timeout`` past it).
 
     Returns
     -------
@@ -623,7 +681,7 @@ def check_paths(paths, dynamic=True, strict=False):
             runnable = [h for h, probs in per_hash.items() if not any(
                 q.rule in ("archive", "archive-limits", "xml", "fmi-version", "co-simulation", "fmpy-read",
                            "binary", "binary-functions") for q in probs)]
-            dyn = check_fmus_dynamic([files[h] for h in runnable])
+            dyn = check_fmus_dynamic([files[h] for h in runnable], timeout=timeout)
             for h in runnable:
                 per_hash[h] += [replace(q, file="{label}") for q in dyn[str(files[h])]]
         for h, labels in fmus.items():
@@ -647,9 +705,22 @@ def _arguments():
                     help="also dobsim's house rules: descriptions everywhere, binaries that load in native hosts")
     ap.add_argument("--warn-only", metavar="RULE,...", action="extend", default=[], type=_rules,
                     help="report these rules as warnings, which do not fail the exit status")
+    ap.add_argument("--timeout", metavar="SECONDS", type=_seconds, default=DYNAMIC_TIMEOUT,
+                    help=f"wall-clock limit of one FMU's smoke run (default {DYNAMIC_TIMEOUT:g}); "
+                         "past it: dynamic-timeout")
     ap.add_argument("--cache", metavar="DIR", help="reuse the results of unchanged files from DIR")
     ap.add_argument("--list-rules", action="store_true", help="print every rule id with its explanation")
     return ap
+
+
+def _seconds(text):
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got {text!r}")
+    return value
 
 
 def _rules(text):
@@ -674,7 +745,10 @@ def main(argv=None):
     """
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv[:1] == ["--_dynamic"]:
-        _dynamic_child(argv[1:])
+        if argv[1:2] == ["--timeout"]:
+            _dynamic_child(argv[3:], float(argv[2]))
+        else:
+            _dynamic_child(argv[1:])
         return 0
     ap = _arguments()
     args = ap.parse_args(argv)
@@ -687,11 +761,13 @@ def main(argv=None):
     empty = [Path(p) for p in args.paths if Path(p).is_dir() and not collect([p])]
     try:
         if args.cache:
-            options = dict(dynamic=not args.static, strict=args.strict)  # every option that changes results
-            problems = check_cached(files, lambda fs: check_paths(fs, dynamic=not args.static, strict=args.strict),
+            # every option that changes results
+            options = dict(dynamic=not args.static, strict=args.strict, timeout=args.timeout)
+            problems = check_cached(files, lambda fs: check_paths(fs, dynamic=not args.static, strict=args.strict,
+                                                                  timeout=args.timeout),
                                     args.cache, options, Problem)
         else:
-            problems = check_paths(files, dynamic=not args.static, strict=args.strict)
+            problems = check_paths(files, dynamic=not args.static, strict=args.strict, timeout=args.timeout)
         problems += [Problem(str(p), "", "path", "no .fmu or .ssp file in this folder") for p in empty]
         problems = check_report.demote(problems, args.warn_only)
         check_report.write(problems, files + empty, args.format, args.output)

@@ -47,7 +47,9 @@ RULES = {
     "dynamic-finite": "every Real (FMI 3.0: Float32/Float64) output of the smoke run is finite",
     "dynamic-repeat": "a second instance in the same process reproduces the first run",
     "dynamic-fmu-state": "stepping again after fmi2SetFMUstate / fmi3SetFMUState reproduces the original step",
-    "dynamic-crash": "the smoke run does not crash or hang the host process",
+    "dynamic-crash": "the smoke run does not crash the host process",
+    "dynamic-timeout": "the smoke run of one FMU ends within its time limit (--timeout, default 30 s); "
+                       "the message names the call that did not return and the simulated time",
     # SSP
     "ssp-archive": "the SSP is a readable zip with SystemStructure.ssd at its root and safe, "
                    "stored/deflated entries",

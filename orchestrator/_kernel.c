@@ -121,7 +121,20 @@ typedef struct {
     Py_ssize_t ending;  /* FMI 3.0: a component that completed this macro step's doStep and asked
                            to end (terminateSimulation with fmi3OK/Warning), or -1 */
     double ending_t;    /* its t + N h */
+    volatile double *progress; /* during run(), when given: [calls, comp, t, rows] for a watchdog
+                                  thread (calls is odd while a doStep has not returned) */
 } Kernel;
+
+/* Mark a doStep's start (component ci at t) and end for the watchdog thread. */
+static void call_started(Kernel *K, Py_ssize_t ci, double t)
+{
+    if (K->progress) { K->progress[1] = (double)ci; K->progress[2] = t; K->progress[0] += 1.0; }
+}
+
+static void call_returned(Kernel *K)
+{
+    if (K->progress) K->progress[0] += 1.0;
+}
 
 /* fault details filled by the stepping code */
 typedef struct {
@@ -483,7 +496,9 @@ static int do_step2(Kernel *K, Py_ssize_t ci, double t, Stop *stop)
 {
     Comp *c = &K->comps[ci];
     const int64_t errors_before = c->errors ? *c->errors : 0;
+    call_started(K, ci, t);
     fmi2Status s = c->fn.f2.do_step(c->c, t, (double)c->rate * K->h, 1);
+    call_returned(K);
     if (s > fmi2Warning) {
         fmi2Boolean done = 0;
         /* an end the FMU explains with an error-level log message is a fault (pythonfmu
@@ -510,7 +525,9 @@ static int do_step3(Kernel *K, Py_ssize_t ci, double t, Stop *stop)
     const double h = (double)c->rate * K->h;
     fmi3Boolean event = false, terminate = false, early = false;
     double last = 0.0;
+    call_started(K, ci, t);
     fmi3Status s = c->fn.f3.do_step(c->c, t, h, true, &event, &terminate, &early, &last);
+    call_returned(K);
     /* an end the FMU explains with an error-level log message is a fault (pythonfmu3 reports
      * a failed step as fmi3Discard with terminateSimulation true) */
     const int quiet = c->errors == NULL || *c->errors == errors_before;
@@ -634,9 +651,9 @@ static long long n_records(long long k0, long long k_end, long long k_stop, long
 static PyObject *Kernel_run(Kernel *self, PyObject *args)
 {
     long long k0, k_end, k_stop, every, k;
-    PyObject *times_obj, *rows_obj;
-    Py_buffer tb, rb;
-    if (!PyArg_ParseTuple(args, "LLLLOO", &k0, &k_end, &k_stop, &every, &times_obj, &rows_obj))
+    PyObject *times_obj, *rows_obj, *progress_obj = Py_None;
+    Py_buffer tb, rb, pb = {0};
+    if (!PyArg_ParseTuple(args, "LLLLOO|O", &k0, &k_end, &k_stop, &every, &times_obj, &rows_obj, &progress_obj))
         return NULL;
     if (k0 < 0 || every < 1) {
         PyErr_SetString(PyExc_ValueError, "run: k0 must be >= 0 and record_every >= 1");
@@ -663,6 +680,22 @@ static PyObject *Kernel_run(Kernel *self, PyObject *args)
                      k0, k_end, n_records(k0, k_end, k_stop, every), cap);
         return NULL;
     }
+    if (progress_obj != Py_None) {
+        if (PyObject_GetBuffer(progress_obj, &pb, PyBUF_C_CONTIGUOUS | PyBUF_WRITABLE | PyBUF_FORMAT) < 0) {
+            PyBuffer_Release(&tb);
+            PyBuffer_Release(&rb);
+            return NULL;
+        }
+        if (!is_float64(&pb) || pb.len < 4 * 8) {
+            PyBuffer_Release(&tb);
+            PyBuffer_Release(&rb);
+            PyBuffer_Release(&pb);
+            PyErr_SetString(PyExc_TypeError, "run: progress must be a C-contiguous float64 array of 4 or more");
+            return NULL;
+        }
+        self->progress = pb.buf;
+        self->progress[3] = 0.0;
+    }
     double *times = tb.buf, *rows = rb.buf;
     Py_ssize_t n_rows = 0, r;
     Stop stop = {K_OK, -1, NULL, 0, -1, 0.0, 0.0};
@@ -678,6 +711,7 @@ static PyObject *Kernel_run(Kernel *self, PyObject *args)
             double *row = rows + n_rows * self->n_record;
             for (r = 0; r < self->n_record; r++) row[r] = self->sig[self->record[r]];
             n_rows++;
+            if (self->progress) self->progress[3] = (double)n_rows;
         }
         if (self->ending >= 0) { /* the macro step is done and published: end at t_{k+1} */
             stop.code = K_TERMINATED; stop.comp = self->ending; stop.t = self->ending_t;
@@ -688,6 +722,10 @@ static PyObject *Kernel_run(Kernel *self, PyObject *args)
     Py_END_ALLOW_THREADS
     PyBuffer_Release(&tb);
     PyBuffer_Release(&rb);
+    if (self->progress) {
+        self->progress = NULL;
+        PyBuffer_Release(&pb);
+    }
     switch (stop.code) {
     case K_OK:
         return Py_BuildValue("(iLnnO)", K_OK, k, n_rows, (Py_ssize_t)-1, Py_None);
@@ -704,7 +742,7 @@ static PyObject *Kernel_run(Kernel *self, PyObject *args)
 
 static PyMethodDef Kernel_methods[] = {
     {"run", (PyCFunction)Kernel_run, METH_VARARGS,
-     "run(k0, k_end, k_stop, record_every, times_out, rows_out) -> (code, k_reached, n_rows, comp, detail)"},
+     "run(k0, k_end, k_stop, record_every, times_out, rows_out[, progress]) -> (code, k_reached, n_rows, comp, detail)"},
     {NULL, NULL, 0, NULL}};
 
 static PyTypeObject KernelType = {

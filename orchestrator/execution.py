@@ -19,8 +19,13 @@ until nothing changes (at most n+1 sweeps); after exiting initialization mode ev
 from __future__ import annotations
 
 import math
+import os
+import select
 import shutil
+import signal
+import sys
 import tempfile
+import threading
 import time as _time
 import warnings
 from dataclasses import dataclass, field, fields, replace
@@ -49,7 +54,12 @@ DEFAULT_DIVERGENCE_LIMIT = 1e8
 NUMERIC = ("Real", "Integer", "Enumeration", "Boolean")
 
 
-_STOP = {"signal": None}
+# signal: the stop requested; wakeup: the socket pair of stop_on_signals, through which a
+# watchdog thread hears a signal while the main thread waits in an FMU call that does not return
+# (Python runs its signal handlers in the main thread only, between bytecodes)
+_STOP = {"signal": None, "wakeup": None}
+HUNG_GRACE = 0.5  # [s] a doStep still not returned this long after a stop signal is taken as hung
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
 def request_stop(signum):
@@ -61,6 +71,76 @@ def request_stop(signum):
         The signal received (recorded; the run then ends as ``"interrupted"``).
     """
     _STOP["signal"] = signum
+
+
+def stop_on_signals():
+    """Make SIGINT and SIGTERM stop runs of this process (call from the main thread).
+
+    The first signal stops the run after the current macro step (:func:`request_stop`), with
+    every row kept and the files finalised; a second acts at once (the default action). While an
+    FMU's doStep does not return, a watchdog thread of :meth:`Execution.run` hears the signal
+    through a wakeup socket (:func:`signal.set_wakeup_fd`): when the call has still not returned
+    :data:`HUNG_GRACE` seconds later (at once on a second signal), it writes the rows computed so
+    far, finalises the files, prints ``component X did not return from fmi2DoStep at t=...`` and
+    ends the process with status 128 + the signal number (the call cannot be abandoned).
+    """
+    import socket
+
+    def stop(signum, frame):  # finish the step, keep every row, finalise the files
+        request_stop(signum)
+        signal.signal(signum, signal.SIG_DFL)  # a second signal acts at once
+    for sig in STOP_SIGNALS:
+        signal.signal(sig, stop)
+    if _STOP["wakeup"] is None:
+        r, w = socket.socketpair()
+        r.setblocking(False)
+        w.setblocking(False)
+        signal.set_wakeup_fd(w.fileno(), warn_on_full_buffer=False)
+        _STOP["wakeup"] = (r, w)
+
+
+class _Watchdog(threading.Thread):
+    """Watches the doStep calls of a run (``Execution.progress``: calls, component, t; calls odd
+    while a doStep has not returned) from another thread; calls ``take_over(signum)`` (None: the
+    step timeout) when one exceeds ``limit`` seconds, or has not returned :data:`HUNG_GRACE`
+    seconds after a stop signal. ``take_over`` does not return (it ends the process)."""
+
+    def __init__(self, progress, limit, take_over):
+        super().__init__(daemon=True, name="dobsim-watchdog")
+        self.progress, self.limit, self.take_over = progress, limit, take_over
+        self.done = threading.Event()
+        self.sock = _STOP["wakeup"][0] if _STOP["wakeup"] is not None else None
+        self._signals()  # drop what arrived before this run
+
+    def _signals(self):
+        try:
+            return [b for b in self.sock.recv(256) if b in STOP_SIGNALS] if self.sock is not None else []
+        except (BlockingIOError, InterruptedError):
+            return []
+
+    def run(self):
+        p, seen, since = self.progress, -1.0, 0.0
+        signum = signalled = None
+        while not self.done.is_set():
+            if self.sock is not None:
+                select.select([self.sock], [], [], 0.05)
+            else:
+                self.done.wait(0.05)
+            now, calls = _time.monotonic(), float(p[0])
+            if calls != seen:
+                seen, since = calls, now
+            for b in self._signals():
+                if signum is not None:
+                    signalled = -math.inf  # a second signal: at once
+                else:
+                    signalled = now
+                signum = b
+            if self.done.is_set() or calls % 2 != 1:
+                continue  # no doStep under way: the loop itself stops at the requested stop
+            if signum is not None and now - max(since, signalled) >= HUNG_GRACE:
+                self.take_over(signum)  # this doStep began before, or soon after, the signal
+            if self.limit is not None and now - since > self.limit:
+                self.take_over(None)
 
 
 @dataclass
@@ -98,6 +178,12 @@ class RunOptions:
         Stop there and put a snapshot of every FMU's state in ``result.snapshot``.
     resume_from : dict, optional
         A snapshot (from ``save_state_at``) of the same system to continue from.
+    step_timeout : float, optional
+        Longest wall time of one doStep [s] (default: the SSD's annotation, else no limit). A
+        doStep that takes longer is a fault: a watchdog thread writes the rows computed so far,
+        finalises the results files, prints ``error: SYSTEM: component X did not return from
+        fmi2DoStep at t=... within the step timeout`` and ends the process with status 1 (a call
+        that does not return cannot be abandoned; rows kept only in memory are lost).
     """
     master: str | None = None
     step: float | None = None
@@ -115,6 +201,7 @@ class RunOptions:
     kernel: str = "compiled"
     save_state_at: float | None = None
     resume_from: dict | None = None
+    step_timeout: float | None = None
 
 
 @dataclass(frozen=True)
@@ -135,6 +222,7 @@ class Settings:
     zero_first_inputs: bool
     kernel: str
     step_source: str
+    step_timeout: float | None = None
 
 
 def _positive(name, value, allow_inf=False):
@@ -163,7 +251,7 @@ def resolve_options(system, o):
     ------
     SSPError
         An unknown convention, master or kernel, no step or stop time, a bad step, time range,
-        rate, divergence limit or ``record_every``.
+        rate, divergence limit, step timeout or ``record_every``.
     """
     if o.convention not in CONVENTIONS:
         raise SSPError(f"convention must be one of {', '.join(CONVENTIONS)}, got {o.convention!r}")
@@ -220,6 +308,9 @@ def resolve_options(system, o):
     limit = _positive("divergence limit", limit, allow_inf=True)
     if not isinstance(o.record_every, int) or o.record_every < 1:
         raise SSPError(f"record_every must be an integer >= 1, got {o.record_every!r}")
+    step_timeout = o.step_timeout if o.step_timeout is not None else exp.step_timeout
+    if step_timeout is not None:
+        step_timeout = _positive("step timeout", step_timeout)
     if o.kernel not in ("python", "compiled"):
         raise SSPError(f"kernel must be 'python' or 'compiled', got {o.kernel!r}")
     return Settings(master=master, step=step, start=float(start), stop=float(stop), n_steps=n_steps,
@@ -229,7 +320,7 @@ def resolve_options(system, o):
                     apply_bindings=bool(pick("apply_bindings", True)),
                     initial_exchange=bool(pick("initial_exchange", True)),
                     zero_first_inputs=bool(pick("zero_first_inputs", False)), kernel=o.kernel,
-                    step_source=source)
+                    step_source=source, step_timeout=step_timeout)
 
 
 class Watch(Observer):
@@ -366,6 +457,9 @@ class Execution:
         self._own_workdir = workdir is None
         self.workdir = Path(tempfile.mkdtemp(prefix="dobsim_run_")) if workdir is None else Path(workdir)
         self.instances, self.watchers, self.ended_by = {}, [], None
+        # [doStep calls begun + returned, component index, t, kernel rows]: read by the watchdog
+        self.progress = np.zeros(4)
+        self._chunk = None  # the compiled kernel's row buffers while it steps
         try:
             self._load(path, parameters or {}, ssv)
         except BaseException:
@@ -492,8 +586,14 @@ class Execution:
         bool
             True when the step completed.
         """
-        inst = self.wired[name].inst
-        if inst.do_step(t, h):
+        inst, p = self.wired[name].inst, self.progress
+        p[1], p[2] = list(self.instances).index(name), t
+        p[0] += 1  # odd: a doStep under way (the watchdog's view)
+        try:
+            done = inst.do_step(t, h)
+        finally:
+            p[0] += 1
+        if done:
             if inst.ended_at is not None and self.ended_by is None:
                 self.ended_by = (name, inst.ended_at)
             return True
@@ -674,7 +774,9 @@ class Execution:
                 cap = 2 * ((k_end - self.k) // every + 2)
                 t_buf, r_buf = np.empty(cap), np.empty((cap, len(self.sig)))
             t0 = _time.monotonic()
-            code, k, n, c, detail = K.run(self.k, k_end, stop_k, every, t_buf, r_buf)
+            self._chunk = (t_buf, r_buf)
+            code, k, n, c, detail = K.run(self.k, k_end, stop_k, every, t_buf, r_buf, self.progress)
+            self._chunk = None
             self.k, self.t = k, self.time(k)
             keep_block(t_buf[:n], r_buf[:n])
             if code == kernel.OK:
@@ -750,7 +852,7 @@ class Execution:
         for ob in observers:
             ob.started(self.columns, meta)
         times, rows, strs = [], np.empty((chunk_rows, len(self.names))), []
-        last, alive, failures = [_time.monotonic()], list(observers), []
+        last, alive, failures, delivered = [_time.monotonic()], list(observers), [], [0]
 
         def keep(t):
             rows[len(times)] = self.sig
@@ -771,14 +873,50 @@ class Execution:
                             pass  # its file is closed; what it holds stays readable
                         failures.append(f"cannot write {getattr(ob, 'path', type(ob).__name__)}: "
                                         f"{err.strerror or err}")
+                delivered[0] += len(times)
                 times.clear()
                 strs.clear()
             last[0] = _time.monotonic()
             if failures:
                 raise OutputError(failures[0])
 
+        def take_over(signum):  # the watchdog's: a doStep does not return (see _Watchdog)
+            p = self.progress
+            name = list(self.instances)[int(p[1])]
+            what = (f"component {name!r} did not return from "
+                    f"{'fmi3DoStep' if self.instances[name].fmi3 else 'fmi2DoStep'} at t={p[2]:.9g}")
+            if signum is None:
+                what += f" within the step timeout of {s.step_timeout:g} s"
+            try:
+                if self._chunk is not None:
+                    keep_block(self._chunk[0][:int(p[3])], self._chunk[1][:int(p[3])])
+                deliver()
+            except OutputError:
+                pass
+            for ob in alive:
+                try:
+                    ob.finished("interrupted" if signum else "fault", what)
+                except OSError:
+                    pass
+            files = [str(ob.path) for ob in alive if isinstance(ob, (CsvWriter, McapWriter))]
+            kept = (f"kept in {' and '.join(files)}" if files else
+                    "not written (no results folder; rows kept in memory are lost)")
+            if signum is None:
+                print(f"error: {self.system.name}: {what}\n{delivered[0]} rows up to the fault {kept}",
+                      file=sys.stderr, flush=True)
+            else:
+                print(f"{signal.Signals(signum).name}: {self.system.name}: {what}; {delivered[0]} rows {kept}",
+                      file=sys.stderr, flush=True)
+            if self._own_workdir:
+                shutil.rmtree(self.workdir, ignore_errors=True)
+            os._exit(1 if signum is None else 128 + signum)
+
         status, message = "fault", ""
         _STOP["signal"] = None
+        watchdog = None
+        if s.step_timeout is not None or _STOP["wakeup"] is not None:
+            watchdog = _Watchdog(self.progress, s.step_timeout, take_over)
+            watchdog.start()
         try:
             self.initialize()
             if o.resume_from is not None:
@@ -820,6 +958,8 @@ class Execution:
             status = "interrupted"
             raise
         finally:
+            if watchdog is not None:
+                watchdog.done.set()
             try:
                 deliver()
             except OutputError:

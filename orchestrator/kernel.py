@@ -56,8 +56,12 @@ k+1 == k_stop.
 API
 ---
 ``K = build(sig, components, order, master, start, h, limit, zero_first_inputs, record)``
-``K.run(k0, k_end, k_stop, record_every, times_out, rows_out)`` steps k = k0 .. k_end-1 and
+``K.run(k0, k_end, k_stop, record_every, times_out, rows_out[, progress])`` steps k = k0 .. k_end-1 and
 returns ``(code, k_reached, n_rows, comp, detail)``:
+
+* ``progress`` (optional) float64 (4,): written while stepping for a watchdog thread:
+  ``[calls, comp, t, rows]``, ``calls`` incremented before and after each doStep (odd: a doStep
+  of component ``comp`` at ``t`` has not returned), ``rows`` the rows written so far;
 
 * ``times_out`` float64 (n,), ``rows_out`` float64 (n, len(record)), C-contiguous, written from
   row 0; ``n`` must hold every row of the call (ValueError otherwise);

@@ -308,11 +308,13 @@ def _fill_set(el, pset, version, where):
 def _experiment(root, exp):
     de = _sub(root, SSD, "DefaultExperiment", startTime=None if exp.start is None else _num(exp.start),
               stopTime=None if exp.stop is None else _num(exp.stop))
-    if exp.algorithm is None and exp.step is None and exp.divergence_limit is None and not exp.rates and not exp.order:
+    if (exp.algorithm is None and exp.step is None and exp.divergence_limit is None and exp.step_timeout is None
+            and not exp.rates and not exp.order):
         return
     ann = _sub(_sub(de, SSD, "Annotations"), SSC, "Annotation", type=DOBSIM_ANNOTATION)
     master = etree.SubElement(ann, f"{{{DOBSIM_NS}}}Master", nsmap={"dobsim": DOBSIM_NS})
-    for key, value in (("algorithm", exp.algorithm), ("step", exp.step), ("divergenceLimit", exp.divergence_limit)):
+    for key, value in (("algorithm", exp.algorithm), ("step", exp.step), ("divergenceLimit", exp.divergence_limit),
+                       ("stepTimeout", exp.step_timeout)):
         if value is not None:
             master.set(key, value if key == "algorithm" else _num(value))
     for comp, every in exp.rates.items():
@@ -548,14 +550,15 @@ def _experiment_from(el, label):
                                    "is written here")
         master = masters[0]
         rates, order = {}, ()
-        for kid in _children(master, label, ("algorithm", "step", "divergenceLimit"), ("Rate", "Order")):
+        for kid in _children(master, label, ("algorithm", "step", "divergenceLimit", "stepTimeout"), ("Rate", "Order")):
             if local(kid) == "Rate":
                 rates[kid.get("component")] = int(kid.get("every"))
             else:
                 order = tuple((kid.text or "").split())
         fields.update(algorithm=master.get("algorithm"), rates=rates, order=order,
                       **{key: float(master.get(attr)) for attr, key in (("step", "step"), ("divergenceLimit",
-                                                                                           "divergence_limit"))
+                                                                                           "divergence_limit"),
+                                                                        ("stepTimeout", "step_timeout"))
                          if master.get(attr) is not None})
     return Experiment(**fields)
 

@@ -91,6 +91,7 @@ class Experiment:
     divergence_limit: float | None = None
     rates: dict = field(default_factory=dict)
     order: tuple = ()
+    step_timeout: float | None = None
 
 
 @dataclass(frozen=True)
@@ -306,6 +307,8 @@ def _annotation(exp, label, P):
                 fields["step"] = float(master.get("step"))
             if master.get("divergenceLimit"):
                 fields["divergence_limit"] = float(master.get("divergenceLimit"))
+            if master.get("stepTimeout"):
+                fields["step_timeout"] = float(master.get("stepTimeout"))
             fields["algorithm"] = master.get("algorithm")
             for e in master:
                 if local(e) == "Rate":

@@ -260,3 +260,61 @@ def test_plot_of_a_signal_not_recorded_names_it(example_built, tmp_path):
     assert p.returncode == 2
     assert one_error_line(p) == (f"error: {out / 'results.csv'}: no signal(s) plant.nope; recorded: "
                                  "reference.y, noise.y, sensor.y, plant.x, plant.v, controller.F")
+
+
+# --- a hung FMU -------------------------------------------------------------------------------
+T_HANG, H = 0.2, 0.001  # Hang's doStep never returns from t = 0.2: 200 steps done before it
+
+
+@pytest.fixture(scope="module")
+def hang_ssp(c_fmus, tmp_path_factory):
+    return make_ssp(tmp_path_factory.mktemp("hang") / "hang.ssp", {"hang": c_fmus["Hang"], "gain": c_fmus["Gain"]},
+                    connections=[("hang.y", "gain.u")], parameters={"hang.t_hang": T_HANG}, stop=2.0, step=H)
+
+
+def every_row_before_the_hang(out, err, pattern):
+    match = re.search(pattern, err)
+    assert match and "Traceback" not in err, err
+    table = read_csv(out / "results.csv")
+    expected = [k * H for k in range(round(T_HANG / H) + 1)]  # t = 0 and the end of each step done
+    assert list(table.time) == pytest.approx(expected, abs=1e-12) and len(table.time) == len(expected)
+    assert list(table["hang.y"]) == pytest.approx(expected, abs=1e-12)  # Hang's y: the time its step reached
+    t_csv, t_mcap, rows = last_times(out)  # the MCAP has its footer: the indexed reader reads it
+    assert t_csv == t_mcap and rows == len(expected) and int(match.group(1)) == rows
+
+
+@pytest.mark.parametrize("sig,code,kernel", [(signal.SIGTERM, 143, "compiled"), (signal.SIGINT, 130, "python")])
+def test_a_signal_ends_a_run_whose_fmu_hangs_within_2_s_with_every_row(hang_ssp, tmp_path, sig, code, kernel):
+    work, out = tmp_path / "tmp", tmp_path / "out"
+    work.mkdir()
+    p = start("run", hang_ssp, "--out", out, "-q", "--kernel", kernel, tmpdir=work)
+    deadline = time.monotonic() + 60
+    while not (out / "results.csv").exists():
+        assert time.monotonic() < deadline and p.poll() is None, p.communicate()
+        time.sleep(0.05)
+    time.sleep(1.0)  # the 200 steps before the hang take milliseconds
+    assert p.poll() is None
+    t0 = time.monotonic()
+    p.send_signal(sig)
+    _, err = p.communicate(timeout=60)
+    took = time.monotonic() - t0
+    assert p.returncode == code, err
+    assert took < 2.0, f"{took:.2f} s from {sig.name} to the end of the process"  # the spec's 2 s
+    every_row_before_the_hang(out, err, rf"{sig.name}: hang: component 'hang' did not return from fmi2DoStep "
+                                        rf"at t=0.2; (\d+) rows kept in .*results.csv and .*results.mcap")
+    assert list(work.iterdir()) == []  # the work folder is gone
+
+
+@pytest.mark.parametrize("where,kernel", [("--step-timeout", "compiled"), ("annotation", "python")])
+def test_a_step_timeout_makes_a_hung_fmu_a_fault_with_every_row(hang_ssp, tmp_path, where, kernel):
+    ssp, args = hang_ssp, ["--step-timeout", "1"]
+    if where == "annotation":  # dobsim's SSD annotation, beside step and divergenceLimit
+        ssp, args = rewrite(hang_ssp, tmp_path / "hang.ssp", {"SystemStructure.ssd": lambda d: d.replace(
+            b"<dobsim:Master ", b'<dobsim:Master stepTimeout="1" ')}), []
+        assert b'stepTimeout="1"' in zipfile.ZipFile(ssp).read("SystemStructure.ssd")
+    out = tmp_path / "out"
+    proc = dobsim("run", ssp, "--out", out, "-q", "--kernel", kernel, *args, timeout=60)
+    assert proc.returncode == 1, proc.stderr
+    every_row_before_the_hang(out, proc.stderr, r"error: hang: component 'hang' did not return from fmi2DoStep "
+                                                r"at t=0.2 within the step timeout of 1 s\n(\d+) rows up to the "
+                                                r"fault kept in .*results.csv and .*results.mcap")

@@ -39,21 +39,16 @@ def _cmd_run(args):
     import signal
 
     from dobsim.orchestrator import Interrupted, SimulationError, simulate
-    from dobsim.orchestrator.execution import request_stop
+    from dobsim.orchestrator.execution import stop_on_signals
     out = Path(args.out) if args.out else Path("results") / Path(args.system).stem
-
-    def stop(signum, frame):  # finish the step, keep every row, finalise the files
-        request_stop(signum)
-        signal.signal(signum, signal.SIG_DFL)  # a second signal acts at once
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, stop)
+    stop_on_signals()  # finish the step, keep every row, finalise the files; also while an FMU hangs
     try:
         res = simulate(args.system, parameters=dict(args.param), ssv=args.ssv, out_dir=out,
                        progress=not args.quiet, keep=False, replace=args.force, master=args.master,
                        step=args.step, stop=args.stop, rates=dict(args.rate),
                        order=args.order.split(",") if args.order else None,
                        record_every=args.record_every, divergence_limit=args.divergence_limit,
-                       convention=args.convention, kernel=args.kernel)
+                       convention=args.convention, kernel=args.kernel, step_timeout=args.step_timeout)
     except Interrupted as err:
         name = signal.Signals(err.signum).name
         print(f"{name}: {err}; {_rows(err.result)} rows kept in {out}/results.csv and results.mcap",
@@ -172,6 +167,8 @@ def _dispatch(argv):
     r.add_argument("--record-every", type=int, default=1, help="keep every N-th step")
     r.add_argument("--divergence-limit", type=float,
                    help="stop when |output| exceeds it (default: the SSD's, else 1e8)")
+    r.add_argument("--step-timeout", type=float, metavar="SECONDS",
+                   help="a doStep taking longer is a fault: exit 1, the rows kept (default: the SSD's, else none)")
     r.add_argument("--convention", choices=["dobsim", "fmpy", "libcosim"], default="dobsim",
                    help="option group reproducing that tool's run (README: Use in other FMI tools)")
     r.add_argument("--kernel", choices=["compiled", "python"], default="compiled",

@@ -35,7 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from dobsim.orchestrator.algorithms import ALGORITHMS, GaussSeidel, dependency_order
-from dobsim.orchestrator.fmu import FMUError, open_instance
+from dobsim.orchestrator.fmu import FMUError, open_instance, remove_unpacked
 from dobsim.orchestrator.observers import Columns, CsvWriter, McapWriter, Observer, Progress, Recorder, Summary
 from dobsim.orchestrator.problems import SSPError, raise_errors
 from dobsim.orchestrator.results import Result
@@ -507,8 +507,8 @@ class Execution:
         self.columns = Columns(self.names, self.units, self.types, self.string_names, self.string_units, groups)
         self.sig = np.zeros(len(self.names))
         self.strings = [""] * len(self.string_names)
-        for i, (name, comp) in enumerate(system.components.items()):
-            inst = open_instance(name, comp.fmu, self.workdir / "fmus" / f"{i:03d}")
+        for name, comp in system.components.items():
+            inst = open_instance(name, comp.fmu)
             self.instances[name] = inst
         self.wired = {n: _Wired(inst, system, n, slots, str_slots) for n, inst in self.instances.items()}
         self.watchers.append(Watch(s.divergence_limit))
@@ -909,6 +909,7 @@ class Execution:
                       file=sys.stderr, flush=True)
             if self._own_workdir:
                 shutil.rmtree(self.workdir, ignore_errors=True)
+            remove_unpacked()
             os._exit(1 if signum is None else 128 + signum)
 
         status, message = "fault", ""

@@ -3,16 +3,32 @@
 Every call goes through :meth:`Instance.call` (or, in the stepping loop, through the same
 status check on pre-bound functions): a status above Warning raises, through
 :meth:`Instance.fault`, an :class:`FMUError` naming the component, the function, the status and
-the FMU's last log lines. The FMU's archive is
-unpacked into an ASCII-only folder (component names are Unicode in SSP; some FMUs cannot
-handle a resource path that is not ASCII). :func:`open_instance` picks :class:`Instance2`
+the FMU's last log lines.
+
+An FMU is unpacked, and its library loaded, once per process per file content (sha256 of the
+archive): every instance of it is created and freed on that one library, so a long session (a
+loop of ``simulate()`` calls) does not map a new copy per run (:func:`unpacked`). A library is
+never unloaded (unloading a Python FMU's library crashes the host at the next garbage
+collection). An FMU with canBeInstantiatedOnlyOncePerProcess gets one unpacked copy per instance
+alive at the same time (each copy is a library of its own), reused once that instance is freed.
+The copies live in an ASCII-only folder (component names are Unicode in SSP; some FMUs cannot
+handle a resource path that is not ASCII), removed when the process exits
+(:func:`remove_unpacked`). :func:`open_instance` picks :class:`Instance2`
 (FMI 2.0) or :class:`Instance3` (FMI 3.0) by the FMU's fmiVersion: siblings over the base
 :class:`Instance`, with the same methods.
 """
 from __future__ import annotations
 
+import atexit
+import collections
 import ctypes
+import hashlib
+import os
+import shutil
 import sys
+import tempfile
+import threading
+from pathlib import Path
 
 import fmpy
 import numpy as np
@@ -39,6 +55,105 @@ C3_TYPES = {"Float64": ctypes.c_double, "Float32": ctypes.c_float, "Boolean": ct
             "Enumeration": ctypes.c_int64,
             **{f"{u}Int{n}": getattr(ctypes, f"c_{u.lower()}int{n}") for u in ("", "U") for n in (8, 16, 32, 64)}}
 PYTHON = {"Real": float, "Boolean": bool, "String": str, "Integer": int, "Enumeration": int}
+
+
+# --- FMUs unpacked and loaded once per process ------------------------------------------------
+_UNPACKED = {}  # sha256 of the archive -> {"folders": [Path], "busy": set of Path}
+# (real path, size, mtime_ns, inode) -> sha256: an unchanged file is not read again; the most
+# recent only (an FMU in an .ssp is extracted to a new path at every run)
+_HASHES = collections.OrderedDict()
+_HASHES_KEPT = 256
+_CACHE = {"dir": None}
+_LOCK = threading.Lock()
+# pythonfmu (0.7) FMI 2.0 instances terminated and parked for reuse through fmi2Reset:
+# (unpacked folder, instance name) -> [(component, callbacks, sink)]. pythonfmu runs the FMU's
+# module again at every fmi2Instantiate and keeps what it made (about 10 KiB per instance, never
+# freed); fmi2Reset makes a fresh slave object from the class it has, and leaks nothing.
+_PARKED = {}
+
+
+def _sha256(path):
+    st = os.stat(path)
+    key = (os.path.realpath(path), st.st_size, st.st_mtime_ns, st.st_ino)
+    with _LOCK:
+        digest = _HASHES.get(key)
+    if digest is None:
+        h = hashlib.sha256()
+        with open(path, "rb") as f:
+            for block in iter(lambda: f.read(1 << 20), b""):
+                h.update(block)
+        digest = h.hexdigest()
+    with _LOCK:
+        _HASHES[key] = digest
+        _HASHES.move_to_end(key)
+        while len(_HASHES) > _HASHES_KEPT:
+            _HASHES.popitem(last=False)
+    return digest
+
+
+def unpacked(fmu, once=False):
+    """The folder holding ``fmu`` unpacked, shared by every instance of the same archive content
+    in this process (its library is loaded from there once); release it with :func:`release`.
+
+    Parameters
+    ----------
+    fmu : FmuModel
+        The FMU (its ``path`` is read and hashed).
+    once : bool, optional
+        The library allows one instance at a time (canBeInstantiatedOnlyOncePerProcess): a copy
+        that no live instance uses, unpacked anew when every copy is in use.
+
+    Returns
+    -------
+    pathlib.Path
+        The unpacked FMU.
+
+    Raises
+    ------
+    SSPError
+        The archive cannot be read or unpacked safely.
+    """
+    digest = _sha256(fmu.path)
+    with _LOCK:
+        if _CACHE["dir"] is None:
+            _CACHE["dir"] = Path(tempfile.mkdtemp(prefix="dobsim_fmus_"))
+        entry = _UNPACKED.setdefault(digest, {"folders": [], "busy": set()})
+        free = [f for f in entry["folders"] if f not in entry["busy"]] if once else entry["folders"][:1]
+        if free:
+            folder = free[0]
+        else:
+            folder = archive.safe_extract(fmu.path, _CACHE["dir"] / f"{digest[:20]}-{len(entry['folders'])}",
+                                          fmu.label)
+            entry["folders"].append(folder)
+        if once:
+            entry["busy"].add(folder)
+        return folder
+
+
+def release(folder):
+    """Let another instance of a canBeInstantiatedOnlyOncePerProcess FMU use ``folder`` (its
+    instance is freed).
+
+    Parameters
+    ----------
+    folder : pathlib.Path
+        As :func:`unpacked` returned it.
+    """
+    with _LOCK:
+        for entry in _UNPACKED.values():
+            entry["busy"].discard(folder)
+
+
+@atexit.register
+def remove_unpacked():
+    """Remove this process's unpacked FMUs (at exit; ``dobsim`` calls it before ``os._exit``).
+    The libraries stay loaded; an FMU used after this is unpacked again."""
+    with _LOCK:
+        if _CACHE["dir"] is not None:
+            shutil.rmtree(_CACHE["dir"], ignore_errors=True)
+        _CACHE["dir"] = None
+        _UNPACKED.clear()
+        _PARKED.clear()  # their instances stay allocated: the process is ending
 
 
 class Port:
@@ -100,20 +215,23 @@ class Instance:
     name : str
         The component (instance) name, passed to the FMU's instantiate function.
     fmu : FmuModel
-    folder : Path
-        Where to unpack the FMU (must be new; its name should be ASCII).
+    folder : Path, optional
+        Unused: the FMU is unpacked once per process (:func:`unpacked`); kept for callers of
+        earlier releases.
     """
     # each version sets: fmi3 (bool), SLAVE (fmpy's slave class), PLATFORM (binaries folder), STATE
     # (its FMU-state functions), instantiate/enter_initialization/exit_initialization/do_step/free,
     # and _function/_values (the get/set function of a port and its arguments)
 
-    def __init__(self, name, fmu, folder):
+    def __init__(self, name, fmu, folder=None):
         self.name, self.fmu_model = name, fmu
         # error-level messages so far; a C int64 so that the compiled kernel reads it per doStep
         self.log, self.errors_logged = [], ctypes.c_int64(0)
         self.alive = self.fatal = False
         self.ended_at = None  # FMI 3.0: the FMU completed a step and asked to end there [s]
-        self.dir = archive.safe_extract(fmu.path, folder, fmu.label)
+        cs = getattr(fmu.md, "coSimulation", None)
+        self.dir = unpacked(fmu, once=bool(getattr(cs, "canBeInstantiatedOnlyOncePerProcess", False)))
+        self._held = True  # the unpacked copy, until freed (a fatal instance keeps it)
         try:
             self.slave = self.SLAVE(guid=fmu.guid, unzipDirectory=str(self.dir),
                                     modelIdentifier=fmu.model_identifier, instanceName=name)
@@ -124,9 +242,16 @@ class Instance:
                 why = (f"no binaries/{self.PLATFORM}/{fmu.model_identifier}{fmpy.sharedLibraryExtension} "
                        "for this platform; the FMU has "
                        + (f"binaries for {', '.join(has)}" if has else "no binaries"))
+            self.release()
             raise SSPError(f"component {name!r}: cannot load the binary of {fmu.label}: {why}") from None
         self._fn = self.slave._functions
         self.c = None
+
+    def release(self):
+        """Give the unpacked copy back (an instance freed, or never instantiated)."""
+        if self._held:
+            self._held = False
+            release(self.dir)
 
     @property
     def library(self):
@@ -359,8 +484,8 @@ class Instance2(Instance):
     name : str
         The component (instance) name, passed to fmi2Instantiate.
     fmu : FmuModel
-    folder : Path
-        Where to unpack the FMU (must be new; its name should be ASCII).
+    folder : Path, optional
+        Unused (the FMU is unpacked once per process).
     """
 
     fmi3, SLAVE, PLATFORM = False, FMU2Slave, fmpy.platform
@@ -369,12 +494,37 @@ class Instance2(Instance):
                  size="fmi2SerializedFMUstateSize", serialize="fmi2SerializeFMUstate",
                  deserialize="fmi2DeSerializeFMUstate", byte=ctypes.c_char)
 
-    def __init__(self, name, fmu, folder):
+    def __init__(self, name, fmu, folder=None):
         super().__init__(name, fmu, folder)
+        # the logger calls the instance in sink[0]: a parked instance is reused by another object
+        self._sink = [self]
+        sink = self._sink
+
+        def logger(env, instance, status, category, message):
+            if sink[0] is not None:
+                sink[0]._logger(env, instance, status, category, message)
         self._callbacks = fmi2CallbackFunctions()
-        self._callbacks.logger = fmi2CallbackLoggerTYPE(self._logger)
+        self._callbacks.logger = fmi2CallbackLoggerTYPE(logger)
         self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        # pythonfmu's marker file: such an instance is parked at free and reset for the next
+        self._park = (self.dir / "resources" / "slavemodule.txt").is_file()
+
+    def _reuse(self):
+        """A parked instance of this FMU copy and name, reset (True), or False."""
+        with _LOCK:
+            parked = _PARKED.get((self.dir, self.name))
+            if not parked:
+                return False
+            c, callbacks, sink = parked.pop()
+        sink[0] = self
+        if self._fn["fmi2Reset"](c) > fmi2Warning:
+            sink[0] = None
+            self._fn["fmi2FreeInstance"](c)
+            return False
+        self._callbacks, self._sink = callbacks, sink
+        self.slave.component, self.slave.callbacks = c, callbacks
+        return True
 
     def _function(self, verb, port):
         """The name of the FMI function that gets ("Get") or sets ("Set") a port's values."""
@@ -406,7 +556,8 @@ class Instance2(Instance):
         """
         saved_path = list(sys.path)  # Python FMUs prepend their resources to sys.path: undo
         try:
-            self.slave.instantiate(callbacks=self._callbacks, loggingOn=True)
+            if not (self._park and self._reuse()):
+                self.slave.instantiate(callbacks=self._callbacks, loggingOn=True)
         except Exception:
             tail = " | ".join(m for m in self.log[-3:] if m)
             raise FMUError(f"component {self.name!r}: fmi2Instantiate returned NULL (GUID "
@@ -475,12 +626,21 @@ class Instance2(Instance):
 
     def free(self):
         """fmi2Terminate and fmi2FreeInstance (nothing after fmi2Fatal, as FMI 2.0 requires).
+        A pythonfmu instance is parked after fmi2Terminate instead, and the next instance of the
+        same FMU and name reuses it through fmi2Reset (pythonfmu leaks at every fmi2Instantiate).
         The library stays loaded: unloading a Python FMU's library while objects of its types
         survive crashes the host at the next garbage collection."""
         if self.alive and not self.fatal:
             self.alive = False
-            self._fn["fmi2Terminate"](self.c)  # a failed FMU may refuse; it is freed all the same
-            self._fn["fmi2FreeInstance"](self.c)
+            # a failed FMU may refuse; it is freed all the same
+            if self._fn["fmi2Terminate"](self.c) <= fmi2Warning and self._park:
+                self._sink[0] = None  # parked: fmi2Reset makes it new for the next instance
+                with _LOCK:
+                    _PARKED.setdefault((self.dir, self.name), []).append((self.c, self._callbacks, self._sink))
+            else:
+                self._fn["fmi2FreeInstance"](self.c)
+        if not self.alive:
+            self.release()
 
 
 class Instance3(Instance):
@@ -497,15 +657,15 @@ class Instance3(Instance):
     name : str
         The component (instance) name, passed to fmi3InstantiateCoSimulation.
     fmu : FmuModel
-    folder : Path
-        Where to unpack the FMU (must be new; its name should be ASCII).
+    folder : Path, optional
+        Unused (the FMU is unpacked once per process).
     """
     fmi3, SLAVE, PLATFORM = True, FMU3Slave, fmpy.platform_tuple
     STATE = dict(type=fmi3FMUState, get="fmi3GetFMUState", set="fmi3SetFMUState", free="fmi3FreeFMUState",
                  size="fmi3SerializedFMUStateSize", serialize="fmi3SerializeFMUState",
                  deserialize="fmi3DeserializeFMUState", byte=ctypes.c_ubyte)
 
-    def __init__(self, name, fmu, folder):
+    def __init__(self, name, fmu, folder=None):
         super().__init__(name, fmu, folder)
         self._arrays = {}  # vr -> (elements, values set so far) of arrays set element by element
 
@@ -627,6 +787,8 @@ class Instance3(Instance):
             self.alive = False
             self._fn["fmi3Terminate"](self.c)
             self._fn["fmi3FreeInstance"](self.c)
+        if not self.alive:
+            self.release()
 
     def _function(self, verb, port):
         return f"fmi3{verb}{port.fmi_type}"
@@ -691,7 +853,7 @@ class Instance3(Instance):
         return PYTHON[var.type](port.values[var.index])
 
 
-def open_instance(name, fmu, folder):
+def open_instance(name, fmu, folder=None):
     """The instance class of ``fmu``'s FMI version, loaded.
 
     Parameters
@@ -699,8 +861,8 @@ def open_instance(name, fmu, folder):
     name : str
         The component (instance) name.
     fmu : FmuModel
-    folder : Path
-        Where to unpack the FMU.
+    folder : Path, optional
+        Unused (the FMU is unpacked once per process); kept for callers of earlier releases.
 
     Returns
     -------

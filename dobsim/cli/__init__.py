@@ -216,6 +216,9 @@ def entry():
     # Leave without running the exit-time destructors of the FMU libraries still loaded:
     # pythonfmu 0.7 libraries share one interpreter state (STB_GNU_UNIQUE) and, with two or
     # more loaded, free it twice at exit ("free(): corrupted unsorted chunks").
+    fmu = sys.modules.get("dobsim.orchestrator.fmu")
+    if fmu is not None:
+        fmu.remove_unpacked()  # what atexit would do: the FMUs unpacked once for this process
     sys.stdout.flush()
     sys.stderr.flush()
     os._exit(code or 0)

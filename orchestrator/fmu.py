@@ -156,6 +156,24 @@ def remove_unpacked():
         _PARKED.clear()  # their instances stay allocated: the process is ending
 
 
+def maps_note(message=""):
+    """`` (this process holds N memory maps; vm.max_map_count is M)`` when the process is within
+    1,000 maps of the limit (a library then fails to load for want of maps) and ``message`` does
+    not say so already, else ``""``."""
+    if "max_map_count" in message:
+        return ""
+    try:
+        with open("/proc/self/maps", "rb") as f:
+            used = sum(1 for _ in f)
+        with open("/proc/sys/vm/max_map_count") as f:
+            limit = int(f.read())
+    except (OSError, ValueError):
+        return ""
+    if used < limit - 1000:
+        return ""
+    return f" (this process holds {used} memory maps; vm.max_map_count is {limit}: out of memory maps)"
+
+
 class Port:
     """Variables of one type read or written together: value references and a value buffer.
 
@@ -243,7 +261,7 @@ class Instance:
                        "for this platform; the FMU has "
                        + (f"binaries for {', '.join(has)}" if has else "no binaries"))
             self.release()
-            raise SSPError(f"component {name!r}: cannot load the binary of {fmu.label}: {why}") from None
+            raise SSPError(f"component {name!r}: cannot load the binary of {fmu.label}: {why}{maps_note(why)}") from None
         self._fn = self.slave._functions
         self.c = None
 
@@ -562,7 +580,7 @@ class Instance2(Instance):
             tail = " | ".join(m for m in self.log[-3:] if m)
             raise FMUError(f"component {self.name!r}: fmi2Instantiate returned NULL (GUID "
                            f"{self.fmu_model.guid}, modelIdentifier {self.fmu_model.model_identifier})"
-                           + (f": {tail}" if tail else "")) from None
+                           + (f": {tail}" if tail else "") + maps_note(tail)) from None
         finally:
             sys.path[:] = saved_path
         self.c, self.alive = self.slave.component, True
@@ -695,7 +713,7 @@ class Instance3(Instance):
             tail = " | ".join(m for m in self.log[-3:] if m)
             raise FMUError(f"component {self.name!r}: fmi3InstantiateCoSimulation returned NULL (instantiationToken "
                            f"{self.fmu_model.guid}, modelIdentifier {self.fmu_model.model_identifier})"
-                           + (f": {tail}" if tail else "")) from None
+                           + (f": {tail}" if tail else "") + maps_note(tail)) from None
         finally:
             sys.path[:] = saved_path
         self.c, self.alive = self.slave.component, True

@@ -318,3 +318,37 @@ def test_a_step_timeout_makes_a_hung_fmu_a_fault_with_every_row(hang_ssp, tmp_pa
     every_row_before_the_hang(out, proc.stderr, r"error: hang: component 'hang' did not return from fmi2DoStep "
                                                 r"at t=0.2 within the step timeout of 1 s\n(\d+) rows up to the "
                                                 r"fault kept in .*results.csv and .*results.mcap")
+
+
+EXHAUST = r"""
+import ctypes, mmap, sys, warnings
+warnings.simplefilter("ignore")
+from dobsim.orchestrator.fmumodel import read_fmu
+from dobsim.orchestrator.fmu import open_instance
+fmu, _ = read_fmu(sys.argv[1])
+libc = ctypes.CDLL(None)
+libc.mmap.restype = ctypes.c_void_p
+libc.mmap.argtypes = [ctypes.c_void_p, ctypes.c_size_t, ctypes.c_int, ctypes.c_int, ctypes.c_int, ctypes.c_long]
+libc.mprotect.argtypes = [ctypes.c_void_p, ctypes.c_size_t, ctypes.c_int]
+limit = int(open("/proc/sys/vm/max_map_count").read())
+n = (limit - sum(1 for _ in open("/proc/self/maps")) - 4) // 2  # leave 4 maps: no library loads
+base = libc.mmap(None, (2 * n + 2) * 4096, 0, mmap.MAP_PRIVATE | mmap.MAP_ANONYMOUS | 0x4000, -1, 0)  # NORESERVE
+for i in range(n):  # a readable page between two inaccessible ones: two more memory maps
+    libc.mprotect(base + (2 * i + 1) * 4096, 4096, mmap.PROT_READ)
+try:
+    open_instance("reference", fmu).instantiate(0.0)
+except Exception as err:
+    print(err)
+"""
+
+
+@pytest.mark.parametrize("which", ["c", "dobsim"])
+def test_an_fmu_that_cannot_load_for_want_of_memory_maps_says_so(c_fmus, example_built, which):
+    """Issue 26: out of memory maps, the instantiation blamed a missing Python (and showed a raw
+    '%s'): the message names the maps and the limit."""
+    fmu = c_fmus["Gain"] if which == "c" else example_built / "fmus" / "MassSpringDamper.fmu"
+    proc = subprocess.run([sys.executable, "-c", EXHAUST, str(fmu)], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    message = proc.stdout.strip()
+    assert "component 'reference'" in message and "memory maps" in message and "vm.max_map_count" in message, message
+    assert "no usable Python" not in message and "%s" not in message, message

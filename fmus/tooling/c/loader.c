@@ -15,6 +15,7 @@
  * DOBSIM_FORWARDED_OWN (forwarded by a definition of this file's own). */
 #define _GNU_SOURCE
 #include <dlfcn.h>
+#include <fcntl.h>
 #include <limits.h>
 #include <pthread.h>
 #include <stdio.h>
@@ -60,9 +61,46 @@ static struct {
     DOBSIM_FORWARDED_OWN(DOBSIM_MEMBER)
 } real;
 static int loaded;
+static int out_of_maps; /* a dlopen failed for want of memory maps or memory, not of a Python */
 static pthread_mutex_t lock = PTHREAD_MUTEX_INITIALIZER;
 
 static int is_file(const char *p) { return access(p, R_OK) == 0; }
+
+/* dlopen(path), noting a failure that is the process's resources (the kernel refused a mapping:
+ * vm.max_map_count reached, or no memory), not the library's. */
+static void *open_library(const char *path, int flags, char *why, size_t n) {
+    void *lib = dlopen(path, flags);
+    if (!lib) {
+        const char *err = dlerror();
+        snprintf(why, n, "%s", err ? err : "dlopen failed");
+        if (strstr(why, "failed to map segment") || strstr(why, "Cannot allocate memory") ||
+            strstr(why, "cannot allocate") || strstr(why, "memory protection"))
+            out_of_maps = 1;
+    }
+    return lib;
+}
+
+/* Lines of /proc/self/maps (the process's memory maps), -1 when unreadable; no allocation. */
+static long maps_in_use(void) {
+    int fd = open("/proc/self/maps", O_RDONLY);
+    if (fd < 0) return -1;
+    char buf[4096];
+    long lines = 0;
+    ssize_t got;
+    while ((got = read(fd, buf, sizeof buf)) > 0)
+        for (ssize_t i = 0; i < got; i++) lines += buf[i] == '\n';
+    close(fd);
+    return lines;
+}
+
+static long max_map_count(void) {
+    int fd = open("/proc/sys/vm/max_map_count", O_RDONLY);
+    if (fd < 0) return -1;
+    char buf[32] = "";
+    ssize_t got = read(fd, buf, sizeof buf - 1);
+    close(fd);
+    return got > 0 ? strtol(buf, NULL, 10) : -1;
+}
 
 /* The shared libpython of the Python whose executable is exe, or "" (dst has PATH_MAX bytes). */
 static void libpython_of(const char *exe, char *dst) {
@@ -105,8 +143,9 @@ static int try_python(const char *exe, char *why, size_t n) {
     if (!is_file(exe)) { snprintf(why, n, "%s: not found", exe); return 0; }
     libpython_of(exe, lib);
     if (!lib[0]) { snprintf(why, n, "%s: no %s beside it", exe, LIBPYTHON); return 0; }
-    void *py = dlopen(lib, RTLD_NOW | RTLD_LOCAL);
-    if (!py) { snprintf(why, n, "%s: %s", lib, dlerror()); return 0; }
+    char err[PATH_MAX + 512];
+    void *py = open_library(lib, RTLD_NOW | RTLD_LOCAL, err, sizeof err);
+    if (!py) { snprintf(why, n, "%s: %s", lib, err); return 0; }
     const char *(*version)(void) = (const char *(*)(void))dlsym(py, "Py_GetVersion");
     if (!version || strncmp(version(), VERSION_PREFIX, strlen(VERSION_PREFIX)) != 0) {
         snprintf(why, n, "%s: Python %.6s, not %s", lib, version ? version() : "?", VERSION_PREFIX);
@@ -162,8 +201,8 @@ static int load(char *why, size_t n, int *no_python) {
     snprintf(slash ? slash + 1 : path, sizeof path - (slash ? (size_t)(slash + 1 - path) : 0), "%s", REAL);
     int chosen = !dlsym(RTLD_DEFAULT, "Py_IsInitialized");
     if (chosen && !find_python(why, n)) { *no_python = 1; return 0; }
-    void *lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
-    if (!lib) { snprintf(why, n, "%s", dlerror()); return 0; }
+    void *lib = open_library(path, RTLD_NOW | RTLD_LOCAL, why, n);
+    if (!lib) return 0;
     int *shim_flag = (int *)dlsym(lib, "dobsim_python_chosen"); /* in the shim, shim.c */
     if (chosen && shim_flag) *shim_flag = 1;
     real.free_instance = (FreeInstanceTYPE *)dlsym(lib, FREE_INSTANCE);
@@ -180,11 +219,18 @@ static int loaded_or_why(char *message, size_t n) {
     char why[8192] = "";
     int no_python = 0;
     pthread_mutex_lock(&lock);
+    out_of_maps = 0;
     if (!loaded) loaded = load(why, sizeof why, &no_python);
-    int ok = loaded;
+    int ok = loaded, resources = out_of_maps;
     pthread_mutex_unlock(&lock);
     if (ok) return 1;
-    if (no_python)
+    if (resources) { /* not the FMU's fault, nor a missing Python: say what the kernel refused */
+        long used = maps_in_use(), limit = max_map_count();
+        snprintf(message, n,
+                 "%s.fmu: cannot load %s: %s. The process is out of memory maps or memory: it holds %ld "
+                 "memory maps, vm.max_map_count is %ld (each FMU library loaded maps several)",
+                 MODEL, REAL, why, used, limit);
+    } else if (no_python)
         snprintf(message, n,
                  "%s.fmu: no usable Python " DOBSIM_PYTHON_VERSION " with a shared libpython for this FMU (%s). "
                  "Install Python " DOBSIM_PYTHON_VERSION " with the packages of the FMU's resources/requirements.txt "

@@ -9,9 +9,10 @@ run (least squares over the second half of the runs), and ``--plot`` draws both 
 count.
 
     python benchmarks/bench_session.py [--ssp build/ssp/example/msd_pd.ssp] [--runs 2000]
-                                       [--stop 0.01] [--every 10] [--plot session.png]
+                                       [--stop 0.01] [--every 10] [--plot session.png] [--json F]
 """
 import argparse
+import json
 import os
 import sys
 import time
@@ -83,6 +84,7 @@ def main(argv=None):
     ap.add_argument("--stop", type=float, default=0.01)
     ap.add_argument("--every", type=int, default=10, help="sample every N runs")
     ap.add_argument("--plot", metavar="PNG", help="draw maps and RSS against the run count")
+    ap.add_argument("--json", metavar="FILE", help="write the samples [[runs, maps, RSS MiB], ...] there")
     args = ap.parse_args(argv)
     warnings.simplefilter("ignore")
     t0 = time.perf_counter()
@@ -99,6 +101,8 @@ def main(argv=None):
     print(f"growth per run (second half): {slope(samples, 1):.4f} maps, {1024 * slope(samples, 2):.2f} KiB RSS")
     print(f"growth after the first sample: {samples[-1][1] - samples[1][1]} maps, "
           f"{samples[-1][2] - samples[1][2]:.1f} MiB RSS")
+    if args.json:
+        Path(args.json).write_text(json.dumps(samples))
     if args.plot:
         plot(samples, args.plot, f"{Path(args.ssp).name}: {args.runs} simulate() calls in one process")
         print(f"plot: {args.plot}")

@@ -158,3 +158,35 @@ def test_startup_benchmark_runs():
     assert proc.returncode == 0, proc.stderr
     rows = [line for line in proc.stdout.splitlines() if line.startswith("| ") and "[ms]" not in line]
     assert {r.split(" | ")[0].lstrip("| ") for r in rows} >= {"python -c pass", "import dobsim", "dobsim --help"}
+
+
+def test_session_benchmark_runs(example_built, tmp_path):
+    """benchmarks/bench_session.py (maps and RSS against simulate() calls) runs, prints its
+    table and draws its plot."""
+    png, samples = tmp_path / "session.png", tmp_path / "samples.json"
+    proc = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "bench_session.py"), "--ssp",
+                           str(example_built / "ssp" / "example" / "msd_pd.ssp"), "--runs", "3", "--every", "1",
+                           "--plot", str(png), "--json", str(samples)], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert "| runs | maps | RSS [MiB] |" in proc.stdout and "growth per run" in proc.stdout, proc.stdout
+    assert [s[0] for s in json.loads(samples.read_text())] == [0, 1, 2, 3]
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.slow  # about 30 s: 1,000 simulate() calls in one process
+def test_a_thousand_simulate_calls_keep_maps_and_rss_flat(example_built, tmp_path):
+    """Issue 26: a long session (a notebook, an optimiser) calling simulate() in a loop. Each
+    FMU is loaded once per process, so after the first runs neither the memory maps nor the RSS
+    grow. 1,000 runs of the 5-FMU example (not the issue's 20,000: 30 ms each would take 10 min
+    of the slow lane) bound a leak at 2 maps and 4 MiB over the last 800 runs: a map or 5 KiB per
+    run would show (before: 75 maps and 53 KiB of RSS per run; pythonfmu alone leaks about
+    10 KiB per fmi2Instantiate of its 5 FMUs)."""
+    samples = tmp_path / "samples.json"
+    proc = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "bench_session.py"), "--ssp",
+                           str(example_built / "ssp" / "example" / "msd_pd.ssp"), "--runs", "1000", "--every", "50",
+                           "--json", str(samples)], capture_output=True, text=True, timeout=900)
+    assert proc.returncode == 0, proc.stderr
+    by_run = {n: (maps, rss) for n, maps, rss in json.loads(samples.read_text())}
+    (m0, r0), (m1, r1) = by_run[200], by_run[1000]
+    assert m1 - m0 <= 2, f"memory maps grew from {m0} to {m1} over runs 200..1000\n{proc.stdout}"
+    assert r1 - r0 <= 4.0, f"RSS grew from {r0:.1f} to {r1:.1f} MiB over runs 200..1000\n{proc.stdout}"

@@ -33,10 +33,10 @@ def test_headroom_is_read_from_proc(example_ssp, tmp_path, monkeypatch, capsys):
     before = set(_maps())
     r = worker.run_case(*args)
     after = _maps()
-    # the libraries of this case's unpacked FMUs, still mapped after the case
-    libraries = [line for line in after if line not in before and "dobsim_run_" in line]
-    assert r["status"] == "ok" and len(libraries) >= 5 * 4  # five FMUs, >= 4 segments each
-    assert r["maps"]["per_case"] >= len(after) - len(before) - 2 >= len(libraries)
+    # each FMU is loaded once per process (issue 26): a second case maps no library again
+    libraries = [line for line in after if line not in before and ".so" in line]
+    assert r["status"] == "ok" and libraries == [], libraries
+    assert len(after) - len(before) <= 2
     assert abs(r["maps"]["used"] - len(after)) <= 2 and r["maps"]["limit"] == worker.map_limit()
 
     monkeypatch.setenv("DOBSIM_MAP_LIMIT", "1234")
@@ -47,13 +47,23 @@ def test_headroom_is_read_from_proc(example_ssp, tmp_path, monkeypatch, capsys):
     assert err == "error: DOBSIM_MAP_LIMIT: expected a positive integer (memory maps), got 'lots'"
 
 
+@pytest.fixture
+def leaky_ssp(c_fmus, tmp_path):
+    """Lag and Leak in a loop: Leak (tests/cfmu) maps memory at every instantiation and never
+    unmaps it, so every case leaves maps behind however dobsim loads its FMUs (dobsim's own
+    FMUs leave none: each is loaded once per process)."""
+    from cfmu.system import make_ssp
+    return make_ssp(tmp_path / "leaky.ssp", {"lag": c_fmus["Lag"], "leak": c_fmus["Leak"]},
+                    [("lag.y", "leak.u"), ("leak.y", "lag.u")], stop=STOP, step=0.01)
+
+
 @pytest.mark.slow  # Dask LocalClusters
-def test_workers_short_of_maps_are_replaced_and_no_case_is_lost(example_ssp, tmp_path, monkeypatch):
+def test_workers_short_of_maps_are_replaced_and_no_case_is_lost(leaky_ssp, tmp_path, monkeypatch):
     from distributed import Client, LocalCluster
     monkeypatch.delenv("DOBSIM_MAP_LIMIT", raising=False)
     # trajectories come back to the driver (ship bytes): the workers' first case then does not
     # also load pyarrow's libraries, which would make its estimate dwarf a budget of a few cases
-    args = (str(example_ssp), "c", {"noise.seed": 1}, [], {"stop": STOP}, [], True, None)
+    args = (str(leaky_ssp), "c", {"lag.T": 1.0}, [], {"stop": STOP}, [], True, None)
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
             Client(cluster) as client:  # what one case costs in a fresh worker process
         first, second = (client.submit(worker.run_case, *args, pure=False).result() for _ in range(2))
@@ -64,19 +74,19 @@ def test_workers_short_of_maps_are_replaced_and_no_case_is_lost(example_ssp, tmp
     budget = first["maps"]["used"] + engine.MAP_MARGIN + 2 * first["maps"]["per_case"] \
         + second["maps"]["per_case"]
     monkeypatch.setenv("DOBSIM_MAP_LIMIT", str(budget))
-    cases = campaign.seeds(range(1, 17), "noise.seed")
-    table = campaign.run(example_ssp, cases, {"stop": STOP}, tmp_path / "c", workers=2,
-                         metrics=["final(plant.x)"], keep_trajectories=True, progress=False, ship="bytes")
+    cases = [{"lag.T": 0.5 + 0.1 * i} for i in range(16)]
+    table = campaign.run(leaky_ssp, cases, {"stop": STOP}, tmp_path / "c", workers=2,
+                         metrics=["final(lag.y)"], keep_trajectories=True, progress=False, ship="bytes")
     f = table.frame
     assert set(f.status) == {"ok"} and set(f.attempts) == {1}, f.to_string()
     per_worker = Counter(f.worker)
     assert len(per_worker) >= 4 and max(per_worker.values()) >= 2, per_worker  # replaced, not per case
     for case, row in zip(cases, f.itertuples()):
-        ref = simulate(example_ssp, stop=STOP, parameters=case)
+        ref = simulate(leaky_ssp, stop=STOP, parameters=case)
         traj = table.trajectory(row.case_id)
         assert np.array_equal(traj.time.to_numpy(), ref.time)
         assert all(np.array_equal(traj[n].to_numpy(), ref[n]) for n in ref.names), case
-        assert f["final(plant.x)"][row.Index] == ref["plant.x"][-1]
+        assert f["final(lag.y)"][row.Index] == ref["lag.y"][-1]
 
 
 @pytest.mark.slow  # a Dask scheduler and worker

@@ -11,10 +11,11 @@ could not start: a bad value, an unreadable .ssv), ``timeout`` (still running af
 seconds; its worker process is then replaced), ``crashed`` (the worker process died running it,
 e.g. a segfault or abort() in an FMU, twice: once more on a fresh worker).
 
-Memory maps: every FMU a worker instantiates keeps its libraries mapped, so each case leaves maps
-behind. A worker whose headroom (reported with each result) would not hold two more cases and a
-margin is replaced by its nanny once it runs no case; the driver submits no case meanwhile, so the
-case that would not have fitted runs on a fresh process and nothing is retried or lost.
+Memory maps: a worker loads each FMU once (per file content) and runs every case on that library,
+so cases leave no maps behind. As a safety net (an FMU that maps memory per instance), a worker
+whose headroom (reported with each result) would not hold two more cases and a margin is
+replaced by its nanny once it runs no case; the driver submits no case meanwhile, so the case
+that would not have fitted runs on a fresh process and nothing is retried or lost.
 """
 from __future__ import annotations
 

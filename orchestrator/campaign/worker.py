@@ -7,7 +7,8 @@ Uploaded archives are written once per machine into a folder named by their sha2
 :class:`orchestrator.campaign.upload.Upload`, on every worker that joins).
 
 An FMU's libraries stay loaded after its instance is freed (unloading a pythonfmu binary crashes
-the host), so each case leaves memory maps behind. Each result reports the process's headroom
+the host); they are loaded once per process per FMU content, so a case leaves no memory maps
+behind unless an FMU maps memory per instance. As a safety net, each result reports the process's headroom
 (:func:`map_headroom`) and what a case costs, for the driver to replace the worker in time.
 """
 from __future__ import annotations

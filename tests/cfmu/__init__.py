@@ -44,6 +44,8 @@ FMI 2.0 models (``MODELS``; value references in brackets; full variable lists in
 
 - ``Once``: Gain's variables and behaviour, with canBeInstantiatedOnlyOncePerProcess: a second
   fmi2Instantiate while an instance of the same loaded library is alive returns NULL (logged).
+- ``Leak``: Gain's variables and behaviour; every instantiation maps memory it never unmaps
+  (8 memory maps), as an FMU leaking per instance would (campaign workers' map safety net).
 
 Lag and NoDeps step their lag the same exact way. Gain and Lag (lag.y -> gain.u, gain.y ->
 lag.u) close a loop that, with the start values, is negative feedback decaying from y = 1:
@@ -90,7 +92,7 @@ import fmpy
 __all__ = ["MODELS", "MODELS3", "BuildError", "build", "build3", "build_all", "build_all3"]
 
 HERE = Path(__file__).resolve().parent
-MODELS = ("Counter", "Feedthrough", "Oscillator", "NoDeps", "Crash", "Hang", "Gain", "Lag", "Once")
+MODELS = ("Counter", "Feedthrough", "Oscillator", "NoDeps", "Crash", "Hang", "Gain", "Lag", "Once", "Leak")
 MODELS3 = ("Gain3", "Lag3", "Stop3")
 HEADERS = Path(fmpy.__file__).parent / "c-code"
 CFLAGS = ("-fPIC", "-O2", "-Wall", "-Wextra", "-Werror", "-fvisibility=hidden")

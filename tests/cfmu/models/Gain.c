@@ -7,7 +7,14 @@ typedef struct {
     fmi2Real u, k;
 } State;
 
-static void start(void *s) { *(State *)s = (State){.u = 0.0, .k = -1.0}; }
+#ifndef GAIN_START_HOOK /* Leak.c: what its every instantiation does besides */
+#define GAIN_START_HOOK() ((void)0)
+#endif
+
+static void start(void *s) {
+    GAIN_START_HOOK();
+    *(State *)s = (State){.u = 0.0, .k = -1.0};
+}
 
 static VarStatus get_real(const void *s, fmi2ValueReference vr, fmi2Real *value) {
     const State *st = s;

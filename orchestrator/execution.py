@@ -135,6 +135,10 @@ class _Watchdog(threading.Thread):
                 else:
                     signalled = now
                 signum = b
+            if signalled == -math.inf and calls % 2 != 1 and not self.done.is_set():
+                # the first one's handler has not run (the main thread is held in native code
+                # outside a doStep): the default action, as a second signal has otherwise
+                os._exit(128 + signum)
             if self.done.is_set() or calls % 2 != 1:
                 continue  # no doStep under way: the loop itself stops at the requested stop
             if signum is not None and now - max(since, signalled) >= HUNG_GRACE:

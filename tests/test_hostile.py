@@ -330,11 +330,17 @@ libc = ctypes.CDLL(None)
 libc.mmap.restype = ctypes.c_void_p
 libc.mmap.argtypes = [ctypes.c_void_p, ctypes.c_size_t, ctypes.c_int, ctypes.c_int, ctypes.c_int, ctypes.c_long]
 libc.mprotect.argtypes = [ctypes.c_void_p, ctypes.c_size_t, ctypes.c_int]
+libc.munmap.argtypes = [ctypes.c_void_p, ctypes.c_size_t]
 limit = int(open("/proc/sys/vm/max_map_count").read())
-n = (limit - sum(1 for _ in open("/proc/self/maps")) - 4) // 2  # leave 4 maps: no library loads
+n = limit - sum(1 for _ in open("/proc/self/maps"))  # more than enough pages
 base = libc.mmap(None, (2 * n + 2) * 4096, 0, mmap.MAP_PRIVATE | mmap.MAP_ANONYMOUS | 0x4000, -1, 0)  # NORESERVE
-for i in range(n):  # a readable page between two inaccessible ones: two more memory maps
-    libc.mprotect(base + (2 * i + 1) * 4096, 4096, mmap.PROT_READ)
+readable = []
+for i in range(n):  # a readable page between two inaccessible ones: two more memory maps, to the limit
+    if libc.mprotect(base + (2 * i + 1) * 4096, 4096, mmap.PROT_READ) != 0:
+        break
+    readable.append(base + (2 * i + 1) * 4096)
+for page in readable[-3:]:  # 3 maps free: too few for any library
+    libc.munmap(page, 4096)
 try:
     open_instance("reference", fmu).instantiate(0.0)
 except Exception as err:

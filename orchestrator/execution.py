@@ -63,7 +63,8 @@ STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
 def request_stop(signum):
-    """Ask the running loop to stop after the current macro step (safe in a signal handler).
+    """Ask the running (or the next) run to stop after the current macro step (safe in a signal
+    handler); simulate() forgets the request when it returns.
 
     Parameters
     ----------
@@ -916,8 +917,7 @@ class Execution:
             remove_unpacked()
             os._exit(1 if signum is None else 128 + signum)
 
-        status, message = "fault", ""
-        _STOP["signal"] = None
+        status, message = "fault", ""  # a stop requested while loading ends the run at once
         watchdog = None
         if s.step_timeout is not None or _STOP["wakeup"] is not None:
             watchdog = _Watchdog(self.progress, s.step_timeout, take_over)
@@ -1059,6 +1059,7 @@ def simulate(path, options=None, *, parameters=None, ssv=(), out_dir=None, progr
         res.snapshot = getattr(ex, "snapshot", None)
         return res
     finally:
+        _STOP["signal"] = None  # answered: the next run is not stopped by it
         if ex is not None:
             ex.close()
         if lock is not None:

@@ -93,6 +93,7 @@ class Experiment:
     rates: dict = field(default_factory=dict)
     order: tuple = ()
     interfaces: dict = field(default_factory=dict)  # component -> 'me' | 'cs' (FMUs that offer both)
+    step_timeout: float | None = None
 
 
 @dataclass(frozen=True)
@@ -310,6 +311,8 @@ def _annotation(exp, label, P):
                 fields["step"] = float(master.get("step"))
             if master.get("divergenceLimit"):
                 fields["divergence_limit"] = float(master.get("divergenceLimit"))
+            if master.get("stepTimeout"):
+                fields["step_timeout"] = float(master.get("stepTimeout"))
             fields["algorithm"] = master.get("algorithm")
             for e in master:
                 if local(e) == "Rate":

@@ -95,14 +95,9 @@ def _cmd_run(args):
     import signal
 
     from dobsim.orchestrator import Interrupted, SimulationError, simulate
-    from dobsim.orchestrator.execution import request_stop
+    from dobsim.orchestrator.execution import stop_on_signals
     out = Path(args.out) if args.out else Path("results") / Path(args.system).stem
-
-    def stop(signum, frame):  # finish the step, keep every row, finalise the files
-        request_stop(signum)
-        signal.signal(signum, signal.SIG_DFL)  # a second signal acts at once
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, stop)
+    stop_on_signals()  # finish the step, keep every row, finalise the files; also while an FMU hangs
     if args.quiet:  # -q: no progress bar, no warnings
         warnings.simplefilter("ignore")
     try:
@@ -114,7 +109,7 @@ def _cmd_run(args):
                        convention=args.convention, kernel=args.kernel, event_mode=args.event_mode,
                        early_return=args.early_return, input=args.input, record=tuple(args.record),
                        interface=args.interface, solver=args.solver, rtol=args.rtol, atol=args.atol,
-                       solver_step=args.solver_step)
+                       solver_step=args.solver_step, step_timeout=args.step_timeout)
     except Interrupted as err:
         name = signal.Signals(err.signum).name
         print(f"{name}: {err}; {_rows(err.result)} rows kept in {out}/results.csv and results.mcap",
@@ -271,6 +266,8 @@ def _dispatch(argv):
     r.add_argument("--divergence-limit", type=float,
                    help="stop when a Real |output| exceeds it (default: the SSD's annotation, else no limit; "
                         "non-finite outputs always stop the run)")
+    r.add_argument("--step-timeout", type=float, metavar="SECONDS",
+                   help="a doStep taking longer is a fault: exit 1, the rows kept (default: the SSD's, else none)")
     r.add_argument("--convention", choices=["dobsim", "fmpy", "libcosim"], default="dobsim",
                    help="option group reproducing that tool's run (README: Use dobsim's FMUs elsewhere)")
     r.add_argument("--kernel", choices=["compiled", "python"], default="compiled",
@@ -344,6 +341,9 @@ def entry():
     # Leave without running the exit-time destructors of the FMU libraries still loaded:
     # pythonfmu 0.7 libraries share one interpreter state (STB_GNU_UNIQUE) and, with two or
     # more loaded, free it twice at exit ("free(): corrupted unsorted chunks").
+    fmu = sys.modules.get("dobsim.orchestrator.fmu")
+    if fmu is not None:
+        fmu.remove_unpacked()  # what atexit would do: the FMUs unpacked once for this process
     sys.stdout.flush()
     sys.stderr.flush()
     os._exit(code or 0)

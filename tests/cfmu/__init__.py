@@ -51,6 +51,8 @@ FMI 2.0 models (``MODELS``; value references in brackets; full variable lists in
   (depends on each). DefaultExperiment stop 1, stepSize 0.1.
 - ``Once``: Gain's variables and behaviour, with canBeInstantiatedOnlyOncePerProcess: a second
   fmi2Instantiate while an instance of the same loaded library is alive returns NULL (logged).
+- ``Leak``: Gain's variables and behaviour; every instantiation maps memory it never unmaps
+  (8 memory maps), as an FMU leaking per instance would (campaign workers' map safety net).
 
 Lag and NoDeps step their lag the same exact way. Gain and Lag (lag.y -> gain.u, gain.y ->
 lag.u) close a loop that, with the start values, is negative feedback decaying from y = 1:
@@ -124,7 +126,8 @@ __all__ = ["MODELS", "MODELS3", "MODELS3_ME", "BuildError", "build", "build3", "
 
 HERE = Path(__file__).resolve().parent
 MODELS = ("Counter", "Feedthrough", "Oscillator", "NoDeps", "Crash", "Hang", "Gain", "Lag", "Once", "Stair",
-          "Vector", "BouncingBall", "VanDerPol", "Dahlquist", "StairME", "Quit", "MassSpringDamper")
+          "Vector", "BouncingBall", "VanDerPol", "Dahlquist", "StairME", "Quit", "MassSpringDamper",
+          "Leak")
 MODELS3 = ("Gain3", "Lag3", "Stop3", "Feedthrough3", "Sampler3", "Typed3", "Integrators3")
 MODELS3_ME = ("BouncingBall3",)  # FMI 3.0 Model Exchange only (MODELS3 are co-simulation FMUs)
 HEADERS = Path(fmpy.__file__).parent / "c-code"

@@ -23,7 +23,8 @@ def run(script, *args, timeout=300):
 
 def test_every_benchmark_script_has_a_smoke_run():
     scripts = {p.name for p in BENCH.glob("*.py")} - {"timing.py", "StockMassSpringDamper.py"}
-    covered = {s for s, *_ in FAST} | {s for s, *_ in FULL} | {"bench_startup.py"}  # test_package.py runs it
+    # test_package.py runs bench_startup, bench_session and bench_me on a tiny size
+    covered = {s for s, *_ in FAST} | {s for s, *_ in FULL} | {"bench_startup.py", "bench_session.py", "bench_me.py"}
     assert scripts == covered
 
 

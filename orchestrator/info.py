@@ -114,7 +114,10 @@ def info(path) -> dict:
     dict
         As the function called returns it.
     """
-    return fmu_info(path) if Path(path).suffix.lower() == ".fmu" else system_info(path)
+    suffix = Path(path).suffix.lower()
+    if suffix not in (".fmu", ".ssp", ".ssd"):
+        raise SSPError(f"{path}: expected an .fmu, an .ssp archive or an .ssd file")
+    return fmu_info(path) if suffix == ".fmu" else system_info(path)
 
 
 def _row(cells, widths):

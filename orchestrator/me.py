@@ -157,8 +157,8 @@ def open_instance(name, fmu, folder, interface="cs", solver=None):
     name : str
         The component (instance) name.
     fmu : FmuModel
-    folder : Path
-        Where to unpack the FMU.
+    folder : Path, optional
+        Unused (the FMU is unpacked once per process).
     interface : {'cs', 'me'}
         Co-Simulation (:func:`orchestrator.fmu.open_instance`) or Model Exchange integrated by
         dobsim (:class:`InstanceME2`).
@@ -183,8 +183,8 @@ class _ModelExchange:
     name : str
         The component (instance) name, passed to fmi2Instantiate.
     fmu : FmuModel
-    folder : Path
-        Where to unpack the FMU (must be new; its name should be ASCII).
+    folder : Path, optional
+        Unused (the FMU is unpacked once per process).
     options : SolverOptions, optional
         The integrator (default: CVODE with FMPy's tolerances).
     """
@@ -327,8 +327,8 @@ class InstanceME2(_ModelExchange, Instance2):
     name : str
         The component (instance) name, passed to fmi2Instantiate.
     fmu : FmuModel
-    folder : Path
-        Where to unpack the FMU (must be new; its name should be ASCII).
+    folder : Path, optional
+        Unused (the FMU is unpacked once per process).
     options : SolverOptions, optional
         The integrator (default: CVODE with FMPy's tolerances).
     """
@@ -394,8 +394,8 @@ class InstanceME3(_ModelExchange, Instance3):
     name : str
         The component (instance) name, passed to fmi3InstantiateModelExchange.
     fmu : FmuModel
-    folder : Path
-        Where to unpack the FMU (must be new; its name should be ASCII).
+    folder : Path, optional
+        Unused (the FMU is unpacked once per process).
     options : SolverOptions, optional
         The integrator (default: CVODE with FMPy's tolerances).
     """

@@ -30,6 +30,17 @@ class FMUError(DobsimError, RuntimeError):
     """An FMU call failed; the message names the component, the call, the status and the log."""
 
 
+class Diverged(FMUError):
+    """A published output that is not finite or exceeds the divergence limit.
+
+    ``component``, ``variable``, ``value`` and ``t`` [s] say which, what and when.
+    """
+
+    def __init__(self, message, component, variable, value, t):
+        super().__init__(message)
+        self.component, self.variable, self.value, self.t = component, variable, value, t
+
+
 class SimulationError(DobsimError, RuntimeError):
     """A run stopped by a failing FMU, a non-finite or diverging signal, or results that could
     not be written.

@@ -45,7 +45,7 @@ from dobsim.orchestrator.observers import Columns, CsvWriter, McapWriter, Observ
 from dobsim.orchestrator.problems import SSPError, raise_errors
 from dobsim.orchestrator.results import Result
 from dobsim.orchestrator.system import open_system, read_ssv, with_parameters
-from dobsim.errors import Interrupted, OutputError, SimulationError  # noqa: F401 (raised here)
+from dobsim.errors import Diverged, Interrupted, OutputError, SimulationError  # noqa: F401 (raised here)
 
 # Each convention is the option group with which dobsim reproduces that tool's run bit for bit
 # (README, "Use dobsim's FMUs elsewhere"); explicit options override it.
@@ -430,11 +430,12 @@ class Watch(Observer):
 
         Returns
         -------
-        FMUError
-            The error, to raise.
+        Diverged
+            The error (an FMUError), to raise.
         """
         what = "is not finite" if not math.isfinite(value) else f"exceeds the divergence limit {self.limit:g}"
-        return FMUError(f"diverged at t={t:.9g}: {component}.{variable} = {value:g} {what}")
+        return Diverged(f"diverged at t={t:.9g}: {component}.{variable} = {value:g} {what}",
+                        component, variable, value, t)
 
 
 _ELEMENT = re.compile(r"^(.+)\[\d+(,\d+)*\]$")

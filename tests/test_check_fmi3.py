@@ -206,7 +206,7 @@ def test_fmi3_binary_without_libpython_is_flagged_under_strict(ekf, tmp_path):
 # --- the smoke run: small pythonfmu3 FMUs that misbehave, built at test time -------------------
 TINY_FMU3 = '''
 import math
-from pythonfmu3 import Fmi3Causality, Fmi3Slave, Fmi3StepResult, Float64
+from pythonfmu3 import Fmi3Causality, Fmi3Slave, Fmi3StepResult, Float64, Int32
 
 INSTANCES = []  # module state, shared by every instance in one process
 
@@ -223,6 +223,14 @@ class {name}(Fmi3Slave):
         INSTANCES.append(self)
         self.register_variable(Float64("time", causality=Fmi3Causality.independent, description="time"))
         self.register_variable(Float64("y", causality=Fmi3Causality.output, description="output"))
+        if "{mode}" == "int":
+            self.register_variable(Int32("k", causality=Fmi3Causality.output, description="a count",
+                                         getter=self.count))
+
+    def count(self):
+        if self.n >= 3:
+            raise ValueError("the count failed on purpose")
+        return self.n
 
     def do_step(self, current_time, step_size):
         self.n += 1
@@ -245,12 +253,13 @@ class {name}(Fmi3Slave):
 @pytest.fixture(scope="module")
 def tiny3(tmp_path_factory):
     """{mode: FMU}: FMI 3.0 FMUs whose step fails, whose output turns NaN, whose FMU state
-    misses a counter, whose second instance sees the first (module state), and one that ends
-    the simulation early (terminateSimulation) and fails if stepped again."""
+    misses a counter, whose second instance sees the first (module state), one that ends
+    the simulation early (terminateSimulation) and fails if stepped again, and one whose Int32
+    output cannot be read from the third step on."""
     from pythonfmu3.builder import FmuBuilder
     out = tmp_path_factory.mktemp("tiny3")
     fmus = {}
-    for mode in ("error", "nan", "state", "repeat", "ends"):
+    for mode in ("error", "nan", "state", "repeat", "ends", "int"):
         script = out / f"Tiny3_{mode}.py"
         script.write_text(TINY_FMU3.format(name=script.stem, mode=mode))
         fmus[mode] = Path(FmuBuilder.build_FMU(script, dest=out, canGetAndSetFMUState=mode in ("state", "ends")))
@@ -262,6 +271,8 @@ def tiny3(tmp_path_factory):
     ("nan", "dynamic-finite", ('output "y"', "not finite (nan) at t=0.003")),
     ("state", "dynamic-fmu-state", ('output "y"', "after fmi3SetFMUState gives 12.0", "gave 11.0")),
     ("repeat", "dynamic-repeat", ('output "y"', "second instance", "gives 2.0 at step 1, the first gave 1.0")),
+    # the smoke run reads every output as `dobsim run` does, not its Float64 ones only (issue 24)
+    ("int", "dynamic-status", ("fmi3GetInt32", "the count failed on purpose")),
 ])
 def test_smoke_run_of_a_misbehaving_fmi3_fmu(tiny3, mode, rule, words):
     problems = check.check_paths([tiny3[mode]])

@@ -442,8 +442,19 @@ def _only_aliases(message, aliases):
 _NOW = {}
 
 
-def _at(call, t):
-    _NOW.update(call=call, t=t)
+def _at(call, t, progress=None):
+    _NOW.update(call=call, t=t, progress=progress)
+
+
+def _stuck(now):
+    """The call the smoke run waits in: a doStep (from the run's own progress record) or the
+    phase set by :func:`_at`."""
+    p = now.get("progress")
+    if p is not None and p[0] % 2 == 1:  # a doStep has begun and not returned
+        return f"{now['fmi']}DoStep at t={p[2]:.9g}"
+    if p is not None and p[0] > 0:
+        return f"an FMI call after {now['fmi']}DoStep at t={p[2]:.9g}"
+    return now["call"] + (f" at t={now['t']:.9g}" if now.get("t") is not None else "")
 
 
 def _watchdog(timeout):
@@ -453,123 +464,83 @@ def _watchdog(timeout):
         time.sleep(0.05)
         now = dict(_NOW)
         if now and time.monotonic() > now["deadline"]:
-            what = now["call"] + (f" at t={now['t']:.9g}" if now.get("t") is not None else "")
             p = Problem(now["fmu"], "", "dynamic-timeout",
-                        f"run {now['run']}: {what} did not return: the smoke run did not finish within "
+                        f"run {now['run']}: {_stuck(now)} did not return: the smoke run did not finish within "
                         f"{timeout:g} s (--timeout)")
             print(json.dumps({"fmu": now["fmu"], "problems": [asdict(p)]}), flush=True)
             os._exit(3)
 
 
 def _dynamic_one(path):
-    """The smoke run of one FMU in this process, through open_instance; returns Problem dicts."""
+    """The smoke run of one FMU in this process: ``dobsim run FMU`` for DYNAMIC_STEPS steps (the
+    run's own path: :class:`~dobsim.orchestrator.execution.Execution`, default kernel), twice,
+    then one step repeated from a saved FMU state; returns Problem dicts."""
     import ctypes
 
     import numpy as np
 
-    from dobsim.orchestrator.fmu import FMUError
-    from dobsim.orchestrator.me import open_instance
+    from dobsim.errors import Diverged, FMUError, SSPError
+    from dobsim.orchestrator.execution import Execution, RunOptions
+    from dobsim.orchestrator.observers import Recorder
     fmu, _ = read_fmu(path)
     label, P = str(path), []
     exp = fmu.md.defaultExperiment
     start = float(exp.startTime) if exp is not None and exp.startTime is not None else 0.0
     step = fmu.default_step or DEFAULT_STEP
-    outs = [v for v in fmu.outputs if v.type == "Real"]
-    ins = [v for v in fmu.inputs if v.start is not None]
-    tmp = Path(tempfile.mkdtemp(prefix="dobsim_check_"))
+    options = RunOptions(start=start, step=step, stop=start + DYNAMIC_STEPS * step)
+    _NOW["fmi"] = "fmi3" if fmu.fmi_version.startswith("3.") else "fmi2"
 
     def run_once(run):
-        inst = None
-        v2 = "fmi3" if fmu.fmi_version.startswith("3.") else "fmi2"
+        ex, rec = None, Recorder()
         _NOW["run"] = run
         try:
             _at("loading the binary", None)
-            # Model Exchange when the FMU has no co-simulation interface (integrated by dobsim)
-            inst = open_instance(f"check{run}", fmu, tmp / f"run{run}", "cs" if fmu.co_simulation else "me")
-            _at(f"{v2}InstantiateCoSimulation" if v2 == "fmi3" else "fmi2Instantiate", start)
-            inst.instantiate(start)
-            _at(f"{v2}Set* (start values)", start)
-            for v in ins:
-                inst.set_value(v, v.start)
-            _at(f"{v2}EnterInitializationMode", start)
-            inst.enter_initialization()
-            _at(f"{v2}ExitInitializationMode", start)
-            inst.exit_initialization()
-            # one port per declared type (FMI 3.0: Float32 and Float64 are read apart)
-            groups = {}
-            for i, v in enumerate(outs):
-                groups.setdefault(v.fmi_type or v.type, []).append(i)
-            ports = [(idx, inst.port("Real", [outs[i] for i in idx])) for idx in groups.values()]
-
-            def get(t):
-                _at(f"{v2}Get* (outputs)", t)
-                y = np.empty(len(outs))
-                for idx, port in ports:
-                    inst.read(port)
-                    y[idx] = port.values if port.pos is None else port.values[port.pos]
-                bad = np.flatnonzero(~np.isfinite(y))
-                if len(bad):
-                    P.append(Problem(label, f'output "{outs[bad[0]].name}"', "dynamic-finite",
-                                     f"run {run}: not finite ({y[bad[0]]}) at t={t:g}"
-                                     + (f" (and {len(bad) - 1} more outputs)" if len(bad) > 1 else "")))
-                    return None
-                return y
-            rows, t, ended = [get(start)], start, False
-            for k in range(DYNAMIC_STEPS):
-                if rows[-1] is None:
-                    break  # not finite (reported)
-                _at(f"{v2}DoStep", t)
-                if not inst.do_step(t, step):
-                    ended = True  # the FMU ended the simulation: no further step to compare
-                    break
-                t = start + (k + 1) * step
-                rows.append(get(t))
-                if inst.ended_at is not None:  # FMI 3.0: it completed the step and asked to end
-                    ended = True
-                    break
-            if rows[-1] is None:
-                return None
+            ex = Execution(path, options)
+            _at(f"{_NOW['fmi']}Instantiate .. ExitInitializationMode", start, ex.progress)
+            ended = ex.run([rec]) == "ended"
+            res = rec.result
             if run == 1 and fmu.can_get_set_state and not ended:
-                f = inst.STATE  # the FMI version's FMU-state type and function names
-                state = f["type"]()
-                _at(f["get"], t)
-                inst.call(f["get"], ctypes.byref(state))
-                me = getattr(inst, "interface", "cs") == "me"
-                if me:  # both steps from a fresh integrator at t: its history is not FMU state
-                    inst.restart(t)
-                _at(f"{v2}DoStep", t)
-                first = get(t + step) if inst.do_step(t, step) else None
-                _at(f["set"], t)
-                inst.call(f["set"], state)
-                if me:
-                    inst.restart(t)
-                _at(f"{v2}DoStep", t)
-                again = get(t + step) if inst.do_step(t, step) else None
-                inst.call(f["free"], ctypes.byref(state))
-                if first is not None and again is not None and not np.array_equal(first, again):
-                    i = int(np.flatnonzero(first != again)[0])
-                    P.append(Problem(label, f'output "{outs[i].name}"', "dynamic-fmu-state",
-                                     f"the step after {f['set']} gives {float(again[i])!r}, the original step "
-                                     f"gave {float(first[i])!r}"))
-            return np.array(rows)
-        except FMUError as err:
+                _state_problem(ex)
+            return res
+        except Diverged as err:
+            P.append(Problem(label, f'output "{err.variable}"', "dynamic-finite",
+                             f"run {run}: not finite ({err.value}) at t={err.t:g}"))
+        except (FMUError, SSPError) as err:
             P.append(Problem(label, "", "dynamic-status", f"run {run}: " + " ".join(str(err).splitlines())))
-            return None
         finally:
-            if inst is not None:
-                _at(f"{v2}Terminate / {v2}FreeInstance", None)
-                inst.free()
+            if ex is not None:
+                _at(f"{_NOW['fmi']}Terminate / {_NOW['fmi']}FreeInstance", None)
+                ex.close()
+        return None
 
-    try:
-        first = run_once(1)
-        second = run_once(2) if first is not None else None
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
-    if second is not None and first.shape == second.shape and not np.array_equal(first, second):
-        k, i = map(int, np.argwhere(first != second)[0])
-        P.append(Problem(label, f'output "{outs[i].name}"', "dynamic-repeat",
-                         f"a second instance in the same process gives {float(second[k, i])!r} at step {k}, "
-                         f"the first gave {float(first[k, i])!r}"))
+    def _state_problem(ex):
+        # one step, then the same step again from the FMU state saved before it (the run's own step)
+        (name, inst), = ex.instances.items()
+        f, me = inst.STATE, getattr(inst, "interface", "cs") == "me"
+        k, t, sig, strings = ex.k, ex.t, ex.sig.copy(), list(ex.strings)
+        state = f["type"]()
+        inst.call(f["get"], ctypes.byref(state))
+        if me:  # both steps from a fresh integrator at t: its history is not FMU state
+            inst.restart(t)
+        first = ex.sig.copy() if ex.step() else None
+        inst.call(f["set"], state)
+        if me:
+            inst.restart(t)
+        ex.k, ex.t, ex.sig[:], ex.strings[:] = k, t, sig, strings
+        again = ex.sig.copy() if ex.step() else None
+        inst.call(f["free"], ctypes.byref(state))
+        if first is not None and again is not None and not np.array_equal(first, again):
+            i = int(np.flatnonzero(first != again)[0])
+            P.append(Problem(label, f'output "{ex.names[i].split(".", 1)[1]}"', "dynamic-fmu-state", f"the step after {f['set']} gives {float(again[i])!r}, "
+                             f"the original step gave {float(first[i])!r}"))
+
+    first = run_once(1)
+    second = run_once(2) if first is not None else None
+    if second is not None and first.data.shape == second.data.shape and not np.array_equal(first.data, second.data):
+        k, i = map(int, np.argwhere(first.data != second.data)[0])
+        P.append(Problem(label, f'output "{first.numeric_names[i].split(".", 1)[1]}"', "dynamic-repeat",
+                         f"a second instance in the same process gives {float(second.data[k, i])!r} at step {k}, "
+                         f"the first gave {float(first.data[k, i])!r}"))
     return [asdict(p) for p in P]
 
 

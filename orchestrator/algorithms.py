@@ -19,6 +19,10 @@ signals back, as the compiled kernel does (orchestrator/kernel.py states the who
   its predecessors just published. The order comes from the FMUs' ModelStructure and the wires:
   A before B when an input of B fed by A has direct feedthrough to an output of B; a loop of such
   edges is an algebraic loop, reported by name.
+
+Both end a completed macro step with the FMI 3.0 clock events at t_{k+1} (periodic ticks and the
+triggered clocks they raise, :mod:`orchestrator.clocks`): the components with an event publish
+their outputs again, so the others see the values after the event from the next step on.
 """
 from __future__ import annotations
 
@@ -58,6 +62,15 @@ def dependency_order(system):
         order.append(ready[0])
         done.add(ready[0])
     return order, ""
+
+
+def _clock_ticks(ex, k):
+    """The FMI 3.0 clock events at t_k, after every component has stepped there
+    (orchestrator/clocks.py: they re-publish the outputs of the components they touch). True."""
+    clocks = getattr(ex, "clocks", None)
+    if clocks:
+        clocks.tick(ex, k)
+    return True
 
 
 def _feedthrough_inputs(fmu):
@@ -127,7 +140,7 @@ class Jacobi(Algorithm):
         for n in self.order:
             if (k + 1) % self.rates[n] == 0:
                 ex.publish(n, t_next)
-        return True
+        return _clock_ticks(ex, k + 1)
 
 
 class GaussSeidel(Algorithm):
@@ -170,7 +183,7 @@ class GaussSeidel(Algorithm):
                 ex.fetch(n)
             if (k + 1) % every == 0:
                 ex.publish(n, t_next)
-        return True
+        return _clock_ticks(ex, k + 1)
 
 
 ALGORITHMS = {"jacobi": Jacobi, "gauss-seidel": GaussSeidel}

@@ -41,6 +41,7 @@ from dobsim.orchestrator.algorithms import ALGORITHMS, GaussSeidel, dependency_o
 from dobsim.orchestrator import me
 from dobsim.orchestrator.fmu import FMUError, remove_unpacked
 from dobsim.orchestrator.fmumodel import OBJECT_KINDS, column_kind
+from dobsim.orchestrator.clocks import ClockHost
 from dobsim.orchestrator.observers import Columns, CsvWriter, McapWriter, Observer, Progress, Recorder, Summary
 from dobsim.orchestrator.problems import SSPError, raise_errors
 from dobsim.orchestrator.results import Result
@@ -618,8 +619,8 @@ class Execution:
         for name, comp in system.components.items():
             fields_ = []
             for v in comp.fmu.variables:
-                if v.causality != "output" and v.name not in observed.get(name, ()):
-                    continue
+                if v.causality != "output" and v.name not in observed.get(name, ()) or v.type == "Clock":
+                    continue  # a Clock is an event, hosted by orchestrator/clocks.py, not a signal
                 key = f"{name}.{v.name}"
                 if column_kind(v) in OBJECT_KINDS:
                     str_slots[name, v.name] = len(self.string_names)
@@ -649,6 +650,7 @@ class Execution:
                 inst.event_mode &= s.event_mode
                 inst.early_return_allowed &= s.early_return
             self.instances[name] = inst
+        self.clocks = ClockHost(system, self.instances, s.step, s.rates)  # FMI 3.0 clocks (none: falsy)
         self.wired = {n: _Wired(inst, system, n, slots, str_slots, observed.get(n, ()),
                                 {v.name for v, _ in driven.get(n, ())}) for n, inst in self.instances.items()}
         self.driven = {}  # component -> [(Port, table (n_vars, n_times), discrete)]
@@ -863,6 +865,8 @@ class Execution:
                     break
         for inst in self.instances.values():
             inst.exit_initialization()
+        if self.clocks:  # periodic clocks that tick at the start time
+            self.clocks.tick(self, 0)
         for name in self.init_order:
             self.fetch(name)
             self.publish(name, s.start)

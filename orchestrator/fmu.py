@@ -39,7 +39,7 @@ from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFr
 
 from fmpy.fmi3 import FMU3Slave, fmi3FMUState
 
-from dobsim.orchestrator import archive
+from dobsim.orchestrator import archive, clocks
 from dobsim.orchestrator.problems import SSPError
 from dobsim.errors import FMUError  # noqa: F401 (raised here)
 
@@ -735,6 +735,9 @@ class Instance3(Instance):
         self.event_mode = bool(cs.hasEventMode)
         self.early_return_allowed = bool(cs.mightReturnEarlyFromDoStep)
         self.events = 0  # Event Mode entries after a step
+        # FMI 3.0 clocks (orchestrator/clocks.py sets output_clocks): the output clocks read in
+        # every Event Mode, and those found active since the master last handed them on
+        self.output_clocks, self.clocks_ticked = [], []
 
     def _logger3(self, env, status, category, message):
         self.log.append(message.decode(errors="replace") if message else "")
@@ -807,12 +810,16 @@ class Instance3(Instance):
         until discreteStatesNeedUpdate is false, fmi3EnterStepMode. True when the FMU asked to end."""
         if not entered:
             self.call("fmi3EnterEventMode", what=f"fmi3EnterEventMode(t={t:.9g})")
+        # output clocks: active from the clocked partition's evaluation (before the update, which
+        # deactivates every clock) or raised by the update itself: read both
+        self.clocks_ticked += clocks.get_clocks(self, self.output_clocks)
         again, terminate = ctypes.c_bool(True), ctypes.c_bool(False)
         flags = [ctypes.c_bool() for _ in range(3)]
         next_time = ctypes.c_double()
         for _ in range(10000):  # a bound: an FMU that never settles is a fault, not a hang
             self.call("fmi3UpdateDiscreteStates", ctypes.byref(again), ctypes.byref(terminate),
                       *map(ctypes.byref, flags), ctypes.byref(next_time), what=f"fmi3UpdateDiscreteStates(t={t:.9g})")
+            self.clocks_ticked += clocks.get_clocks(self, self.output_clocks)
             if terminate.value:
                 return True
             if not again.value:
@@ -821,6 +828,32 @@ class Instance3(Instance):
             self.fault(f"fmi3UpdateDiscreteStates(t={t:.9g})", "discreteStatesNeedUpdate after 10000 iterations")
         self.call("fmi3EnterStepMode", what=f"fmi3EnterStepMode(t={t:.9g})")
         return False
+
+    def clock_event(self, t, inputs):
+        """Event Mode at t for ticks of input clocks (FMI 3.0 2.2.8): fmi3EnterEventMode,
+        fmi3SetClock of ``inputs`` (which runs their clocked partitions), the discrete-state
+        iteration with the output clocks read into :attr:`clocks_ticked`, fmi3EnterStepMode.
+
+        Parameters
+        ----------
+        t : float
+            The time of the ticks [s] (a communication point).
+        inputs : sequence of int
+            Value references of the input clocks that tick.
+
+        Returns
+        -------
+        bool
+            True when the FMU asked to end the simulation.
+
+        Raises
+        ------
+        FMUError
+            The FMU returned a status above fmi3Warning.
+        """
+        self.call("fmi3EnterEventMode", what=f"fmi3EnterEventMode(t={t:.9g})")
+        clocks.set_clocks(self, list(inputs))
+        return self._update_discrete_states(t, entered=True)
 
     def do_step(self, t, h):
         """fmi3DoStep(t, h). True after a completed step, False when the FMU ended the

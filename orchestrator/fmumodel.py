@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dobsim.orchestrator import _xml, archive
+from dobsim.orchestrator import _xml, archive, clocks
 from dobsim.orchestrator.problems import Problem, SSPError
 
 TYPES = ("Real", "Integer", "Enumeration", "Boolean", "String", "Binary")
@@ -115,11 +115,13 @@ class FmuModel:
 
     @property
     def inputs(self):
-        return [v for v in self.variables if v.causality == "input"]
+        """The input variables that carry values (an FMI 3.0 input Clock is an event: orchestrator/clocks.py)."""
+        return [v for v in self.variables if v.causality == "input" and v.type != "Clock"]
 
     @property
     def outputs(self):
-        return [v for v in self.variables if v.causality == "output"]
+        """The output variables that carry values (not the output Clocks)."""
+        return [v for v in self.variables if v.causality == "output" and v.type != "Clock"]
 
 
 def _variables(v, shape=None):
@@ -334,9 +336,7 @@ def read_fmu(path, label=None):
         can_get_set_state=bool(cs.canGetAndSetFMUstate), can_serialize_state=bool(cs.canSerializeFMUstate),
         model_exchange=md.modelExchange is not None, units=base_units(md.unitDefinitions), md=md, root=root,
         aliases=aliases, co_simulation=md.coSimulation is not None)
-    clocks = [v.name for v in variables if v.fmi_type == "Clock"]
-    if clocks:  # clocked partitions need event mode and clock ticks between communication points
-        P.append(Problem(label, "ModelVariables", "unsupported-feature",
-                         f"FMI 3.0 clocks are not hosted by dobsim: Clock variable{'s' * (len(clocks) > 1)} "
-                         + ", ".join(f'"{c}"' for c in clocks)))
+    why = clocks.unsupported(model)  # the clocks dobsim hosts: orchestrator/clocks.py
+    if why:
+        P.append(Problem(label, "ModelVariables", "unsupported-feature", why))
     return model, P

@@ -128,7 +128,7 @@ HERE = Path(__file__).resolve().parent
 MODELS = ("Counter", "Feedthrough", "Oscillator", "NoDeps", "Crash", "Hang", "Gain", "Lag", "Once", "Stair",
           "Vector", "BouncingBall", "VanDerPol", "Dahlquist", "StairME", "Quit", "MassSpringDamper",
           "Leak")
-MODELS3 = ("Gain3", "Lag3", "Stop3", "Feedthrough3", "Sampler3", "Typed3", "Integrators3")
+MODELS3 = ("Gain3", "Lag3", "Stop3", "Feedthrough3", "Sampler3", "Typed3", "Integrators3", "Clocked3")
 MODELS3_ME = ("BouncingBall3",)  # FMI 3.0 Model Exchange only (MODELS3 are co-simulation FMUs)
 HEADERS = Path(fmpy.__file__).parent / "c-code"
 CFLAGS = ("-fPIC", "-O2", "-Wall", "-Wextra", "-Werror", "-fvisibility=hidden")

@@ -18,6 +18,8 @@
 
 #include "fmi3Functions.h"
 
+#define CFMU_CLOCKS_MAX 8
+
 typedef enum {
     Instantiated = 1 << 0,
     InitializationMode = 1 << 1,
@@ -44,6 +46,8 @@ typedef struct {
     fmi3Float64 stopped_at;
     fmi3Boolean me;             /* a Model Exchange instance */
     fmi3Boolean states_changed; /* set by the update hook: valuesOfContinuousStatesChanged */
+    /* whether each of the model's clocks (Model.clocks, same order) is active now */
+    fmi3Clock clock_active[CFMU_CLOCKS_MAX];
 } Instance;
 
 /* The FMI 3.0 types, in the order of their element sizes table in fmi3.c. A String lives in
@@ -72,6 +76,18 @@ typedef struct {
     size_t offset; /* offsetof(State, field) */
     Settable settable;
 } Variable;
+
+/* A Clock variable (FMI 3.0 2.2.8): an input clock is activated by the importer with
+ * fmi3SetClock in Event Mode, which runs the model's tick hook (its clocked partition) at
+ * once; an output clock is activated by the model (in the tick hook) and reads active from
+ * fmi3GetClock once, then inactive. fmi3UpdateDiscreteStates deactivates every clock.
+ * interval > 0: a periodic clock with that constant interval and shift (served by
+ * fmi3GetIntervalDecimal / fmi3GetShiftDecimal); interval 0: a triggered clock. */
+typedef struct {
+    fmi3ValueReference vr;
+    fmi3Boolean output;
+    fmi3Float64 interval, shift;
+} Clock;
 
 typedef struct {
     const char *token; /* instantiationToken */
@@ -105,6 +121,12 @@ typedef struct {
     void (*set_x)(void *s, const fmi3Float64 x[]);
     void (*get_dx)(const void *s, fmi3Float64 t, fmi3Float64 dx[]);
     void (*get_z)(const void *s, fmi3Float64 t, fmi3Float64 z[]);
+    /* Clocks (at most CFMU_CLOCKS_MAX; needs the update hook: Event Mode) and the clocked
+     * partition of input clock `k` (its index in clocks), run when fmi3SetClock activates it:
+     * it may activate output clocks by setting c->clock_active[j]. */
+    const Clock *clocks;
+    size_t n_clocks;
+    void (*tick)(Instance *c, size_t k);
 } Model;
 
 extern const Model MODEL;

@@ -1,8 +1,9 @@
 /* Every function of fmi3Functions.h, once, over the Model descriptor of cfmu3.h (compiled
  * with one models3/<Name>.c into <Name>.so). Co-Simulation, with Event Mode and early return
- * for a model that has an update hook: Model Exchange, Scheduled Execution, clocks,
- * configuration mode, derivatives and per-element dependencies are exported but refused with
- * fmi3Error and a log line. */
+ * for a model that has an update hook, and clocks for a model with a Clock table: Model
+ * Exchange, Scheduled Execution, clock fractions and interval/shift setters, configuration
+ * mode, derivatives and per-element dependencies are exported but refused with fmi3Error and
+ * a log line. */
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -434,22 +435,83 @@ fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference valueRe
     return fmi3OK;
 }
 
-/* No model has Clock variables: only the empty call succeeds. */
-static fmi3Status none_of(fmi3Instance instance, const char *fn, unsigned phases, size_t nvr) {
-    CHECK(fn, phases);
-    return nvr == 0 ? fmi3OK : fail(inst, fn, "this FMU has no variable of this type");
+/* Clocks (FMI 3.0 2.2.8): a model without them has none, and only the empty calls succeed. */
+static long clock_index(fmi3ValueReference vr) {
+    for (size_t k = 0; k < MODEL.n_clocks; k++)
+        if (MODEL.clocks[k].vr == vr) return (long)k;
+    return -1;
+}
+
+static int clock_refs_ok(const Instance *c, const char *fn, const fmi3ValueReference vr[], size_t nvr,
+                         const void *values) {
+    if (nvr > 0 && (!vr || !values)) return fail(c, fn, "valueReferences or values is NULL"), 0;
+    for (size_t i = 0; i < nvr; i++)
+        if (clock_index(vr[i]) < 0) {
+            cfmu_log(c, fmi3Error, "logStatusError", "%s: value reference %u is not a Clock", fn, vr[i]);
+            return 0;
+        }
+    return 1;
 }
 
 fmi3Status fmi3GetClock(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                         fmi3Clock values[]) {
-    (void)valueReferences, (void)values;
-    return none_of(instance, "fmi3GetClock", GETTABLE, nValueReferences);
+    CHECK("fmi3GetClock", GETTABLE);
+    if (!clock_refs_ok(inst, "fmi3GetClock", valueReferences, nValueReferences, values)) return fmi3Error;
+    for (size_t i = 0; i < nValueReferences; i++) {
+        long k = clock_index(valueReferences[i]);
+        values[i] = inst->clock_active[k];
+        if (MODEL.clocks[k].output) inst->clock_active[k] = fmi3ClockInactive; /* reported once */
+    }
+    return fmi3OK;
 }
 
 fmi3Status fmi3SetClock(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                         const fmi3Clock values[]) {
-    (void)valueReferences, (void)values;
-    return none_of(instance, "fmi3SetClock", SETTABLE, nValueReferences);
+    CHECK("fmi3SetClock", nValueReferences ? EventMode : SETTABLE);
+    if (!clock_refs_ok(inst, "fmi3SetClock", valueReferences, nValueReferences, values)) return fmi3Error;
+    for (size_t i = 0; i < nValueReferences; i++)
+        if (MODEL.clocks[clock_index(valueReferences[i])].output) {
+            cfmu_log(inst, fmi3Error, "logStatusError", "fmi3SetClock: value reference %u is an output clock",
+                     valueReferences[i]);
+            return fmi3Error;
+        }
+    for (size_t i = 0; i < nValueReferences; i++) {
+        size_t k = (size_t)clock_index(valueReferences[i]);
+        int rising = values[i] && !inst->clock_active[k];
+        inst->clock_active[k] = values[i] ? fmi3ClockActive : fmi3ClockInactive;
+        if (rising && MODEL.tick) MODEL.tick(inst, k); /* the clocked partition, evaluated at the tick */
+    }
+    if (MODEL.outputs) MODEL.outputs(inst->state);
+    return fmi3OK;
+}
+
+/* The interval and shift of periodic clocks (constant: the values of the modelDescription). */
+static fmi3Status periodic(fmi3Instance instance, const char *fn, const fmi3ValueReference vr[], size_t nvr,
+                           fmi3Float64 out[], fmi3IntervalQualifier qualifiers[], int shift) {
+    CHECK(fn, GETTABLE);
+    if (!clock_refs_ok(inst, fn, vr, nvr, out)) return fmi3Error;
+    if (qualifiers == NULL && !shift && nvr) return fail(inst, fn, "qualifiers is NULL");
+    for (size_t i = 0; i < nvr; i++) {
+        const Clock *k = &MODEL.clocks[clock_index(vr[i])];
+        if (!(k->interval > 0)) {
+            cfmu_log(inst, fmi3Error, "logStatusError", "%s: clock %u is triggered: it has no interval", fn, vr[i]);
+            return fmi3Error;
+        }
+        out[i] = shift ? k->shift : k->interval;
+        if (!shift) qualifiers[i] = fmi3IntervalUnchanged;
+    }
+    return fmi3OK;
+}
+
+fmi3Status fmi3GetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                                  size_t nValueReferences, fmi3Float64 intervals[],
+                                  fmi3IntervalQualifier qualifiers[]) {
+    return periodic(instance, "fmi3GetIntervalDecimal", valueReferences, nValueReferences, intervals, qualifiers, 0);
+}
+
+fmi3Status fmi3GetShiftDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                               size_t nValueReferences, fmi3Float64 shifts[]) {
+    return periodic(instance, "fmi3GetShiftDecimal", valueReferences, nValueReferences, shifts, NULL, 1);
 }
 
 fmi3Status fmi3GetNumberOfVariableDependencies(fmi3Instance instance, fmi3ValueReference valueReference,
@@ -580,26 +642,13 @@ fmi3Status fmi3ExitConfigurationMode(fmi3Instance instance) {
     UNSUPPORTED("fmi3ExitConfigurationMode", "this FMU has no structural parameters");
 }
 
-#define NO_CLOCKS "this FMU has no clocks"
-
-fmi3Status fmi3GetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                                  size_t nValueReferences, fmi3Float64 intervals[],
-                                  fmi3IntervalQualifier qualifiers[]) {
-    (void)valueReferences, (void)nValueReferences, (void)intervals, (void)qualifiers;
-    UNSUPPORTED("fmi3GetIntervalDecimal", NO_CLOCKS);
-}
+#define NO_CLOCKS "the intervals of this FMU's clocks are constant (fraction and set are refused)"
 
 fmi3Status fmi3GetIntervalFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                                    size_t nValueReferences, fmi3UInt64 counters[], fmi3UInt64 resolutions[],
                                    fmi3IntervalQualifier qualifiers[]) {
     (void)valueReferences, (void)nValueReferences, (void)counters, (void)resolutions, (void)qualifiers;
     UNSUPPORTED("fmi3GetIntervalFraction", NO_CLOCKS);
-}
-
-fmi3Status fmi3GetShiftDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                               size_t nValueReferences, fmi3Float64 shifts[]) {
-    (void)valueReferences, (void)nValueReferences, (void)shifts;
-    UNSUPPORTED("fmi3GetShiftDecimal", NO_CLOCKS);
 }
 
 fmi3Status fmi3GetShiftFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
@@ -653,6 +702,7 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discrete
     *terminateSimulation = inst->terminated;
     *nominalsOfContinuousStatesChanged = fmi3False;
     *valuesOfContinuousStatesChanged = inst->states_changed;
+    for (size_t k = 0; k < MODEL.n_clocks; k++) inst->clock_active[k] = fmi3ClockInactive; /* FMI 3.0 2.2.8 */
     return fmi3OK;
 }
 

@@ -65,7 +65,7 @@ from dobsim.orchestrator.system import Connector as _ReaderConnector
 __all__ = ["System"]
 
 PORTS = ("input", "output")
-_SKIPPED_TYPES = ("Clock",)  # dobsim does not host clocks
+_SKIPPED_TYPES = ()  # every port type is declared (Clock connectors: orchestrator/clocks.py)
 # FMI 3.0 types whose values SSP 1.0's ssc:Integer (an xs:int) cannot hold: written as SSP 2.0
 _WIDE_INTEGERS = ("UInt32", "Int64", "UInt64")
 

@@ -140,11 +140,16 @@ def _intermediate(c):
 
 
 def _clocks(c):
-    fmu = variant(c.fmus3["Feedthrough3"], c.tmp / "Clocked.fmu", lambda x: x.replace(
-        "  </ModelVariables>", '    <Clock name="tick" valueReference="60" causality="input" variability="discrete" '
-        'intervalVariability="constant" intervalDecimal="0.1" description="A periodic input clock"/>\n  </ModelVariables>'))
+    res = simulate(str(c.fmus3["Clocked3"]), stop=1.0, step=0.1, keep=True)  # ticks at 0.1, 0.3, ... (shift 0.1)
+    assert list(res["Clocked3.count"][[0, 1, 2, 3, -1]]) == [0, 1, 1, 2, 5] and res["Clocked3.batches"][-1] == 1
+    return "hosted"
+
+
+def _other_clocks(c):
+    fmu = variant(c.fmus3["Clocked3"], c.tmp / "Tunable.fmu", lambda x: x.replace(
+        'intervalVariability="constant"', 'intervalVariability="tunable"'))
     assert [p.rule for p in check_paths([fmu])] == ["unsupported-feature"]
-    return refused(lambda: simulate(str(fmu), keep=True), "clocks", '"tick"')
+    return refused(lambda: simulate(str(fmu), keep=True), '"tick"', "tunable")
 
 
 def _structural(c):
@@ -181,7 +186,7 @@ SCENARIOS = {
     "Boolean": _boolean, "String": _string, "Binary": _binary, "Enumeration": _enumeration, "arrays": _arrays,
     "`<Alias>`": _alias, "FMU state get / set / serialize": _state, "FMU-requested end": _end,
     "Event Mode in co-simulation": _event_mode, "early return": _early_return, "intermediate update": _intermediate,
-    "clocks": _clocks, "structural parameters": _structural, "Model Exchange": _me,
+    "clocks": _clocks, "clocks of other kinds": _other_clocks, "structural parameters": _structural, "Model Exchange": _me,
     "Model Exchange and Co-Simulation in one FMU": _me_and_cs,
     "Scheduled Execution": _scheduled,
 }

@@ -28,6 +28,47 @@ def ticks_until(t, shift=SHIFT, interval=INTERVAL):
     return np.where(t >= shift - 1e-9, np.floor((t - shift) / interval + 1e-9) + 1, 0)
 
 
+def test_the_c_fmu_serves_its_clocks_as_the_standard_says(c_fmus3):
+    """Clocked3 at the FMI call level: fmi3SetClock only in Event Mode, which runs the clocked
+    partition; an output clock reads active from fmi3GetClock once; a constant clock reports its
+    interval (qualifier fmi3IntervalUnchanged) and shift, a triggered one has no interval."""
+    import ctypes
+
+    import fmpy
+    from fmpy.fmi3 import FMU3Slave, fmi3IntervalQualifier
+    from fmpy.model_description import read_model_description
+    fmu = str(c_fmus3["Clocked3"])
+    md, log = read_model_description(fmu), []
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    s = FMU3Slave(guid=md.guid, unzipDirectory=fmpy.extract(fmu), modelIdentifier="Clocked3", instanceName="c")
+    s.instantiate(eventModeUsed=True, logMessage=lambda env, status, cat, msg: log.append(msg.decode()))
+    s.enterInitializationMode(startTime=0.0)
+    s.exitInitializationMode()  # with eventModeUsed: into Event Mode
+    for _ in range(EVERY):
+        s.setClock([vr["tick"]], [True])
+        s.updateDiscreteStates()
+    assert s.getInt32([vr["count"], vr["batches"]]) == [3, 1]
+    assert s.getClock([vr["every3"]]) == [False]  # fmi3UpdateDiscreteStates deactivated it
+    s.setClock([vr["tick"]], [True]), s.setClock([vr["tick"]], [True])  # active already: one tick
+    s.setClock([vr["tick"]], [False]), s.setClock([vr["tick"]], [True])
+    assert s.getInt32([vr["count"]]) == [5]
+    s.setClock([vr["tick"]], [False]), s.setClock([vr["tick"]], [True])
+    assert s.getClock([vr["every3"]]) == [True] and s.getClock([vr["every3"]]) == [False]  # read once
+    interval, qualifier, shift = (ctypes.c_double * 1)(), (fmi3IntervalQualifier * 1)(), (ctypes.c_double * 1)()
+    refs = (ctypes.c_uint * 1)(vr["tick"])
+    s.fmi3GetIntervalDecimal(s.component, refs, 1, interval, qualifier)
+    s.fmi3GetShiftDecimal(s.component, refs, 1, shift)
+    assert (interval[0], qualifier[0], shift[0]) == (INTERVAL, 1, SHIFT)  # 1: fmi3IntervalUnchanged
+    with pytest.raises(Exception):
+        s.fmi3GetIntervalDecimal(s.component, (ctypes.c_uint * 1)(vr["trigger"]), 1, interval, qualifier)
+    s.enterStepMode()
+    with pytest.raises(Exception):
+        s.setClock([vr["tick"]], [True])
+    assert "fmi3SetClock: not allowed in Step Mode" in log[-1]
+    s.terminate()
+    s.freeInstance()
+
+
 def test_fmpy_does_not_host_clocks(c_fmus3):
     import fmpy
     res = fmpy.simulate_fmu(str(c_fmus3["Clocked3"]), stop_time=1.0, output_interval=0.1)
@@ -75,6 +116,18 @@ def test_a_triggered_output_clock_drives_the_input_clock_of_another_component(c_
     np.testing.assert_array_equal(res["b.sum"], n * (n - 1) / 2)
 
 
+def test_an_output_clock_raised_in_do_step_drives_another_component(c_fmus3, tmp_path):
+    """a.alarm is raised by a's doStep (eventHandlingNeeded) at the end of every 4th step: the
+    Event Mode it asks for reads the output clock, and b.trigger ticks at that communication point."""
+    fmu = c_fmus3["Clocked3"]
+    ssp = make_ssp(tmp_path / "alarm.ssp", {"a": fmu, "b": fmu}, [("a.alarm", "b.trigger")], stop=2.0)
+    res = simulate(str(ssp), step=0.1, keep=True)
+    k = np.round(res.time / 0.1)
+    np.testing.assert_array_equal(res["a.alarms"], k // 4)
+    np.testing.assert_array_equal(res["b.triggered"], res["a.alarms"])
+    assert res["b.triggered"][-1] == 5
+
+
 def test_check_and_run_agree_on_a_clocked_system(c_fmus3, tmp_path, capsys):
     from dobsim.cli import main
     ssp = clock_chain(tmp_path, c_fmus3)
@@ -82,7 +135,7 @@ def test_check_and_run_agree_on_a_clocked_system(c_fmus3, tmp_path, capsys):
     assert main(["check", str(ssp)]) == 0, capsys.readouterr().out
     assert main(["run", str(ssp), "--out", str(tmp_path / "out"), "-q"]) == 0, capsys.readouterr().err
     assert (tmp_path / "out" / "results.csv").read_text().splitlines()[0].split(",")[1:] == [
-        f"{c}.{v}" for c in "ab" for v in ("count", "sum", "batches", "triggered")]  # a Clock is no column
+        f"{c}.{v}" for c in "ab" for v in ("count", "sum", "batches", "triggered", "alarms")]  # a Clock is no column
 
 
 def test_a_periodic_clock_off_the_communication_grid_is_refused_in_one_line(c_fmus3):

@@ -69,7 +69,8 @@ CS, the example system's plant); their .c files say more.
 FMI 3.0 models (``MODELS3``): Co-Simulation only, instantiationToken checked,
 binaries/x86_64-linux/<name>.so, value reference 0 is the independent variable ``time``;
 every function of fmi3FunctionTypes.h is exported (Model Exchange, Scheduled Execution, Event
-Mode, clocks, configuration mode and derivatives return fmi3Error, or NULL, with a log line);
+Mode, clocks, configuration mode and derivatives return fmi3Error, or NULL, with a log line,
+unless the model has them: Event Mode with an update hook, clocks with a Clock table);
 FMU state get/set/serialise; fmi3DoStep sets earlyReturn and eventHandlingNeeded false and
 lastSuccessfulTime; get/set of arrays are row-major copies, nValues checked.
 
@@ -101,6 +102,15 @@ lastSuccessfulTime; get/set of arrays are row-major copies, nValues checked.
   (exact for u held); ``total`` [5] = sum of x. DefaultExperiment stop 1, stepSize 0.1.
 - ``BouncingBall3`` (``MODELS3_ME``, Model Exchange only, with ``fmi3.c``'s Model Exchange
   functions): models/BouncingBall.c in FMI 3.0, plus output ``v``.
+- ``Clocked3``: FMI 3.0 clocks (hasEventMode): periodic input Clock ``tick`` [1]
+  (intervalDecimal 0.2, shiftDecimal 0.1) whose ticks count Int32 ``count`` [5] and add the
+  input ``u`` [4] (start 1) to ``sum`` [6]; triggered output Clock ``every3`` [2], raised at
+  every ``every``-th tick (parameter [9], 3) with ``batches`` [7] = count / every; triggered
+  input Clock ``trigger`` [3] counted in ``triggered`` [8]; triggered output Clock ``alarm``
+  [10] that doStep raises (eventHandlingNeeded) every ``alarm_every`` [12] (4) steps, counted in
+  ``alarms`` [11]. Clocked variables keep their last tick's value; fmi3GetClock reports an
+  output clock once; fmi3UpdateDiscreteStates deactivates every clock. DefaultExperiment stop 2,
+  stepSize 0.1.
 - ``Stop3``: Int32 output ``count`` [1] (+1 per doStep); parameters ``t_end`` [2] (1) and
   Boolean ``fail`` [3] (false). The doStep that reaches t_end (t + h >= t_end up to 1e-9 h) is
   taken and returns fmi3OK with terminateSimulation true and lastSuccessfulTime t + h (fmpy's

@@ -5,25 +5,30 @@
  *   `count` and samples the input `u` into `sum` (sum += u), both clocked by `tick`;
  * - `every3` (output, triggered): the FMU activates it at every `every`-th tick (parameter,
  *   3) and sets `batches` = count / every, clocked by `every3`;
- * - `trigger` (input, triggered): each activation adds 1 to `triggered`, clocked by it.
+ * - `trigger` (input, triggered): each activation adds 1 to `triggered`, clocked by it;
+ * - `alarm` (output, triggered): raised by doStep itself at the end of every `alarm_every`-th
+ *   step (parameter, 4), which returns eventHandlingNeeded; `alarms` counts it, clocked by it.
  * The clocked partitions run when fmi3SetClock activates an input clock (in Event Mode);
  * fmi3GetClock reports `every3` active once; fmi3UpdateDiscreteStates deactivates every
  * clock (fmi3.c). Between ticks a clocked variable keeps the value of its last tick. doStep
- * changes nothing (the model has no continuous part). */
+ * only counts steps (the model has no continuous part). */
 #include <stddef.h>
 
 #include "cfmu3.h"
 
-enum { VR_TICK = 1, VR_EVERY3, VR_TRIGGER, VR_U, VR_COUNT, VR_SUM, VR_BATCHES, VR_TRIGGERED, VR_EVERY };
-enum { K_TICK, K_EVERY3, K_TRIGGER }; /* indices in CLOCKS */
+enum { VR_TICK = 1, VR_EVERY3, VR_TRIGGER, VR_U, VR_COUNT, VR_SUM, VR_BATCHES, VR_TRIGGERED, VR_EVERY, VR_ALARM,
+       VR_ALARMS, VR_ALARM_EVERY };
+enum { K_TICK, K_EVERY3, K_TRIGGER, K_ALARM }; /* indices in CLOCKS */
 
 typedef struct {
     fmi3Float64 u, sum;
-    fmi3Int32 count, batches, triggered, every;
+    fmi3Int32 count, batches, triggered, every, alarms, alarm_every;
+    fmi3Int32 steps; /* doSteps taken (not a variable) */
 } State;
 
 static void start(void *p) {
-    *(State *)p = (State){.u = 1.0, .sum = 0.0, .count = 0, .batches = 0, .triggered = 0, .every = 3};
+    *(State *)p = (State){.u = 1.0, .sum = 0.0, .count = 0, .batches = 0, .triggered = 0, .every = 3, .alarms = 0,
+                         .alarm_every = 4, .steps = 0};
 }
 
 static const Variable VARIABLES[] = {
@@ -33,16 +38,20 @@ static const Variable VARIABLES[] = {
     {VR_BATCHES, TInt32, 1, offsetof(State, batches), SetNever},
     {VR_TRIGGERED, TInt32, 1, offsetof(State, triggered), SetNever},
     {VR_EVERY, TInt32, 1, offsetof(State, every), SetInit},
+    {VR_ALARMS, TInt32, 1, offsetof(State, alarms), SetNever},
+    {VR_ALARM_EVERY, TInt32, 1, offsetof(State, alarm_every), SetInit},
 };
 
 static const Clock CLOCKS[] = {
     [K_TICK] = {VR_TICK, fmi3False, 0.2, 0.1},
     [K_EVERY3] = {VR_EVERY3, fmi3True, 0, 0},
     [K_TRIGGER] = {VR_TRIGGER, fmi3False, 0, 0},
+    [K_ALARM] = {VR_ALARM, fmi3True, 0, 0},
 };
 
 static const char *invalid(const void *p) {
-    return ((const State *)p)->every > 0 ? NULL : "every must be > 0";
+    const State *s = p;
+    return s->every > 0 && s->alarm_every > 0 ? NULL : "every and alarm_every must be > 0";
 }
 
 static void tick(Instance *c, size_t k) {
@@ -60,7 +69,13 @@ static void tick(Instance *c, size_t k) {
 }
 
 static fmi3Status step(Instance *c, fmi3Float64 t, fmi3Float64 h) {
-    (void)c, (void)t, (void)h;
+    (void)t, (void)h;
+    State *s = c->state;
+    if (++s->steps % s->alarm_every == 0 && c->event_mode_used) { /* an output clock of the FMU's own */
+        s->alarms++;
+        c->clock_active[K_ALARM] = fmi3ClockActive;
+        c->event_needed = fmi3True;
+    }
     return fmi3OK;
 }
 

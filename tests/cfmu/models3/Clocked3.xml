@@ -29,6 +29,12 @@
       start="0" description="Activations of trigger"/>
     <Int32 name="every" valueReference="9" causality="parameter" variability="fixed" start="3"
       description="Ticks per activation of every3"/>
+    <Clock name="alarm" valueReference="10" causality="output" variability="discrete" intervalVariability="triggered"
+      description="Output clock raised by doStep (eventHandlingNeeded) every alarm_every steps"/>
+    <Int32 name="alarms" valueReference="11" causality="output" variability="discrete" clocks="10" initial="exact"
+      start="0" description="Activations of alarm"/>
+    <Int32 name="alarm_every" valueReference="12" causality="parameter" variability="fixed" start="4"
+      description="Steps per activation of alarm"/>
   </ModelVariables>
   <ModelStructure>
     <Output valueReference="2" dependencies=""/>
@@ -36,5 +42,8 @@
     <Output valueReference="6" dependencies=""/>
     <Output valueReference="7" dependencies=""/>
     <Output valueReference="8" dependencies=""/>
+    <Output valueReference="10" dependencies=""/>
+    <Output valueReference="11" dependencies=""/>
+    <InitialUnknown valueReference="10" dependencies=""/>
   </ModelStructure>
 </fmiModelDescription>

@@ -116,6 +116,8 @@ def drive(system, source):
                            "a file drives unconnected inputs only")
         if var.type == "String":
             raise SSPError(f"{label}: column {key!r}: String inputs cannot be driven from a table")
+        if var.type == "Clock":  # its ticks come from its interval or a clock connection (orchestrator/clocks.py)
+            raise SSPError(f"{label}: column {key!r}: {cname}.{vname} is an input Clock, which a table cannot drive")
         if var.type in ("Integer", "Enumeration", "Boolean") and np.any(values != np.round(values)):
             raise SSPError(f"{label}: column {key!r}: {var.type} input {cname}.{vname} needs whole numbers")
         out.setdefault(cname, []).append((var, values))

@@ -764,6 +764,8 @@ def settable_problem(var, fmi_version="2.0"):
         return f"{what}: the independent variable is the time"
     if var.variability == "constant":
         return f"{what}: {fmi} never sets a constant"
+    if var.type == "Clock":  # activated in Event Mode by the master (orchestrator/clocks.py), never given a value
+        return f"is a Clock: {fmi} activates it in Event Mode, it has no value to bind"
     if var.causality in ("parameter", "input") or var.initial in ("exact", "approx"):
         return None
     return f'{what}: {fmi} sets a variable before initialisation only when its initial is "exact" or "approx"'

@@ -159,6 +159,11 @@ def test_clocks_dobsim_does_not_host_are_refused_by_name(c_fmus3, tmp_path):
         simulate(str(no_events), stop=1.0, step=0.1, keep=True)
     with pytest.raises(SSPError, match="clocks need Event Mode, which this run declines"):
         simulate(str(c_fmus3["Clocked3"]), stop=1.0, step=0.1, keep=True, event_mode=False)
+    with pytest.raises(SSPError, match='"Clocked3.tick": is a Clock: FMI 3.0 activates it in Event Mode'):
+        simulate(str(c_fmus3["Clocked3"]), stop=1.0, step=0.1, keep=True, parameters={"Clocked3.tick": 1})
+    with pytest.raises(SSPError, match="Clocked3.tick is an input Clock, which a table cannot drive"):
+        simulate(str(c_fmus3["Clocked3"]), stop=1.0, step=0.1, keep=True,
+                 input=np.array([(0.0, 1.0), (1.0, 0.0)], dtype=[("time", float), ("Clocked3.tick", float)]))
 
 
 def test_a_loop_of_clock_connections_is_refused(c_fmus3, tmp_path):

@@ -66,7 +66,8 @@ RULES = {
     "ssp-connection-type": "an output drives an input of its type (Integer/Enumeration may drive Real), "
                            "and no input is driven twice",
     "unsupported-feature": "(a warning: dobsim's limit, not a fault of the file) a valid FMU or SSP uses a "
-                           "feature dobsim does not host, which dobsim run refuses by name: FMI 3.0 clocks, Model "
+                           "feature dobsim does not host, which dobsim run refuses by name: FMI 3.0 clocks of "
+                           "the kinds it does not host (countdown, tunable, ...; orchestrator/clocks.py), Model "
                            "Exchange only, nested systems, system connectors, connections into parameters",
     "ssp-annotation": "dobsim's org.dobsim.master annotation holds numbers and names this system's components",
     "ssp-parameter-binding": "every parameter binding names an existing, settable variable of matching type",

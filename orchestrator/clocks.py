@@ -141,7 +141,8 @@ class ClockHost:
             if why is None and (not inst.fmi3 or getattr(inst, "interface", "cs") == "me"):
                 why = "FMI 3.0 clocks are hosted in Co-Simulation only, not through Model Exchange"
             elif why is None and not inst.event_mode:
-                why = "FMI 3.0 clocks need Event Mode, which this run declines (--no-event-mode)"
+                why = ("FMI 3.0 clocks need Event Mode, which this run declines (--no-event-mode, event_mode=False "
+                       "or the fmpy convention)")
             if why:
                 raise SSPError(f"component {name!r}: {why}")
             if rates.get(name, 1) != 1:

@@ -128,6 +128,16 @@ def test_an_output_clock_raised_in_do_step_drives_another_component(c_fmus3, tmp
     assert res["b.triggered"][-1] == 5
 
 
+def test_a_run_resumed_from_a_snapshot_at_a_tick_continues_the_clocks(c_fmus3, tmp_path):
+    ssp = clock_chain(tmp_path, c_fmus3)
+    full = simulate(str(ssp), step=0.1, keep=True)
+    first = simulate(str(ssp), step=0.1, keep=True, save_state_at=0.9)  # 0.9: a tick of tick
+    rest = simulate(str(ssp), step=0.1, keep=True, resume_from=first.snapshot)
+    assert rest.time[0] == pytest.approx(0.9) and len(rest.time) == 12
+    for name in ("a.count", "a.batches", "a.alarms", "b.triggered", "b.sum"):
+        np.testing.assert_array_equal(rest[name], full[name][9:], err_msg=name)
+
+
 def test_check_and_run_agree_on_a_clocked_system(c_fmus3, tmp_path, capsys):
     from dobsim.cli import main
     ssp = clock_chain(tmp_path, c_fmus3)

@@ -101,6 +101,27 @@ def unsupported(fmu):
     return None
 
 
+def off_grid(clock, h):
+    """Why periodic clock ``clock`` does not tick on the communication points of step h, or None.
+
+    Parameters
+    ----------
+    clock : Clock
+        A periodic input clock (constant interval).
+    h : float
+        The communication step [s].
+
+    Returns
+    -------
+    str or None
+    """
+    if _multiple(clock.interval, h) and _multiple(clock.shift, h) is not None:
+        return None
+    return (f'periodic input clock "{clock.name}" (intervalDecimal {clock.interval:g} s, shiftDecimal '
+            f"{clock.shift:g} s) does not tick on the communication points: dobsim ticks clocks at communication "
+            f"points only, so interval and shift must be multiples of the step {h:g} s")
+
+
 def _multiple(x, h):
     """x / h when it is a whole number (to 1e-9), else None."""
     n = round(x / h)
@@ -153,14 +174,10 @@ class ClockHost:
                 if c.causality == "output":
                     self.outputs.setdefault(name, []).append(c.vr)
                 elif c.variability == "constant":
-                    every, first = _multiple(c.interval, h), _multiple(c.shift, h)
-                    if not every or first is None:
-                        raise SSPError(
-                            f"component {name!r}: periodic input clock \"{c.name}\" (intervalDecimal {c.interval:g} s, "
-                            f"shiftDecimal {c.shift:g} s) does not tick on the communication points: dobsim ticks "
-                            f"clocks at communication points only, so interval and shift must be multiples of the "
-                            f"step {h:g} s")
-                    self.periodic.setdefault(name, []).append((c.vr, first, every))
+                    why = off_grid(c, h)
+                    if why:
+                        raise SSPError(f"component {name!r}: {why}")
+                    self.periodic.setdefault(name, []).append((c.vr, _multiple(c.shift, h), _multiple(c.interval, h)))
             inst.output_clocks = list(self.outputs.get(name, ()))
         for w in system.wires:
             if w.output.type == "Clock" or w.input.type == "Clock":

@@ -148,11 +148,18 @@ def test_check_and_run_agree_on_a_clocked_system(c_fmus3, tmp_path, capsys):
         f"{c}.{v}" for c in "ab" for v in ("count", "sum", "batches", "triggered", "alarms")]  # a Clock is no column
 
 
-def test_a_periodic_clock_off_the_communication_grid_is_refused_in_one_line(c_fmus3):
+def test_a_periodic_clock_off_the_communication_grid_is_refused_in_one_line(c_fmus3, tmp_path):
     with pytest.raises(SSPError) as err:
         simulate(str(c_fmus3["Clocked3"]), stop=0.9, step=0.15, keep=True)
     message = str(err.value)
     assert "\n" not in message and "'Clocked3'" in message and '"tick"' in message and "0.15" in message
+    # off the grid of the FMU's own default step (0.1 s): check warns as run refuses
+    fmu = variant(c_fmus3["Clocked3"], tmp_path / "Off.fmu",
+                  lambda x: x.replace('intervalDecimal="0.2"', 'intervalDecimal="0.25"'))
+    assert [(p.rule, p.severity, p.element) for p in check_paths([fmu])] == [
+        ("unsupported-feature", "warning", 'Clock "tick"')]
+    with pytest.raises(SSPError, match='"tick" .intervalDecimal 0.25 s'):
+        simulate(str(fmu), keep=True)
 
 
 def test_clocks_dobsim_does_not_host_are_refused_by_name(c_fmus3, tmp_path):

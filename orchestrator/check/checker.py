@@ -476,6 +476,13 @@ def _dynamic_one(path):
     step = fmu.default_step or DEFAULT_STEP
     outs = [v for v in fmu.outputs if v.type == "Real"]
     ins = [v for v in fmu.inputs if v.start is not None]
+    # `dobsim run FMU` (its default step) refuses a periodic clock off that step's grid: say so
+    from dobsim.orchestrator import clocks
+    for c in clocks.clocks_of(fmu):
+        if c.causality == "input" and c.variability == "constant" and c.interval and clocks.off_grid(c, step):
+            P.append(Problem(label, f'Clock "{c.name}"', "unsupported-feature",
+                             clocks.off_grid(c, step) + " (the FMU's default step; run it with a --step that divides "
+                             "them)", "warning"))
     tmp = Path(tempfile.mkdtemp(prefix="dobsim_check_"))
 
     def run_once(run):

@@ -134,8 +134,9 @@ class ClockHost:
     Parameters
     ----------
     system : orchestrator.system.System
-    instances : dict
-        ``{component: Instance}`` (FMI 3.0 co-simulation instances have ``output_clocks``).
+    instances : dict or None
+        ``{component: Instance}`` (FMI 3.0 co-simulation instances have ``output_clocks``); None
+        checks the system's clocks only (:func:`system_refusal`).
     h : float
         The macro step [s].
     rates : dict
@@ -158,8 +159,10 @@ class ClockHost:
             if not clocks:
                 continue
             why = unsupported(comp.fmu)
-            inst = instances[name]
-            if why is None and (not inst.fmi3 or getattr(inst, "interface", "cs") == "me"):
+            inst = instances[name] if instances is not None else None
+            if inst is None:  # a check of the system only (orchestrator/check): no instance to ask
+                pass
+            elif why is None and (not inst.fmi3 or getattr(inst, "interface", "cs") == "me"):
                 why = "FMI 3.0 clocks are hosted in Co-Simulation only, not through Model Exchange"
             elif why is None and not inst.event_mode:
                 why = ("FMI 3.0 clocks need Event Mode, which this run declines (--no-event-mode, event_mode=False "
@@ -178,7 +181,8 @@ class ClockHost:
                     if why:
                         raise SSPError(f"component {name!r}: {why}")
                     self.periodic.setdefault(name, []).append((c.vr, _multiple(c.shift, h), _multiple(c.interval, h)))
-            inst.output_clocks = list(self.outputs.get(name, ()))
+            if inst is not None:
+                inst.output_clocks = list(self.outputs.get(name, ()))
         for w in system.wires:
             if w.output.type == "Clock" or w.input.type == "Clock":
                 self.links.setdefault((w.start, w.output.vr), []).append((w.end, w.input.vr))
@@ -244,6 +248,29 @@ class ClockHost:
             ex.fetch(name)
             ex.publish(name, t)
         return had
+
+
+def system_refusal(system, h, rates):
+    """Why ``dobsim run`` would refuse the clocks of ``system`` at step h and these rates (one
+    line), or None: what :class:`ClockHost` checks before any FMU is instantiated.
+
+    Parameters
+    ----------
+    system : orchestrator.system.System
+    h : float
+        The macro step [s].
+    rates : dict
+        ``{component: rate}``.
+
+    Returns
+    -------
+    str or None
+    """
+    try:
+        ClockHost(system, None, h, rates)
+    except SSPError as err:
+        return str(err)
+    return None
 
 
 def set_clocks(inst, vrs):

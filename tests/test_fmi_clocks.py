@@ -189,3 +189,8 @@ def test_a_loop_of_clock_connections_is_refused(c_fmus3, tmp_path):
                    stop=1.0)
     with pytest.raises(SSPError, match="loop of clock connections between components a, b"):
         simulate(str(ssp), step=0.1, keep=True)
+    assert [(p.rule, p.severity) for p in check_paths([ssp]) if "loop of clock connections" in p.message] == [
+        ("unsupported-feature", "warning")]  # check agrees: a warning where run refuses
+    off = make_ssp(tmp_path / "off.ssp", {"a": fmu}, stop=0.9, step=0.15)
+    assert [(p.rule, p.severity) for p in check_paths([off]) if '"tick"' in p.message and "0.15" in p.message] == [
+        ("unsupported-feature", "warning")]

@@ -63,7 +63,7 @@ from dobsim.orchestrator.check import fmi3 as check_fmi3
 from dobsim.orchestrator.check import report as check_report
 from dobsim.orchestrator.check.cache import check_cached
 from dobsim.orchestrator.fmumodel import read_fmu, read_model_description
-from dobsim.orchestrator.problems import Problem
+from dobsim.orchestrator.problems import Problem, SSPError, errors
 from dobsim.orchestrator.system import open_system
 
 DYNAMIC_STEPS = 10
@@ -674,6 +674,16 @@ def check_ssp(path, workdir):
     labels = {lab for lab, _ in fmus.values()}
     own = [replace(p, severity="warning") if p.rule == UNSUPPORTED else p for p in P
            if p.severity != "note" and p.file.split(":modelDescription.xml")[0] not in labels]
+    if system is not None and not errors(P):  # clocks dobsim run refuses at the system's own step
+        from dobsim.orchestrator import clocks
+        from dobsim.orchestrator.execution import RunOptions, resolve_options
+        try:
+            s = resolve_options(system, RunOptions())
+        except SSPError:
+            s = None  # no step to check against (dobsim run says why)
+        why = s and clocks.system_refusal(system, s.step, s.rates)
+        if why:
+            own.append(Problem(str(path), "clocks", UNSUPPORTED, why, "warning"))
     return own, fmus
 
 

@@ -63,7 +63,7 @@ from dobsim.orchestrator.check import fmi3 as check_fmi3
 from dobsim.orchestrator.check import report as check_report
 from dobsim.orchestrator.check.cache import check_cached
 from dobsim.orchestrator.fmumodel import read_fmu, read_model_description
-from dobsim.orchestrator.problems import Problem
+from dobsim.orchestrator.problems import Problem, SSPError, errors
 from dobsim.orchestrator.system import open_system
 
 DYNAMIC_STEPS = 10
@@ -479,7 +479,7 @@ def _dynamic_one(path):
 
     import numpy as np
 
-    from dobsim.errors import Diverged, FMUError, SSPError
+    from dobsim.errors import Diverged, FMUError
     from dobsim.orchestrator.execution import Execution, RunOptions
     from dobsim.orchestrator.observers import Recorder
     fmu, _ = read_fmu(path)
@@ -489,6 +489,15 @@ def _dynamic_one(path):
     step = fmu.default_step or DEFAULT_STEP
     options = RunOptions(start=start, step=step, stop=start + DYNAMIC_STEPS * step)
     _NOW["fmi"] = "fmi3" if fmu.fmi_version.startswith("3.") else "fmi2"
+    # `dobsim run FMU` (its default step) refuses a periodic clock off that step's grid: say so
+    from dobsim.orchestrator import clocks
+    for c in clocks.clocks_of(fmu):
+        if c.causality == "input" and c.variability == "constant" and c.interval and clocks.off_grid(c, step):
+            P.append(Problem(label, f'Clock "{c.name}"', "unsupported-feature",
+                             clocks.off_grid(c, step) + " (the FMU's default step; run it with a --step that divides "
+                             "them)", "warning"))
+    if P:
+        return [asdict(p) for p in P]  # what run refuses is not smoke-run
 
     def run_once(run):
         ex, rec = None, Recorder()
@@ -638,6 +647,16 @@ def check_ssp(path, workdir):
     labels = {lab for lab, _ in fmus.values()}
     own = [replace(p, severity="warning") if p.rule == UNSUPPORTED else p for p in P
            if p.severity != "note" and p.file.split(":modelDescription.xml")[0] not in labels]
+    if system is not None and not errors(P):  # clocks dobsim run refuses at the system's own step
+        from dobsim.orchestrator import clocks
+        from dobsim.orchestrator.execution import RunOptions, resolve_options
+        try:
+            s = resolve_options(system, RunOptions())
+        except SSPError:
+            s = None  # no step to check against (dobsim run says why)
+        why = s and clocks.system_refusal(system, s.step, s.rates)
+        if why:
+            own.append(Problem(str(path), "clocks", UNSUPPORTED, why, "warning"))
     return own, fmus
 
 

@@ -5,7 +5,7 @@ optional=True: on a machine without a C compiler the install still succeeds and 
 with its Python kernel and the reference text formatting."""
 from setuptools import Extension, setup
 
-setup(ext_modules=[Extension("dobsim.orchestrator._kernel", ["orchestrator/_kernel.c"],
+setup(ext_modules=[Extension("dobsim.orchestrator._kernel", ["orchestrator/_kernel.c"], depends=["orchestrator/_me.c"],
                              extra_compile_args=["-O2", "-ffp-contract=off"], optional=True),
                    Extension("dobsim.orchestrator._rowtext", ["orchestrator/_rowtext.c"], extra_compile_args=["-O2"],
                              optional=True)])

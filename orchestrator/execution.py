@@ -1019,6 +1019,8 @@ class Execution:
         from dobsim.orchestrator import kernel
         name = list(self.instances)[c]
         inst, rate = self.instances[name], self.algorithm.rates[name]
+        if hasattr(inst, "kernel_stopped"):  # Model Exchange: its own faults and end time (orchestrator/me.py)
+            detail = inst.kernel_stopped(code, detail)
         if code == kernel.TERMINATED:
             self.ended_by = (name, detail)
             return

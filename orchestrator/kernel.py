@@ -322,8 +322,11 @@ def components_of(ex):
             vr, d = ports.setdefault(kind, ([], []))
             vr += [v.vr for v in port.variables]
             d += list(dst)
+        functions = function_addresses(inst.library, inst.fmi3)
+        if getattr(inst, "interface", "cs") == "me":  # Model Exchange: its doStep is the compiled ME step
+            functions = inst.kernel_functions(functions, bool(w.inp))
         comps.append(Component(
-            inst.c, function_addresses(inst.library, inst.fmi3), ex.algorithm.rates.get(name, 1),
+            inst.c, functions, ex.algorithm.rates.get(name, 1),
             error_count=ctypes.addressof(inst.errors_logged), fmi3=inst.fmi3, typed=tuple(typed),
             **{k: v if k == "real_in" or inst.fmi3 else v[:2] for k, v in ports.items()}))
     return comps, [names.index(n) for n in ex.order]
@@ -332,7 +335,8 @@ def components_of(ex):
 def unsupported(ex):
     """Why the kernel cannot step this Execution (None when it can): a signal of a type it
     does not carry (String, Binary; FMI 3.0: Int64 and UInt64, carried exactly by the Python loop),
-    an FMI 3.0 FMU that uses Event Mode or may return early, or a Model Exchange component.
+    an FMI 3.0 FMU that uses Event Mode or may return early, or a Model Exchange component whose
+    step is not compiled.
 
     Parameters
     ----------
@@ -345,8 +349,10 @@ def unsupported(ex):
     """
     for name, w in ex.wired.items():
         fmi3 = ex.instances[name].fmi3
-        if getattr(ex.instances[name], "interface", "cs") == "me":
-            return f"component {name!r}: Model Exchange components are integrated by the Python kernel only"
+        if getattr(ex.instances[name], "interface", "cs") == "me":  # its compiled step (orchestrator/me.py)
+            why = ex.instances[name].kernel_unsupported()
+            if why:
+                return f"component {name!r}: {why}"
         for flag, what in (("event_mode", "Event Mode (hasEventMode)"), ("early_return_allowed", "early return from fmi3DoStep")):
             if getattr(ex.instances[name], flag, False):
                 return f"component {name!r}: {what} is hosted by the Python kernel only"

@@ -21,6 +21,11 @@ the libraries fmpy ships; FMPy's defaults: rtol 1e-5, atol rtol times each state
 maximum step (stop - start) / 50), ``"euler"`` (explicit Euler, FMPy's) and ``"rk4"`` (the
 classical Runge-Kutta method), the fixed-step ones at ``solver_step`` (default: the communication
 step, which must be a whole multiple of it).
+
+The step with its event loop runs in compiled code (orchestrator/_me.c, state in :class:`_MeStep`)
+when the extension is built and the solver class's ``compiled`` is true: one call per macro step
+from the Python loop, none from the compiled kernel (which steps ME components through it). The
+Python code here is the reference it is held to, bit for bit.
 """
 from __future__ import annotations
 
@@ -174,6 +179,51 @@ def open_instance(name, fmu, folder, interface="cs", solver=None):
     return _fmu.open_instance(name, fmu, folder)
 
 
+class _MeCvode(ctypes.Structure):
+    """orchestrator/_me.c's MeCvode: what its CVODE callbacks call, and the first failure."""
+    _fields_ = [("c", ctypes.c_void_p), ("set_time", ctypes.c_void_p), ("set_x", ctypes.c_void_p),
+                ("get_dx", ctypes.c_void_p), ("get_z", ctypes.c_void_p), ("data", ctypes.c_void_p),
+                ("nx", ctypes.c_size_t), ("nz", ctypes.c_size_t), ("status", ctypes.c_int), ("failed", ctypes.c_int)]
+
+
+_P, _I, _D = ctypes.c_void_p, ctypes.c_int64, ctypes.c_double
+
+
+class _MeStep(ctypes.Structure):
+    """orchestrator/_me.c's MeStep: an ME instance's compiled step (functions, integrator,
+    state, the last step's outcome); ``size`` of ``me_addresses()`` checks the layout."""
+    _fields_ = [("cb", _MeCvode), ("fmi3", _I), ("solver", _I), ("step_events", _I), ("reset_every_step", _I),
+                ("get_x", _P), ("nominals", _P), ("enter_event", _P), ("update", _P), ("enter_ct", _P),
+                ("completed", _P), ("mem", _P), ("y", _P), ("abstol", _P), ("py", _P), ("patol", _P),
+                ("cvode", _P), ("reinit", _P), ("set_stop", _P), ("svtol", _P), ("rtol", _D), ("atol", _D),
+                ("hs", _D), ("x", _P), ("z", _P), ("work", _P), ("next_defined", _I), ("next_event", _D),
+                ("events", _I), ("time", _D), ("inputs_changed", _I), ("code", _I), ("kind", _I), ("call", _I),
+                ("status", _I), ("t1", _D), ("t2", _D), ("ended_at", _D)]
+
+
+# the calls _me.c names a failure by (the keys of the instances' F), and its kinds of failure
+CALLS = ("set_time", "set_x", "get_dx", "get_z", "get_x", "nominals", "enter_event", "update", "enter_ct", "completed")
+MF_CALL, MF_CALL_RANGE, MF_CVODE, MF_ITERATIONS, MF_PAST, MF_STEP = range(1, 7)
+
+
+def _native():
+    """orchestrator/_me.c's functions and addresses, or None (extension not built, or another layout)."""
+    try:
+        from dobsim.orchestrator import _kernel
+    except ImportError:
+        return None
+    if not hasattr(_kernel, "me_addresses"):
+        return None
+    addresses = _kernel.me_addresses()
+    if addresses["size"] != ctypes.sizeof(_MeStep):
+        return None
+    return _kernel, addresses
+
+
+def _address(f):
+    return ctypes.cast(f, ctypes.c_void_p).value or 0
+
+
 class _ModelExchange:
     """What the FMI 2.0 and FMI 3.0 Model Exchange instances share: the stepping with the event
     loop (see the module), over the version's functions named in ``F``.
@@ -190,7 +240,21 @@ class _ModelExchange:
     """
     interface = "me"
 
+    # the instance's state lives in its _MeStep (shared with the compiled step)
+    next_event = property(lambda self: self._st.next_event if self._st.next_defined else None,
+                          lambda self, v: setattr(self._st, "next_defined", v is not None) or setattr(
+                              self._st, "next_event", 0.0 if v is None else float(v)),
+                          doc="nextEventTime [s] when defined, else None")
+    events = property(lambda self: self._st.events, lambda self, v: setattr(self._st, "events", v),
+                      doc="events handled after initialization")
+    time = property(lambda self: self._st.time, lambda self, v: setattr(self._st, "time", float(v)),
+                    doc="the FMU's time [s]")
+    _inputs_changed = property(lambda self: bool(self._st.inputs_changed),
+                               lambda self, v: setattr(self._st, "inputs_changed", bool(v)))
+
     def __init__(self, name, fmu, folder, options=None):
+        self._st = _MeStep()
+        self._native = None  # (extension, addresses) once the compiled step is set up
         me = fmu.md.modelExchange
         self._open(name, replace(fmu, model_identifier=me.modelIdentifier), folder)
         self.options = options or SolverOptions()
@@ -218,6 +282,7 @@ class _ModelExchange:
         self.call(self.F["enter_ct"])
         self.solver = (CVode if self.options.solver == "cvode" else FixedStep)(self)
         self._inputs_changed = False
+        self._native = self.solver.native
 
     def write(self, port):
         """Set a port's variables (an input change restarts the integrator at the next step).
@@ -251,6 +316,13 @@ class _ModelExchange:
         FMUError
             An FMU call or the integrator failed.
         """
+        if self._native is not None:  # the same step in compiled code (orchestrator/_me.c)
+            code = self._native[0].me_step(ctypes.addressof(self._st), t, h)
+            if code < 0:
+                self._raise_fault()
+            if code == 1:
+                self.ended_at = self._st.ended_at
+            return True
         end = t + h
         if self._inputs_changed:  # the right-hand side may jump with the inputs: restart there
             self.solver.reset(t)
@@ -280,6 +352,97 @@ class _ModelExchange:
                 self.solver.reset(now)
             if now >= end:
                 return True
+
+    def _raise_fault(self):
+        """Raise the error of the compiled step's fault, as the Python code raises it."""
+        st, F = self._st, self.F
+        kind, name, t1, t2 = st.kind, F[CALLS[st.call]], st.t1, st.t2
+        if kind == MF_CALL:
+            self.fault(f"{name}(t={t1:.9g})", st.status)
+        if kind == MF_CALL_RANGE:
+            self.fault(f"{name}(t={t1:.9g} .. {t2:.9g})", st.status)
+        if kind == MF_CVODE:
+            what = (f"CVode(t={t1:.9g}, tout={t2:.9g})", "CVodeReInit", "CVodeSetStopTime", "CVodeSVtolerances")
+            self.solver._ok(st.status, what[st.call])
+        if kind == MF_ITERATIONS:
+            flag = "discreteStatesNeedUpdate" if self.fmi3 else "newDiscreteStatesNeeded"
+            self.fault(f"{name}(t={t1:.9g})", f"{flag} after 10000 iterations")
+        if kind == MF_PAST:
+            self.fault(f"{name}(t={t1:.9g})", f"nextEventTime {t2:.9g} in the past")
+        if kind == MF_STEP:
+            raise SSPError(f"component {self.name!r}: the communication step {t1:g} s is not a "
+                           f"multiple of the solver step {t2:g} s")
+        self.fault("the compiled Model Exchange step", f"unknown failure {kind}")
+
+    def kernel_unsupported(self):
+        """Why the compiled kernel cannot step this instance (None when it can: the compiled
+        step is available for its solver).
+
+        Returns
+        -------
+        str or None
+        """
+        cls = CVode if self.options.solver == "cvode" else FixedStep
+        if not cls.compiled or _native() is None:
+            return "its Model Exchange step is not compiled (the Python kernel integrates it)"
+        return None
+
+    def kernel_functions(self, functions, has_inputs):
+        """The function addresses the compiled kernel calls for this instance: the FMU's, with
+        its doStep (and FMI 2.0 status queries) replaced by the compiled ME step, which is
+        registered under the instance's pointer.
+
+        Parameters
+        ----------
+        functions : tuple of int
+            ``kernel.function_addresses`` of the FMU's library.
+        has_inputs : bool
+            The kernel sets inputs before every step (the integrator restarts each step, as
+            :meth:`write` makes it in the Python loop).
+
+        Returns
+        -------
+        tuple of int
+        """
+        lib, a = self._native or _native()
+        self._st.reset_every_step = bool(has_inputs)
+        lib.me_register(ctypes.cast(self.c, ctypes.c_void_p).value, ctypes.addressof(self._st))
+        f = list(functions)
+        if self.fmi3:
+            f[6] = a["do_step3"]
+        else:
+            f[6], f[7], f[8] = a["do_step2"], a["boolean_status2"], a["real_status2"]
+        return tuple(f)
+
+    def kernel_stopped(self, code, detail):
+        """The compiled kernel stopped at this instance: raise its fault as the Python loop
+        does, or give the time it ended at.
+
+        Parameters
+        ----------
+        code : int
+            The kernel's stop code.
+        detail : object
+            The kernel's detail (for TERMINATED: the macro step's end).
+
+        Returns
+        -------
+        object
+            ``detail``, or the time the FMU ended at (TERMINATED).
+        """
+        if self._st.code < 0:
+            self._raise_fault()
+        if self._st.code == 1:
+            self.ended_at = self._st.ended_at
+            return self._st.ended_at
+        return detail
+
+    def free(self):
+        """Forget the compiled kernel's registration, then free the instance (see the base class)."""
+        native = _native()
+        if native is not None and getattr(self, "c", None):
+            native[0].me_register(ctypes.cast(self.c, ctypes.c_void_p).value, 0)
+        super().free()
 
     def restart(self, t):
         """Start the integrator again at t from the FMU's states (after an FMU state was set).
@@ -336,7 +499,8 @@ class InstanceME2(_ModelExchange, Instance2):
     F = dict(set_time="fmi2SetTime", set_x="fmi2SetContinuousStates", get_x="fmi2GetContinuousStates",
              get_dx="fmi2GetDerivatives", get_z="fmi2GetEventIndicators", nominals="fmi2GetNominalsOfContinuousStates",
              exit_init="fmi2ExitInitializationMode", update="fmi2NewDiscreteStates",
-             enter_event="fmi2EnterEventMode", enter_ct="fmi2EnterContinuousTimeMode")
+             enter_event="fmi2EnterEventMode", enter_ct="fmi2EnterContinuousTimeMode",
+             completed="fmi2CompletedIntegratorStep")
 
     def _open(self, name, fmu, folder):
         Instance2.__init__(self, name, fmu, folder)
@@ -404,7 +568,7 @@ class InstanceME3(_ModelExchange, Instance3):
              get_dx="fmi3GetContinuousStateDerivatives", get_z="fmi3GetEventIndicators",
              nominals="fmi3GetNominalsOfContinuousStates", exit_init="fmi3ExitInitializationMode",
              update="fmi3UpdateDiscreteStates", enter_event="fmi3EnterEventMode",
-             enter_ct="fmi3EnterContinuousTimeMode")
+             enter_ct="fmi3EnterContinuousTimeMode", completed="fmi3CompletedIntegratorStep")
 
     def _open(self, name, fmu, folder):
         Instance.__init__(self, name, fmu, folder)
@@ -479,6 +643,25 @@ class _Solver:
         self.c = c
         self.z = np.zeros(self.nz)
         self._pz = self.z.ctypes.data_as(_DBL)
+        self.native = None  # (extension, addresses) when the compiled step runs this solver
+
+    def _native_step(self, solver):
+        """Fill the instance's _MeStep with the FMU's functions (the compiled step's part shared
+        by the solvers); the extension and its addresses, or None when it is not built."""
+        native = _native() if self.compiled else None
+        if native is None:
+            return None
+        st, inst, fn, F = self.inst._st, self.inst, self.inst._fn, self.F
+        st.cb.c = ctypes.cast(self.c, ctypes.c_void_p).value
+        st.cb.set_time, st.cb.set_x = _address(self._set_time), _address(self._set_x)
+        st.cb.get_dx, st.cb.get_z = _address(self._get_dx), _address(self._get_z)
+        st.cb.nx, st.cb.nz, st.cb.status, st.cb.failed = self.nx, self.nz, 0, -1
+        st.fmi3, st.solver, st.step_events = bool(inst.fmi3), SOLVERS.index(solver), inst.step_events
+        st.get_x, st.nominals = _address(self._get_x), _address(self._get_nominal)
+        st.enter_event, st.update = _address(fn[F["enter_event"]]), _address(fn[F["update"]])
+        st.enter_ct = _address(fn[F["enter_ct"]])
+        st.completed = _address(fn[F["completed"]]) if inst.step_events else 0
+        return native
 
     def check(self, status, what, t):
         if status > fmi2Warning:
@@ -507,10 +690,9 @@ class _Solver:
 class FixedStep(_Solver):
     """Explicit Euler (FMPy's: x += dt f(t, x)) or classical RK4 at a fixed step; a state event
     is a sign change of an event indicator over a step, handled at that step's end. The steps
-    run in compiled code (``_kernel.me_fixed_steps``, bit-identical) unless ``compiled`` is False
-    or the extension is not built."""
+    (and the instance's whole macro step) run in compiled code (orchestrator/_me.c,
+    bit-identical) unless ``compiled`` is False or the extension is not built."""
     compiled = True
-    CALLS = ("set_time", "set_x", "get_dx", "get_z")  # me_fixed_steps' index of a failed call
 
     def __init__(self, inst):
         super().__init__(inst)
@@ -519,19 +701,11 @@ class FixedStep(_Solver):
         self.x, self.dx = np.zeros(self.nx), np.zeros(self.nx)
         self.px, self.pdx = self.x.ctypes.data_as(_DBL), self.dx.ctypes.data_as(_DBL)
         self._work = np.zeros(5 * self.nx + self.nz)
-        self._compiled = None
-        if self.compiled:  # the same steps in compiled code (orchestrator/_kernel.c), when it is built
-            try:
-                from dobsim.orchestrator._kernel import me_fixed_steps
-            except ImportError:
-                me_fixed_steps = None
-            if me_fixed_steps is not None:
-                def address(f):
-                    return ctypes.cast(f, ctypes.c_void_p).value
-                self._compiled = (me_fixed_steps, (
-                    ctypes.cast(self.c, ctypes.c_void_p).value or 0, address(self._set_time), address(self._set_x),
-                    address(self._get_dx), address(self._get_z), self.x.ctypes.data, self.z.ctypes.data,
-                    self._work.ctypes.data, self.nx, self.nz))
+        self.native = self._native_step(inst.options.solver)
+        if self.native is not None:  # the compiled step's Euler / RK4 (orchestrator/_me.c)
+            st = inst._st
+            st.hs = self.hs or 0.0
+            st.x, st.z, st.work = self.x.ctypes.data, self.z.ctypes.data, self._work.ctypes.data
         self.reset(inst.time)
 
     def reset(self, t):
@@ -572,13 +746,6 @@ class FixedStep(_Solver):
         if self.hs and not time_event and abs(n * hs - (target - t)) > 1e-9 * max(hs, target - t):
             raise SSPError(f"component {self.inst.name!r}: the communication step {target - t:g} s is not a "
                            f"multiple of the solver step {hs:g} s")
-        if self._compiled is not None:
-            fn, fixed = self._compiled
-            self.get_x(self.px, t)
-            status, failed, now, event = fn(*fixed, n, t, target, hs, self.rk4)
-            if status > fmi2Warning:
-                self.inst.fault(f"{self.F[self.CALLS[failed]]}(t={now:.9g})", status)
-            return bool(event), now
         now = t
         for j in range(n):
             nxt = target if j == n - 1 else t + (j + 1) * hs
@@ -605,20 +772,14 @@ class FixedStep(_Solver):
         return False, now
 
 
-class _MeCvode(ctypes.Structure):
-    """orchestrator/_kernel.c's MeCvode: what its CVODE callbacks call, and the first failure."""
-    _fields_ = [("c", ctypes.c_void_p), ("set_time", ctypes.c_void_p), ("set_x", ctypes.c_void_p),
-                ("get_dx", ctypes.c_void_p), ("get_z", ctypes.c_void_p), ("data", ctypes.c_void_p),
-                ("nx", ctypes.c_size_t), ("nz", ctypes.c_size_t), ("status", ctypes.c_int), ("failed", ctypes.c_int)]
-
-
 class CVode(_Solver):
     """SUNDIALS CVODE (BDF, dense Newton) over the FMU, with root finding on the event
     indicators; the libraries and ctypes bindings that fmpy ships. The right-hand side and root
-    functions are compiled ones (``_kernel.me_cvode_callbacks``: no Python frame per evaluation)
-    unless ``compiled`` is False or the extension is not built; the results are the same."""
+    functions are compiled ones (orchestrator/_me.c: no Python frame per evaluation), and so are
+    the CVode calls and the instance's whole macro step, unless ``compiled`` is False or the
+    extension is not built; the results are the same."""
     compiled = True
-    CALLS = FixedStep.CALLS
+    CALLS = CALLS
 
     def __init__(self, inst):
         super().__init__(inst)
@@ -641,21 +802,11 @@ class CVode(_Solver):
         self.cvode_msg = ""
         self._f, self._g = S.CVRhsFn(self._rhs), S.CVRootFn(self._roots)
         self._user = None
-        callbacks = None
-        if self.compiled:
-            try:
-                from dobsim.orchestrator._kernel import me_cvode_callbacks as callbacks
-            except ImportError:
-                pass
-        if callbacks is not None:
-            rhs, roots, size = callbacks()
-            if size == ctypes.sizeof(_MeCvode):  # the layout me.py and _kernel.c share
-                def address(f):
-                    return ctypes.cast(f, ctypes.c_void_p).value
-                self._user = _MeCvode(ctypes.cast(self.c, ctypes.c_void_p).value, address(self._set_time),
-                                      address(self._set_x), address(self._get_dx), address(self._get_z),
-                                      address(data), self.nx, self.nz, 0, -1)
-                self._f, self._g = S.CVRhsFn(rhs), S.CVRootFn(roots)
+        self.native = self._native_step("cvode")
+        if self.native is not None:  # the compiled callbacks read the instance's _MeStep
+            self._user = inst._st.cb
+            self._user.data = _address(data)
+            self._f, self._g = S.CVRhsFn(self.native[1]["rhs"]), S.CVRootFn(self.native[1]["roots"])
         self._eh = S.SUNErrHandlerFn(self._error_handler)
         self.mem = S.CVodeCreate(S.CV_BDF, self.ctx)
         self._load(inst.time)
@@ -665,7 +816,7 @@ class CVode(_Solver):
         if self._user is not None:
             set_user = sundials_cvode.CVodeSetUserData
             set_user.argtypes, set_user.restype = [ctypes.c_void_p, ctypes.c_void_p], ctypes.c_int
-            self._ok(set_user(self.mem, ctypes.addressof(self._user)), "CVodeSetUserData")
+            self._ok(set_user(self.mem, ctypes.addressof(inst._st)), "CVodeSetUserData")
         self.A = S.SUNDenseMatrix(self.n, self.n, self.ctx)
         self.LS = S.SUNLinSol_Dense(self.y, self.A, self.ctx)
         self._ok(S.CVodeSetLinearSolver(self.mem, self.LS, self.A), "CVodeSetLinearSolver")
@@ -678,6 +829,15 @@ class CVode(_Solver):
         self._stop_time.argtypes, self._stop_time.restype = [ctypes.c_void_p, ctypes.c_double], ctypes.c_int
         self.tret = ctypes.c_double()
         self._ptret, self._cvode = ctypes.byref(self.tret), S.CVode
+        if self.native is not None:  # what the compiled step calls
+            st = inst._st
+            def ptr(p):
+                return ctypes.cast(p, ctypes.c_void_p).value
+            st.mem, st.y, st.abstol = ptr(self.mem), ptr(self.y), ptr(self.abstol)
+            st.py, st.patol = ptr(self.py), ptr(self.patol)
+            st.cvode, st.reinit = _address(S.CVode), _address(S.CVodeReInit)
+            st.set_stop, st.svtol = _address(self._stop_time), _address(S.CVodeSVtolerances)
+            st.rtol, st.atol = o.rtol, math.nan if o.atol is None else o.atol
         self._next_stop()
 
     def _next_stop(self):
@@ -744,6 +904,8 @@ class CVode(_Solver):
         """
         self._load(t)
         self._ok(self.S.CVodeReInit(self.mem, t, self.y), "CVodeReInit")
+        # CVODE copies abstol: given again so that changed nominals take effect
+        self._ok(self.S.CVodeSVtolerances(self.mem, self.inst.options.rtol, self.abstol), "CVodeSVtolerances")
         self._next_stop()
 
     def advance(self, t, target, time_event):

@@ -77,7 +77,7 @@ def test_fmi3_bouncing_ball_is_the_fmi2_one_and_fmpys(c_fmus, c_fmus3):
 def test_van_der_pol_fmpy_and_lsoda(c_fmus):
     fmu = c_fmus["VanDerPol"]
     r = simulate(fmu, interface="me", rtol=1e-6)
-    assert r.meta["kernel"] == "python"
+    assert r.meta["kernel"] == "compiled"  # the compiled kernel steps the compiled ME step
     x = np.c_[r["VanDerPol.x0"], r["VanDerPol.x1"]]
     ref = _fmpy(fmu, solver="CVode", relative_tolerance=1e-6, output_interval=0.01, stop_time=20)
     # the same CVODE settings as FMPy's (BDF, rtol, atol = rtol x nominal, maxStep span / 50)
@@ -203,22 +203,23 @@ def test_model_exchange_plant_in_the_example_system(example_built, c_fmus, tmp_p
                     exp = sspwriter.parse(sspwriter.to_bytes(sspwriter.parse(data))).experiment
                     assert exp.interfaces == {"plant": "me"}  # written and read back
                 zo.writestr(it, data)
-    assert simulate(annotated, stop=0.01).meta["kernel"] == "python"  # the plant runs as ME
     assert simulate(annotated, stop=0.01, interface={"plant": "cs"}).meta["kernel"] == "compiled"
     for master in ("gauss-seidel", "jacobi"):
         ref = simulate(src, master=master, stop=1)
-        r = simulate(annotated if master == "jacobi" else ssp, master=master, stop=1, rtol=1e-10, atol=1e-12,
-                     interface=None if master == "jacobi" else {"plant": "me"})
-        assert "Model Exchange components are integrated by the Python kernel" in " ".join(r.meta.get("notes", [])) \
-            or r.meta["kernel"] == "python"
+        kw = dict(master=master, stop=1, rtol=1e-10, atol=1e-12, interface=None if master == "jacobi" else {"plant": "me"})
+        r = simulate(annotated if master == "jacobi" else ssp, **kw)
+        assert r.meta["kernel"] == "compiled", r.meta.get("notes")
         for name in ("plant.x", "plant.v", "controller.F"):
             assert np.max(np.abs(r[name] - ref[name])) < 1e-6, (master, name)
+        # the compiled kernel steps the ME plant exactly as the Python loop does
+        py = simulate(annotated if master == "jacobi" else ssp, kernel="python", **kw)
+        assert py.meta["kernel"] == "python" and np.array_equal(py.data, r.data), master
 
 
 @pytest.mark.parametrize("solver", ["euler", "rk4"])
 def test_compiled_fixed_steps_are_the_python_ones(c_fmus, c_fmus3, monkeypatch, solver):
-    """orchestrator/_kernel.c's me_fixed_steps gives the Python loop's results bit for bit
-    (FMI 2.0 and 3.0, with and without state events)."""
+    """orchestrator/_me.c's compiled step (Euler / RK4 and the event loop) gives the Python
+    code's results bit for bit (FMI 2.0 and 3.0, with and without state events)."""
     from dobsim.orchestrator import me
     cases = [(c_fmus["VanDerPol"], dict(interface="me", stop=2, solver_step=1e-3)),
              (c_fmus["BouncingBall"], dict(solver_step=2e-3)), (c_fmus3["BouncingBall3"], {})]
@@ -231,8 +232,9 @@ def test_compiled_fixed_steps_are_the_python_ones(c_fmus, c_fmus3, monkeypatch, 
 
 
 def test_compiled_cvode_callbacks_are_the_python_ones(c_fmus, c_fmus3, monkeypatch):
-    """CVODE with the right-hand side and root functions of orchestrator/_kernel.c gives the
-    Python callbacks' results bit for bit (state events, time events, a stiff Van der Pol)."""
+    """CVODE driven by orchestrator/_me.c (its right-hand side and root functions, CVode calls
+    and event loop) gives the Python code's results bit for bit (state events, time events, a
+    stiff Van der Pol)."""
     from dobsim.orchestrator import me
     cases = [(c_fmus["VanDerPol"], dict(interface="me", stop=50, step=0.5, parameters={"VanDerPol.mu": 100.0})),
              (c_fmus["BouncingBall"], {}), (c_fmus3["BouncingBall3"], {}), (c_fmus["StairME"], dict(step=0.3, stop=3))]

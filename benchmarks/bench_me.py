@@ -15,6 +15,7 @@ Targets (issue 25): dobsim 3x faster than FMPy with CVODE, 5x with Euler at 1 ms
 """
 import argparse
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -58,7 +59,8 @@ ENGINES = ("dobsim", "fmpy")
 
 def run(engine, solver, fmu, stop, repeat):
     """Best of ``repeat`` fresh processes: (simulation s, process s, x0 at stop)."""
-    pin = ["taskset", "-c", "0"] if shutil.which("taskset") else []
+    # one core: the first this process may use (run it under `taskset -c N` to choose)
+    pin = ["taskset", "-c", str(min(os.sched_getaffinity(0)))] if shutil.which("taskset") else []
     best = None
     for _ in range(repeat):
         t0 = time.perf_counter()

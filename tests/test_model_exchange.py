@@ -261,3 +261,28 @@ def test_save_and_resume_a_model_exchange_run(c_fmus):
     rest = simulate(stair, step=0.25, stop=4, resume_from=first.snapshot)
     assert np.array_equal(rest["StairME.counter"], 1 + np.floor(rest.time + 1e-9))
     assert np.array_equal(rest["StairME.last_event"], np.floor(rest.time + 1e-9))
+
+
+def test_fmi3_model_exchange_and_co_simulation_fmu(c_fmus, c_fmus3, tmp_path):
+    """VanDerPol3 offers both FMI 3.0 interfaces: `--interface me` integrates it as the FMI 2.0
+    VanDerPol (bit for bit) and as FMPy's FMI 3.0 ME path; `--interface cs` runs its own RK4
+    steps (as FMPy's co-simulation does); the default is co-simulation."""
+    from dobsim.orchestrator.results import read_results
+    vdp3 = c_fmus3["VanDerPol3"]
+    runs = {}
+    for interface in ("me", "cs"):
+        out = tmp_path / interface
+        run = subprocess.run(DOBSIM + ["run", str(vdp3), "--interface", interface, "--rtol", "1e-6", "--stop", "10",
+                                       "-q", "--out", str(out)], capture_output=True, text=True)
+        assert run.returncode == 0, run.stderr
+        runs[interface] = read_results(out / "results.csv")
+    me, cs = runs["me"], runs["cs"]
+    assert np.array_equal(me["VanDerPol3.x0"], simulate(c_fmus["VanDerPol"], interface="me", stop=10,
+                                                        rtol=1e-6)["VanDerPol.x0"])
+    ref = _fmpy(vdp3, solver="CVode", stop_time=10, output_interval=0.01, relative_tolerance=1e-6)
+    assert np.array_equal(ref["time"], me.time)
+    assert np.max(np.abs(ref["x0"] - me["VanDerPol3.x0"])) < 1e-9
+    ref_cs = fmpy.simulate_fmu(str(vdp3), fmi_type="CoSimulation", stop_time=10, output_interval=0.01)
+    assert np.max(np.abs(ref_cs["x0"] - cs["VanDerPol3.x0"])) < 1e-12
+    assert 0 < np.max(np.abs(cs["VanDerPol3.x0"] - me["VanDerPol3.x0"])) < 1e-4  # two integrators, one ODE
+    assert np.array_equal(simulate(vdp3, stop=10).data, cs.data)  # co-simulation by default

@@ -101,6 +101,9 @@ lastSuccessfulTime; get/set of arrays are row-major copies, nValues checked.
   (exact for u held); ``total`` [5] = sum of x. DefaultExperiment stop 1, stepSize 0.1.
 - ``BouncingBall3`` (``MODELS3_ME``, Model Exchange only, with ``fmi3.c``'s Model Exchange
   functions): models/BouncingBall.c in FMI 3.0, plus output ``v``.
+- ``VanDerPol3`` (``MODELS3_ME``, Model Exchange and Co-Simulation): models/VanDerPol.c in FMI
+  3.0 (outputs ``x0`` [1], ``x1`` [3], parameter ``mu`` [5]; its Co-Simulation step is the same
+  10 RK4 steps per doStep).
 - ``Stop3``: Int32 output ``count`` [1] (+1 per doStep); parameters ``t_end`` [2] (1) and
   Boolean ``fail`` [3] (false). The doStep that reaches t_end (t + h >= t_end up to 1e-9 h) is
   taken and returns fmi3OK with terminateSimulation true and lastSuccessfulTime t + h (fmpy's
@@ -129,7 +132,7 @@ MODELS = ("Counter", "Feedthrough", "Oscillator", "NoDeps", "Crash", "Hang", "Ga
           "Vector", "BouncingBall", "VanDerPol", "Dahlquist", "StairME", "Quit", "MassSpringDamper",
           "Leak")
 MODELS3 = ("Gain3", "Lag3", "Stop3", "Feedthrough3", "Sampler3", "Typed3", "Integrators3")
-MODELS3_ME = ("BouncingBall3",)  # FMI 3.0 Model Exchange only (MODELS3 are co-simulation FMUs)
+MODELS3_ME = ("BouncingBall3", "VanDerPol3")  # FMI 3.0 Model Exchange (MODELS3 are co-simulation only FMUs)
 HEADERS = Path(fmpy.__file__).parent / "c-code"
 CFLAGS = ("-fPIC", "-O2", "-Wall", "-Wextra", "-Werror", "-fvisibility=hidden")
 

@@ -157,15 +157,16 @@ def _me(c):
     for fmu in (c.fmus["BouncingBall"], c.fmus3["BouncingBall3"]):  # ME only: a state event with re-initialisation
         assert check_paths([fmu]) == []
         res = simulate(str(fmu), stop=1.0, step=0.01, keep=True)
-        assert res[f"{fmu.stem}.bounces"][-1] == 1 and res.meta["kernel"] == "python"
+        assert res[f"{fmu.stem}.bounces"][-1] == 1 and res.meta["kernel"] == "compiled"
     return "hosted"
 
 
 def _me_and_cs(c):
-    cs = simulate(str(c.fmus["VanDerPol"]), stop=1.0, keep=True)
-    me = simulate(str(c.fmus["VanDerPol"]), stop=1.0, keep=True, interface="me", rtol=1e-9)
-    assert cs.meta["kernel"] == "compiled" and me.meta["kernel"] == "python"
-    assert np.max(np.abs(cs["VanDerPol.x0"] - me["VanDerPol.x0"])) < 1e-7
+    for fmu in (c.fmus["VanDerPol"], c.fmus3["VanDerPol3"]):
+        cs = simulate(str(fmu), stop=1.0, keep=True)
+        me = simulate(str(fmu), stop=1.0, keep=True, interface="me", rtol=1e-9)
+        assert cs.meta["kernel"] == me.meta["kernel"] == "compiled"
+        assert 0 < np.max(np.abs(cs[f"{fmu.stem}.x0"] - me[f"{fmu.stem}.x0"])) < 1e-7
     return "hosted"
 
 

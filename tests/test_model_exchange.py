@@ -214,6 +214,10 @@ def test_model_exchange_plant_in_the_example_system(example_built, c_fmus, tmp_p
         # the compiled kernel steps the ME plant exactly as the Python loop does
         py = simulate(annotated if master == "jacobi" else ssp, kernel="python", **kw)
         assert py.meta["kernel"] == "python" and np.array_equal(py.data, r.data), master
+    # multi-rate: the ME plant integrates two macro steps at once, also in the compiled kernel
+    kw = dict(stop=0.5, solver="rk4", solver_step=1e-4, rates={"plant": 2})
+    r, py = simulate(annotated, **kw), simulate(annotated, kernel="python", **kw)
+    assert r.meta["kernel"] == "compiled" and np.array_equal(py.data, r.data)
 
 
 @pytest.mark.parametrize("solver", ["euler", "rk4"])

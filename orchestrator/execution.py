@@ -215,6 +215,10 @@ class RunOptions:
         CVODE's tolerances (default FMPy's: rtol 1e-5, atol rtol times each state's nominal).
     solver_step : float, optional
         The fixed step of Euler and RK4 [s] (default: the communication step).
+    couple : sequence of sequence of str, optional
+        Groups of Model Exchange components integrated together as one ODE system, the Real
+        connections between them evaluated inside the right-hand side (Jacobi master;
+        :func:`orchestrator.me.couple`).
     step_timeout : float, optional
         Longest wall time of one doStep [s] (default: the SSD's annotation, else no limit). A
         doStep that takes longer is a fault: a watchdog thread writes the rows computed so far,
@@ -247,6 +251,7 @@ class RunOptions:
     rtol: float | None = None
     atol: float | None = None
     solver_step: float | None = None
+    couple: tuple = ()
     step_timeout: float | None = None
 
 
@@ -641,6 +646,10 @@ class Execution:
         chosen = o.interface  # the option over the SSD's annotation (per component)
         if chosen is None or isinstance(chosen, dict):
             chosen = {**system.experiment.interfaces, **(chosen or {})} or None
+            # coupled components run as Model Exchange (me.couple names those that cannot)
+            coupled = {n: "me" for g in o.couple or () for n in g if n in system.components
+                       and system.components[n].fmu.model_exchange}
+            chosen = {**(chosen or {}), **coupled} or None
         interface = me.interfaces({n: c.fmu for n, c in system.components.items()}, chosen)
         self._select_recorded(groups, observed)
         for name, comp in system.components.items():
@@ -649,6 +658,8 @@ class Execution:
                 inst.event_mode &= s.event_mode
                 inst.early_return_allowed &= s.early_return
             self.instances[name] = inst
+        me.couple(self.instances, system, o.couple, s.master, s.rates,
+                  o.save_state_at is not None or o.resume_from is not None)
         self.wired = {n: _Wired(inst, system, n, slots, str_slots, observed.get(n, ()),
                                 {v.name for v, _ in driven.get(n, ())}) for n, inst in self.instances.items()}
         self.driven = {}  # component -> [(Port, table (n_vars, n_times), discrete)]

@@ -316,6 +316,8 @@ class _ModelExchange:
         FMUError
             An FMU call or the integrator failed.
         """
+        if getattr(self, "_coupled", None):  # integrated with other components (couple)
+            return coupled_step(self, t, h)
         if self._native is not None:  # the same step in compiled code (orchestrator/_me.c)
             code = self._native[0].me_step(ctypes.addressof(self._st), t, h)
             if code < 0:
@@ -382,6 +384,8 @@ class _ModelExchange:
         -------
         str or None
         """
+        if getattr(self, "_coupled", None):
+            return "coupled with other components (--couple): integrated by the Python kernel"
         cls = CVode if self.options.solver == "cvode" else FixedStep
         if not cls.compiled or _native() is None:
             return "its Model Exchange step is not compiled (the Python kernel integrates it)"
@@ -947,3 +951,312 @@ class CVode(_Solver):
             self.S.CVodeFree(ctypes.byref(ctypes.c_void_p(self.mem)))
         except Exception:  # interpreter shutdown
             pass
+
+
+# ------------------------------------------------------------------ coupled ME components
+
+class _PyCVode(CVode):
+    """CVODE over a :class:`Coupled` group's Python functions."""
+    compiled = False
+
+
+class _PyFixedStep(FixedStep):
+    """Euler / RK4 over a :class:`Coupled` group's Python functions."""
+    compiled = False
+
+
+def _offset(p, i):
+    """The ctypes double pointer p advanced by i elements."""
+    return ctypes.cast(ctypes.cast(p, ctypes.c_void_p).value + 8 * i, _DBL)
+
+
+class Coupled(_ModelExchange):
+    """Several ME instances integrated together as one ODE system (OMSimulator's strongly
+    coupled system): one integrator over all their states and event indicators, and the Real
+    connections between them evaluated inside every right-hand side (not held over the macro
+    step). It reuses the event loop and the solvers of one instance over "functions" that call
+    every member's (the Python code: no compiled step). The master sees the members as before:
+    the first member to step in a macro step integrates the group, the others' doStep do nothing.
+
+    Parameters
+    ----------
+    members : list of InstanceME2 or InstanceME3
+        In master order, initialised.
+    links : list of tuple
+        ``(source instance, source vr, destination instance, destination vr, factor, offset)``
+        in evaluation order (a link's source output does not depend on a later link).
+    options : SolverOptions
+        The group's integrator.
+    """
+
+    def __init__(self, members, links, options):  # no FMU of its own: _ModelExchange.__init__ is not called
+        self._st = _MeStep()
+        self._native = None
+        self.members, self.links, self.options = members, links, options
+        self.name = "+".join(m.name for m in members)
+        self.nx, self.nz = sum(m.nx for m in members), sum(m.nz for m in members)
+        self.step_events = any(m.step_events for m in members)
+        self.fmi3, self.c, self.ended_at, self.events = False, None, None, 0
+        self.time = members[0].time
+        names = ("set_time", "set_x", "get_x", "get_dx", "get_z", "nominals", "enter_event", "enter_ct")
+        self.F = {n: n for n in names}
+        self._fn = {n: getattr(self, "_" + n) for n in names}
+        self._buf = np.zeros(1)
+        self.next_event = self._next()
+        self.solver = (_PyCVode if options.solver == "cvode" else _PyFixedStep)(self)
+        self._inputs_changed = False
+        self._stepped = None  # the (t, h) integrated last
+
+    def fault(self, what, status):
+        """Raise the FMUError of a failed call (of the group's solver).
+
+        Parameters
+        ----------
+        what : str
+            The call.
+        status : int or str
+            Its status.
+        """
+        self.members[0].fault(f"{what} of the coupled components {self.name}", status)
+
+    def _each(self, p, count, fn):
+        offset = 0
+        for m in self.members:
+            n = getattr(m, count)
+            if n:
+                m.call(m.F[fn], _offset(p, offset), n, what=f"{m.F[fn]}")
+            offset += n
+
+    def _set_time(self, c, t):
+        for m in self.members:
+            m.call(m.F["set_time"], t, what=f"{m.F['set_time']}(t={t:.9g})")
+        self._propagate()
+        return 0
+
+    def _set_x(self, c, p, n):
+        self._each(p, "nx", "set_x")
+        self._propagate()
+        return 0
+
+    def _propagate(self):
+        """The Real connections inside the group, in order: source output into destination input."""
+        buf = self._buf
+        pb = buf.ctypes.data_as(_DBL)
+        for src, svr, dst, dvr, factor, offset in self.links:
+            vr = (ctypes.c_uint32 * 1)(svr)
+            if src.fmi3:
+                src.call("fmi3GetFloat64", vr, 1, pb, 1)
+            else:
+                src.call("fmi2GetReal", vr, 1, pb)
+            buf[0] = buf[0] * factor + offset
+            vr = (ctypes.c_uint32 * 1)(dvr)
+            if dst.fmi3:
+                dst.call("fmi3SetFloat64", vr, 1, pb, 1)
+            else:
+                dst.call("fmi2SetReal", vr, 1, pb)
+
+    def _get_x(self, c, p, n):
+        self._each(p, "nx", "get_x")
+        return 0
+
+    def _get_dx(self, c, p, n):
+        self._each(p, "nx", "get_dx")
+        return 0
+
+    def _get_z(self, c, p, n):
+        self._each(p, "nz", "get_z")
+        return 0
+
+    def _nominals(self, c, p, n):
+        self._each(p, "nx", "nominals")
+        return 0
+
+    def _enter_event(self, c):
+        for m in self.members:
+            m.call(m.F["enter_event"])
+        return 0
+
+    def _enter_ct(self, c):
+        for m in self.members:
+            m.call(m.F["enter_ct"])
+        return 0
+
+    def call(self, fname, *args, what=None):
+        """Call one of the group's functions on every member (raises FMUError on a failure).
+
+        Parameters
+        ----------
+        fname : str
+            A key of :attr:`F`.
+        *args
+            Its arguments after the (unused) instance pointer.
+        what : str, optional
+            Unused (the members name their calls).
+
+        Returns
+        -------
+        int
+            0.
+        """
+        return self._fn[fname](None, *args)
+
+    def _next(self):
+        times = [m.next_event for m in self.members if m.next_event is not None]
+        return min(times) if times else None
+
+    def _event_iteration(self, t):
+        """Every member's discrete-state iteration at t (the connections again after it); True
+        when one asked to end."""
+        ended = False
+        for m in self.members:
+            ended = m._event_iteration(t) or ended
+        self._propagate()
+        self.next_event = self._next()
+        return ended
+
+    def _completed_step(self, t):
+        enter = terminate = False
+        for m in self.members:
+            if m.step_events:
+                e, s = m._completed_step(t)
+                enter, terminate = enter or e, terminate or s
+        return enter, terminate
+
+    def step(self, member, t, h):
+        """The doStep of one member: the first to step at t integrates the group over [t, t + h]
+        (restarting when any member's inputs were set), the others are done already.
+
+        Parameters
+        ----------
+        member : InstanceME2 or InstanceME3
+        t, h : float
+            Communication point and step [s].
+
+        Returns
+        -------
+        bool
+            True.
+        """
+        if self._stepped == (t, h):  # a member stepping after the first in this macro step
+            member.ended_at = self.ended_at
+            return True
+        self._stepped = (t, h)
+        if any(m._inputs_changed for m in self.members):
+            self._inputs_changed = True
+            for m in self.members:
+                m._inputs_changed = False
+        _ModelExchange.do_step(self, t, h)
+        for m in self.members:
+            m.time = self.time
+        member.ended_at = self.ended_at
+        return True
+
+
+def couple(instances, system, groups, master, rates, snapshots=False):
+    """Mark the groups of ME components to integrate together (``--couple a,b``); the group's
+    integrator starts at the first member's first step. Refused by name: an unknown or
+    non-ME component, one in two groups, a group of one, the Gauss-Seidel master (the members'
+    inputs must all be set before the group steps), unequal rates, snapshots, a connection
+    between members that is not Real, and an algebraic loop through the members' direct
+    feedthrough (named variable by variable).
+
+    Parameters
+    ----------
+    instances : dict
+        {name: instance}, in master order.
+    system : System
+        Its connections (:meth:`System.wire_into`).
+    groups : sequence of sequence of str
+        The component names of each group.
+    master : str
+        'jacobi' or 'gauss-seidel'.
+    rates : dict
+        {component: N}.
+    snapshots : bool, optional
+        The run saves or resumes a snapshot.
+
+    Raises
+    ------
+    SSPError
+        As above.
+    """
+    seen = set()
+    for group in groups or ():
+        group = list(group)
+        label = ",".join(group)
+        if len(set(group)) < 2:
+            raise SSPError(f"--couple {label}: a group needs two or more components")
+        for name in group:
+            if name not in instances:
+                raise SSPError(f"--couple {label}: unknown component {name!r} (components: {', '.join(instances)})")
+            if getattr(instances[name], "interface", "cs") != "me":
+                raise SSPError(f"--couple {label}: component {name!r} does not run as Model Exchange")
+            if name in seen:
+                raise SSPError(f"--couple {label}: component {name!r} is in two groups")
+            seen.add(name)
+        if master != "jacobi":
+            raise SSPError(f"--couple {label}: coupled components need the Jacobi master (got {master}): "
+                           "every member's inputs must be set before the group steps")
+        if len({rates.get(n, 1) for n in group}) > 1:
+            raise SSPError(f"--couple {label}: the coupled components must have one rate")
+        if snapshots:
+            raise SSPError(f"--couple {label}: snapshots of coupled components are not supported")
+        members = [inst for name, inst in instances.items() if name in group]  # master order
+        links, feeds = [], {}  # feeds: input node -> the output nodes of its member that depend on it
+        for dst in members:
+            for v in dst.fmu_model.inputs:
+                w = system.wire_into(dst.name, v.name)
+                if w is None or w.start not in group:
+                    continue
+                if v.type != "Real" or w.output.type != "Real":
+                    raise SSPError(f"--couple {label}: connection {w.start}.{w.output.name} -> {dst.name}.{v.name} "
+                                   "is not Real (only Real connections are evaluated inside the group)")
+                links.append((instances[w.start], w.output.vr, dst, v.vr, float(w.factor), float(w.offset),
+                              (w.start, w.output.name), (dst.name, v.name)))
+        for inst in members:
+            for out, ins in inst.fmu_model.feedthrough.items():
+                for i in ins:
+                    feeds.setdefault((inst.name, i), []).append((inst.name, out))
+        # order the links: a link whose source output depends (through feedthrough and other
+        # links) on a link's destination comes after it; a cycle is an algebraic loop
+        into = {lk[7]: lk for lk in links}  # destination input node -> its link
+        order, state = [], {}
+
+        def visit(lk, path):
+            key = lk[7]
+            if state.get(key) == 2:
+                return
+            if state.get(key) == 1:
+                loop = path[path.index(key):] + [key]
+                raise SSPError(f"--couple {label}: algebraic loop " + " -> ".join(f"{c}.{v}" for c, v in loop))
+            state[key] = 1
+            src_comp, src_var = lk[6]
+            for (comp, var), outs in feeds.items():  # the links feeding the source output directly
+                if comp == src_comp and (src_comp, src_var) in outs and (comp, var) in into:
+                    visit(into[comp, var], path + [key, (src_comp, src_var)])
+            state[key] = 2
+            order.append(lk)
+        for lk in links:
+            visit(lk, [])
+        box = {}
+        for inst in members:
+            inst._coupled = (box, members, [lk[:6] for lk in order])
+
+
+def coupled_step(inst, t, h):
+    """The doStep of a coupled member (see :func:`couple`): the group is made at the first.
+
+    Parameters
+    ----------
+    inst : InstanceME2 or InstanceME3
+    t, h : float
+        Communication point and step [s].
+
+    Returns
+    -------
+    bool
+    """
+    box, members, links = inst._coupled
+    if "group" not in box:
+        box["group"] = Coupled(members, links, members[0].options)
+    return box["group"].step(inst, t, h)

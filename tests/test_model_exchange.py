@@ -290,3 +290,43 @@ def test_fmi3_model_exchange_and_co_simulation_fmu(c_fmus, c_fmus3, tmp_path):
     assert np.max(np.abs(ref_cs["x0"] - cs["VanDerPol3.x0"])) < 1e-12
     assert 0 < np.max(np.abs(cs["VanDerPol3.x0"] - me["VanDerPol3.x0"])) < 1e-4  # two integrators, one ODE
     assert np.array_equal(simulate(vdp3, stop=10).data, cs.data)  # co-simulation by default
+
+
+def test_coupled_model_exchange_components(c_fmus, tmp_path):
+    """`couple`: two ME oscillators driving each other, integrated as one ODE system, follow the
+    exact solution of the 4-state linear system (the connections evaluated inside the right-hand
+    side); held over the macro step, as one by one, they do not. An algebraic loop through
+    direct feedthrough is named; Gauss-Seidel is refused."""
+    from scipy.linalg import expm
+
+    from cfmu.system import make_ssp
+    osc = c_fmus["Oscillator"]
+    pair = make_ssp(tmp_path / "pair.ssp", {"a": osc, "b": osc}, [("a.x", "b.F", 2.0, 0.0), ("b.x", "a.F", -3.0, 0.0)],
+                    {"b.k": 9.0}, stop=2.0, step=0.01, master="jacobi")
+    kw = dict(rtol=1e-10, atol=1e-12)
+    held, both = simulate(pair, interface="me", **kw), simulate(pair, couple=[("a", "b")], **kw)
+    A = np.array([[0, 1, 0, 0], [-4, -0.5, -3, 0], [0, 0, 0, 1], [2, 0, -9, -0.5]])  # (xa, va, xb, vb), m 1, c 0.5
+    exact = np.array([expm(A * t) @ [1, 0, 1, 0.0] for t in both.time])
+    for r, lo, hi in ((both, 0, 1e-7), (held, 1e-3, 1)):
+        err = max(np.max(np.abs(r["a.x"] - exact[:, 0])), np.max(np.abs(r["b.x"] - exact[:, 2])))
+        assert lo <= err < hi, err
+    assert "coupled with other components" in " ".join(both.meta["notes"]) and both.meta["kernel"] == "python"
+    from dobsim.cli import main
+    from dobsim.orchestrator.results import read_results
+    assert main(["run", str(pair), "--couple", "a,b", "--rtol", "1e-10", "--atol", "1e-12", "-q",
+                 "--out", str(tmp_path / "cli")]) == 0
+    assert np.array_equal(read_results(tmp_path / "cli" / "results.csv")["b.x"], both["b.x"])
+    with pytest.raises(SSPError, match="--couple a,b: coupled components need the Jacobi master"):
+        simulate(pair, couple=[("a", "b")], master="gauss-seidel")
+    # x declared to depend on F directly: a.F -> b.x -> b.F -> a.x -> a.F is an algebraic loop
+    fed = tmp_path / "Fed.fmu"
+    with zipfile.ZipFile(osc) as zi, zipfile.ZipFile(fed, "w") as zo:
+        for it in zi.infolist():
+            data = zi.read(it.filename)
+            if it.filename == "modelDescription.xml":
+                data = data.replace(b'<Unknown index="1" dependencies=""/>', b'<Unknown index="1" dependencies="5"/>', 1)
+            zo.writestr(it, data)
+    loop = make_ssp(tmp_path / "loop.ssp", {"a": fed, "b": fed}, [("a.x", "b.F", 2.0, 0.0), ("b.x", "a.F", -3.0, 0.0)],
+                    stop=1.0, step=0.01, master="jacobi", checked=False)
+    with pytest.raises(SSPError, match=r"--couple a,b: algebraic loop a\.F -> b\.x -> b\.F -> a\.x -> a\.F"):
+        simulate(loop, couple=[("a", "b")])

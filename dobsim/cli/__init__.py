@@ -109,7 +109,8 @@ def _cmd_run(args):
                        convention=args.convention, kernel=args.kernel, event_mode=args.event_mode,
                        early_return=args.early_return, input=args.input, record=tuple(args.record),
                        interface=args.interface, solver=args.solver, rtol=args.rtol, atol=args.atol,
-                       solver_step=args.solver_step, step_timeout=args.step_timeout)
+                       solver_step=args.solver_step, step_timeout=args.step_timeout,
+                       couple=tuple(g.split(",") for g in args.couple))
     except Interrupted as err:
         name = signal.Signals(err.signum).name
         print(f"{name}: {err}; {_rows(err.result)} rows kept in {out}/results.csv and results.mcap",
@@ -282,6 +283,8 @@ def _dispatch(argv):
     r.add_argument("--rtol", type=float, help="CVODE relative tolerance (default 1e-5, as FMPy)")
     r.add_argument("--atol", type=float, help="CVODE absolute tolerance (default rtol x each state's nominal)")
     r.add_argument("--solver-step", type=float, help="Euler / RK4 step [s] (default: the communication step)")
+    r.add_argument("--couple", action="append", default=[], metavar="A,B",
+                   help="integrate these Model Exchange components together as one ODE system (repeatable)")
     r.add_argument("--plot", action="store_true", help="also write results.png")
     r.add_argument("--layout", action="store_true", help="also write layout.foxglove.json (a panel per component)")
     r.add_argument("--force", action="store_true",

@@ -330,3 +330,19 @@ def test_coupled_model_exchange_components(c_fmus, tmp_path):
                     stop=1.0, step=0.01, master="jacobi", checked=False)
     with pytest.raises(SSPError, match=r"--couple a,b: algebraic loop a\.F -> b\.x -> b\.F -> a\.x -> a\.F"):
         simulate(loop, couple=[("a", "b")])
+
+
+def test_a_failure_in_the_compiled_step_is_the_python_codes(c_fmus, monkeypatch):
+    """A CVODE failure inside the compiled ME step (driven by the compiled kernel) stops the run
+    with the Python reference's one line: component, call, times, CVODE flag and message."""
+    from dobsim.errors import SimulationError
+    from dobsim.orchestrator import me
+    messages = []
+    for compiled in (True, False):
+        monkeypatch.setattr(me.CVode, "compiled", compiled)
+        with pytest.raises(SimulationError) as err:
+            simulate(c_fmus["BouncingBall"], parameters={"BouncingBall.g": float("nan")}, stop=1)
+        messages.append(str(err.value))
+        assert err.value.result.meta["kernel"] == ("compiled" if compiled else "python")
+    assert messages[0] == messages[1]
+    assert "component 'BouncingBall': CVode(t=0, tout=0.01) returned CVODE flag -4: " in messages[0]

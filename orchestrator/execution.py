@@ -218,7 +218,7 @@ class RunOptions:
     couple : sequence of sequence of str, optional
         Groups of Model Exchange components integrated together as one ODE system, the Real
         connections between them evaluated inside the right-hand side (Jacobi master;
-        :func:`orchestrator.me.couple`).
+        :func:`orchestrator.me.couple`); over the SSD's ``<dobsim:Couple>a b</dobsim:Couple>``.
     step_timeout : float, optional
         Longest wall time of one doStep [s] (default: the SSD's annotation, else no limit). A
         doStep that takes longer is a fault: a watchdog thread writes the rows computed so far,
@@ -647,7 +647,7 @@ class Execution:
         if chosen is None or isinstance(chosen, dict):
             chosen = {**system.experiment.interfaces, **(chosen or {})} or None
             # coupled components run as Model Exchange (me.couple names those that cannot)
-            coupled = {n: "me" for g in o.couple or () for n in g if n in system.components
+            coupled = {n: "me" for g in o.couple or system.experiment.couple for n in g if n in system.components
                        and system.components[n].fmu.model_exchange}
             chosen = {**(chosen or {}), **coupled} or None
         interface = me.interfaces({n: c.fmu for n, c in system.components.items()}, chosen)
@@ -658,7 +658,7 @@ class Execution:
                 inst.event_mode &= s.event_mode
                 inst.early_return_allowed &= s.early_return
             self.instances[name] = inst
-        me.couple(self.instances, system, o.couple, s.master, s.rates,
+        me.couple(self.instances, system, o.couple or system.experiment.couple, s.master, s.rates,
                   o.save_state_at is not None or o.resume_from is not None)
         self.wired = {n: _Wired(inst, system, n, slots, str_slots, observed.get(n, ()),
                                 {v.name for v, _ in driven.get(n, ())}) for n, inst in self.instances.items()}

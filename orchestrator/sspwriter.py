@@ -311,7 +311,7 @@ def _experiment(root, exp):
     de = _sub(root, SSD, "DefaultExperiment", startTime=None if exp.start is None else _num(exp.start),
               stopTime=None if exp.stop is None else _num(exp.stop))
     if (exp.algorithm is None and exp.step is None and exp.divergence_limit is None and exp.step_timeout is None
-            and not exp.rates and not exp.order and not exp.interfaces):
+            and not exp.rates and not exp.order and not exp.interfaces and not exp.couple):
         return
     ann = _sub(_sub(de, SSD, "Annotations"), SSC, "Annotation", type=DOBSIM_ANNOTATION)
     master = etree.SubElement(ann, f"{{{DOBSIM_NS}}}Master", nsmap={"dobsim": DOBSIM_NS})
@@ -325,6 +325,8 @@ def _experiment(root, exp):
         _sub(master, DOBSIM_NS, "Order").text = " ".join(exp.order)
     for comp, use in exp.interfaces.items():
         _sub(master, DOBSIM_NS, "Interface", component=comp, use=use)
+    for group in exp.couple:
+        _sub(master, DOBSIM_NS, "Couple").text = " ".join(group)
 
 
 def _definitions(root, structure):
@@ -555,16 +557,18 @@ def _experiment_from(el, label):
             raise DescriptionError(f"{label}: line {ann.sourceline}: only dobsim's {DOBSIM_ANNOTATION} annotation "
                                    "is written here")
         master = masters[0]
-        rates, order, interfaces = {}, (), {}
+        rates, order, interfaces, couple = {}, (), {}, ()
         for kid in _children(master, label, ("algorithm", "step", "divergenceLimit", "stepTimeout"),
-                             ("Rate", "Order", "Interface")):
+                             ("Rate", "Order", "Interface", "Couple")):
             if local(kid) == "Rate":
                 rates[kid.get("component")] = int(kid.get("every"))
             elif local(kid) == "Interface":
                 interfaces[kid.get("component")] = kid.get("use")
+            elif local(kid) == "Couple":
+                couple += (tuple((kid.text or "").split()),)
             else:
                 order = tuple((kid.text or "").split())
-        fields.update(algorithm=master.get("algorithm"), rates=rates, order=order, interfaces=interfaces,
+        fields.update(algorithm=master.get("algorithm"), rates=rates, order=order, interfaces=interfaces, couple=couple,
                       **{key: float(master.get(attr)) for attr, key in (("step", "step"), ("divergenceLimit",
                                                                                            "divergence_limit"),
                                                                         ("stepTimeout", "step_timeout"))

@@ -94,6 +94,7 @@ class Experiment:
     order: tuple = ()
     interfaces: dict = field(default_factory=dict)  # component -> 'me' | 'cs' (FMUs that offer both)
     step_timeout: float | None = None
+    couple: tuple = ()  # groups of Model Exchange components integrated together (tuples of names)
 
 
 @dataclass(frozen=True)
@@ -300,7 +301,7 @@ def _base(b):
 
 def _annotation(exp, label, P):
     """Experiment fields from dobsim's annotation inside DefaultExperiment."""
-    fields = dict(rates={}, order=(), interfaces={})
+    fields = dict(rates={}, order=(), interfaces={}, couple=())
     for ann in exp.iterfind("ssd:Annotations/ssc:Annotation", NS):
         master = next((e for e in ann if isinstance(e.tag, str)), None)
         if ann.get("type") != _xml.DOBSIM_ANNOTATION or master is None:
@@ -321,6 +322,8 @@ def _annotation(exp, label, P):
                     fields["order"] = tuple((e.text or "").split())
                 elif local(e) == "Interface":  # Model Exchange or Co-Simulation for an FMU with both
                     fields["interfaces"][e.get("component")] = e.get("use")
+                elif local(e) == "Couple":  # Model Exchange components integrated together
+                    fields["couple"] += (tuple((e.text or "").split()),)
         except (TypeError, ValueError) as err:
             P.append(Problem(label, el, "ssp-annotation", f"not a number: {err}"))
     return fields

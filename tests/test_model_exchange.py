@@ -316,6 +316,21 @@ def test_coupled_model_exchange_components(c_fmus, tmp_path):
     assert main(["run", str(pair), "--couple", "a,b", "--rtol", "1e-10", "--atol", "1e-12", "-q",
                  "--out", str(tmp_path / "cli")]) == 0
     assert np.array_equal(read_results(tmp_path / "cli" / "results.csv")["b.x"], both["b.x"])
+    # the SSD asks for it: <dobsim:Couple>a b</dobsim:Couple> in dobsim's master annotation
+    from dataclasses import replace
+
+    from dobsim.orchestrator import sspwriter
+    annotated = tmp_path / "annotated.ssp"
+    with zipfile.ZipFile(pair) as zi, zipfile.ZipFile(annotated, "w") as zo:
+        for it in zi.infolist():
+            data = zi.read(it.filename)
+            if it.filename == "SystemStructure.ssd":
+                ssd = sspwriter.parse(data)
+                data = sspwriter.to_bytes(replace(ssd, experiment=replace(ssd.experiment, couple=(("a", "b"),))))
+                assert b"<dobsim:Couple>a b</dobsim:Couple>" in data
+                assert sspwriter.parse(data).experiment.couple == (("a", "b"),)
+            zo.writestr(it, data)
+    assert np.array_equal(simulate(annotated, **kw).data, both.data)
     with pytest.raises(SSPError, match="--couple a,b: coupled components need the Jacobi master"):
         simulate(pair, couple=[("a", "b")], master="gauss-seidel")
     # x declared to depend on F directly: a.F -> b.x -> b.F -> a.x -> a.F is an algebraic loop

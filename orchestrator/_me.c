@@ -328,13 +328,17 @@ static int me_step_c(MeStep *m, double t, double h)
 
 /* -------------------------------------------------- the compiled kernel's view: a doStep */
 
+/* Written under the GIL, read by kernels stepping without it (campaign threads): an entry's m
+ * is stored before its c (release / acquire), so a reader that finds c sees its m. */
 #define ME_REGISTRY 256
 static struct { void *c; MeStep *m; } me_registry[ME_REGISTRY];
 
 static MeStep *me_lookup(void *c)
 {
+    if (c == NULL) return NULL;
     for (int i = 0; i < ME_REGISTRY; i++)
-        if (me_registry[i].c == c && c != NULL) return me_registry[i].m;
+        if (__atomic_load_n(&me_registry[i].c, __ATOMIC_ACQUIRE) == c)
+            return __atomic_load_n(&me_registry[i].m, __ATOMIC_ACQUIRE);
     return NULL;
 }
 
@@ -407,8 +411,8 @@ static PyObject *me_register(PyObject *mod, PyObject *args)
     int free_slot = -1;
     for (int i = 0; i < ME_REGISTRY; i++) {
         if (me_registry[i].c == (void *)(uintptr_t)c) {
-            if (address == 0) me_registry[i].c = NULL;
-            me_registry[i].m = (MeStep *)(uintptr_t)address;
+            if (address == 0) __atomic_store_n(&me_registry[i].c, NULL, __ATOMIC_RELEASE);
+            __atomic_store_n(&me_registry[i].m, (MeStep *)(uintptr_t)address, __ATOMIC_RELEASE);
             Py_RETURN_NONE;
         }
         if (free_slot < 0 && me_registry[i].c == NULL) free_slot = i;
@@ -418,8 +422,8 @@ static PyObject *me_register(PyObject *mod, PyObject *args)
         PyErr_SetString(PyExc_RuntimeError, "more than 256 Model Exchange instances in the compiled kernel");
         return NULL;
     }
-    me_registry[free_slot].c = (void *)(uintptr_t)c;
-    me_registry[free_slot].m = (MeStep *)(uintptr_t)address;
+    __atomic_store_n(&me_registry[free_slot].m, (MeStep *)(uintptr_t)address, __ATOMIC_RELEASE);
+    __atomic_store_n(&me_registry[free_slot].c, (void *)(uintptr_t)c, __ATOMIC_RELEASE);
     Py_RETURN_NONE;
 }
 

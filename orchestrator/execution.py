@@ -216,6 +216,10 @@ class RunOptions:
         CVODE's tolerances (default FMPy's: rtol 1e-5, atol rtol times each state's nominal).
     solver_step : float, optional
         The fixed step of Euler and RK4 [s] (default: the communication step).
+    couple : sequence of sequence of str, optional
+        Groups of Model Exchange components integrated together as one ODE system, the Real
+        connections between them evaluated inside the right-hand side (Jacobi master;
+        :func:`orchestrator.me.couple`); over the SSD's ``<dobsim:Couple>a b</dobsim:Couple>``.
     step_timeout : float, optional
         Longest wall time of one doStep [s] (default: the SSD's annotation, else no limit). A
         doStep that takes longer is a fault: a watchdog thread writes the rows computed so far,
@@ -248,6 +252,7 @@ class RunOptions:
     rtol: float | None = None
     atol: float | None = None
     solver_step: float | None = None
+    couple: tuple = ()
     step_timeout: float | None = None
 
 
@@ -643,6 +648,10 @@ class Execution:
         chosen = o.interface  # the option over the SSD's annotation (per component)
         if chosen is None or isinstance(chosen, dict):
             chosen = {**system.experiment.interfaces, **(chosen or {})} or None
+            # coupled components run as Model Exchange (me.couple names those that cannot)
+            coupled = {n: "me" for g in o.couple or system.experiment.couple for n in g if n in system.components
+                       and system.components[n].fmu.model_exchange}
+            chosen = {**(chosen or {}), **coupled} or None
         interface = me.interfaces({n: c.fmu for n, c in system.components.items()}, chosen)
         self._select_recorded(groups, observed)
         for name, comp in system.components.items():
@@ -652,6 +661,8 @@ class Execution:
                 inst.early_return_allowed &= s.early_return
             self.instances[name] = inst
         self.clocks = ClockHost(system, self.instances, s.step, s.rates)  # FMI 3.0 clocks (none: falsy)
+        me.couple(self.instances, system, o.couple or system.experiment.couple, s.master, s.rates,
+                  o.save_state_at is not None or o.resume_from is not None)
         self.wired = {n: _Wired(inst, system, n, slots, str_slots, observed.get(n, ()),
                                 {v.name for v, _ in driven.get(n, ())}) for n, inst in self.instances.items()}
         self.driven = {}  # component -> [(Port, table (n_vars, n_times), discrete)]
@@ -1024,6 +1035,8 @@ class Execution:
         from dobsim.orchestrator import kernel
         name = list(self.instances)[c]
         inst, rate = self.instances[name], self.algorithm.rates[name]
+        if hasattr(inst, "kernel_stopped"):  # Model Exchange: its own faults and end time (orchestrator/me.py)
+            detail = inst.kernel_stopped(code, detail)
         if code == kernel.TERMINATED:
             self.ended_by = (name, detail)
             return

@@ -21,6 +21,11 @@ the libraries fmpy ships; FMPy's defaults: rtol 1e-5, atol rtol times each state
 maximum step (stop - start) / 50), ``"euler"`` (explicit Euler, FMPy's) and ``"rk4"`` (the
 classical Runge-Kutta method), the fixed-step ones at ``solver_step`` (default: the communication
 step, which must be a whole multiple of it).
+
+The step with its event loop runs in compiled code (orchestrator/_me.c, state in :class:`_MeStep`)
+when the extension is built and the solver class's ``compiled`` is true: one call per macro step
+from the Python loop, none from the compiled kernel (which steps ME components through it). The
+Python code here is the reference it is held to, bit for bit.
 """
 from __future__ import annotations
 
@@ -174,6 +179,51 @@ def open_instance(name, fmu, folder, interface="cs", solver=None):
     return _fmu.open_instance(name, fmu, folder)
 
 
+class _MeCvode(ctypes.Structure):
+    """orchestrator/_me.c's MeCvode: what its CVODE callbacks call, and the first failure."""
+    _fields_ = [("c", ctypes.c_void_p), ("set_time", ctypes.c_void_p), ("set_x", ctypes.c_void_p),
+                ("get_dx", ctypes.c_void_p), ("get_z", ctypes.c_void_p), ("data", ctypes.c_void_p),
+                ("nx", ctypes.c_size_t), ("nz", ctypes.c_size_t), ("status", ctypes.c_int), ("failed", ctypes.c_int)]
+
+
+_P, _I, _D = ctypes.c_void_p, ctypes.c_int64, ctypes.c_double
+
+
+class _MeStep(ctypes.Structure):
+    """orchestrator/_me.c's MeStep: an ME instance's compiled step (functions, integrator,
+    state, the last step's outcome); ``size`` of ``me_addresses()`` checks the layout."""
+    _fields_ = [("cb", _MeCvode), ("fmi3", _I), ("solver", _I), ("step_events", _I), ("reset_every_step", _I),
+                ("get_x", _P), ("nominals", _P), ("enter_event", _P), ("update", _P), ("enter_ct", _P),
+                ("completed", _P), ("mem", _P), ("y", _P), ("abstol", _P), ("py", _P), ("patol", _P),
+                ("cvode", _P), ("reinit", _P), ("set_stop", _P), ("svtol", _P), ("rtol", _D), ("atol", _D),
+                ("hs", _D), ("x", _P), ("z", _P), ("work", _P), ("next_defined", _I), ("next_event", _D),
+                ("events", _I), ("time", _D), ("inputs_changed", _I), ("code", _I), ("kind", _I), ("call", _I),
+                ("status", _I), ("t1", _D), ("t2", _D), ("ended_at", _D)]
+
+
+# the calls _me.c names a failure by (the keys of the instances' F), and its kinds of failure
+CALLS = ("set_time", "set_x", "get_dx", "get_z", "get_x", "nominals", "enter_event", "update", "enter_ct", "completed")
+MF_CALL, MF_CALL_RANGE, MF_CVODE, MF_ITERATIONS, MF_PAST, MF_STEP = range(1, 7)
+
+
+def _native():
+    """orchestrator/_me.c's functions and addresses, or None (extension not built, or another layout)."""
+    try:
+        from dobsim.orchestrator import _kernel
+    except ImportError:
+        return None
+    if not hasattr(_kernel, "me_addresses"):
+        return None
+    addresses = _kernel.me_addresses()
+    if addresses["size"] != ctypes.sizeof(_MeStep):
+        return None
+    return _kernel, addresses
+
+
+def _address(f):
+    return ctypes.cast(f, ctypes.c_void_p).value or 0
+
+
 class _ModelExchange:
     """What the FMI 2.0 and FMI 3.0 Model Exchange instances share: the stepping with the event
     loop (see the module), over the version's functions named in ``F``.
@@ -190,7 +240,21 @@ class _ModelExchange:
     """
     interface = "me"
 
+    # the instance's state lives in its _MeStep (shared with the compiled step)
+    next_event = property(lambda self: self._st.next_event if self._st.next_defined else None,
+                          lambda self, v: setattr(self._st, "next_defined", v is not None) or setattr(
+                              self._st, "next_event", 0.0 if v is None else float(v)),
+                          doc="nextEventTime [s] when defined, else None")
+    events = property(lambda self: self._st.events, lambda self, v: setattr(self._st, "events", v),
+                      doc="events handled after initialization")
+    time = property(lambda self: self._st.time, lambda self, v: setattr(self._st, "time", float(v)),
+                    doc="the FMU's time [s]")
+    _inputs_changed = property(lambda self: bool(self._st.inputs_changed),
+                               lambda self, v: setattr(self._st, "inputs_changed", bool(v)))
+
     def __init__(self, name, fmu, folder, options=None):
+        self._st = _MeStep()
+        self._native = None  # (extension, addresses) once the compiled step is set up
         me = fmu.md.modelExchange
         self._open(name, replace(fmu, model_identifier=me.modelIdentifier), folder)
         self.options = options or SolverOptions()
@@ -218,6 +282,7 @@ class _ModelExchange:
         self.call(self.F["enter_ct"])
         self.solver = (CVode if self.options.solver == "cvode" else FixedStep)(self)
         self._inputs_changed = False
+        self._native = self.solver.native
 
     def write(self, port):
         """Set a port's variables (an input change restarts the integrator at the next step).
@@ -251,6 +316,15 @@ class _ModelExchange:
         FMUError
             An FMU call or the integrator failed.
         """
+        if getattr(self, "_coupled", None):  # integrated with other components (couple)
+            return coupled_step(self, t, h)
+        if self._native is not None:  # the same step in compiled code (orchestrator/_me.c)
+            code = self._native[0].me_step(ctypes.addressof(self._st), t, h)
+            if code < 0:
+                self._raise_fault()
+            if code == 1:
+                self.ended_at = self._st.ended_at
+            return True
         end = t + h
         if self._inputs_changed:  # the right-hand side may jump with the inputs: restart there
             self.solver.reset(t)
@@ -280,6 +354,99 @@ class _ModelExchange:
                 self.solver.reset(now)
             if now >= end:
                 return True
+
+    def _raise_fault(self):
+        """Raise the error of the compiled step's fault, as the Python code raises it."""
+        st, F = self._st, self.F
+        kind, name, t1, t2 = st.kind, F[CALLS[st.call]], st.t1, st.t2
+        if kind == MF_CALL:
+            self.fault(f"{name}(t={t1:.9g})", st.status)
+        if kind == MF_CALL_RANGE:
+            self.fault(f"{name}(t={t1:.9g} .. {t2:.9g})", st.status)
+        if kind == MF_CVODE:
+            what = (f"CVode(t={t1:.9g}, tout={t2:.9g})", "CVodeReInit", "CVodeSetStopTime", "CVodeSVtolerances")
+            self.solver._ok(st.status, what[st.call])
+        if kind == MF_ITERATIONS:
+            flag = "discreteStatesNeedUpdate" if self.fmi3 else "newDiscreteStatesNeeded"
+            self.fault(f"{name}(t={t1:.9g})", f"{flag} after 10000 iterations")
+        if kind == MF_PAST:
+            self.fault(f"{name}(t={t1:.9g})", f"nextEventTime {t2:.9g} in the past")
+        if kind == MF_STEP:
+            raise SSPError(f"component {self.name!r}: the communication step {t1:g} s is not a "
+                           f"multiple of the solver step {t2:g} s")
+        self.fault("the compiled Model Exchange step", f"unknown failure {kind}")
+
+    def kernel_unsupported(self):
+        """Why the compiled kernel cannot step this instance (None when it can: the compiled
+        step is available for its solver).
+
+        Returns
+        -------
+        str or None
+        """
+        if getattr(self, "_coupled", None):
+            return "coupled with other components (--couple): integrated by the Python kernel"
+        cls = CVode if self.options.solver == "cvode" else FixedStep
+        if not cls.compiled or _native() is None:
+            return "its Model Exchange step is not compiled (the Python kernel integrates it)"
+        return None
+
+    def kernel_functions(self, functions, has_inputs):
+        """The function addresses the compiled kernel calls for this instance: the FMU's, with
+        its doStep (and FMI 2.0 status queries) replaced by the compiled ME step, which is
+        registered under the instance's pointer.
+
+        Parameters
+        ----------
+        functions : tuple of int
+            ``kernel.function_addresses`` of the FMU's library.
+        has_inputs : bool
+            The kernel sets inputs before every step (the integrator restarts each step, as
+            :meth:`write` makes it in the Python loop).
+
+        Returns
+        -------
+        tuple of int
+        """
+        lib, a = self._native or _native()
+        self._st.reset_every_step = bool(has_inputs)
+        lib.me_register(ctypes.cast(self.c, ctypes.c_void_p).value, ctypes.addressof(self._st))
+        f = list(functions)
+        if self.fmi3:
+            f[6] = a["do_step3"]
+        else:
+            f[6], f[7], f[8] = a["do_step2"], a["boolean_status2"], a["real_status2"]
+        return tuple(f)
+
+    def kernel_stopped(self, code, detail):
+        """The compiled kernel stopped at this instance: raise its fault as the Python loop
+        does, or give the time it ended at.
+
+        Parameters
+        ----------
+        code : int
+            The kernel's stop code.
+        detail : object
+            The kernel's detail (for TERMINATED: the macro step's end).
+
+        Returns
+        -------
+        object
+            ``detail``, or the time the FMU ended at (TERMINATED).
+        """
+        if self._st.code < 0:
+            self._raise_fault()
+        if self._st.code == 1:
+            self.ended_at = self._st.ended_at
+            return self._st.ended_at
+        return detail
+
+    def free(self):
+        """Forget the compiled kernel's registration, then free the instance (see the base class)."""
+        native = _native()
+        if native is not None and getattr(self, "c", None):
+            native[0].me_register(ctypes.cast(self.c, ctypes.c_void_p).value, 0)
+        super().free()
 
     def restart(self, t):
         """Start the integrator again at t from the FMU's states (after an FMU state was set).
@@ -336,7 +503,8 @@ class InstanceME2(_ModelExchange, Instance2):
     F = dict(set_time="fmi2SetTime", set_x="fmi2SetContinuousStates", get_x="fmi2GetContinuousStates",
              get_dx="fmi2GetDerivatives", get_z="fmi2GetEventIndicators", nominals="fmi2GetNominalsOfContinuousStates",
              exit_init="fmi2ExitInitializationMode", update="fmi2NewDiscreteStates",
-             enter_event="fmi2EnterEventMode", enter_ct="fmi2EnterContinuousTimeMode")
+             enter_event="fmi2EnterEventMode", enter_ct="fmi2EnterContinuousTimeMode",
+             completed="fmi2CompletedIntegratorStep")
 
     def _open(self, name, fmu, folder):
         Instance2.__init__(self, name, fmu, folder)
@@ -404,7 +572,7 @@ class InstanceME3(_ModelExchange, Instance3):
              get_dx="fmi3GetContinuousStateDerivatives", get_z="fmi3GetEventIndicators",
              nominals="fmi3GetNominalsOfContinuousStates", exit_init="fmi3ExitInitializationMode",
              update="fmi3UpdateDiscreteStates", enter_event="fmi3EnterEventMode",
-             enter_ct="fmi3EnterContinuousTimeMode")
+             enter_ct="fmi3EnterContinuousTimeMode", completed="fmi3CompletedIntegratorStep")
 
     def _open(self, name, fmu, folder):
         Instance.__init__(self, name, fmu, folder)
@@ -479,6 +647,25 @@ class _Solver:
         self.c = c
         self.z = np.zeros(self.nz)
         self._pz = self.z.ctypes.data_as(_DBL)
+        self.native = None  # (extension, addresses) when the compiled step runs this solver
+
+    def _native_step(self, solver):
+        """Fill the instance's _MeStep with the FMU's functions (the compiled step's part shared
+        by the solvers); the extension and its addresses, or None when it is not built."""
+        native = _native() if self.compiled else None
+        if native is None:
+            return None
+        st, inst, fn, F = self.inst._st, self.inst, self.inst._fn, self.F
+        st.cb.c = ctypes.cast(self.c, ctypes.c_void_p).value
+        st.cb.set_time, st.cb.set_x = _address(self._set_time), _address(self._set_x)
+        st.cb.get_dx, st.cb.get_z = _address(self._get_dx), _address(self._get_z)
+        st.cb.nx, st.cb.nz, st.cb.status, st.cb.failed = self.nx, self.nz, 0, -1
+        st.fmi3, st.solver, st.step_events = bool(inst.fmi3), SOLVERS.index(solver), inst.step_events
+        st.get_x, st.nominals = _address(self._get_x), _address(self._get_nominal)
+        st.enter_event, st.update = _address(fn[F["enter_event"]]), _address(fn[F["update"]])
+        st.enter_ct = _address(fn[F["enter_ct"]])
+        st.completed = _address(fn[F["completed"]]) if inst.step_events else 0
+        return native
 
     def check(self, status, what, t):
         if status > fmi2Warning:
@@ -507,10 +694,9 @@ class _Solver:
 class FixedStep(_Solver):
     """Explicit Euler (FMPy's: x += dt f(t, x)) or classical RK4 at a fixed step; a state event
     is a sign change of an event indicator over a step, handled at that step's end. The steps
-    run in compiled code (``_kernel.me_fixed_steps``, bit-identical) unless ``compiled`` is False
-    or the extension is not built."""
+    (and the instance's whole macro step) run in compiled code (orchestrator/_me.c,
+    bit-identical) unless ``compiled`` is False or the extension is not built."""
     compiled = True
-    CALLS = ("set_time", "set_x", "get_dx", "get_z")  # me_fixed_steps' index of a failed call
 
     def __init__(self, inst):
         super().__init__(inst)
@@ -519,19 +705,11 @@ class FixedStep(_Solver):
         self.x, self.dx = np.zeros(self.nx), np.zeros(self.nx)
         self.px, self.pdx = self.x.ctypes.data_as(_DBL), self.dx.ctypes.data_as(_DBL)
         self._work = np.zeros(5 * self.nx + self.nz)
-        self._compiled = None
-        if self.compiled:  # the same steps in compiled code (orchestrator/_kernel.c), when it is built
-            try:
-                from dobsim.orchestrator._kernel import me_fixed_steps
-            except ImportError:
-                me_fixed_steps = None
-            if me_fixed_steps is not None:
-                def address(f):
-                    return ctypes.cast(f, ctypes.c_void_p).value
-                self._compiled = (me_fixed_steps, (
-                    ctypes.cast(self.c, ctypes.c_void_p).value or 0, address(self._set_time), address(self._set_x),
-                    address(self._get_dx), address(self._get_z), self.x.ctypes.data, self.z.ctypes.data,
-                    self._work.ctypes.data, self.nx, self.nz))
+        self.native = self._native_step(inst.options.solver)
+        if self.native is not None:  # the compiled step's Euler / RK4 (orchestrator/_me.c)
+            st = inst._st
+            st.hs = self.hs or 0.0
+            st.x, st.z, st.work = self.x.ctypes.data, self.z.ctypes.data, self._work.ctypes.data
         self.reset(inst.time)
 
     def reset(self, t):
@@ -572,13 +750,6 @@ class FixedStep(_Solver):
         if self.hs and not time_event and abs(n * hs - (target - t)) > 1e-9 * max(hs, target - t):
             raise SSPError(f"component {self.inst.name!r}: the communication step {target - t:g} s is not a "
                            f"multiple of the solver step {hs:g} s")
-        if self._compiled is not None:
-            fn, fixed = self._compiled
-            self.get_x(self.px, t)
-            status, failed, now, event = fn(*fixed, n, t, target, hs, self.rk4)
-            if status > fmi2Warning:
-                self.inst.fault(f"{self.F[self.CALLS[failed]]}(t={now:.9g})", status)
-            return bool(event), now
         now = t
         for j in range(n):
             nxt = target if j == n - 1 else t + (j + 1) * hs
@@ -605,20 +776,14 @@ class FixedStep(_Solver):
         return False, now
 
 
-class _MeCvode(ctypes.Structure):
-    """orchestrator/_kernel.c's MeCvode: what its CVODE callbacks call, and the first failure."""
-    _fields_ = [("c", ctypes.c_void_p), ("set_time", ctypes.c_void_p), ("set_x", ctypes.c_void_p),
-                ("get_dx", ctypes.c_void_p), ("get_z", ctypes.c_void_p), ("data", ctypes.c_void_p),
-                ("nx", ctypes.c_size_t), ("nz", ctypes.c_size_t), ("status", ctypes.c_int), ("failed", ctypes.c_int)]
-
-
 class CVode(_Solver):
     """SUNDIALS CVODE (BDF, dense Newton) over the FMU, with root finding on the event
     indicators; the libraries and ctypes bindings that fmpy ships. The right-hand side and root
-    functions are compiled ones (``_kernel.me_cvode_callbacks``: no Python frame per evaluation)
-    unless ``compiled`` is False or the extension is not built; the results are the same."""
+    functions are compiled ones (orchestrator/_me.c: no Python frame per evaluation), and so are
+    the CVode calls and the instance's whole macro step, unless ``compiled`` is False or the
+    extension is not built; the results are the same."""
     compiled = True
-    CALLS = FixedStep.CALLS
+    CALLS = CALLS
 
     def __init__(self, inst):
         super().__init__(inst)
@@ -641,21 +806,11 @@ class CVode(_Solver):
         self.cvode_msg = ""
         self._f, self._g = S.CVRhsFn(self._rhs), S.CVRootFn(self._roots)
         self._user = None
-        callbacks = None
-        if self.compiled:
-            try:
-                from dobsim.orchestrator._kernel import me_cvode_callbacks as callbacks
-            except ImportError:
-                pass
-        if callbacks is not None:
-            rhs, roots, size = callbacks()
-            if size == ctypes.sizeof(_MeCvode):  # the layout me.py and _kernel.c share
-                def address(f):
-                    return ctypes.cast(f, ctypes.c_void_p).value
-                self._user = _MeCvode(ctypes.cast(self.c, ctypes.c_void_p).value, address(self._set_time),
-                                      address(self._set_x), address(self._get_dx), address(self._get_z),
-                                      address(data), self.nx, self.nz, 0, -1)
-                self._f, self._g = S.CVRhsFn(rhs), S.CVRootFn(roots)
+        self.native = self._native_step("cvode")
+        if self.native is not None:  # the compiled callbacks read the instance's _MeStep
+            self._user = inst._st.cb
+            self._user.data = _address(data)
+            self._f, self._g = S.CVRhsFn(self.native[1]["rhs"]), S.CVRootFn(self.native[1]["roots"])
         self._eh = S.SUNErrHandlerFn(self._error_handler)
         self.mem = S.CVodeCreate(S.CV_BDF, self.ctx)
         self._load(inst.time)
@@ -665,7 +820,7 @@ class CVode(_Solver):
         if self._user is not None:
             set_user = sundials_cvode.CVodeSetUserData
             set_user.argtypes, set_user.restype = [ctypes.c_void_p, ctypes.c_void_p], ctypes.c_int
-            self._ok(set_user(self.mem, ctypes.addressof(self._user)), "CVodeSetUserData")
+            self._ok(set_user(self.mem, ctypes.addressof(inst._st)), "CVodeSetUserData")
         self.A = S.SUNDenseMatrix(self.n, self.n, self.ctx)
         self.LS = S.SUNLinSol_Dense(self.y, self.A, self.ctx)
         self._ok(S.CVodeSetLinearSolver(self.mem, self.LS, self.A), "CVodeSetLinearSolver")
@@ -678,6 +833,15 @@ class CVode(_Solver):
         self._stop_time.argtypes, self._stop_time.restype = [ctypes.c_void_p, ctypes.c_double], ctypes.c_int
         self.tret = ctypes.c_double()
         self._ptret, self._cvode = ctypes.byref(self.tret), S.CVode
+        if self.native is not None:  # what the compiled step calls
+            st = inst._st
+            def ptr(p):
+                return ctypes.cast(p, ctypes.c_void_p).value
+            st.mem, st.y, st.abstol = ptr(self.mem), ptr(self.y), ptr(self.abstol)
+            st.py, st.patol = ptr(self.py), ptr(self.patol)
+            st.cvode, st.reinit = _address(S.CVode), _address(S.CVodeReInit)
+            st.set_stop, st.svtol = _address(self._stop_time), _address(S.CVodeSVtolerances)
+            st.rtol, st.atol = o.rtol, math.nan if o.atol is None else o.atol
         self._next_stop()
 
     def _next_stop(self):
@@ -744,6 +908,8 @@ class CVode(_Solver):
         """
         self._load(t)
         self._ok(self.S.CVodeReInit(self.mem, t, self.y), "CVodeReInit")
+        # CVODE copies abstol: given again so that changed nominals take effect
+        self._ok(self.S.CVodeSVtolerances(self.mem, self.inst.options.rtol, self.abstol), "CVodeSVtolerances")
         self._next_stop()
 
     def advance(self, t, target, time_event):
@@ -785,3 +951,312 @@ class CVode(_Solver):
             self.S.CVodeFree(ctypes.byref(ctypes.c_void_p(self.mem)))
         except Exception:  # interpreter shutdown
             pass
+
+
+# ------------------------------------------------------------------ coupled ME components
+
+class _PyCVode(CVode):
+    """CVODE over a :class:`Coupled` group's Python functions."""
+    compiled = False
+
+
+class _PyFixedStep(FixedStep):
+    """Euler / RK4 over a :class:`Coupled` group's Python functions."""
+    compiled = False
+
+
+def _offset(p, i):
+    """The ctypes double pointer p advanced by i elements."""
+    return ctypes.cast(ctypes.cast(p, ctypes.c_void_p).value + 8 * i, _DBL)
+
+
+class Coupled(_ModelExchange):
+    """Several ME instances integrated together as one ODE system (OMSimulator's strongly
+    coupled system): one integrator over all their states and event indicators, and the Real
+    connections between them evaluated inside every right-hand side (not held over the macro
+    step). It reuses the event loop and the solvers of one instance over "functions" that call
+    every member's (the Python code: no compiled step). The master sees the members as before:
+    the first member to step in a macro step integrates the group, the others' doStep do nothing.
+
+    Parameters
+    ----------
+    members : list of InstanceME2 or InstanceME3
+        In master order, initialised.
+    links : list of tuple
+        ``(source instance, source vr, destination instance, destination vr, factor, offset)``
+        in evaluation order (a link's source output does not depend on a later link).
+    options : SolverOptions
+        The group's integrator.
+    """
+
+    def __init__(self, members, links, options):  # no FMU of its own: _ModelExchange.__init__ is not called
+        self._st = _MeStep()
+        self._native = None
+        self.members, self.links, self.options = members, links, options
+        self.name = "+".join(m.name for m in members)
+        self.nx, self.nz = sum(m.nx for m in members), sum(m.nz for m in members)
+        self.step_events = any(m.step_events for m in members)
+        self.fmi3, self.c, self.ended_at, self.events = False, None, None, 0
+        self.time = members[0].time
+        names = ("set_time", "set_x", "get_x", "get_dx", "get_z", "nominals", "enter_event", "enter_ct")
+        self.F = {n: n for n in names}
+        self._fn = {n: getattr(self, "_" + n) for n in names}
+        self._buf = np.zeros(1)
+        self.next_event = self._next()
+        self.solver = (_PyCVode if options.solver == "cvode" else _PyFixedStep)(self)
+        self._inputs_changed = False
+        self._stepped = None  # the (t, h) integrated last
+
+    def fault(self, what, status):
+        """Raise the FMUError of a failed call (of the group's solver).
+
+        Parameters
+        ----------
+        what : str
+            The call.
+        status : int or str
+            Its status.
+        """
+        self.members[0].fault(f"{what} of the coupled components {self.name}", status)
+
+    def _each(self, p, count, fn):
+        offset = 0
+        for m in self.members:
+            n = getattr(m, count)
+            if n:
+                m.call(m.F[fn], _offset(p, offset), n, what=f"{m.F[fn]}")
+            offset += n
+
+    def _set_time(self, c, t):
+        for m in self.members:
+            m.call(m.F["set_time"], t, what=f"{m.F['set_time']}(t={t:.9g})")
+        self._propagate()
+        return 0
+
+    def _set_x(self, c, p, n):
+        self._each(p, "nx", "set_x")
+        self._propagate()
+        return 0
+
+    def _propagate(self):
+        """The Real connections inside the group, in order: source output into destination input."""
+        buf = self._buf
+        pb = buf.ctypes.data_as(_DBL)
+        for src, svr, dst, dvr, factor, offset in self.links:
+            vr = (ctypes.c_uint32 * 1)(svr)
+            if src.fmi3:
+                src.call("fmi3GetFloat64", vr, 1, pb, 1)
+            else:
+                src.call("fmi2GetReal", vr, 1, pb)
+            buf[0] = buf[0] * factor + offset
+            vr = (ctypes.c_uint32 * 1)(dvr)
+            if dst.fmi3:
+                dst.call("fmi3SetFloat64", vr, 1, pb, 1)
+            else:
+                dst.call("fmi2SetReal", vr, 1, pb)
+
+    def _get_x(self, c, p, n):
+        self._each(p, "nx", "get_x")
+        return 0
+
+    def _get_dx(self, c, p, n):
+        self._each(p, "nx", "get_dx")
+        return 0
+
+    def _get_z(self, c, p, n):
+        self._each(p, "nz", "get_z")
+        return 0
+
+    def _nominals(self, c, p, n):
+        self._each(p, "nx", "nominals")
+        return 0
+
+    def _enter_event(self, c):
+        for m in self.members:
+            m.call(m.F["enter_event"])
+        return 0
+
+    def _enter_ct(self, c):
+        for m in self.members:
+            m.call(m.F["enter_ct"])
+        return 0
+
+    def call(self, fname, *args, what=None):
+        """Call one of the group's functions on every member (raises FMUError on a failure).
+
+        Parameters
+        ----------
+        fname : str
+            A key of :attr:`F`.
+        *args
+            Its arguments after the (unused) instance pointer.
+        what : str, optional
+            Unused (the members name their calls).
+
+        Returns
+        -------
+        int
+            0.
+        """
+        return self._fn[fname](None, *args)
+
+    def _next(self):
+        times = [m.next_event for m in self.members if m.next_event is not None]
+        return min(times) if times else None
+
+    def _event_iteration(self, t):
+        """Every member's discrete-state iteration at t (the connections again after it); True
+        when one asked to end."""
+        ended = False
+        for m in self.members:
+            ended = m._event_iteration(t) or ended
+        self._propagate()
+        self.next_event = self._next()
+        return ended
+
+    def _completed_step(self, t):
+        enter = terminate = False
+        for m in self.members:
+            if m.step_events:
+                e, s = m._completed_step(t)
+                enter, terminate = enter or e, terminate or s
+        return enter, terminate
+
+    def step(self, member, t, h):
+        """The doStep of one member: the first to step at t integrates the group over [t, t + h]
+        (restarting when any member's inputs were set), the others are done already.
+
+        Parameters
+        ----------
+        member : InstanceME2 or InstanceME3
+        t, h : float
+            Communication point and step [s].
+
+        Returns
+        -------
+        bool
+            True.
+        """
+        if self._stepped == (t, h):  # a member stepping after the first in this macro step
+            member.ended_at = self.ended_at
+            return True
+        self._stepped = (t, h)
+        if any(m._inputs_changed for m in self.members):
+            self._inputs_changed = True
+            for m in self.members:
+                m._inputs_changed = False
+        _ModelExchange.do_step(self, t, h)
+        for m in self.members:
+            m.time = self.time
+        member.ended_at = self.ended_at
+        return True
+
+
+def couple(instances, system, groups, master, rates, snapshots=False):
+    """Mark the groups of ME components to integrate together (``--couple a,b``); the group's
+    integrator starts at the first member's first step. Refused by name: an unknown or
+    non-ME component, one in two groups, a group of one, the Gauss-Seidel master (the members'
+    inputs must all be set before the group steps), unequal rates, snapshots, a connection
+    between members that is not Real, and an algebraic loop through the members' direct
+    feedthrough (named variable by variable).
+
+    Parameters
+    ----------
+    instances : dict
+        {name: instance}, in master order.
+    system : System
+        Its connections (:meth:`System.wire_into`).
+    groups : sequence of sequence of str
+        The component names of each group.
+    master : str
+        'jacobi' or 'gauss-seidel'.
+    rates : dict
+        {component: N}.
+    snapshots : bool, optional
+        The run saves or resumes a snapshot.
+
+    Raises
+    ------
+    SSPError
+        As above.
+    """
+    seen = set()
+    for group in groups or ():
+        group = list(group)
+        label = ",".join(group)
+        if len(set(group)) < 2:
+            raise SSPError(f"--couple {label}: a group needs two or more components")
+        for name in group:
+            if name not in instances:
+                raise SSPError(f"--couple {label}: unknown component {name!r} (components: {', '.join(instances)})")
+            if getattr(instances[name], "interface", "cs") != "me":
+                raise SSPError(f"--couple {label}: component {name!r} does not run as Model Exchange")
+            if name in seen:
+                raise SSPError(f"--couple {label}: component {name!r} is in two groups")
+            seen.add(name)
+        if master != "jacobi":
+            raise SSPError(f"--couple {label}: coupled components need the Jacobi master (got {master}): "
+                           "every member's inputs must be set before the group steps")
+        if len({rates.get(n, 1) for n in group}) > 1:
+            raise SSPError(f"--couple {label}: the coupled components must have one rate")
+        if snapshots:
+            raise SSPError(f"--couple {label}: snapshots of coupled components are not supported")
+        members = [inst for name, inst in instances.items() if name in group]  # master order
+        links, feeds = [], {}  # feeds: input node -> the output nodes of its member that depend on it
+        for dst in members:
+            for v in dst.fmu_model.inputs:
+                w = system.wire_into(dst.name, v.name)
+                if w is None or w.start not in group:
+                    continue
+                if v.type != "Real" or w.output.type != "Real":
+                    raise SSPError(f"--couple {label}: connection {w.start}.{w.output.name} -> {dst.name}.{v.name} "
+                                   "is not Real (only Real connections are evaluated inside the group)")
+                links.append((instances[w.start], w.output.vr, dst, v.vr, float(w.factor), float(w.offset),
+                              (w.start, w.output.name), (dst.name, v.name)))
+        for inst in members:
+            for out, ins in inst.fmu_model.feedthrough.items():
+                for i in ins:
+                    feeds.setdefault((inst.name, i), []).append((inst.name, out))
+        # order the links: a link whose source output depends (through feedthrough and other
+        # links) on a link's destination comes after it; a cycle is an algebraic loop
+        into = {lk[7]: lk for lk in links}  # destination input node -> its link
+        order, state = [], {}
+
+        def visit(lk, path):
+            key = lk[7]
+            if state.get(key) == 2:
+                return
+            if state.get(key) == 1:
+                loop = path[path.index(key):] + [key]
+                raise SSPError(f"--couple {label}: algebraic loop " + " -> ".join(f"{c}.{v}" for c, v in loop))
+            state[key] = 1
+            src_comp, src_var = lk[6]
+            for (comp, var), outs in feeds.items():  # the links feeding the source output directly
+                if comp == src_comp and (src_comp, src_var) in outs and (comp, var) in into:
+                    visit(into[comp, var], path + [key, (src_comp, src_var)])
+            state[key] = 2
+            order.append(lk)
+        for lk in links:
+            visit(lk, [])
+        box = {}
+        for inst in members:
+            inst._coupled = (box, members, [lk[:6] for lk in order])
+
+
+def coupled_step(inst, t, h):
+    """The doStep of a coupled member (see :func:`couple`): the group is made at the first.
+
+    Parameters
+    ----------
+    inst : InstanceME2 or InstanceME3
+    t, h : float
+        Communication point and step [s].
+
+    Returns
+    -------
+    bool
+    """
+    box, members, links = inst._coupled
+    if "group" not in box:
+        box["group"] = Coupled(members, links, members[0].options)
+    return box["group"].step(inst, t, h)

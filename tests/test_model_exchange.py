@@ -77,7 +77,7 @@ def test_fmi3_bouncing_ball_is_the_fmi2_one_and_fmpys(c_fmus, c_fmus3):
 def test_van_der_pol_fmpy_and_lsoda(c_fmus):
     fmu = c_fmus["VanDerPol"]
     r = simulate(fmu, interface="me", rtol=1e-6)
-    assert r.meta["kernel"] == "python"
+    assert r.meta["kernel"] == "compiled"  # the compiled kernel steps the compiled ME step
     x = np.c_[r["VanDerPol.x0"], r["VanDerPol.x1"]]
     ref = _fmpy(fmu, solver="CVode", relative_tolerance=1e-6, output_interval=0.01, stop_time=20)
     # the same CVODE settings as FMPy's (BDF, rtol, atol = rtol x nominal, maxStep span / 50)
@@ -203,22 +203,27 @@ def test_model_exchange_plant_in_the_example_system(example_built, c_fmus, tmp_p
                     exp = sspwriter.parse(sspwriter.to_bytes(sspwriter.parse(data))).experiment
                     assert exp.interfaces == {"plant": "me"}  # written and read back
                 zo.writestr(it, data)
-    assert simulate(annotated, stop=0.01).meta["kernel"] == "python"  # the plant runs as ME
     assert simulate(annotated, stop=0.01, interface={"plant": "cs"}).meta["kernel"] == "compiled"
     for master in ("gauss-seidel", "jacobi"):
         ref = simulate(src, master=master, stop=1)
-        r = simulate(annotated if master == "jacobi" else ssp, master=master, stop=1, rtol=1e-10, atol=1e-12,
-                     interface=None if master == "jacobi" else {"plant": "me"})
-        assert "Model Exchange components are integrated by the Python kernel" in " ".join(r.meta.get("notes", [])) \
-            or r.meta["kernel"] == "python"
+        kw = dict(master=master, stop=1, rtol=1e-10, atol=1e-12, interface=None if master == "jacobi" else {"plant": "me"})
+        r = simulate(annotated if master == "jacobi" else ssp, **kw)
+        assert r.meta["kernel"] == "compiled", r.meta.get("notes")
         for name in ("plant.x", "plant.v", "controller.F"):
             assert np.max(np.abs(r[name] - ref[name])) < 1e-6, (master, name)
+        # the compiled kernel steps the ME plant exactly as the Python loop does
+        py = simulate(annotated if master == "jacobi" else ssp, kernel="python", **kw)
+        assert py.meta["kernel"] == "python" and np.array_equal(py.data, r.data), master
+    # multi-rate: the ME plant integrates two macro steps at once, also in the compiled kernel
+    kw = dict(stop=0.5, solver="rk4", solver_step=1e-4, rates={"plant": 2})
+    r, py = simulate(annotated, **kw), simulate(annotated, kernel="python", **kw)
+    assert r.meta["kernel"] == "compiled" and np.array_equal(py.data, r.data)
 
 
 @pytest.mark.parametrize("solver", ["euler", "rk4"])
 def test_compiled_fixed_steps_are_the_python_ones(c_fmus, c_fmus3, monkeypatch, solver):
-    """orchestrator/_kernel.c's me_fixed_steps gives the Python loop's results bit for bit
-    (FMI 2.0 and 3.0, with and without state events)."""
+    """orchestrator/_me.c's compiled step (Euler / RK4 and the event loop) gives the Python
+    code's results bit for bit (FMI 2.0 and 3.0, with and without state events)."""
     from dobsim.orchestrator import me
     cases = [(c_fmus["VanDerPol"], dict(interface="me", stop=2, solver_step=1e-3)),
              (c_fmus["BouncingBall"], dict(solver_step=2e-3)), (c_fmus3["BouncingBall3"], {})]
@@ -231,8 +236,9 @@ def test_compiled_fixed_steps_are_the_python_ones(c_fmus, c_fmus3, monkeypatch, 
 
 
 def test_compiled_cvode_callbacks_are_the_python_ones(c_fmus, c_fmus3, monkeypatch):
-    """CVODE with the right-hand side and root functions of orchestrator/_kernel.c gives the
-    Python callbacks' results bit for bit (state events, time events, a stiff Van der Pol)."""
+    """CVODE driven by orchestrator/_me.c (its right-hand side and root functions, CVode calls
+    and event loop) gives the Python code's results bit for bit (state events, time events, a
+    stiff Van der Pol)."""
     from dobsim.orchestrator import me
     cases = [(c_fmus["VanDerPol"], dict(interface="me", stop=50, step=0.5, parameters={"VanDerPol.mu": 100.0})),
              (c_fmus["BouncingBall"], {}), (c_fmus3["BouncingBall3"], {}), (c_fmus["StairME"], dict(step=0.3, stop=3))]
@@ -259,3 +265,99 @@ def test_save_and_resume_a_model_exchange_run(c_fmus):
     rest = simulate(stair, step=0.25, stop=4, resume_from=first.snapshot)
     assert np.array_equal(rest["StairME.counter"], 1 + np.floor(rest.time + 1e-9))
     assert np.array_equal(rest["StairME.last_event"], np.floor(rest.time + 1e-9))
+
+
+def test_fmi3_model_exchange_and_co_simulation_fmu(c_fmus, c_fmus3, tmp_path):
+    """VanDerPol3 offers both FMI 3.0 interfaces: `--interface me` integrates it as the FMI 2.0
+    VanDerPol (bit for bit) and as FMPy's FMI 3.0 ME path; `--interface cs` runs its own RK4
+    steps (as FMPy's co-simulation does); the default is co-simulation."""
+    from dobsim.orchestrator.results import read_results
+    vdp3 = c_fmus3["VanDerPol3"]
+    runs = {}
+    for interface in ("me", "cs"):
+        out = tmp_path / interface
+        run = subprocess.run(DOBSIM + ["run", str(vdp3), "--interface", interface, "--rtol", "1e-6", "--stop", "10",
+                                       "-q", "--out", str(out)], capture_output=True, text=True)
+        assert run.returncode == 0, run.stderr
+        runs[interface] = read_results(out / "results.csv")
+    me, cs = runs["me"], runs["cs"]
+    assert np.array_equal(me["VanDerPol3.x0"], simulate(c_fmus["VanDerPol"], interface="me", stop=10,
+                                                        rtol=1e-6)["VanDerPol.x0"])
+    ref = _fmpy(vdp3, solver="CVode", stop_time=10, output_interval=0.01, relative_tolerance=1e-6)
+    assert np.array_equal(ref["time"], me.time)
+    assert np.max(np.abs(ref["x0"] - me["VanDerPol3.x0"])) < 1e-9
+    ref_cs = fmpy.simulate_fmu(str(vdp3), fmi_type="CoSimulation", stop_time=10, output_interval=0.01)
+    assert np.max(np.abs(ref_cs["x0"] - cs["VanDerPol3.x0"])) < 1e-12
+    assert 0 < np.max(np.abs(cs["VanDerPol3.x0"] - me["VanDerPol3.x0"])) < 1e-4  # two integrators, one ODE
+    assert np.array_equal(simulate(vdp3, stop=10).data, cs.data)  # co-simulation by default
+
+
+def test_coupled_model_exchange_components(c_fmus, tmp_path):
+    """`couple`: two ME oscillators driving each other, integrated as one ODE system, follow the
+    exact solution of the 4-state linear system (the connections evaluated inside the right-hand
+    side); held over the macro step, as one by one, they do not. An algebraic loop through
+    direct feedthrough is named; Gauss-Seidel is refused."""
+    from scipy.linalg import expm
+
+    from cfmu.system import make_ssp
+    osc = c_fmus["Oscillator"]
+    pair = make_ssp(tmp_path / "pair.ssp", {"a": osc, "b": osc}, [("a.x", "b.F", 2.0, 0.0), ("b.x", "a.F", -3.0, 0.0)],
+                    {"b.k": 9.0}, stop=2.0, step=0.01, master="jacobi")
+    kw = dict(rtol=1e-10, atol=1e-12)
+    held, both = simulate(pair, interface="me", **kw), simulate(pair, couple=[("a", "b")], **kw)
+    A = np.array([[0, 1, 0, 0], [-4, -0.5, -3, 0], [0, 0, 0, 1], [2, 0, -9, -0.5]])  # (xa, va, xb, vb), m 1, c 0.5
+    exact = np.array([expm(A * t) @ [1, 0, 1, 0.0] for t in both.time])
+    for r, lo, hi in ((both, 0, 1e-7), (held, 1e-3, 1)):
+        err = max(np.max(np.abs(r["a.x"] - exact[:, 0])), np.max(np.abs(r["b.x"] - exact[:, 2])))
+        assert lo <= err < hi, err
+    assert "coupled with other components" in " ".join(both.meta["notes"]) and both.meta["kernel"] == "python"
+    from dobsim.cli import main
+    from dobsim.orchestrator.results import read_results
+    assert main(["run", str(pair), "--couple", "a,b", "--rtol", "1e-10", "--atol", "1e-12", "-q",
+                 "--out", str(tmp_path / "cli")]) == 0
+    assert np.array_equal(read_results(tmp_path / "cli" / "results.csv")["b.x"], both["b.x"])
+    # the SSD asks for it: <dobsim:Couple>a b</dobsim:Couple> in dobsim's master annotation
+    from dataclasses import replace
+
+    from dobsim.orchestrator import sspwriter
+    annotated = tmp_path / "annotated.ssp"
+    with zipfile.ZipFile(pair) as zi, zipfile.ZipFile(annotated, "w") as zo:
+        for it in zi.infolist():
+            data = zi.read(it.filename)
+            if it.filename == "SystemStructure.ssd":
+                ssd = sspwriter.parse(data)
+                data = sspwriter.to_bytes(replace(ssd, experiment=replace(ssd.experiment, couple=(("a", "b"),))))
+                assert b"<dobsim:Couple>a b</dobsim:Couple>" in data
+                assert sspwriter.parse(data).experiment.couple == (("a", "b"),)
+            zo.writestr(it, data)
+    assert np.array_equal(simulate(annotated, **kw).data, both.data)
+    with pytest.raises(SSPError, match="--couple a,b: coupled components need the Jacobi master"):
+        simulate(pair, couple=[("a", "b")], master="gauss-seidel")
+    # x declared to depend on F directly: a.F -> b.x -> b.F -> a.x -> a.F is an algebraic loop
+    fed = tmp_path / "Fed.fmu"
+    with zipfile.ZipFile(osc) as zi, zipfile.ZipFile(fed, "w") as zo:
+        for it in zi.infolist():
+            data = zi.read(it.filename)
+            if it.filename == "modelDescription.xml":
+                data = data.replace(b'<Unknown index="1" dependencies=""/>', b'<Unknown index="1" dependencies="5"/>', 1)
+            zo.writestr(it, data)
+    loop = make_ssp(tmp_path / "loop.ssp", {"a": fed, "b": fed}, [("a.x", "b.F", 2.0, 0.0), ("b.x", "a.F", -3.0, 0.0)],
+                    stop=1.0, step=0.01, master="jacobi", checked=False)
+    with pytest.raises(SSPError, match=r"--couple a,b: algebraic loop a\.F -> b\.x -> b\.F -> a\.x -> a\.F"):
+        simulate(loop, couple=[("a", "b")])
+
+
+def test_a_failure_in_the_compiled_step_is_the_python_codes(c_fmus, monkeypatch):
+    """A CVODE failure inside the compiled ME step (driven by the compiled kernel) stops the run
+    with the Python reference's one line: component, call, times, CVODE flag and message."""
+    from dobsim.errors import SimulationError
+    from dobsim.orchestrator import me
+    messages = []
+    for compiled in (True, False):
+        monkeypatch.setattr(me.CVode, "compiled", compiled)
+        with pytest.raises(SimulationError) as err:
+            simulate(c_fmus["BouncingBall"], parameters={"BouncingBall.g": float("nan")}, stop=1)
+        messages.append(str(err.value))
+        assert err.value.result.meta["kernel"] == ("compiled" if compiled else "python")
+    assert messages[0] == messages[1]
+    assert "component 'BouncingBall': CVode(t=0, tout=0.01) returned CVODE flag -4: " in messages[0]

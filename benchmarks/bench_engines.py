@@ -21,7 +21,7 @@ segfault on dobsim FMUs) is reported as "crashed" with the signal.
         [--paper-steps 2000] [--cases a,b,c,d] [--engines dobsim-python,dobsim-compiled,...]
 
 BUILD is a folder made by ``dobsim build --out BUILD``. The dobsim engines step an Execution
-directly (``Execution.step()``; ``kernel.for_execution(ex).run`` in chunks), so "step" leaves
+directly (``Execution.step()``; ``plan.for_execution(ex).run`` in chunks), so "step" leaves
 out the observers.
 """
 from __future__ import annotations
@@ -222,10 +222,10 @@ def run_dobsim_python(spec, n):
 
 def run_dobsim_compiled(spec, n):
     import numpy as np
-    from dobsim.orchestrator import kernel
+    from dobsim.orchestrator import plan
     t0 = now()
     sim = _dobsim_sim(spec["ssp"], spec["h"], n, spec.get("order"))
-    K = kernel.for_execution(sim)
+    K = plan.for_execution(sim)
     rows, times = np.empty((n + 1, len(sim.sig))), np.empty(n + 1)
     rows[0] = sim.sig
     chunk = max(1, n // 200)  # the master returns to Python per chunk (progress, file output)

@@ -299,6 +299,36 @@ class Instance:
         """The loaded FMU library (a ctypes CDLL), for the compiled kernel's function pointers."""
         return self.slave.dll
 
+    @property
+    def handle(self):
+        """The fmi2Component / fmi3Instance as an int (0 before instantiation), for compiled callers."""
+        return int(self.c or 0)
+
+    @property
+    def error_counter(self):
+        """Address of the C int64 counting the error-level messages logged (the compiled kernel
+        reads it around each doStep)."""
+        return ctypes.addressof(self.errors_logged)
+
+    def addresses(self, names):
+        """Addresses of FMI functions in the FMU's library.
+
+        Parameters
+        ----------
+        names : sequence of str
+            The functions, e.g. ``("fmi2DoStep",)``.
+
+        Returns
+        -------
+        tuple of int
+            One address per name (0: the library does not export it).
+        """
+        out = []
+        for name in names:
+            fn = getattr(self.slave.dll, name, None)
+            out.append(0 if fn is None else ctypes.cast(fn, ctypes.c_void_p).value)
+        return tuple(out)
+
     def fault(self, what, status):
         """Raise the :class:`FMUError` of a failed call (the choke point of every failure).
 

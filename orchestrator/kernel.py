@@ -29,7 +29,7 @@ in order. The other FMI 3.0 numeric types (Float32, Int8, UInt8, Int16, UInt16, 
 Enumeration through fmi3Get/SetInt64) travel in typed ports, converted to and from the doubles
 of sig as numpy converts them (a Float32 output is watched for divergence after the Float64
 ones). Int64, UInt64, String and Binary are not carried (a double cannot hold them exactly):
-:func:`unsupported` names them and the Python loop runs the system.
+:func:`orchestrator.plan.unsupported` names them and the Python loop runs the system.
 
 * Jacobi: for c in order, if active: set its inputs. Then for c in order, if active:
   doStep(t_k, N_c*h) (noSetFMUStatePriorToCurrentPoint true), get its outputs into its pending
@@ -209,7 +209,7 @@ def build(sig, components, order, master, start, h, limit, zero_first_inputs, re
     sig : numpy.ndarray, float64, shape (n_signals,)
         The signal buffer, kept and updated in place (must stay alive and unresized).
     components : list of Component
-        The FMU instances, as :func:`components_of` makes them.
+        The FMU instances, as :func:`orchestrator.plan.components_of` makes them.
     order : sequence of int
         Component indices in master order (Gauss-Seidel: dependency order).
     master : {"jacobi", "gauss-seidel"}
@@ -246,139 +246,3 @@ def build(sig, components, order, master, start, h, limit, zero_first_inputs, re
         raise ValueError(f"order names a component twice: {list(order)}")
     return _kernel.Kernel(sig, [c.as_tuple() for c in components], _idx(order), master == "jacobi",
                           float(start), float(h), float(limit), bool(zero_first_inputs), _idx(record))
-
-
-FIELD = {"Real": "real", "Integer": "integer", "Enumeration": "integer", "Boolean": "boolean"}
-
-
-def _port3(port, src, fac=None, off=None):
-    """An FMI 3.0 port as a Component field: one value reference per array, and for an input
-    whose buffer is not its variables in order, (pos, the buffer's current values)."""
-    vr = list(port.vr)
-    if fac is None:
-        return vr, list(src)
-    layout = () if port.pos is None else (list(port.pos), np.asarray(port.values, dtype=np.float64))
-    return (vr, list(src), list(fac), list(off), *layout) if port.type == "Real" else (vr, list(src), *layout)
-
-
-def _typed(inst, port, input_, fields):
-    """A Component ``typed`` entry: an FMI 3.0 port of a :data:`TYPED3` type."""
-    name = f"fmi3{'Set' if input_ else 'Get'}{'Int64' if port.fmi_type == 'Enumeration' else port.fmi_type}"
-    fn = getattr(inst.library, name)
-    kind = {"Real": 0, "Integer": 1, "Enumeration": 1, "Boolean": 2}[port.type]
-    return input_, kind, TYPED3[port.fmi_type], ctypes.cast(fn, ctypes.c_void_p).value, name, fields
-
-
-def components_of(ex):
-    """The kernel's :class:`Component` list and order for an :class:`~orchestrator.execution.Execution`
-    whose instances are instantiated.
-
-    Parameters
-    ----------
-    ex : orchestrator.execution.Execution
-        The execution, its instances instantiated (and initialised: an FMI 3.0 input buffer's
-        elements not wired are taken as they are now).
-
-    Returns
-    -------
-    (list of Component, list of int)
-        The components in the execution's instance order, and the master order as their indices.
-
-    Raises
-    ------
-    ValueError
-        A port the kernel does not carry (see :func:`unsupported`).
-    """
-    why = unsupported(ex)
-    if why:
-        raise ValueError(why)
-    names = list(ex.instances)
-    comps = []
-    for name in names:
-        w, inst = ex.wired[name], ex.instances[name]
-        ports, typed = {}, []
-        for port, src, fac, off, _, _ in w.inp:
-            kind = FIELD[port.type] + "_in"
-            if inst.fmi3 and port.fmi_type in TYPED3:
-                typed.append(_typed(inst, port, True, _port3(port, src, fac, off)))
-                continue
-            if inst.fmi3:
-                ports[kind] = _port3(port, src, fac, off)
-                continue
-            vr, s, f, o = ports.setdefault(kind, ([], [], [], []))
-            vr += [v.vr for v in port.variables]
-            s += list(src)
-            f += list(fac)
-            o += list(off)
-        # typed Real outputs in the divergence watch's order (after the Float64 port)
-        for port, dst in sorted(w.out, key=lambda o: o[0].type != "Real"):
-            kind = FIELD[port.type] + "_out"
-            if inst.fmi3 and port.fmi_type in TYPED3:
-                typed.append(_typed(inst, port, False, _port3(port, dst)))
-                continue
-            if inst.fmi3:
-                ports[kind] = _port3(port, dst)
-                continue
-            vr, d = ports.setdefault(kind, ([], []))
-            vr += [v.vr for v in port.variables]
-            d += list(dst)
-        comps.append(Component(
-            inst.c, function_addresses(inst.library, inst.fmi3), ex.algorithm.rates.get(name, 1),
-            error_count=ctypes.addressof(inst.errors_logged), fmi3=inst.fmi3, typed=tuple(typed),
-            **{k: v if k == "real_in" or inst.fmi3 else v[:2] for k, v in ports.items()}))
-    return comps, [names.index(n) for n in ex.order]
-
-
-def unsupported(ex):
-    """Why the kernel cannot step this Execution (None when it can): a signal of a type it
-    does not carry (String, Binary; FMI 3.0: Int64 and UInt64, carried exactly by the Python loop),
-    an FMI 3.0 FMU that uses Event Mode or may return early, or a Model Exchange component.
-
-    Parameters
-    ----------
-    ex : orchestrator.execution.Execution
-
-    Returns
-    -------
-    str or None
-        A one-line note naming the component, the type and a variable.
-    """
-    for name, w in ex.wired.items():
-        fmi3 = ex.instances[name].fmi3
-        if getattr(ex.instances[name], "interface", "cs") == "me":
-            return f"component {name!r}: Model Exchange components are integrated by the Python kernel only"
-        for flag, what in (("event_mode", "Event Mode (hasEventMode)"), ("early_return_allowed", "early return from fmi3DoStep")):
-            if getattr(ex.instances[name], flag, False):
-                return f"component {name!r}: {what} is hosted by the Python kernel only"
-        for port in [p for p, *_ in w.inp] + [p for p, _ in w.out]:
-            if port.type in ("String", "Binary"):
-                return (f"component {name!r}: {port.type} signals ({port.variables[0].name}) are carried by the "
-                        "Python kernel only")
-            if fmi3 and FMI3_TYPES.get(port.type) != port.fmi_type and port.fmi_type not in TYPED3:
-                return (f"component {name!r}: FMI 3.0 {port.fmi_type} signals ({port.variables[0].name}) "
-                        "are carried by the Python kernel only")
-        if fmi3 and any(p.pos is not None for p, _ in w.out):  # the kernel gets outputs as whole arrays
-            return f"component {name!r}: outputs that are not whole arrays in order are stepped by the Python kernel"
-    return None
-
-
-def for_execution(ex, record=None):
-    """The kernel over an Execution with its settings, recording every numeric signal (or those
-    named by ``record``).
-
-    Parameters
-    ----------
-    ex : orchestrator.execution.Execution
-        The execution, its instances instantiated.
-    record : sequence of int, optional
-        The signals recorded, as indices into ``ex.sig`` (default: all).
-
-    Returns
-    -------
-    Kernel
-        As :func:`build` returns it, over ``ex.sig``.
-    """
-    s = ex.settings
-    comps, order = components_of(ex)
-    return build(ex.sig, comps, order, s.master, s.start, s.step, s.divergence_limit,
-                 s.zero_first_inputs, np.arange(len(ex.sig)) if record is None else record)

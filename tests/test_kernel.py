@@ -8,7 +8,7 @@ so NaN and -0.0 too), at two levels:
 * the kernel's own API (:func:`kernel_and_python`): ``K.run`` in chunks on one Execution against
   ``Execution.step()`` on a twin: times, rows under record_every, the macro step reached, the
   signals where the run stopped, and how it stopped (the kernel's code read as the compiled
-  loop reads it, ``Execution._kernel_stopped``, against ``ended_by`` or the error's text);
+  loop reads it, ``loop.kernel_stopped``, against ``ended_by`` or the error's text);
 * whole runs through :func:`dobsim.orchestrator.simulate` (:func:`both_kernels`),
   ``kernel="python"`` against ``kernel="compiled"``.
 
@@ -23,7 +23,8 @@ import numpy as np
 import pytest
 
 from dobsim.orchestrator import kernel
-from dobsim.orchestrator.kernel import components_of
+from dobsim.orchestrator import loop, plan
+from dobsim.orchestrator.plan import components_of
 from dobsim.orchestrator import SimulationError, simulate
 from dobsim.orchestrator.execution import Execution, RunOptions
 from dobsim.orchestrator.fmu import FMUError
@@ -143,7 +144,7 @@ def kernel_and_python(path, master, steps=STEPS, chunk=64, every=1, setup=None, 
         error = None
         if code != kernel.OK:
             try:
-                ex._kernel_stopped(code, comp, detail)
+                loop.kernel_stopped(ex, code, comp, detail)
             except FMUError as err:
                 error = str(err)
         run = Stepped(code, k, times, rows, list(ex.instances)[comp] if comp >= 0 else None, detail,
@@ -277,7 +278,7 @@ def numbers_only(ex):
     """Leave out the Feedthroughs' String outputs (wired to nothing), which the kernel does not
     carry: both loops step the numbers alone."""
     for w in ex.wired.values():
-        w.out = [(p, d) for p, d in w.out if p.type != "String"]
+        w.out = [o for o in w.out if o.port.type != "String"]
 
 
 def typed(typed_ssp, master, order, steps, t_end=0.55, setup=None, **kw):
@@ -481,10 +482,10 @@ def test_a_divergence_in_an_fmi3_system_stops_both_kernels_alike(example_built, 
 def test_an_fmi3_type_the_kernel_does_not_carry_keeps_the_python_loop(example_built):
     ex = load(example_built / "ssp3" / "example" / "msd_pd.ssp", "jacobi", 1)
     try:
-        assert ex.kernel == "compiled" and kernel.unsupported(ex) is None
+        assert ex.kernel == "compiled" and plan.unsupported(ex) is None
         port = ex.wired["plant"].out[0][0]
         port.fmi_type = "UInt64"  # as _Wired lays out a UInt64 output: carried exactly by the Python loop
-        why = kernel.unsupported(ex)
+        why = plan.unsupported(ex)
         assert why.startswith("component 'plant': FMI 3.0 UInt64 signals (") and "\n" not in why
         with pytest.raises(ValueError, match="UInt64"):
             components_of(ex)
@@ -636,7 +637,7 @@ def test_an_fmi3_early_return_is_the_same_fault_in_both_kernels(tally_ssp, maste
         assert (code, k, comp) == (kernel.EARLY_RETURN, ref.k, 0) == (kernel.EARLY_RETURN, 4, 0)
         assert same(got, rows) and same(ex.sig, ref.sig) and (t, last) == (0.4, 0.45)
         with pytest.raises(FMUError) as err:
-            ex._kernel_stopped(code, comp, (t, last))  # as the compiled loop reads the stop
+            loop.kernel_stopped(ex, code, comp, (t, last))  # as the compiled loop reads the stop
         assert str(err.value) == str(want.value) and "earlyReturn at t=0.45" in str(err.value)
     finally:
         ref.close()

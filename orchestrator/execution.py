@@ -48,7 +48,7 @@ from dobsim.orchestrator.results import Result
 from dobsim.orchestrator.stopping import (_STOP, HUNG_GRACE, STOP_SIGNALS, Watchdog, request_stop,  # noqa: F401
                                           stop_on_signals)
 from dobsim.orchestrator.system import open_system, read_ssv, with_parameters
-from dobsim.orchestrator.wiring import NUMERIC, Wired, Wiring, driven_ports  # noqa: F401
+from dobsim.orchestrator.wiring import NUMERIC, Driven, Wired, Wiring  # noqa: F401
 from dobsim.orchestrator.wiring import ZERO as _ZERO
 from dobsim.errors import Interrupted, OutputError, SimulationError  # noqa: F401 (raised here)
 
@@ -154,7 +154,7 @@ class Execution:
         self.notes = [p.message if not p.element else f"{p.element}: {p.message}" for p in problems
                       if p.severity == "note"]
         s = self.settings = resolve_options(system, self.options)
-        self.system = system = self._parameterised(system, parameters, ssv, where)
+        self.system = system = _parameterised(system, s, parameters, ssv, where)
         o = self.options
         times, driven = inputs.drive(system, o.input) if o.input is not None else (None, {})
         wiring = self.wiring = Wiring(system, o.record)
@@ -174,7 +174,7 @@ class Execution:
         interface = me.interfaces({n: c.fmu for n, c in system.components.items()}, chosen)
         self.life.open(system, interface, solver, s)
         self.wired = wiring.wire(self.instances, driven)
-        self.driven = driven_ports(system, self.instances, driven)  # component -> [(Port, table, discrete)]
+        self.driven = Driven(system, self.instances, driven, times)
         self.input_times = times
         self.watch = Watch(s.divergence_limit)
         self.watchers = [self.watch]
@@ -187,36 +187,9 @@ class Execution:
                 self.kernel = "python"
                 self.notes.append(why)
 
-    def _parameterised(self, system, parameters, ssv, where):
-        """The system with the SSD's bindings (unless the convention drops them), the .ssv files
-        and the explicit parameters applied."""
-        if not self.settings.apply_bindings:
-            system = replace(system, components={n: replace(c, parameters={}) for n, c in system.components.items()})
-        base = system.base
-        for f in map(Path, ssv):
-            f = f if f.is_file() or not (base / f).is_file() else base / f
-            if not f.is_file():
-                found = base.rglob("*.ssv") if Path(system.path).suffix.lower() == ".ssp" else base.glob("*.ssv")
-                have = sorted(p.relative_to(base).as_posix() for p in found)
-                raise SSPError(f"--ssv {f}: no such parameter set; the system has "
-                               + (", ".join(have) if have else "no .ssv files"))
-            system = with_parameters(system, read_ssv(f), str(f))
-        return with_parameters(system, parameters, where)
-
     # --- the four operations the algorithms use ------------------------------------------
     def time(self, k):
-        """t_k = start + k h (never accumulated).
-
-        Parameters
-        ----------
-        k : int
-            Index of the macro step.
-
-        Returns
-        -------
-        float
-            t_k [s].
-        """
+        """t_k = start + k h [s] (never accumulated)."""
         return self.start + k * self.h
 
     def set_inputs(self, name, k=None):
@@ -230,39 +203,12 @@ class Execution:
         k : int, optional
             Index of the macro step (None during initialisation).
         """
-        w = self.wired[name]
-        zero = k == 0 and self.settings.zero_first_inputs
-        for port, src, fac, off, pos, objects in w.inp:
-            at = slice(None) if pos is None else pos
-            if objects:
-                if zero:
-                    new = [_ZERO[port.type]] * len(src)
-                else:
-                    new = [self.strings[i] for i in src]
-                    if port.type == "Real":  # a 64-bit integer into a Real input
-                        new = [float(v) * f + o for v, f, o in zip(new, fac, off)]
-                if pos is None:
-                    port.values[:] = new
-                else:
-                    for i, value in zip(pos, new):
-                        port.values[i] = value
-            elif zero:
-                port.values[at] = 0
-            elif port.type == "Real":
-                port.values[at] = self.sig[src] * fac + off
-            else:
-                port.values[at] = self.sig[src]
-            w.inst.write(port)
+        self.wired[name].set_inputs(self.sig, self.strings, k == 0 and self.settings.zero_first_inputs)
         self._drive(name, k)
 
     def _drive(self, name, k):
-        """Set a component's table-driven inputs to their values at t_k (initialisation: at
-        the start time, before an event there), as FMPy does."""
-        for port, table, discrete in self.driven.get(name, ()):
-            t = self.start if k is None else self.time(k)
-            value = inputs.value_at(t, self.input_times, table, discrete, after_event=k is not None)
-            port.values[slice(None) if port.pos is None else port.pos] = value
-            self.wired[name].inst.write(port)
+        """Set a component's table-driven inputs at t_k (initialisation, k None: at the start)."""
+        self.driven.set(name, self.start if k is None else self.time(k), after_event=k is not None)
 
     def do_step(self, name, t, h):
         """The doStep of one component; False (and :attr:`ended_by` set) when it ended the run
@@ -306,9 +252,7 @@ class Execution:
         name : str
             Name of the component.
         """
-        w = self.wired[name]
-        for port, _ in w.out:
-            w.inst.read(port)
+        self.wired[name].fetch()
 
     def publish(self, name, t):
         """Let the watchers see a component's outputs at time t, then make them the signals.
@@ -324,16 +268,7 @@ class Execution:
         for port in w.real_outs:
             for watch in self.watchers:
                 watch.published(name, port, t)
-        for port, dst in w.out:
-            values = port.values if port.pos is None else [port.values[i] for i in port.pos]
-            if isinstance(port.values, list):  # String, Binary
-                for i, s in zip(dst, values):
-                    self.strings[i] = s
-            elif port.fmi_type in ("Int64", "UInt64"):
-                for i, value in zip(dst, np.asarray(values).tolist()):
-                    self.strings[i] = value
-            else:
-                self.sig[dst] = values
+        w.publish(self.sig, self.strings)
 
     # --- life cycle (orchestrator.lifecycle) --------------------------------------------
     def initialize(self):
@@ -427,47 +362,62 @@ class Execution:
         dict
             What a Result's ``.meta`` holds (``"parameters"`` and ``"seeds"`` keyed ``component.variable``).
         """
-        s = self.settings
-        params = {f"{c}.{k}": v for c, comp in self.system.components.items() for k, v in comp.parameters.items()}
-        seeds = {k: v for k, v in params.items() if k.rsplit(".", 1)[-1].lower().startswith("seed")}
-        for name, comp in self.system.components.items():  # seeds left at their FMU defaults
-            for v in comp.fmu.variables:
-                key = f"{name}.{v.name}"
-                if v.causality == "parameter" and v.name.lower().startswith("seed") and key not in seeds:
-                    seeds[key] = int(v.start) if v.type == "Integer" else v.start
-        return {"system": self.system.name, "source": Path(self.system.path).name, "master": s.master,
-                "step": s.step, "start": s.start, "stop": s.stop, "order": self.order,
-                "rates": {n: r for n, r in s.rates.items() if r != 1}, "convention": s.convention,
-                "kernel": self.kernel, "parameters": params, "seeds": seeds}
+        return run_metadata(self.system, self.settings, self.order, self.kernel)
 
     # --- the loop (orchestrator.loop) -----------------------------------------------------
     def run(self, observers=(), flush_seconds=1.0, chunk_rows=4096):
-        """Initialise and step to the end, handing rows to the observers in chunks (at least
-        every ``flush_seconds`` of wall time). Returns how the run ended: 'done', 'snapshot' or
-        'ended' (a component ended the simulation; see :attr:`ended_by`).
-
-        Parameters
-        ----------
-        observers : sequence of Observer, optional
-            Who sees the rows.
-        flush_seconds : float, optional
-            Longest wall time between deliveries [s].
-        chunk_rows : int, optional
-            Rows buffered per delivery at most.
-
-        Returns
-        -------
-        str
-            ``"done"``, ``"snapshot"``, ``"ended"`` or ``"interrupted"`` (a stop was requested).
-
-        Raises
-        ------
-        FMUError
-            An FMU call failed or a signal diverged; the rows before are delivered first.
-        OutputError
-            An observer could not write its results (the others keep every row).
-        """
+        """Initialise and step to the end, handing rows to the observers; how the run ended
+        (``"done"``, ``"snapshot"``, ``"ended"``: see :attr:`ended_by`, or ``"interrupted"``).
+        The loop, its parameters and what it raises: :func:`orchestrator.loop.run`."""
         return loop.run(self, observers, flush_seconds, chunk_rows)
+
+
+def run_metadata(system, settings, order, kernel):
+    """What a Result's ``.meta`` holds: system, master, step, times, order, rates, convention,
+    the kernel, every parameter and every seed (``component.variable`` keys).
+
+    Parameters
+    ----------
+    system : orchestrator.system.System
+    settings : orchestrator.options.Settings
+    order : list of str
+        The master order.
+    kernel : str
+        The loop that runs ('compiled' or 'python').
+
+    Returns
+    -------
+    dict
+    """
+    s = settings
+    params = {f"{c}.{k}": v for c, comp in system.components.items() for k, v in comp.parameters.items()}
+    seeds = {k: v for k, v in params.items() if k.rsplit(".", 1)[-1].lower().startswith("seed")}
+    for name, comp in system.components.items():  # seeds left at their FMU defaults
+        for v in comp.fmu.variables:
+            key = f"{name}.{v.name}"
+            if v.causality == "parameter" and v.name.lower().startswith("seed") and key not in seeds:
+                seeds[key] = int(v.start) if v.type == "Integer" else v.start
+    return {"system": system.name, "source": Path(system.path).name, "master": s.master,
+            "step": s.step, "start": s.start, "stop": s.stop, "order": order,
+            "rates": {n: r for n, r in s.rates.items() if r != 1}, "convention": s.convention,
+            "kernel": kernel, "parameters": params, "seeds": seeds}
+
+
+def _parameterised(system, settings, parameters, ssv, where):
+    """The system with the SSD's bindings (unless the convention drops them), the .ssv files
+    and the explicit parameters applied."""
+    if not settings.apply_bindings:
+        system = replace(system, components={n: replace(c, parameters={}) for n, c in system.components.items()})
+    base = system.base
+    for f in map(Path, ssv):
+        f = f if f.is_file() or not (base / f).is_file() else base / f
+        if not f.is_file():
+            found = base.rglob("*.ssv") if Path(system.path).suffix.lower() == ".ssp" else base.glob("*.ssv")
+            have = sorted(p.relative_to(base).as_posix() for p in found)
+            raise SSPError(f"--ssv {f}: no such parameter set; the system has "
+                           + (", ".join(have) if have else "no .ssv files"))
+        system = with_parameters(system, read_ssv(f), str(f))
+    return with_parameters(system, parameters, where)
 
 
 # what a run writes into its folder (an earlier run's are replaced; anything else stops the run)

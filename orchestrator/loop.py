@@ -34,7 +34,15 @@ def run(ex, observers=(), flush_seconds=1.0, chunk_rows=4096):
     Returns
     -------
     str
-        ``"done"``, ``"snapshot"``, ``"ended"`` or ``"interrupted"``.
+        ``"done"``, ``"snapshot"``, ``"ended"`` (a component ended the simulation: ``ex.ended_by``)
+        or ``"interrupted"`` (a stop was requested).
+
+    Raises
+    ------
+    FMUError
+        An FMU call failed or a signal diverged; the rows before are delivered first.
+    OutputError
+        An observer could not write its results (the others keep every row).
     """
     s, o = ex.settings, ex.options
     out = Delivery(observers, ex.columns, ex.metadata(), ex.sig, ex.strings, ex.record, ex.record_strings,

@@ -114,6 +114,67 @@ class Wired:
                                   np.array([i[3] for i in items]), port.pos, objects))
 
 
+    def set_inputs(self, sig, strings, zero=False):
+        """Set the wired inputs from the signals and write them to the instance.
+
+        Parameters
+        ----------
+        sig : numpy.ndarray
+            The numeric signals.
+        strings : list
+            The object signals.
+        zero : bool, optional
+            Set 0 / false / empty instead (the first step under zero_first_inputs).
+        """
+        for port, src, fac, off, pos, objects in self.inp:
+            at = slice(None) if pos is None else pos
+            if objects:
+                if zero:
+                    new = [ZERO[port.type]] * len(src)
+                else:
+                    new = [strings[i] for i in src]
+                    if port.type == "Real":  # a 64-bit integer into a Real input
+                        new = [float(v) * f + o for v, f, o in zip(new, fac, off)]
+                if pos is None:
+                    port.values[:] = new
+                else:
+                    for i, value in zip(pos, new):
+                        port.values[i] = value
+            elif zero:
+                port.values[at] = 0
+            elif port.type == "Real":
+                port.values[at] = sig[src] * fac + off
+            else:
+                port.values[at] = sig[src]
+            self.inst.write(port)
+
+    def fetch(self):
+        """Read the outputs from the instance into their ports (not yet visible to the others)."""
+        for port, _ in self.out:
+            self.inst.read(port)
+
+    def publish(self, sig, strings):
+        """Make the ports' values the signals.
+
+        Parameters
+        ----------
+        sig : numpy.ndarray
+            The numeric signals, written in place.
+        strings : list
+            The object signals, written in place.
+        """
+        for port, dst in self.out:
+            values = port.values if port.pos is None else [port.values[i] for i in port.pos]
+            if isinstance(port.values, list):  # String, Binary
+                for i, s in zip(dst, values):
+                    strings[i] = s
+            elif port.fmi_type in ("Int64", "UInt64"):
+                for i, value in zip(dst, np.asarray(values).tolist()):
+                    strings[i] = value
+            else:
+                sig[dst] = values
+
+
 def observed(system, patterns):
     """{component: names of the variables other than outputs that ``patterns`` (globs on
     ``component.variable``) select to be recorded}; SSPError for a pattern that selects nothing."""
@@ -278,3 +339,43 @@ def driven_ports(system, instances, driven):
             port = inst.port(key[0], [v for v, _ in group], fill)
             out.setdefault(name, []).append((port, np.array([vals for _, vals in group]), not key[2]))
     return out
+
+
+class Driven:
+    """The inputs a table drives (:mod:`orchestrator.inputs`), set as FMPy sets them.
+
+    Parameters
+    ----------
+    system : orchestrator.system.System
+    instances : dict
+        {component: Instance}, opened.
+    driven : dict
+        {component: [(variable, values over the table's times)]}.
+    times : numpy.ndarray or None
+        The table's times [s].
+    """
+
+    def __init__(self, system, instances, driven, times):
+        self.instances, self.times = instances, times
+        self.ports = driven_ports(system, instances, driven)
+
+    def __bool__(self):
+        return bool(self.ports)
+
+    def set(self, name, t, after_event=True):
+        """Set a component's driven inputs to their values at ``t`` and write them.
+
+        Parameters
+        ----------
+        name : str
+            The component.
+        t : float
+            The time [s].
+        after_event : bool, optional
+            At a sample time, take the value after the event there (False: before it, as at
+            the start of initialisation).
+        """
+        for port, table, discrete in self.ports.get(name, ()):
+            value = inputs.value_at(t, self.times, table, discrete, after_event=after_event)
+            port.values[slice(None) if port.pos is None else port.pos] = value
+            self.instances[name].write(port)

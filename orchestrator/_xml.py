@@ -113,9 +113,28 @@ def schema_problems(root, name: str):
     list of str
         One message per violation; empty when the document is valid.
     """
+    return [f"line {e.line}: {e.message}" for e in schema_log(root, name)]
+
+
+def schema_log(root, name: str):
+    """lxml's error log entries (``level_name``, ``line``, ``column``, ``message``) of every
+    violation of the named schema; empty when the document is valid.
+
+    Parameters
+    ----------
+    root : lxml.etree._Element
+        Root element of the document to validate.
+    name : str
+        Schema name, as for :func:`schema_path` (compiled once, then cached).
+
+    Returns
+    -------
+    list
+        The entries, in lxml's order.
+    """
     if name not in _schemas:
         _schemas[name] = etree.XMLSchema(etree.parse(str(schema_path(name)), _parser()))
     xsd = _schemas[name]
     if xsd.validate(etree.ElementTree(root)):
         return []
-    return [f"line {e.line}: {e.message}" for e in xsd.error_log]
+    return list(xsd.error_log)

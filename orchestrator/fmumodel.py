@@ -15,6 +15,7 @@ scalars ``q[1]`` .. ``q[4]``.
 """
 from __future__ import annotations
 
+from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -286,6 +287,27 @@ def read_model_description(path, label=None):
     return root, P
 
 
+_SESSIONS = []  # the open read_once() blocks: {(resolved path, label): what read_fmu_root read}
+
+
+@contextmanager
+def read_once():
+    """Within this block an FMU file is parsed once per label: a second :func:`read_fmu` or
+    :func:`read_fmu_root` of the same file under the same label gives what the first read (the
+    SSP's reader and ``dobsim check``'s rules share one parse). Nested blocks share the outer one.
+
+    Yields
+    ------
+    dict
+        The reads of the block, ``{(resolved path, label): (FmuModel or None, root, problems)}``.
+    """
+    _SESSIONS.append(_SESSIONS[-1] if _SESSIONS else {})
+    try:
+        yield _SESSIONS[-1]
+    finally:
+        _SESSIONS.pop()
+
+
 def read_fmu(path, label=None):
     """Read an FMU file.
 
@@ -301,23 +323,55 @@ def read_fmu(path, label=None):
     (FmuModel or None, list of Problem)
         None when the FMU cannot be used at all; the problems say why.
     """
+    model, _, P = read_fmu_root(path, label)
+    return model, P
+
+
+def read_fmu_root(path, label=None):
+    """Read an FMU file, keeping the parsed modelDescription.xml also when the FMU cannot be used
+    (what ``dobsim check``'s rules read).
+
+    Parameters
+    ----------
+    path : str or Path
+        The .fmu archive.
+    label : str, optional
+        How problems name the file (default: the path).
+
+    Returns
+    -------
+    (FmuModel or None, lxml element or None, list of Problem)
+        The model (None when the FMU cannot be used), the parsed document (None when it does not
+        parse) and the problems.
+    """
     path = Path(path)
     label = label or str(path)
+    key = (str(path.resolve()), label)
+    if _SESSIONS and key in _SESSIONS[-1]:
+        model, root, P = _SESSIONS[-1][key]
+        return model, root, list(P)
+    model, root, P = _read_fmu_root(path, label)
+    if _SESSIONS:
+        _SESSIONS[-1][key] = (model, root, list(P))
+    return model, root, P
+
+
+def _read_fmu_root(path, label):
     root, P = read_model_description(path, label)
     if root is None:
-        return None, P
+        return None, None, P
     me_only = root.find("CoSimulation") is None and root.find("ModelExchange") is not None
     if root.find("CoSimulation") is None and not me_only:
         offers = [n for tag, n in (("ModelExchange", "Model Exchange"), ("ScheduledExecution", "Scheduled Execution"))
                   if root.find(tag) is not None]
-        return None, P + [Problem(label, "fmiModelDescription", "unsupported-feature",
+        return None, root, P + [Problem(label, "fmiModelDescription", "unsupported-feature",
                                   f"the FMU offers {' and '.join(offers) or 'no interface'} only (no CoSimulation "
                                   "element): dobsim hosts Co-Simulation and Model Exchange FMUs")]
     from fmpy import read_model_description as fmpy_read
     try:
         md = fmpy_read(str(path), validate=False)
     except Exception as err:  # fmpy raises plain Exceptions for illegal declarations
-        return None, P + [Problem(label, "modelDescription.xml", "fmpy-read", f"fmpy cannot read it: {err}")]
+        return None, root, P + [Problem(label, "modelDescription.xml", "fmpy-read", f"fmpy cannot read it: {err}")]
     # FMI 3.0: fmpy lists each <Alias> as a copy of its variable (same value reference); dobsim
     # keeps the variable once and resolves the alias's name to it
     aliases = {v.name: v.alias.name for v in md.modelVariables if getattr(v, "alias", None) is not None}
@@ -339,4 +393,4 @@ def read_fmu(path, label=None):
         P.append(Problem(label, "ModelVariables", "unsupported-feature",
                          f"FMI 3.0 clocks are not hosted by dobsim: Clock variable{'s' * (len(clocks) > 1)} "
                          + ", ".join(f'"{c}"' for c in clocks)))
-    return model, P
+    return model, root, P

@@ -45,6 +45,7 @@ from __future__ import annotations
 
 import argparse
 import hashlib
+import io
 import json
 import math
 import os
@@ -55,15 +56,16 @@ import sys
 import tempfile
 import threading
 import time
+from contextlib import nullcontext
 from dataclasses import asdict, replace
 from pathlib import Path
 
-from dobsim.orchestrator import archive
+from dobsim.orchestrator import _xml, archive
 from dobsim.orchestrator.check import fmi3 as check_fmi3
 from dobsim.orchestrator.check import report as check_report
 from dobsim.orchestrator.check.cache import check_cached
-from dobsim.orchestrator.fmumodel import read_fmu, read_model_description
-from dobsim.orchestrator.problems import Problem
+from dobsim.orchestrator.fmumodel import VERSIONS, read_fmu, read_fmu_root, read_once
+from dobsim.orchestrator.problems import Problem, SSPError
 from dobsim.orchestrator.system import open_system
 
 DYNAMIC_STEPS = 10
@@ -305,8 +307,9 @@ def elf_dynamic(path):
 
     Parameters
     ----------
-    path : str or pathlib.Path
-        The shared library (.so).
+    path : str, pathlib.Path or binary file object
+        The shared library (.so), or its bytes (e.g. ``io.BytesIO``: read from the archive, not
+        extracted).
 
     Returns
     -------
@@ -318,7 +321,7 @@ def elf_dynamic(path):
     from elftools.elf.elffile import ELFFile
     from elftools.elf.sections import SymbolTableSection
     defined, undefined, needed = set(), set(), []
-    with open(path, "rb") as f:
+    with (nullcontext(path) if hasattr(path, "read") else open(path, "rb")) as f:
         elf = ELFFile(f)
         for sec in elf.iter_sections():
             if isinstance(sec, SymbolTableSection) and sec.name == ".dynsym":
@@ -373,12 +376,14 @@ def check_binary(fmu):
                             f'modelIdentifier "{fmu.model_identifier}"')]
         if ext != ".so":
             return []
-        with tempfile.TemporaryDirectory(prefix="dobsim_check_") as tmp:
-            lib = archive.safe_extract(fmu.path, tmp, fmu.label) / entry
-            try:
-                defined, undefined, needed = elf_dynamic(lib)
-            except Exception as err:  # pyelftools raises ELFError and struct errors on junk
-                return [Problem(fmu.label, entry, "binary", f"cannot read the binary's symbol table: {err}")]
+        try:  # read from the archive, not extracted (within its size limits)
+            lib = io.BytesIO(archive.read_entry(zf, entry, fmu.label))
+        except SSPError as err:
+            return [Problem(fmu.label, entry, "binary", str(err).split(": ", 1)[-1])]
+        try:
+            defined, undefined, needed = elf_dynamic(lib)
+        except Exception as err:  # pyelftools raises ELFError and struct errors on junk
+            return [Problem(fmu.label, entry, "binary", f"cannot read the binary's symbol table: {err}")]
     P = []
     missing = [f for f in functions if f not in defined]
     if missing:
@@ -410,19 +415,49 @@ def check_fmu_static(path, label=None):
         :func:`check_binary`.
     """
     label = label or str(path)
-    root, P = read_model_description(path, label)
+    fmu, root, found = read_fmu_root(path, label)  # one parse (shared within read_once())
     if root is None:
-        return P
+        return found
+    # the archive and XSD problems come first; read_fmu_root adds unsupported-feature and fmpy-read
+    P = [p for p in found if p.rule not in (UNSUPPORTED, "fmpy-read")]
     rules = check_model_description(root, label)
-    fmu, found = read_fmu(path, label)
     found = [replace(p, severity="warning") if p.rule == UNSUPPORTED else p for p in found]
     P += [p for p in found if p.rule == UNSUPPORTED and fmu is not None]
     if fmu is None:  # fmpy's complaint repeats what the rules found, if they found it
         return P + rules + [p for p in found if p not in P and not (p.rule == "fmpy-read" and rules)]
-    from fmpy.validation import validate_fmu
-    P += [Problem(label, "modelDescription.xml", "fmpy-validate", msg) for msg in validate_fmu(str(path))
+    P += [Problem(label, "modelDescription.xml", "fmpy-validate", msg) for msg in fmpy_validation(fmu)
           if not _only_aliases(msg, fmu.aliases)]
     return P + rules + check_binary(fmu)
+
+
+def fmpy_validation(fmu):
+    """What ``fmpy.validation.validate_fmu`` reports, over the FMU as read once (its parsed
+    document and fmpy's ModelDescription) instead of reading the file twice more: backslashes in
+    archive paths, then (replacing them, as fmpy does) the XSD's errors or those of
+    ``validate_model_description`` (variable names, model structure).
+
+    Parameters
+    ----------
+    fmu : FmuModel
+        As :func:`read_fmu` reads it (``path``, ``root``, ``md``, ``fmi_version``).
+
+    Returns
+    -------
+    list of str
+        fmpy's messages.
+    """
+    from fmpy.validation import validate_model_description
+    with archive.open_zip(fmu.path, fmu.label) as zf:
+        problems = [f'The file path "{i.orig_filename}" contains a backslash.' for i in zf.filelist
+                    if "\\" in i.orig_filename]
+    errors = _xml.schema_log(fmu.root, VERSIONS[fmu.fmi_version])
+    if errors:
+        return ["%s (line %d, column %d): %s" % (e.level_name, e.line, e.column, e.message) for e in errors]
+    try:
+        found = validate_model_description(fmu.md, validate_variable_names=True, validate_model_structure=True)
+    except Exception as err:
+        return [str(err)]
+    return found or problems
 
 
 def _only_aliases(message, aliases):
@@ -712,7 +747,8 @@ def check_paths(paths, dynamic=True, strict=False, timeout=DYNAMIC_TIMEOUT):
     list of Problem
     """
     problems, fmus, files = [], {}, {}  # sha256 -> labels; sha256 -> file to check
-    with tempfile.TemporaryDirectory(prefix="dobsim_check_") as tmp:
+    # every FMU parsed once: an SSP's FMUs by its reader, their rules then reuse that read
+    with tempfile.TemporaryDirectory(prefix="dobsim_check_") as tmp, read_once():
         for i, p in enumerate(collect(paths)):
             if not p.exists():
                 problems.append(Problem(str(p), "", "path", "no such file or folder"))
@@ -728,7 +764,10 @@ def check_paths(paths, dynamic=True, strict=False, timeout=DYNAMIC_TIMEOUT):
                     files.setdefault(h, f)
             else:
                 problems.append(Problem(str(p), "", "path", "neither an .fmu nor an .ssp"))
-        per_hash = {h: check_fmu_static(files[h], "{label}") for h in fmus}
+        # checked under its first label (as the SSP's reader read it); the others are relabelled
+        per_hash = {h: [replace(q, file=q.file.replace(labels[0], "{label}", 1) if q.file.startswith(labels[0])
+                                else q.file) for q in check_fmu_static(files[h], labels[0])]
+                    for h, labels in fmus.items()}
         if dynamic:
             runnable = [h for h, probs in per_hash.items() if not any(
                 q.rule in ("archive", "archive-limits", "xml", "fmi-version", UNSUPPORTED, "fmpy-read",

@@ -128,6 +128,9 @@ class Execution:
     where : str or dict, optional
         Where ``parameters`` come from, named in messages: one label, or ``{name: label}``
         (default: "--param").
+    load_binaries : bool, optional
+        False: read, resolve and wire the system (columns, settings, metadata) without loading
+        any FMU binary; nothing can be run (a campaign's probe).
 
     Raises
     ------
@@ -136,19 +139,19 @@ class Execution:
         system is in ``err.problems``).
     """
 
-    def __init__(self, path, options=None, parameters=None, ssv=(), workdir=None, where=None):
+    def __init__(self, path, options=None, parameters=None, ssv=(), workdir=None, where=None, load_binaries=True):
         self.options = options or RunOptions()
         self.life = LifeCycle(workdir)
         self.workdir, self.instances, self.ended_by = self.life.workdir, self.life.instances, None
         # [doStep calls begun + returned, component index, t, kernel rows]: read by the watchdog
         self.progress = np.zeros(4)
         try:
-            self._load(path, parameters or {}, ssv, where or "--param")
+            self._load(path, parameters or {}, ssv, where or "--param", load_binaries)
         except BaseException:
             self.close()
             raise
 
-    def _load(self, path, parameters, ssv, where):
+    def _load(self, path, parameters, ssv, where, load_binaries=True):
         system, problems = open_system(path, self.workdir)
         raise_errors(problems)
         self.notes = [p.message if not p.element else f"{p.element}: {p.message}" for p in problems
@@ -172,13 +175,15 @@ class Execution:
         if chosen is None or isinstance(chosen, dict):
             chosen = {**system.experiment.interfaces, **(chosen or {})} or None
         interface = me.interfaces({n: c.fmu for n, c in system.components.items()}, chosen)
+        self.kernel = s.kernel
+        if not load_binaries:  # a probe: no dlopen in this process
+            return
         self.life.open(system, interface, solver, s)
         self.wired = wiring.wire(self.instances, driven)
         self.driven = Driven(system, self.instances, driven, times)
         self.input_times = times
         self.watch = Watch(s.divergence_limit)
         self.watchers = [self.watch]
-        self.kernel = s.kernel
         if s.kernel == "compiled":
             from dobsim.orchestrator import kernel, plan
             why = kernel.UNAVAILABLE or plan.unsupported(self) or (

@@ -198,12 +198,13 @@ def case_id(system_sha, parameters, ssv, options):
 
 def _probe(system, options, parameters, ssv, labels=None):
     """Names of the recorded signals and the seeds of the system loaded with these parameters
-    (read, wired and checked; nothing stepped). Any load error is raised as CampaignError."""
+    (read, resolved and checked; no FMU binary loaded: the workers load them). Any load error is
+    raised as CampaignError."""
     from dobsim.orchestrator.execution import Execution, RunOptions
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            ex = Execution(system, RunOptions(**options), parameters, ssv, where=labels)
+            ex = Execution(system, RunOptions(**options), parameters, ssv, where=labels, load_binaries=False)
     except TypeError as err:  # an option RunOptions does not have
         raise CampaignError(f"run options: {err}") from None
     except (ValueError, KeyError, OSError) as err:

@@ -246,7 +246,58 @@ class Port:
             self.values[offset[v.vr] + v.index] = value
 
 
-class Instance:
+class FmuState:
+    """Saving and restoring an instance's FMU state, serialized, over the version's state
+    functions (``STATE``: type, byte and function names) and the call choke point (``call``)."""
+
+    def get_state(self):
+        """The instance's serialized FMU state (bytes).
+
+        Returns
+        -------
+        bytes
+            The serialized state.
+
+        Raises
+        ------
+        FMUError
+            The FMU cannot get and serialize its state, or a state call failed.
+        """
+        m, f = self.fmu_model, self.STATE
+        if not (m.can_get_set_state and m.can_serialize_state):
+            raise FMUError(f"component {self.name!r} cannot save its state (canGetAndSetFMUstate / "
+                           "canSerializeFMUstate is false)")
+        state = f["type"]()
+        self.call(f["get"], ctypes.byref(state))
+        size = ctypes.c_size_t()
+        self.call(f["size"], state, ctypes.byref(size))
+        data = (f["byte"] * size.value)()
+        self.call(f["serialize"], state, data, size)
+        self.call(f["free"], ctypes.byref(state))
+        return bytes(data)
+
+    def set_state(self, data):
+        """Restore a serialized FMU state (as :meth:`get_state` returns it).
+
+        Parameters
+        ----------
+        data : bytes
+            The serialized state.
+
+        Raises
+        ------
+        FMUError
+            The FMU returned a status above fmi2Warning.
+        """
+        f = self.STATE
+        state = f["type"]()
+        buf = (f["byte"] * len(data)).from_buffer_copy(data)
+        self.call(f["deserialize"], buf, len(data), ctypes.byref(state))
+        self.call(f["set"], state)
+        self.call(f["free"], ctypes.byref(state))
+
+
+class Instance(FmuState):
     """What an FMI 2.0 and an FMI 3.0 co-simulation instance share: the unpacked FMU and its loaded
     library, the log, the one call choke point (:meth:`call`, :meth:`fault`), ports, single values
     and the FMU state. :class:`Instance2` and :class:`Instance3` are the two versions.
@@ -306,28 +357,13 @@ class Instance:
 
     @property
     def error_counter(self):
-        """Address of the C int64 counting the error-level messages logged (the compiled kernel
-        reads it around each doStep)."""
+        """Address of the C int64 counting the error-level messages logged (read by compiled callers)."""
         return ctypes.addressof(self.errors_logged)
 
     def addresses(self, names):
-        """Addresses of FMI functions in the FMU's library.
-
-        Parameters
-        ----------
-        names : sequence of str
-            The functions, e.g. ``("fmi2DoStep",)``.
-
-        Returns
-        -------
-        tuple of int
-            One address per name (0: the library does not export it).
-        """
-        out = []
-        for name in names:
-            fn = getattr(self.slave.dll, name, None)
-            out.append(0 if fn is None else ctypes.cast(fn, ctypes.c_void_p).value)
-        return tuple(out)
+        """Addresses of the named FMI functions in the FMU's library (0: not exported), as a tuple."""
+        fns = [getattr(self.slave.dll, name, None) for name in names]
+        return tuple(0 if fn is None else ctypes.cast(fn, ctypes.c_void_p).value for fn in fns)
 
     def fault(self, what, status):
         """Raise the :class:`FMUError` of a failed call (the choke point of every failure).
@@ -507,53 +543,6 @@ class Instance:
         if var.type == "Binary":  # a start value is hex text (FMI 3.0 2.4.7.6)
             return bytes.fromhex(value) if isinstance(value, str) else bytes(value)
         return PYTHON[var.type](int(value) if var.type in ("Integer", "Enumeration") else value)
-
-    # --- FMU state ------------------------------------------------------------------------
-    def get_state(self):
-        """The instance's serialized FMU state (bytes).
-
-        Returns
-        -------
-        bytes
-            The serialized state.
-
-        Raises
-        ------
-        FMUError
-            The FMU cannot get and serialize its state, or a state call failed.
-        """
-        m, f = self.fmu_model, self.STATE
-        if not (m.can_get_set_state and m.can_serialize_state):
-            raise FMUError(f"component {self.name!r} cannot save its state (canGetAndSetFMUstate / "
-                           "canSerializeFMUstate is false)")
-        state = f["type"]()
-        self.call(f["get"], ctypes.byref(state))
-        size = ctypes.c_size_t()
-        self.call(f["size"], state, ctypes.byref(size))
-        data = (f["byte"] * size.value)()
-        self.call(f["serialize"], state, data, size)
-        self.call(f["free"], ctypes.byref(state))
-        return bytes(data)
-
-    def set_state(self, data):
-        """Restore a serialized FMU state (as :meth:`get_state` returns it).
-
-        Parameters
-        ----------
-        data : bytes
-            The serialized state.
-
-        Raises
-        ------
-        FMUError
-            The FMU returned a status above fmi2Warning.
-        """
-        f = self.STATE
-        state = f["type"]()
-        buf = (f["byte"] * len(data)).from_buffer_copy(data)
-        self.call(f["deserialize"], buf, len(data), ctypes.byref(state))
-        self.call(f["set"], state)
-        self.call(f["free"], ctypes.byref(state))
 
 
 class Instance2(Instance):

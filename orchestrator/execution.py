@@ -49,7 +49,7 @@ from dobsim.orchestrator.stopping import (_STOP, HUNG_GRACE, STOP_SIGNALS, Watch
                                           stop_on_signals)
 from dobsim.orchestrator.system import open_system, read_ssv, with_parameters
 from dobsim.orchestrator.wiring import NUMERIC, Driven, Wired, Wiring  # noqa: F401
-from dobsim.orchestrator.wiring import ZERO as _ZERO
+from dobsim.orchestrator.wiring import ZERO as _ZERO  # noqa: F401 (earlier releases import these from here)
 from dobsim.errors import Interrupted, OutputError, SimulationError  # noqa: F401 (raised here)
 
 _Watchdog, _Wired = Watchdog, Wired  # the names of earlier releases

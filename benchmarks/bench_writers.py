@@ -7,7 +7,9 @@ mcap package's own Writer (run on demand):
    interleaved): seconds in memory only (no rows kept) and writing both files, for this
    checkout, for this checkout with the plain-Python row text (what a machine without a C
    compiler gets), and for --other, another dobsim checkout (e.g. an earlier commit, its
-   compiled extensions built or copied in place).
+   compiled extensions built or copied in place; imported through a tree of links that maps its
+   folders to dobsim's packages as pyproject.toml does, so the installed dobsim is not used).
+   Pinned to one core the writer thread cannot overlap the stepping (--cores 0,1 lets it).
 2. One block of rows (7 channels of 10 fields) as JSON messages in MCAP: json.dumps per message
    into ``mcap.writer.Writer`` against dobsim's row text into ``McapFile``; µs per message.
 """
@@ -17,7 +19,9 @@ import json
 import os
 import subprocess
 import sys
+import tempfile
 import time
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -42,11 +46,26 @@ with tempfile.TemporaryDirectory() as out:
 """
 
 
-def run(checkout, ssp, stop, files, plain=False):
-    """Seconds of one run in a fresh process on core 0."""
-    out = subprocess.run(["taskset", "-c", "0", sys.executable, "-c", CHILD, str(ssp), str(stop), str(int(files)),
-                          str(int(plain))], capture_output=True, text=True, check=True, cwd=checkout,
-                         env={**os.environ, "PYTHONPATH": str(checkout)})
+def package_tree(checkout, into):
+    """A folder that imports ``dobsim`` from ``checkout``: links mapping its folders to the
+    packages as its pyproject.toml's package-dir does (PYTHONPATH comes before the installed
+    editable dobsim)."""
+    dirs = tomllib.loads((checkout / "pyproject.toml").read_text())["tool"]["setuptools"]["package-dir"]
+    root = into / "dobsim"
+    root.mkdir(parents=True)
+    for entry in (checkout / dirs["dobsim"]).iterdir():
+        (root / entry.name).symlink_to(entry)
+    for package, folder in dirs.items():
+        if package != "dobsim":
+            (root / package.split(".", 1)[1]).symlink_to(checkout / folder)
+    return into
+
+
+def run(tree, ssp, stop, files, plain=False, cores="0"):
+    """Seconds of one run in a fresh process on ``cores``."""
+    out = subprocess.run(["taskset", "-c", cores, sys.executable, "-c", CHILD, str(ssp), str(stop), str(int(files)),
+                          str(int(plain))], capture_output=True, text=True, check=True, cwd=tree,
+                         env={**os.environ, "PYTHONPATH": str(tree)})
     return float(out.stdout.split()[-1])
 
 
@@ -90,13 +109,27 @@ def main():
     ap.add_argument("--other", help="another dobsim checkout to compare with")
     ap.add_argument("--stop", type=float, default=10.0)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--systems", nargs="+", default=SYSTEMS, help="systems under --build/ssp (default: %(default)s)")
+    ap.add_argument("--cores", default="0", help="taskset's core list for each run (default: %(default)s)")
     args = ap.parse_args()
     here = Path(__file__).resolve().parents[1]
-    variants = [("this", here, False), ("this, plain text", here, True)]
-    if args.other:
-        variants.append(("other", Path(args.other).resolve(), False))
-    print(f"seconds for {args.stop:g} s simulated, in memory / writing both files (best of {args.repeat})")
-    for name in SYSTEMS:
+    with tempfile.TemporaryDirectory() as tmp:
+        variants = [("this", package_tree(here, Path(tmp) / "this"), False)]
+        variants.append(("this, plain text", variants[0][1], True))
+        if args.other:
+            variants.append(("other", package_tree(Path(args.other).resolve(), Path(tmp) / "other"), False))
+        table(args, variants)
+    block = messages_block()
+    old = min(per_message_mcap_writer(*block) for _ in range(args.repeat))
+    new = min(per_message_mcapfile(*block) for _ in range(args.repeat))
+    print(f"\nJSON message into MCAP (10 fields): mcap Writer + json.dumps {old:.2f} µs, "
+          f"McapFile + row text {new:.2f} µs ({old / new:.1f}× faster)")
+
+
+def table(args, variants):
+    print(f"seconds for {args.stop:g} s simulated, in memory / writing both files (best of {args.repeat}, "
+          f"cores {args.cores})")
+    for name in args.systems:
         ssp = Path(args.build).resolve() / "ssp" / name
         best = {}
         for _ in range(args.repeat):
@@ -105,15 +138,10 @@ def main():
                     if plain and not files:
                         continue
                     key = (label, files)
-                    best[key] = min(best.get(key, np.inf), run(checkout, ssp, args.stop, files, plain))
+                    best[key] = min(best.get(key, np.inf), run(checkout, ssp, args.stop, files, plain, args.cores))
         memory = {label: best.get((label, False), best[("this", False)]) for label, _, _ in variants}
         print(f"{name:20} " + "  ".join(f"{label}: {memory[label]:.2f} / {best[label, True]:.2f} "
                                         f"({best[label, True] / memory[label] - 1:+.0%})" for label, _, _ in variants))
-    block = messages_block()
-    old = min(per_message_mcap_writer(*block) for _ in range(args.repeat))
-    new = min(per_message_mcapfile(*block) for _ in range(args.repeat))
-    print(f"\nJSON message into MCAP (10 fields): mcap Writer + json.dumps {old:.2f} µs, "
-          f"McapFile + row text {new:.2f} µs ({old / new:.1f}× faster)")
 
 
 if __name__ == "__main__":

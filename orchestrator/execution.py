@@ -1134,7 +1134,7 @@ class Execution:
             remove_unpacked()
             os._exit(1 if signum is None else 128 + signum)
 
-        status, message = "fault", ""  # a stop requested while loading ends the run at once
+        status, message, completed = "fault", "", False  # a stop requested while loading ends the run at once
         watchdog = None
         if s.step_timeout is not None or _STOP["wakeup"] is not None:
             watchdog = _Watchdog(self.progress, s.step_timeout, take_over)
@@ -1172,6 +1172,7 @@ class Execution:
             elif o.save_state_at is not None:
                 self.snapshot = self.save_state()
             deliver()
+            completed = True
             return status
         except (FMUError, OutputError) as err:
             message = str(err)
@@ -1187,7 +1188,12 @@ class Execution:
             except OutputError:
                 pass  # already raised, or raised by the loop's own deliver
             for ob in alive:
-                ob.finished(status, message)
+                try:
+                    ob.finished(status, message)
+                except OSError as err:  # a writer thread's last rows: a full disk, say
+                    failures.append(f"cannot write {getattr(ob, 'path', type(ob).__name__)}: {err.strerror or err}")
+            if failures and completed:
+                raise OutputError(failures[0])
 
 
 # what a run writes into its folder (an earlier run's are replaced; anything else stops the run)

@@ -14,6 +14,13 @@ that), and ``finished(status, message)`` once, also after a fault or an interrup
   :func:`~orchestrator.results.read_mcap` reads back), log_time in ns (of time - start when the start time is
   negative: MCAP times are unsigned), and a ``dobsim`` metadata record.
 * :class:`Progress`: a progress bar over macro steps.
+
+The two file writers format and write on a thread of their own (:class:`BlockWriter`): the
+stepping thread hands each chunk over (a copy) and steps on while the rows are formatted (the
+compiled row text releases the GIL while it formats), compressed and written. ``finished``
+waits until every row handed over is on disk, so a fault, a stop signal or the hung-FMU watchdog
+still keeps every row; a failed write (a full disk) is raised, as OSError, at the next chunk or
+by ``finished``.
 * :class:`Summary`: only the row count and the last time (bounded memory for any run length).
 """
 from __future__ import annotations
@@ -21,6 +28,9 @@ from __future__ import annotations
 import csv
 import io
 import json
+import os
+import queue
+import threading
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -130,10 +140,87 @@ class Summary(Observer):
         self.last = float(times[-1]) if len(times) else self.last
 
 
+def _cores():
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # no affinity on this platform
+        return os.cpu_count() or 1
+
+
+# Formatting without the GIL costs about twice the CPU time (printf and strtod against CPython's
+# dtoa, measured): worth it only where the writer thread has a core besides the stepping thread's.
+GIL_FREE = _cores() > 1
+
+
+class BlockWriter:
+    """A thread that writes the blocks of rows handed to it, in order.
+
+    Parameters
+    ----------
+    name : str
+        The thread's name.
+    write : callable
+        ``write(times, data, strings, k)``, called on the thread for each block.
+    depth : int, optional
+        Blocks waiting at most: the stepping thread waits when the disk is slower than the run
+        (memory stays bounded).
+    """
+
+    def __init__(self, name, write, depth=4):
+        self._write, self.error = write, None
+        self._queue = queue.Queue(maxsize=depth)
+        self._thread = threading.Thread(target=self._loop, name=name, daemon=True)
+        self._thread.start()
+
+    def _loop(self):
+        while (block := self._queue.get()) is not None:
+            if self.error is None:  # after a failure the blocks are dropped: the file ends at whole rows
+                try:
+                    self._write(*block)
+                except BaseException as err:
+                    self.error = err
+
+    def put(self, times, data, strings, k):
+        """Hand a block over (the arrays are copied: the run reuses its buffers).
+
+        Parameters
+        ----------
+        times, data, strings, k
+            As in :meth:`Observer.recorded`.
+
+        Raises
+        ------
+        OSError
+            An earlier block could not be written.
+        """
+        self._raise()
+        self._queue.put((np.array(times, dtype=float), np.array(data, dtype=float),
+                         {n: list(v) for n, v in strings.items()}, k))
+
+    def close(self):
+        """Write what is waiting and end the thread.
+
+        Raises
+        ------
+        OSError
+            A block could not be written.
+        """
+        if self._thread.is_alive():
+            self._queue.put(None)
+            self._thread.join()
+        self._raise()
+
+    def _raise(self):
+        if self.error is not None:
+            err, self.error = self.error, None
+            raise err
+
+
 class CsvWriter(Observer):
     def __init__(self, out_dir):
         self.out_dir = Path(out_dir)
         self._f = None
+        self._writer = None
 
     def started(self, columns, meta):
         """Write results.units.csv and the header of results.csv (kept open).
@@ -155,6 +242,7 @@ class CsvWriter(Observer):
         self._kinds = list(columns.string_kinds) or ["String"] * len(self._strings)
         self._f = open(self.path, "wb", buffering=0)
         self._write((",".join(header) + "\n").encode())
+        self._writer = BlockWriter("dobsim-csv", self._rows)
 
     def _write(self, data):
         """Append whole rows or nothing: a failed write (a full disk) is cut back."""
@@ -168,7 +256,8 @@ class CsvWriter(Observer):
             raise
 
     def recorded(self, times, data, strings, k):
-        """Append the rows to results.csv (%.17g; whole rows or nothing).
+        """Hand the rows to the writer thread, which appends them to results.csv (%.17g; whole
+        rows or nothing).
 
         Parameters
         ----------
@@ -178,12 +267,14 @@ class CsvWriter(Observer):
         Raises
         ------
         OSError
-            A write failed (results.csv is cut back to its last whole row).
+            An earlier write failed (results.csv is cut back to its last whole row).
         """
-        if not len(times):
-            return
+        if len(times):
+            self._writer.put(times, data, strings, k)
+
+    def _rows(self, times, data, strings, k):
         if not self._strings:
-            self._write(csv_rows(times, data))
+            self._write(csv_rows(times, data, GIL_FREE))
             return
         text = io.StringIO()
         w = csv.writer(text, quoting=csv.QUOTE_MINIMAL, lineterminator="\n")
@@ -194,16 +285,26 @@ class CsvWriter(Observer):
         self._write(text.getvalue().encode())
 
     def finished(self, status, message=""):
-        """Close results.csv.
+        """Write the rows handed over and close results.csv.
 
         Parameters
         ----------
         status, message
             As in :class:`Observer`.
+
+        Raises
+        ------
+        OSError
+            A write failed (results.csv is cut back to its last whole row).
         """
-        if self._f is not None:
-            self._f.close()
-            self._f = None
+        try:
+            if self._writer is not None:
+                self._writer, writer = None, self._writer
+                writer.close()
+        finally:
+            if self._f is not None:
+                self._f.close()
+                self._f = None
 
 
 def _hex(value):
@@ -224,6 +325,7 @@ class McapWriter(Observer):
     def __init__(self, out_dir):
         self.path = Path(out_dir) / "results.mcap"
         self._f = None
+        self._writer = None
 
     def started(self, columns, meta):
         """Open results.mcap: one JSON-schema channel per component, the metadata record.
@@ -247,6 +349,7 @@ class McapWriter(Observer):
                                        for k, v in meta.items()})
         self._seq = 0
         self._origin = min(0.0, float(meta.get("start", 0.0)))  # MCAP times are unsigned
+        self._writer = BlockWriter("dobsim-mcap", self._rows)
 
     def _property(self, columns, typ, key):
         """A field's JSON schema: its type, and its unit and FMI type (read back by read_mcap)."""
@@ -258,36 +361,52 @@ class McapWriter(Observer):
         return prop
 
     def recorded(self, times, data, strings, k):
-        """One message per component and row (log_time in ns), written as whole chunks.
+        """Hand the rows to the writer thread: one message per component and row (log_time in
+        ns), written as whole chunks.
 
         Parameters
         ----------
         times, data, strings, k
             As in :class:`Observer`.
+
+        Raises
+        ------
+        OSError
+            An earlier write failed (the file ends at its last whole chunk).
         """
+        if len(times):
+            self._writer.put(times, data, strings, k)
+
+    def _rows(self, times, data, strings, k):
         n = len(times)
-        if not n:
-            return
-        times = np.asarray(times, dtype=float)
-        messages = [(cid, json_messages(times, data, strings, layout)) for cid, layout in self._channels]
+        messages = [(cid, json_messages(times, data, strings, layout, GIL_FREE)) for cid, layout in self._channels]
         log_times = np.rint((times - self._origin) * 1e9).astype(np.uint64)
         self._mcap.rows(log_times, np.arange(self._seq, self._seq + n), messages)
         self._seq += n
 
     def finished(self, status, message=""):
-        """Finish and close results.mcap.
+        """Write the rows handed over, finish and close results.mcap.
 
         Parameters
         ----------
         status, message
             As in :class:`Observer`.
+
+        Raises
+        ------
+        OSError
+            A write failed (the file ends at its last whole chunk, without a summary).
         """
-        if self._f is not None:
-            try:
-                self._mcap.finish()
-            finally:
-                self._f.close()
-                self._f = None
+        if self._f is None:
+            return
+        try:
+            if self._writer is not None:
+                self._writer, writer = None, self._writer
+                writer.close()
+            self._mcap.finish()
+        finally:
+            self._f.close()
+            self._f = None
 
 
 class Progress(Observer):

@@ -2,7 +2,8 @@
 the MCAP Message records that carry them.
 
 Writing the results was as costly as stepping a 7-component system (every value is formatted
-once per file), so the compiled ``orchestrator._rowtext`` (built at install, optional) does it;
+once per file), so the compiled ``orchestrator._rowtext`` (built at install, optional) does it,
+with the GIL or, for a writer thread with a core of its own, without (``gil_free``);
 the ``_reference_*`` functions here are the plain-Python definition of the same output, used
 where the extension is not built and for String fields, and tested byte for byte against it.
 """
@@ -66,7 +67,7 @@ def _block(times, data):
     return np.ascontiguousarray(times, dtype=np.float64), np.ascontiguousarray(data, dtype=np.float64)
 
 
-def csv_rows(times, data):
+def csv_rows(times, data, gil_free=False):
     """CSV text of rows: ``t,v1,...,vm`` with ``%.17g``, one line each.
 
     Parameters
@@ -75,6 +76,9 @@ def csv_rows(times, data):
         Simulation times [s].
     data : array_like, shape (n, m)
         The numeric columns.
+    gil_free : bool, optional
+        Format without holding the GIL (the same text, by the C library's printf; more CPU
+        time, but a writer thread then overlaps the stepping thread).
 
     Returns
     -------
@@ -83,7 +87,7 @@ def csv_rows(times, data):
     times, data = _block(times, data)
     if _rowtext is None:
         return _reference_csv_rows(times, data)
-    return _rowtext.csv_rows(times, data, data.shape[1])
+    return _rowtext.csv_rows(times, data, data.shape[1], gil_free)
 
 
 def _reference_csv_rows(times, data):
@@ -92,7 +96,7 @@ def _reference_csv_rows(times, data):
     return text.getvalue().encode()
 
 
-def json_messages(times, data, strings, layout):
+def json_messages(times, data, strings, layout, gil_free=False):
     """One JSON message per row, byte for byte what ``json.dumps`` writes.
 
     Parameters
@@ -105,6 +109,8 @@ def json_messages(times, data, strings, layout):
         The String columns (each of length n).
     layout : MessageLayout
         The message's fields.
+    gil_free : bool, optional
+        Format without holding the GIL (as in :func:`csv_rows`).
 
     Returns
     -------
@@ -113,7 +119,8 @@ def json_messages(times, data, strings, layout):
     times, data = _block(times, data)
     if _rowtext is None or any(k in ("String", "Binary", "Int64") for k in layout.kinds):
         return _reference_json_messages(times, data, strings, layout)
-    return _rowtext.json_messages(times, data, data.shape[1], layout._parts, layout._codes, tuple(layout.keys))
+    return _rowtext.json_messages(times, data, data.shape[1], layout._parts, layout._codes, tuple(layout.keys),
+                                  gil_free)
 
 
 def _json_values(values, kind):

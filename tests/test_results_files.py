@@ -1,8 +1,10 @@
-"""The result files' writers: the compiled row text against its plain-Python definition, and
-dobsim's block MCAP writer against the mcap package's reader and its Writer."""
+"""The result files' writers: the compiled row text against its plain-Python definition (with
+and without the GIL), the writer thread, and dobsim's block MCAP writer against the mcap
+package's reader and its Writer."""
 import io
 import json
 import struct
+import time
 
 import numpy as np
 import pytest
@@ -14,6 +16,7 @@ from mcap.writer import Writer
 
 from dobsim.orchestrator import rowtext, simulate
 from dobsim.orchestrator.mcapfile import McapFile
+from dobsim.orchestrator.observers import BlockWriter
 from dobsim.orchestrator.results import read_csv
 from dobsim.orchestrator.rowtext import MessageLayout
 
@@ -34,11 +37,12 @@ def block(n=400, m=12, seed=3):
     return np.cumsum(rng.random(n)) * 1e-3, data
 
 
-def test_the_compiled_csv_rows_equal_numpys_savetxt():
+@pytest.mark.parametrize("gil_free", [False, True])
+def test_the_compiled_csv_rows_equal_numpys_savetxt(gil_free):
     if rowtext._rowtext is None:
         pytest.skip("dobsim.orchestrator._rowtext is not built here")
     t, data = block()
-    fast = rowtext.csv_rows(t, data)
+    fast = rowtext.csv_rows(t, data, gil_free)
     assert fast == rowtext._reference_csv_rows(t, data)
     back = np.loadtxt(io.BytesIO(fast), delimiter=",")
     np.testing.assert_array_equal(back, np.column_stack([t, data]))  # %.17g round-trips, NaN included
@@ -49,7 +53,8 @@ LAYOUT = MessageLayout(names=("x", "n", "on", 'q"1', "100%", "ü", "e"),
                        keys=(0, 1, 2, 3, 4, 1, 5))
 
 
-def test_json_messages_are_what_json_dumps_writes():
+@pytest.mark.parametrize("gil_free", [False, True])
+def test_json_messages_are_what_json_dumps_writes(gil_free):
     t, data = block()
     expected = []
     for i in range(len(t)):
@@ -57,7 +62,50 @@ def test_json_messages_are_what_json_dumps_writes():
                'q"1': float(data[i, 3]), "100%": float(data[i, 4]), "ü": int(data[i, 1]), "e": float(data[i, 5])}
         expected.append(json.dumps(msg).encode())
     assert rowtext._reference_json_messages(t, data, {}, LAYOUT) == expected
-    assert rowtext.json_messages(t, data, {}, LAYOUT) == expected   # the compiled path where built
+    assert rowtext.json_messages(t, data, {}, LAYOUT, gil_free) == expected   # the compiled path where built
+
+
+def test_the_float_text_formatted_without_the_gil_is_repr():
+    """The writer thread's JSON numbers: the shortest digits by printf and strtod, against
+    CPython's own repr on every power of two and its neighbours (where the rounding interval is
+    lopsided), random bit patterns, short decimals and the times of a run."""
+    if rowtext._rowtext is None:
+        pytest.skip("dobsim.orchestrator._rowtext is not built here")
+    rng = np.random.default_rng(7)
+    pow2 = 2.0 ** np.arange(-1074, 1024)
+    bits = rng.integers(0, 2 ** 63, 60000, dtype=np.int64).view(np.float64)
+    short = [round(float(x), int(d)) for x, d in zip(rng.standard_normal(20000) * 10.0 ** rng.integers(-8, 20, 20000),
+                                                     rng.integers(0, 12, 20000))]
+    values = np.concatenate([pow2, np.nextafter(pow2, 0), np.nextafter(pow2, np.inf), bits, -bits, short,
+                             np.arange(20000) * 1e-4, rng.integers(-10 ** 17, 10 ** 17, 5000).astype(float)])
+    values = values[np.isfinite(values)].tolist()
+    wrong = [v for v in values if rowtext._rowtext.repr_text(v) != repr(v)]
+    assert not wrong, [(repr(v), rowtext._rowtext.repr_text(v)) for v in wrong[:5]]
+
+
+def test_a_failed_write_on_the_writer_thread_is_raised_with_the_next_block_and_at_close():
+    written = []
+
+    def write(times, data, strings, k):
+        if k == 2:
+            raise OSError(28, "No space left on device")
+        written.append(k)
+
+    writer = BlockWriter("test-writer", write)
+    rows = np.zeros((3, 2))
+    writer.put(np.arange(3.0), rows, {}, 1)
+    rows[:] = 1.0  # the run reuses its buffer: the block handed over is a copy
+    writer.put(np.arange(3.0), rows, {}, 2)
+    with pytest.raises(OSError, match="No space left on device"):
+        for k in range(3, 100):  # raised once the thread has met it
+            writer.put(np.arange(3.0), rows, {}, k)
+            time.sleep(0.01)
+    writer.close()  # reported once
+    assert written == [1]
+    failing = BlockWriter("test-writer", write)
+    failing.put(np.arange(3.0), rows, {}, 2)
+    with pytest.raises(OSError, match="No space left on device"):
+        failing.close()
 
 
 def test_the_compiled_mcap_message_records_equal_their_definition():

@@ -5,7 +5,7 @@ here with pythonfmu; (b) dobsim's example (5 FMUs); (c) a loop of two C FMUs (Ga
 tests/cfmu), compiled here; (d) the main system of each paper (oadp/oadp, qcm/s2_dob,
 flexjoint/c3, liu2024/s2). Engines: dobsim with the Python and the compiled kernel, ecos
 in-process (ecospy), libcosim (libcosimpy), FMPy ``simulate_ssp``, and the direct loop without
-FMI where one exists (ssp/*/direct.py).
+FMI where one exists (studies/*/direct.py, bench_example.direct).
 
 Method: every (case, engine) runs in its own fresh Python process pinned to one core
 (``taskset -c 0``), best of --repeat runs in that process; the ratios come from this one run.

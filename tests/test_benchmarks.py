@@ -4,6 +4,7 @@ scripts, measured side by side in one run, never in timed tests. The scripts tha
 example system run in the fast lane; those that need the paper systems take the `built`
 fixture (the full lane).
 """
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -22,7 +23,7 @@ def run(script, *args, timeout=300):
 
 
 def test_every_benchmark_script_has_a_smoke_run():
-    scripts = {p.name for p in BENCH.glob("*.py")} - {"timing.py", "StockMassSpringDamper.py"}
+    scripts = {p.name for p in BENCH.glob("*.py")} - {"timing.py", "StockMassSpringDamper.py", "tables.py"}
     # test_package.py runs bench_startup, bench_session and bench_me on a tiny size
     covered = {s for s, *_ in FAST} | {s for s, *_ in FULL} | {"bench_startup.py", "bench_session.py", "bench_me.py"}
     assert scripts == covered
@@ -34,6 +35,7 @@ FAST = [  # (script, arguments, a line the table must have); {build}: a `dobsim 
                        "--systems", "example/msd_pd"), "example/msd_pd"),
     ("bench_memory.py", ("--build", "{build}", "--system", "example/msd_pd", "--stops", 0.02, 0.04),
      "peak RSS ratio"),
+    ("bench_short.py", ("--build", "{build}", "--repeat", 1), "fmpy simulate"),
 ]
 FULL = [
     ("bench_engines.py", ("--build", "{build}", "--repeat", 1, "--steps", 50, "--paper-steps", 10), "direct"),
@@ -61,3 +63,39 @@ def test_example_benchmarks_run_on_a_tiny_size(example_built, script, args, line
 @pytest.mark.parametrize("script, args, line", FULL, ids=[s for s, *_ in FULL])
 def test_paper_benchmarks_run_on_a_tiny_size(built, script, args, line):
     assert line in run(script, *_args(args, built))
+
+
+def test_tables_rewrites_the_marked_sections_with_the_scripts_output(example_built, tmp_path):
+    doc = tmp_path / "performance.md"
+    doc.write_text("# Performance\n\ntext kept\n\n<!-- bench:short -->\nold numbers\n<!-- /bench:short -->\n\n"
+                   "between\n\n<!-- bench:memory -->\nold\n<!-- /bench:memory -->\nend kept\n")
+    out = run("tables.py", "--build", example_built, "--tiny", "--only", "short", "--write", "--doc", doc)
+    text = doc.read_text()
+    assert "old numbers" not in text and "wrote 1 table(s)" in out
+    assert text.startswith("# Performance\n\ntext kept\n") and "\nbetween\n" in text and text.endswith("end kept\n")
+    short = text.split("<!-- bench:short -->")[1].split("<!-- /bench:short -->")[0]
+    assert "`python benchmarks/bench_short.py --build build" in short and " cores, " in short  # command, machine
+    assert re.search(r"\d{4}-\d\d-\d\d \d\d:\d\d UTC", short) and re.search(r"dobsim run +\d+\.\d{3}", short)
+    assert "<!-- bench:memory -->\nold\n<!-- /bench:memory -->" in text  # not asked for: left as it was
+
+
+def test_tables_names_a_missing_section_before_running_anything(tmp_path):
+    doc = tmp_path / "performance.md"
+    doc.write_text("<!-- bench:short -->\n<!-- /bench:short -->\n")
+    proc = subprocess.run([sys.executable, str(BENCH / "tables.py"), "--only", "short", "memory", "--write",
+                           "--doc", str(doc)], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 1 and "Traceback" not in proc.stderr
+    assert proc.stderr.strip() == (f"error: {doc}: no section <!-- bench:memory --> ... <!-- /bench:memory --> "
+                                   "for table 'memory'")
+
+
+def test_the_performance_page_has_a_section_for_every_table():
+    sys.path.insert(0, str(BENCH))
+    try:
+        import tables
+    finally:
+        sys.path.remove(str(BENCH))
+    text = tables.DOC.read_text()
+    for name in tables.TABLES:
+        begin, end = tables.markers(name)
+        assert text.count(begin) == 1 and text.count(end) == 1 and text.index(begin) < text.index(end), name

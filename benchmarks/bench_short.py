@@ -8,10 +8,12 @@ instantiation and the tool's imports all count), each writing its results file a
 default: ``dobsim run FMU --out DIR`` (results.csv and results.mcap), ``fmpy simulate FMU
 --output-file F.csv`` and ecos's CLI ``ecos simulate --path FMU`` (the native executable the
 ecospy wheel ships in ``ecospy/binaries``; its CSV). Best of --repeat, interleaved, on the cores
-given by --cores. An engine that is not installed is reported as such.
+given by --cores: wall time and the process's CPU time (user + system, steadier on a loaded
+machine). An engine that is not installed is reported as such.
 """
 import argparse
 import os
+import resource
 import shutil
 import subprocess
 import sys
@@ -57,14 +59,17 @@ def ecos_cli(tmp):
 
 
 def wall(cmd, cwd, cores):
-    """Seconds from the process start to its end."""
+    """(seconds from the process start to its end, its CPU seconds): on a loaded machine the
+    CPU time is the steadier of the two."""
     pinned = ["taskset", "-c", cores] if cores and shutil.which("taskset") else []
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     proc = subprocess.run(pinned + cmd, cwd=cwd, capture_output=True, text=True)
     seconds = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if proc.returncode != 0:
         raise SystemExit(f"{cmd[0]} failed ({proc.returncode}):\n{proc.stdout[-1500:]}\n{proc.stderr[-1500:]}")
-    return seconds
+    return seconds, after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime
 
 
 def main():
@@ -90,19 +95,22 @@ def main():
                 if cmd is None:
                     best[engine] = None
                     continue
-                best[engine] = min(best.get(engine) or float("inf"), wall(cmd, out, args.cores))
+                w, c = wall(cmd, out, args.cores)
+                old = best.get(engine) or (float("inf"), float("inf"))
+                best[engine] = (min(old[0], w), min(old[1], c))
     print(f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {os.uname().machine}, {os.cpu_count()} cores, "
           f"Python {sys.version.split()[0]}; {Path(fmu).name}, {args.steps} steps of {args.step:g} s, "
           f"fresh process per run (cores {args.cores or 'any'}), best of {args.repeat}")
     ref = best.get("dobsim")
-    print(f"  {'engine':28s} {'wall [s]':>9s} {'x dobsim':>9s}")
+    print(f"  {'engine':28s} {'wall [s]':>9s} {'x dobsim':>9s} {'CPU [s]':>9s} {'x dobsim':>9s}")
     labels = {"dobsim": "dobsim run", "fmpy": "fmpy simulate", "ecos": "ecos simulate (native CLI)"}
     for engine in engines:
         s = best.get(engine)
         if s is None:
             print(f"  {labels[engine]:28s} {'not installed':>9s}")
             continue
-        print(f"  {labels[engine]:28s} {s:9.3f} {s / ref if ref else float('nan'):9.2f}")
+        print(f"  {labels[engine]:28s} {s[0]:9.3f} {s[0] / ref[0] if ref else float('nan'):9.2f} "
+              f"{s[1]:9.3f} {s[1] / ref[1] if ref else float('nan'):9.2f}")
 
 
 if __name__ == "__main__":

@@ -64,8 +64,11 @@ def package_tree(checkout, into):
 def run(tree, ssp, stop, files, plain=False, cores="0"):
     """Seconds of one run in a fresh process on ``cores``."""
     out = subprocess.run(["taskset", "-c", cores, sys.executable, "-c", CHILD, str(ssp), str(stop), str(int(files)),
-                          str(int(plain))], capture_output=True, text=True, check=True, cwd=tree,
+                          str(int(plain))], capture_output=True, text=True, cwd=tree,
                          env={**os.environ, "PYTHONPATH": str(tree)})
+    if out.returncode != 0:
+        raise SystemExit(f"{ssp.name} ({tree.name}, files={files}, plain={plain}) failed ({out.returncode}):\n"
+                         f"{out.stderr[-3000:]}")
     return float(out.stdout.split()[-1])
 
 

@@ -20,11 +20,13 @@ from mcap.data_stream import RecordBuilder
 from mcap.opcode import Opcode
 from mcap.records import (Channel, Chunk, ChunkIndex, DataEnd, Footer, Header, Metadata, MetadataIndex, Schema,
                           Statistics, SummaryOffset)
-from mcap.writer import MCAP0_MAGIC
 
 from dobsim.orchestrator.rowtext import mcap_messages
 
 CHUNK_BYTES = 1 << 20          # uncompressed bytes per chunk, as mcap's Writer
+# the file's magic, as mcap.writer.MCAP0_MAGIC: importing mcap.writer (importlib.metadata, email)
+# cost a short run more than writing its file
+MCAP0_MAGIC = b"\x89MCAP0\r\n"
 
 
 def _framed(record):

@@ -162,11 +162,12 @@ class BlockWriter:
     write : callable
         ``write(times, data, strings, k)``, called on the thread for each block.
     depth : int, optional
-        Blocks waiting at most: the stepping thread waits when the disk is slower than the run
-        (memory stays bounded).
+        Blocks waiting at most besides the one being written: the stepping thread waits when
+        writing is slower than the run, so memory stays bounded and the files trail the run by
+        little more than a block (what a SIGKILL can lose).
     """
 
-    def __init__(self, name, write, depth=4):
+    def __init__(self, name, write, depth=1):
         self._write, self.error = write, None
         self._queue = queue.Queue(maxsize=depth)
         self._thread = threading.Thread(target=self._loop, name=name, daemon=True)

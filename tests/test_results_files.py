@@ -12,9 +12,9 @@ from mcap.exceptions import EndOfFile
 from mcap.reader import make_reader
 from mcap.records import Chunk, Message, MessageIndex
 from mcap.stream_reader import StreamReader
-from mcap.writer import Writer
+from mcap.writer import MCAP0_MAGIC, Writer
 
-from dobsim.orchestrator import rowtext, simulate
+from dobsim.orchestrator import mcapfile, rowtext, simulate
 from dobsim.orchestrator.mcapfile import McapFile
 from dobsim.orchestrator.observers import BlockWriter
 from dobsim.orchestrator.results import read_csv
@@ -179,6 +179,7 @@ def decoded(raw):
 
 @pytest.mark.parametrize("chunk_bytes", [300, 1 << 20])
 def test_mcapfile_reads_back_as_mcaps_own_writer_does(chunk_bytes):
+    assert mcapfile.MCAP0_MAGIC == MCAP0_MAGIC  # kept as a constant: mcap.writer is slow to import
     rng = np.random.default_rng(0)
     rows, seq = [], 0
     for n in (1, 37, 250):  # blocks of rows, as recorded() receives them

@@ -15,9 +15,10 @@ that), and ``finished(status, message)`` once, also after a fault or an interrup
   negative: MCAP times are unsigned), and a ``dobsim`` metadata record.
 * :class:`Progress`: a progress bar over macro steps.
 
-The two file writers format and write on a thread of their own (:class:`BlockWriter`): the
-stepping thread hands each chunk over (a copy) and steps on while the rows are formatted (the
-compiled row text releases the GIL while it formats), compressed and written. ``finished``
+The two file writers format and write on a thread of their own (:class:`BlockWriter`) where
+the process may use more than one core: the stepping thread hands each chunk over (a copy) and
+steps on while the rows are formatted (the compiled row text releases the GIL while it
+formats), compressed and written; on one core they are written on the stepping thread. ``finished``
 waits until every row handed over is on disk, so a fault, a stop signal or the hung-FMU watchdog
 still keeps every row; a failed write (a full disk) is raised, as OSError, at the next chunk or
 by ``finished``.
@@ -147,9 +148,10 @@ def _cores():
         return os.cpu_count() or 1
 
 
-# Formatting without the GIL costs about twice the CPU time (printf and strtod against CPython's
-# dtoa, measured): worth it only where the writer thread has a core besides the stepping thread's.
-GIL_FREE = _cores() > 1
+# A writer thread, and formatting without the GIL (about twice the CPU time of CPython's dtoa:
+# printf and strtod, measured), pay only where the writer has a core besides the stepping
+# thread's; pinned to one core the blocks are written on the stepping thread, as before.
+GIL_FREE = THREADED = _cores() > 1
 
 
 class BlockWriter:
@@ -168,10 +170,11 @@ class BlockWriter:
     """
 
     def __init__(self, name, write, depth=1):
-        self._write, self.error = write, None
-        self._queue = queue.Queue(maxsize=depth)
-        self._thread = threading.Thread(target=self._loop, name=name, daemon=True)
-        self._thread.start()
+        self._write, self.error, self._thread = write, None, None
+        if THREADED:
+            self._queue = queue.Queue(maxsize=depth)
+            self._thread = threading.Thread(target=self._loop, name=name, daemon=True)
+            self._thread.start()
 
     def _loop(self):
         while (block := self._queue.get()) is not None:
@@ -195,6 +198,9 @@ class BlockWriter:
             An earlier block could not be written.
         """
         self._raise()
+        if self._thread is None:  # one core: written here, at once
+            self._write(times, data, strings, k)
+            return
         self._queue.put((np.array(times, dtype=float), np.array(data, dtype=float),
                          {n: list(v) for n, v in strings.items()}, k))
 
@@ -206,7 +212,7 @@ class BlockWriter:
         OSError
             A block could not be written.
         """
-        if self._thread.is_alive():
+        if self._thread is not None and self._thread.is_alive():
             self._queue.put(None)
             self._thread.join()
         self._raise()

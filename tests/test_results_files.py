@@ -14,7 +14,7 @@ from mcap.records import Chunk, Message, MessageIndex
 from mcap.stream_reader import StreamReader
 from mcap.writer import MCAP0_MAGIC, Writer
 
-from dobsim.orchestrator import mcapfile, rowtext, simulate
+from dobsim.orchestrator import mcapfile, observers, rowtext, simulate
 from dobsim.orchestrator.mcapfile import McapFile
 from dobsim.orchestrator.observers import BlockWriter
 from dobsim.orchestrator.results import read_csv
@@ -83,29 +83,31 @@ def test_the_float_text_formatted_without_the_gil_is_repr():
     assert not wrong, [(repr(v), rowtext._rowtext.repr_text(v)) for v in wrong[:5]]
 
 
-def test_a_failed_write_on_the_writer_thread_is_raised_with_the_next_block_and_at_close():
+@pytest.mark.parametrize("threaded", [True, False])
+def test_a_failed_write_on_the_writer_thread_is_raised_with_the_next_block_and_at_close(threaded, monkeypatch):
+    monkeypatch.setattr(observers, "THREADED", threaded)  # one core: written on the stepping thread
     written = []
 
     def write(times, data, strings, k):
         if k == 2:
             raise OSError(28, "No space left on device")
-        written.append(k)
+        written.append((k, float(data[0, 0])))
 
     writer = BlockWriter("test-writer", write)
     rows = np.zeros((3, 2))
     writer.put(np.arange(3.0), rows, {}, 1)
     rows[:] = 1.0  # the run reuses its buffer: the block handed over is a copy
-    writer.put(np.arange(3.0), rows, {}, 2)
     with pytest.raises(OSError, match="No space left on device"):
-        for k in range(3, 100):  # raised once the thread has met it
+        for k in range(2, 100):  # raised by the put that meets it, or once the thread has met it
             writer.put(np.arange(3.0), rows, {}, k)
             time.sleep(0.01)
     writer.close()  # reported once
-    assert written == [1]
+    assert written == [(1, 0.0)]
     failing = BlockWriter("test-writer", write)
-    failing.put(np.arange(3.0), rows, {}, 2)
-    with pytest.raises(OSError, match="No space left on device"):
-        failing.close()
+    if threaded:
+        failing.put(np.arange(3.0), rows, {}, 2)
+        with pytest.raises(OSError, match="No space left on device"):
+            failing.close()
 
 
 def test_the_compiled_mcap_message_records_equal_their_definition():

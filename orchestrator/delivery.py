@@ -160,7 +160,7 @@ class Delivery:
                 pass
         return [str(ob.path) for ob in self.alive if isinstance(ob, (CsvWriter, McapWriter))]
 
-    def finish(self, status, message):
+    def finish(self, status, message, completed=False):
         """Deliver what is buffered (write errors already raised are not raised again), then
         finish every observer still writing.
 
@@ -170,10 +170,23 @@ class Delivery:
             How the run ended.
         message : str
             The fault's message ("" otherwise).
+        completed : bool, optional
+            The run itself succeeded: a write error of an observer's last rows (its writer
+            thread's: a full disk, say) is then raised.
+
+        Raises
+        ------
+        OutputError
+            With ``completed``, an observer could not write its last rows.
         """
         try:
             self.deliver()
         except OutputError:
             pass  # already raised, or raised by the loop's own deliver
         for ob in self.alive:
-            ob.finished(status, message)
+            try:
+                ob.finished(status, message)
+            except OSError as err:  # a writer thread's last rows
+                self.failures.append(f"cannot write {getattr(ob, 'path', type(ob).__name__)}: {err.strerror or err}")
+        if self.failures and completed:
+            raise OutputError(self.failures[0])

@@ -47,7 +47,7 @@ def run(ex, observers=(), flush_seconds=1.0, chunk_rows=4096):
     s, o = ex.settings, ex.options
     out = Delivery(observers, ex.columns, ex.metadata(), ex.sig, ex.strings, ex.record, ex.record_strings,
                    lambda: ex.k, chunk_rows, flush_seconds)
-    status, message = "fault", ""  # a stop requested while loading ends the run at once
+    status, message, completed = "fault", "", False  # a stop requested while loading ends the run at once
     watchdog = None
     if s.step_timeout is not None or stopping.watching():
         watchdog = stopping.Watchdog(ex.progress, s.step_timeout, lambda signum: take_over(ex, out, signum))
@@ -69,6 +69,7 @@ def run(ex, observers=(), flush_seconds=1.0, chunk_rows=4096):
         elif o.save_state_at is not None:
             ex.snapshot = ex.save_state()
         out.deliver()
+        completed = True
         return status
     except (FMUError, OutputError) as err:
         message = str(err)
@@ -79,7 +80,7 @@ def run(ex, observers=(), flush_seconds=1.0, chunk_rows=4096):
     finally:
         if watchdog is not None:
             watchdog.done.set()
-        out.finish(status, message)
+        out.finish(status, message, completed)
 
 
 def python_loop(ex, stop_k, every, out):

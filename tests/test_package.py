@@ -201,3 +201,25 @@ def test_a_thousand_simulate_calls_keep_maps_and_rss_flat(example_built, tmp_pat
     (m0, r0), (m1, r1) = by_run[200], by_run[1000]
     assert m1 - m0 <= 2, f"memory maps grew from {m0} to {m1} over runs 200..1000\n{proc.stdout}"
     assert r1 - r0 <= 4.0, f"RSS grew from {r0:.1f} to {r1:.1f} MiB over runs 200..1000\n{proc.stdout}"
+
+
+@pytest.mark.slow  # about 3-5 min on a shared 2-core machine: 20,000 simulate() calls (~10-15 ms each)
+def test_twenty_thousand_simulate_calls_keep_maps_and_rss_flat(c_fmus, tmp_path):
+    """Issue 26's long session at its full count: 20,000 simulate() calls in one process of the
+    cheapest real system, one C FMU (tests/cfmu's Lag) for one 1 ms step, where the per-call cost
+    is all loading, instantiating and freeing. The FMU is unpacked and its library loaded once per
+    process, so over runs 2,000..20,000 the memory maps may grow by at most 2 (a library mapped
+    again per run would add 4 or more each time: 70,000 maps, past vm.max_map_count 65530) and
+    the RSS by at most 8 MiB (0.45 KiB per run: a leaked fmpy wrapper or result per call would
+    show). Per call ~10-15 ms, half of it fmpy building its function table per instance."""
+    from cfmu.system import make_ssp
+    ssp = make_ssp(tmp_path / "lag.ssp", {"lag": c_fmus["Lag"]}, stop=0.001, step=0.001)
+    samples = tmp_path / "samples.json"
+    proc = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "bench_session.py"), "--ssp", str(ssp),
+                           "--runs", "20000", "--stop", "0.001", "--every", "500", "--json", str(samples)],
+                          capture_output=True, text=True, timeout=1800)
+    assert proc.returncode == 0, proc.stderr
+    by_run = {n: (maps, rss) for n, maps, rss in json.loads(samples.read_text())}
+    (m0, r0), (m1, r1) = by_run[2000], by_run[20000]
+    assert m1 - m0 <= 2, f"memory maps grew from {m0} to {m1} over runs 2,000..20,000\n{proc.stdout}"
+    assert r1 - r0 <= 8.0, f"RSS grew from {r0:.1f} to {r1:.1f} MiB over runs 2,000..20,000\n{proc.stdout}"

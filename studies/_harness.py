@@ -402,6 +402,7 @@ class Report:
     def __init__(self, paper, title):
         self.paper, self.title = paper, title
         self.checks, self.measurements, self.sensitivities, self.sections = [], [], [], []
+        self._tols = {}   # (scenario, quantity, str(tol)) -> the Tol of a check, for stored_sensitivity
         self.section("Runs")
 
     def section(self, title, text=""):
@@ -457,6 +458,7 @@ class Report:
         bool
             Whether it is within tolerance.
         """
+        self._tols[scenario, quantity, str(tol)] = tol
         return self._add(scenario, quantity, _num(measured), _num(reference), source, str(tol),
                          tol.holds(measured, reference), not_reproduced)
 
@@ -528,6 +530,34 @@ class Report:
                                        reference=_num(reference), tolerance=str(tol) if tol is not None else None,
                                        perturbations=perturbations, where=where, ensembles=rows,
                                        section=self._current["title"]))
+
+    def stored_sensitivity(self, table, perturbations, where):
+        """A :meth:`sensitivity` record for every numeric check made so far whose scenario and quantity
+        ``table`` holds (a paper's measured ensembles, studies/PAPER/sensitivity.py), with the check's
+        reference and tolerance (so each ensemble counts how many of its values the check holds for).
+
+        Parameters
+        ----------
+        table : dict
+            (scenario, quantity, tolerance as text) -> {ensemble name -> {variant: value}}.
+        perturbations : str
+            What was varied.
+        where : str
+            Where and how it was measured.
+
+        Returns
+        -------
+        int
+            How many checks got a record.
+        """
+        n = 0
+        for c in list(self.checks):
+            key = (c.scenario, c.quantity, c.tolerance)
+            if key in table and key in self._tols:
+                self.sensitivity(c.scenario, c.quantity, c.measured, table[key], perturbations, where,
+                                 c.reference, self._tols[key])
+                n += 1
+        return n
 
     def note(self, text):
         """A paragraph in the current section (markdown).
@@ -648,6 +678,36 @@ class Report:
             for f, cap in sec["figures"]:
                 lines += [f"![{cap}]({f})", "", f"*{cap}*", ""]
         return "\n".join(lines) + "\n"
+
+
+def measured_ensembles(values, variants, seeds=None, seed_variants=()):
+    """A paper's stored measurements (studies/PAPER/sensitivity.py) as :meth:`Report.stored_sensitivity`'s
+    table.
+
+    Parameters
+    ----------
+    values : dict
+        (scenario, quantity, tolerance) -> {"reference": the check's reference, "values": one value per
+        name of ``variants`` (None: not run)}.
+    variants : sequence of str
+        The runs: this release's first, then one perturbation each.
+    seeds : dict, optional
+        (scenario, quantity, tolerance) -> one value per name of ``seed_variants`` (None: not run).
+    seed_variants : sequence of str, optional
+        The seeds run: the release's own first.
+
+    Returns
+    -------
+    dict
+        (scenario, quantity, tolerance) -> {"one ulp / libm / BLAS / SIMD": {variant: value}} and,
+        where seeds were run, "seeds": {seed: value}.
+    """
+    out = {}
+    for key, rec in values.items():
+        out[key] = {"one ulp / libm / BLAS / SIMD": {v: x for v, x in zip(variants, rec["values"]) if x is not None}}
+    for key, row in (seeds or {}).items():
+        out.setdefault(key, {})["seeds"] = {v: x for v, x in zip(seed_variants, row) if x is not None}
+    return out
 
 
 def _row(cells):

@@ -37,6 +37,9 @@ def test_quick_exits_0_and_writes_the_report(paper, study_build, tmp_path):
     assert f"{doc['summary']['checks']} checks" in md
     figures = [f["file"] for s in doc["sections"] for f in s["figures"]]
     assert figures and all((out / f).is_file() and f"]({f})" in md for f in figures)
+    # issue 26: the measured spread of the checked quantities travels with every report
+    assert doc["sensitivity"] and all(x["ensembles"] and x["where"] for x in doc["sensitivity"])
+    assert "quantity (sensitivity)" in md
 
 
 def test_a_tightened_tolerance_fails_the_run(study_build, tmp_path, monkeypatch):
@@ -100,3 +103,38 @@ def test_a_sensitivity_is_recorded_with_its_ensembles(tmp_path):
     md = (tmp_path / "report.md").read_text()
     assert "| s | W4 | 5.01 | ulp | 3 | 4.973 | 0.03215 | 4.95 | 5.01 | 2/3 (4.96 ±0.02) |" in md
     assert "*Sensitivity measured:* one ulp of W(0) — here" in md
+
+
+@pytest.mark.parametrize("paper", [p for p in _harness.PAPERS if p != "oadp"])
+@pytest.mark.parametrize("quick", [True, False], ids=["quick", "full"])
+def test_every_paper_report_carries_its_measured_sensitivity(paper, quick, tmp_path):
+    """Issue 26: studies/PAPER/sensitivity.py's stored ensembles reach report.json's "sensitivity" and
+    report.md, one record per stored check, and the verdict on each ensemble agrees with the stored
+    release value's verdict for every check not reported as sensitive (read from the data, no run;
+    OADP's ensembles: test_a_sensitivity_is_recorded_with_its_ensembles and the quick run)."""
+    import importlib
+    mod = _harness.study(paper)
+    sens = importlib.import_module(f"dobsim.studies.{paper}.sensitivity")
+    assert sens.WHERE and sens.PERTURBATIONS and sens.TEXT and sens.VARIANTS[0] == "this release"
+    stored = sens.QUICK if quick else sens.FULL
+    assert stored, f"{paper}: no measured ensembles for the {'quick' if quick else 'full'} study"
+    tols = {str(t): t for t in [*mod.TOL.values(), *getattr(mod, "QUICK_TOL", {}).values()]}
+    rep = Report(paper, mod.TITLE)
+    rep.section("checks")
+    made = {}
+    for (scenario, quantity, tol), rec in stored.items():
+        assert len(rec["values"]) == len(sens.VARIANTS) and rec["values"][0] is not None
+        if tol in tols:   # a check whose Tol the study names (others are made inline)
+            made[scenario, quantity] = rep.check(scenario, quantity, rec["values"][0], rec["reference"], tols[tol])
+    assert made
+    mod._sensitivity(rep, quick)
+    rep.write(tmp_path, dict(command="c", quick=quick, build="b", sources="0" * 64, wall_seconds=1.0), [])
+    doc = json.loads((tmp_path / "report.json").read_text())
+    records = {(x["scenario"], x["quantity"]): x for x in doc["sensitivity"]}
+    assert set(made) <= set(records)
+    for key, ok in made.items():
+        (ens, *_) = records[key]["ensembles"]
+        assert ens["n"] >= 2 and records[key]["section"].startswith("Sensitivity")
+        if key not in getattr(sens, "SENSITIVE", ()):
+            assert ens["within"] == (f"{ens['n']}/{ens['n']}" if ok else f"0/{ens['n']}"), (key, ens)
+    assert "| quantity (sensitivity) |" in (tmp_path / "report.md").read_text()

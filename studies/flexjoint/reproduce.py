@@ -152,6 +152,7 @@ def evaluate(results, rep, quick, out):
                 "it not to hold, the verdict is *not reproduced* with the spec's reason.")
     if m.incomplete:
         rep.note("Not evaluated, and no figures: the claims compare scenarios that did not run (--only).")
+        _sensitivity(rep, quick)
         return
     _claims(m, th, rows)
     files = _figures(res, out)
@@ -172,6 +173,14 @@ def evaluate(results, rep, quick, out):
         for name, path in files.items():
             if sec["title"].startswith(placement[name]):
                 sec["figures"].append((path.name, captions[name]))
+    _sensitivity(rep, quick)
+
+
+def _sensitivity(rep, quick):
+    """The measured spread of the checked quantities (studies/flexjoint/sensitivity.py), in a section of its own."""
+    from dobsim.studies.flexjoint import sensitivity as sens
+    rep.section("Sensitivity of the checked quantities to the last bit", sens.TEXT)
+    rep.stored_sensitivity(sens.table(quick), sens.PERTURBATIONS, sens.WHERE)
 
 
 def _tables(res, rep):

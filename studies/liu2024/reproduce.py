@@ -244,6 +244,16 @@ def evaluate(results, rep, quick, out):
                   evidence, "Theorem 2, section 5.1",
                   not_reproduced="the LMI is infeasible at the paper's alpha for every mu tried (spec); "
                                  "the closed loops still meet the 0.3 bound")
+    _sensitivity(rep, quick)
+
+
+def _sensitivity(rep, quick):
+    """The measured spread of the checked quantities (studies/liu2024/sensitivity.py), in a section of its own."""
+    from dobsim.studies.liu2024 import sensitivity as sens
+    rep.section("Sensitivity of the checked quantities to the last bit", sens.TEXT)
+    rep.stored_sensitivity(sens.table(quick), sens.PERTURBATIONS, sens.WHERE)
+
+
 def _plots(R, out):
     import matplotlib
     matplotlib.use("Agg")

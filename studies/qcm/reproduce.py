@@ -205,6 +205,14 @@ def evaluate(results, rep, quick, out):
         rep.measure("clamp DOB", "mean e_CA 2-3 s / 3.5-5 s / 6-8 s [1/m]",
                     " / ".join(f"{x['e_ca'][(t >= a) & (t < b)].mean():.4f}" for a, b in ((2, 3), (3.5, 5), (6, 8))))
         fig("clamp", "Hold-back: xi^ pinned at +-c_max, no wind-up after release")
+    _sensitivity(rep, quick)
+
+
+def _sensitivity(rep, quick):
+    """The measured spread of the checked quantities (studies/qcm/sensitivity.py), in a section of its own."""
+    from dobsim.studies.qcm import sensitivity as sens
+    rep.section("Sensitivity of the checked quantities to the last bit", sens.TEXT)
+    rep.stored_sensitivity(sens.table(quick), sens.PERTURBATIONS, sens.WHERE)
 
 
 def _plots(results, out):

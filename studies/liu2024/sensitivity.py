@@ -2,7 +2,7 @@
 full study's runs shared with it, under one ulp of the plants' start states, another libm, OpenBLAS's
 Sandybridge kernels, and the motor's noise seed (the study runs seed 1 only; S2 and S3 already run the spec's
 seeds 1-3). All quantities move by about 1e-15 relative except two: the quantized case S3, where one ulp of
-the arm's start state or another BLAS moves max|y| by 1.3-1.8 % (0.0500 -> 0.0506, 0.0491): the quantizer
+the arm's start state or another BLAS moves max|y| by 1.3-1.8 % (0.0500 -> 0.0506, 0.0509): the quantizer
 turns a last-bit difference into another quantization sequence; and the motor, whose windows move by up to 9 %
 between seeds 1-3 (the law of [22] on [20, 30] s: 0.118-0.129). Both stay inside their tolerances (S3: 17 %
 from the band's edge, about ten times the spread), so every verdict holds on every run measured.

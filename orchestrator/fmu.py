@@ -58,6 +58,33 @@ PYTHON = {"Real": float, "Boolean": bool, "String": str, "Integer": int, "Enumer
 # FMI 3.0 has no Enumeration get/set functions: enumeration values go through the Int64 ones (2.2.6.1)
 FUNCTION_TYPE3 = {"Enumeration": "Int64"}
 
+# fmpy's function table per (fmpy class, loaded library): fmpy builds it with inspect.signature for
+# every FMI function of every new instance, half the cost of a short run; libraries stay loaded
+_FUNCTIONS = {}
+
+
+def loaded_once(cls):
+    """An fmpy FMU class (FMU2Slave, FMU2Model, ...) whose ctypes function table is built once per
+    loaded library and shared by its instances (read-only after it is built).
+
+    Parameters
+    ----------
+    cls : type
+        fmpy's class; the subclass keeps its name, from which fmpy's table builder takes the FMI
+        version prefix.
+
+    Returns
+    -------
+    type
+    """
+    def _loadFunctions(self):
+        key = (cls, self.dll._handle)
+        if key not in _FUNCTIONS:
+            cls._loadFunctions(self)
+            _FUNCTIONS[key] = self._functions
+        self._functions = _FUNCTIONS[key]
+    return type(cls.__name__, (cls,), {"_loadFunctions": _loadFunctions, "__module__": __name__})
+
 
 
 def _tail(log):
@@ -557,7 +584,7 @@ class Instance2(Instance):
         Unused (the FMU is unpacked once per process).
     """
 
-    fmi3, SLAVE, PLATFORM = False, FMU2Slave, fmpy.platform
+    fmi3, SLAVE, PLATFORM = False, loaded_once(FMU2Slave), fmpy.platform
 
     STATE = dict(type=fmi2FMUstate, get="fmi2GetFMUstate", set="fmi2SetFMUstate", free="fmi2FreeFMUstate",
                  size="fmi2SerializedFMUstateSize", serialize="fmi2SerializeFMUstate",
@@ -742,7 +769,7 @@ class Instance3(Instance):
     folder : Path, optional
         Unused (the FMU is unpacked once per process).
     """
-    fmi3, SLAVE, PLATFORM = True, FMU3Slave, fmpy.platform_tuple
+    fmi3, SLAVE, PLATFORM = True, loaded_once(FMU3Slave), fmpy.platform_tuple
     STATE = dict(type=fmi3FMUState, get="fmi3GetFMUState", set="fmi3SetFMUState", free="fmi3FreeFMUState",
                  size="fmi3SerializedFMUStateSize", serialize="fmi3SerializeFMUState",
                  deserialize="fmi3DeserializeFMUState", byte=ctypes.c_ubyte)

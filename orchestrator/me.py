@@ -499,7 +499,7 @@ class InstanceME2(_ModelExchange, Instance2):
     options : SolverOptions, optional
         The integrator (default: CVODE with FMPy's tolerances).
     """
-    SLAVE = FMU2Model
+    SLAVE = _fmu.loaded_once(FMU2Model)
     F = dict(set_time="fmi2SetTime", set_x="fmi2SetContinuousStates", get_x="fmi2GetContinuousStates",
              get_dx="fmi2GetDerivatives", get_z="fmi2GetEventIndicators", nominals="fmi2GetNominalsOfContinuousStates",
              exit_init="fmi2ExitInitializationMode", update="fmi2NewDiscreteStates",
@@ -567,7 +567,7 @@ class InstanceME3(_ModelExchange, Instance3):
     options : SolverOptions, optional
         The integrator (default: CVODE with FMPy's tolerances).
     """
-    SLAVE = FMU3Model
+    SLAVE = _fmu.loaded_once(FMU3Model)
     F = dict(set_time="fmi3SetTime", set_x="fmi3SetContinuousStates", get_x="fmi3GetContinuousStates",
              get_dx="fmi3GetContinuousStateDerivatives", get_z="fmi3GetEventIndicators",
              nominals="fmi3GetNominalsOfContinuousStates", exit_init="fmi3ExitInitializationMode",

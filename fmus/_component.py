@@ -19,7 +19,9 @@ import copy
 import pickle
 import re
 import sys
+import threading
 import traceback
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -134,6 +136,11 @@ _PRIVATE = re.compile(r"^.*[/\\]_dobsim_\w+?_[0-9a-f]{8}[/\\]")
 _FRAMES = 3  # the traceback's last frames the log shows
 # what setting a value reference invalidates
 _NOTHING, _PARAMETER, _INPUT = "nothing", "parameter", "input"
+_FAST_KIND = {_NOTHING: b"n", _PARAMETER: b"p", _INPUT: b"u"}
+# the methods the entry library's fast path stands in for (a class overriding one keeps pythonfmu's)
+_FAST_METHODS = ("get_real", "set_real", "do_step", "_mark", "_refresh")
+# _fast_step's result bits, as fmus/tooling/c/loader.c reads them
+_FAST_DISCARD, _FAST_MESSAGES, _FAST_RAISED, _FAST_INITIALIZED, _FAST_CLEAN = 1, 2, 4, 8, 16
 
 
 class Component(Fmi2Slave):
@@ -195,6 +202,9 @@ class Component(Fmi2Slave):
                     description=item.description, getter=self._getter(view, ix, integer),
                     setter=None if group == "y" else self._setter(view, ix))
                 self.register_variable(var)
+        # for the FMU's entry library (fmus/tooling/c/loader.c), which takes the component this
+        # thread's fmi2Instantiate made; weak: a component made outside an FMU is not kept
+        sys.__dict__.setdefault("_dobsim_fast", {})[threading.get_ident()] = weakref.ref(self)
 
     def _allocate(self):
         """Lay out the value buffer and the state flags (shared by the FMI 2.0 and 3.0 faces).
@@ -330,6 +340,10 @@ class Component(Fmi2Slave):
         self._initialized = True
 
     def do_step(self, current_time, step_size):
+        if self._fast_error is not None:  # raised in _fast_step: pythonfmu reports it as its own
+            err = self._fast_error
+            del self._fast_error
+            raise err
         try:
             if not self.evaluate_inputs_before_step and self._initialized:
                 self._stale_output = False
@@ -346,6 +360,48 @@ class Component(Fmi2Slave):
             self._report(err)
             raise
         return True
+
+    # --- the entry library's fast path (fmus/tooling/c/loader.c) ---------------------------
+    # Once initialised, the FMU's C entry library serves fmi2SetReal/fmi2GetReal from _buf and
+    # marks what Component._mark would; it enters Python once a step, through _fast_step.
+    _fast_error = None
+
+    def _fast_connect(self):
+        """(address of the value buffer, its length, one byte per value reference: b"p" parameter,
+        b"u" input that stales the outputs, b"n" other), or None: pythonfmu's path for every call."""
+        cls = type(self)
+        if any(getattr(cls, name) is not getattr(Component, name) for name in _FAST_METHODS):
+            return None
+        if self._buf.dtype != np.float64 or not self._buf.flags.c_contiguous:
+            return None
+        return self._buf.__array_interface__["data"][0], len(self._buf), b"".join(_FAST_KIND[k] for k in self._kind)
+
+    def _fast_sync(self, marks):
+        """Take the marks the entry library set (1: an input, 2: a parameter was set)."""
+        if marks & 1:
+            self._stale_output = True
+        if marks & 2:
+            self._stale_setup = True
+
+    def _fast_status(self):
+        """Initialised (_FAST_INITIALIZED) and outputs current (_FAST_CLEAN), as result bits."""
+        return ((_FAST_INITIALIZED if self._initialized else 0)
+                | (0 if self._stale_setup or self._stale_output else _FAST_CLEAN))
+
+    def _fast_step(self, current_time, step_size, marks):
+        """fmi2DoStep for the entry library: the marks taken, then :meth:`do_step`; the result bits
+        say discarded, messages queued for the host's logger, raised (kept for pythonfmu's own
+        fmi2DoStep to raise), and the status bits of :meth:`_fast_status`."""
+        if marks:
+            self._fast_sync(marks)
+        try:
+            ok = self.do_step(current_time, step_size)
+        except BaseException as err:
+            self._fast_error = err
+            return _FAST_RAISED
+        return ((0 if ok else _FAST_DISCARD) | (_FAST_MESSAGES if self.log_queue else 0)
+                | (_FAST_INITIALIZED if self._initialized else 0)
+                | (0 if self._stale_setup or self._stale_output else _FAST_CLEAN))
 
     def _guard(self, fn):
         """Run fn; report a model error through the FMI logger and as StepFailed."""

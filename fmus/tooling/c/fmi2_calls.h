@@ -4,7 +4,8 @@
  *   DOBSIM_INSTANTIATIONS  the instantiation, which loads first (loader.c defines it by hand);
  *   DOBSIM_FORWARDED       every other call pythonfmu's binary exports: forwarded as they are,
  *                          fmi2Error on a NULL instance;
- *   DOBSIM_FORWARDED_OWN   forwarded calls that loader.c defines by hand (none in FMI 2.0).
+ *   DOBSIM_FORWARDED_OWN   forwarded calls that loader.c defines by hand: the calls of the one-
+ *                          crossing fast path (get/set Real, doStep, reset, lastSuccessfulTime).
  *
  * The FMI 3.0 tables are read from the standard's fmi3FunctionTypes.h at build time and written
  * into the generated dobsim_fmu_config.h; this one is fixed (fmi2FunctionTypes.h leaves some
@@ -28,16 +29,11 @@
     X(fmi2EnterInitializationMode, (fmi2Component c), (c)) \
     X(fmi2ExitInitializationMode, (fmi2Component c), (c)) \
     X(fmi2Terminate, (fmi2Component c), (c)) \
-    X(fmi2Reset, (fmi2Component c), (c)) \
-    X(fmi2GetReal, (fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]), \
-      (c, vr, nvr, value)) \
     X(fmi2GetInteger, (fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[]), \
       (c, vr, nvr, value)) \
     X(fmi2GetBoolean, (fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[]), \
       (c, vr, nvr, value)) \
     X(fmi2GetString, (fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[]), \
-      (c, vr, nvr, value)) \
-    X(fmi2SetReal, (fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[]), \
       (c, vr, nvr, value)) \
     X(fmi2SetInteger, (fmi2Component c, const fmi2ValueReference vr[], size_t nvr, \
                        const fmi2Integer value[]), \
@@ -69,16 +65,21 @@
     X(fmi2GetRealOutputDerivatives, (fmi2Component c, const fmi2ValueReference vr[], size_t nvr, \
                                      const fmi2Integer order[], fmi2Real value[]), \
       (c, vr, nvr, order, value)) \
-    X(fmi2DoStep, (fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize, \
-                   fmi2Boolean noSetFMUStatePriorToCurrentPoint), \
-      (c, currentCommunicationPoint, communicationStepSize, noSetFMUStatePriorToCurrentPoint)) \
     X(fmi2CancelStep, (fmi2Component c), (c)) \
     X(fmi2GetStatus, (fmi2Component c, const fmi2StatusKind s, fmi2Status *value), (c, s, value)) \
-    X(fmi2GetRealStatus, (fmi2Component c, const fmi2StatusKind s, fmi2Real *value), (c, s, value)) \
     X(fmi2GetIntegerStatus, (fmi2Component c, const fmi2StatusKind s, fmi2Integer *value), (c, s, value)) \
     X(fmi2GetBooleanStatus, (fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value), (c, s, value)) \
     X(fmi2GetStringStatus, (fmi2Component c, const fmi2StatusKind s, fmi2String *value), (c, s, value))
 
-#define DOBSIM_FORWARDED_OWN(X)
+#define DOBSIM_FORWARDED_OWN(X) \
+    X(fmi2Reset, (fmi2Component c), (c)) \
+    X(fmi2GetReal, (fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]), \
+      (c, vr, nvr, value)) \
+    X(fmi2SetReal, (fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[]), \
+      (c, vr, nvr, value)) \
+    X(fmi2DoStep, (fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize, \
+                   fmi2Boolean noSetFMUStatePriorToCurrentPoint), \
+      (c, currentCommunicationPoint, communicationStepSize, noSetFMUStatePriorToCurrentPoint)) \
+    X(fmi2GetRealStatus, (fmi2Component c, const fmi2StatusKind s, fmi2Real *value), (c, s, value))
 
 #endif

@@ -61,6 +61,7 @@ static struct {
     DOBSIM_FORWARDED_OWN(DOBSIM_MEMBER)
 } real;
 static int loaded;
+static void *real_library; /* pythonfmu's binary, once loaded */
 static int out_of_maps; /* a dlopen failed for want of memory maps or memory, not of a Python */
 static pthread_mutex_t lock = PTHREAD_MUTEX_INITIALIZER;
 
@@ -203,6 +204,7 @@ static int load(char *why, size_t n, int *no_python) {
     if (chosen && !find_python(why, n)) { *no_python = 1; return 0; }
     void *lib = open_library(path, RTLD_NOW | RTLD_LOCAL, why, n);
     if (!lib) return 0;
+    real_library = lib;
     int *shim_flag = (int *)dlsym(lib, "dobsim_python_chosen"); /* in the shim, shim.c */
     if (chosen && shim_flag) *shim_flag = 1;
     real.free_instance = (FreeInstanceTYPE *)dlsym(lib, FREE_INSTANCE);
@@ -246,6 +248,171 @@ static int loaded_or_why(char *message, size_t n) {
 
 #if DOBSIM_FMI_MAJOR == 2
 
+/* --- FMI 2.0: one Python crossing per step --------------------------------------------------
+ * pythonfmu enters Python for every call (fmi2SetReal, fmi2DoStep, fmi2GetReal: three crossings
+ * a step). A dobsim Component keeps every value in one float64 buffer indexed by value reference
+ * (fmus/_component.py), so once it is initialised this library serves fmi2SetReal and
+ * fmi2GetReal from that buffer itself and enters Python once per fmi2DoStep, through the
+ * component's _fast_step. What the component's own get/set would have done is mirrored: a set
+ * input (parameter) marks the outputs (the setup) stale, exactly as Component._mark does, and a
+ * get while they are stale, any other call, a component that overrides the per-call methods, or
+ * DOBSIM_FMU_FAST=0 takes pythonfmu's path (the marks handed over first, the component's flags
+ * read back after). So the component's Python code sees the same calls, values and flags in the
+ * same order: results are bit-identical. */
+typedef struct _object PyObject; /* opaque: no Python header, libpython is found at run time */
+
+static struct {
+    int (*ensure)(void);
+    void (*release)(int);
+    PyObject *(*sys_get)(const char *);
+    unsigned long (*thread_ident)(void);
+    PyObject *(*long_from_ulong)(unsigned long);
+    PyObject *(*long_from_long)(long);
+    long (*as_long)(PyObject *);
+    void *(*as_voidptr)(PyObject *);
+    PyObject *(*float_from)(double);
+    PyObject *(*dict_get)(PyObject *, PyObject *);
+    int (*dict_del)(PyObject *, PyObject *);
+    PyObject *(*call_object)(PyObject *, PyObject *);
+    PyObject *(*call_method)(PyObject *, const char *, const char *, ...);
+    PyObject *(*get_attr)(PyObject *, const char *);
+    PyObject *(*tuple_get)(PyObject *, long);
+    char *(*bytes_as)(PyObject *);
+    long (*bytes_size)(PyObject *);
+    PyObject *(*vectorcall)(PyObject *, PyObject *const *, size_t, PyObject *);
+    void (*decref)(PyObject *);
+    void (*err_clear)(void);
+} py;
+static int py_state; /* 0 not tried, 1 resolved, -1 not available */
+
+static void *python_symbol(void *lib, const char *name) {
+    void *f = dlsym(RTLD_DEFAULT, name); /* the host's interpreter first, as pythonfmu's binary binds */
+    return f ? f : dlsym(lib, name);
+}
+
+#define DOBSIM_PY(member, name) if (!(*(void **)&py.member = python_symbol(lib, name))) return 0;
+static int resolve_python(void *lib) {
+    DOBSIM_PY(ensure, "PyGILState_Ensure") DOBSIM_PY(release, "PyGILState_Release")
+    DOBSIM_PY(sys_get, "PySys_GetObject") DOBSIM_PY(thread_ident, "PyThread_get_thread_ident")
+    DOBSIM_PY(long_from_ulong, "PyLong_FromUnsignedLong") DOBSIM_PY(long_from_long, "PyLong_FromLong")
+    DOBSIM_PY(as_long, "PyLong_AsLong") DOBSIM_PY(as_voidptr, "PyLong_AsVoidPtr")
+    DOBSIM_PY(float_from, "PyFloat_FromDouble") DOBSIM_PY(dict_get, "PyDict_GetItem")
+    DOBSIM_PY(dict_del, "PyDict_DelItem") DOBSIM_PY(call_object, "PyObject_CallObject")
+    DOBSIM_PY(call_method, "PyObject_CallMethod") DOBSIM_PY(get_attr, "PyObject_GetAttrString")
+    DOBSIM_PY(tuple_get, "PyTuple_GetItem") DOBSIM_PY(bytes_as, "PyBytes_AsString")
+    DOBSIM_PY(bytes_size, "PyBytes_Size") DOBSIM_PY(vectorcall, "PyObject_Vectorcall")
+    DOBSIM_PY(decref, "Py_DecRef") DOBSIM_PY(err_clear, "PyErr_Clear")
+    return 1;
+}
+#undef DOBSIM_PY
+
+
+/* What the host holds as its fmi2Component. */
+typedef struct {
+    fmi2Component real;   /* pythonfmu's instance */
+    PyObject *slave;      /* the Python component (a reference), NULL: pythonfmu's path only */
+    PyObject *step;       /* its bound _fast_step */
+    double *buf;          /* its value buffer, index = value reference */
+    size_t n;
+    char *kind;           /* per value reference: 'p' parameter, 'u' input marking the outputs, 'n' */
+    int active;           /* initialised: set/get/doStep may take the fast path */
+    int clean;            /* the buffer's outputs are current (the component's flags are clear) */
+    int marks;            /* flags set here since Python last saw them: 1 outputs, 2 setup stale */
+    int fast_time;        /* the last doStep was fast: its lastSuccessfulTime is ... */
+    double last_time;
+} Instance;
+
+enum { FAST_DISCARD = 1, FAST_MESSAGES = 2, FAST_RAISED = 4, FAST_INITIALIZED = 8, FAST_CLEAN = 16 };
+
+static void fast_release(Instance *w) { /* GIL held */
+    if (w->step) py.decref(w->step);
+    if (w->slave) py.decref(w->slave);
+    free(w->kind);
+    w->slave = w->step = NULL;
+    w->kind = NULL;
+    w->active = 0;
+}
+
+static void fast_disable(Instance *w) {
+    if (!w->slave) return;
+    int g = py.ensure();
+    fast_release(w);
+    py.release(g);
+}
+
+/* The component this thread's instantiation made (fmus/_component.py registers it in
+ * sys._dobsim_fast under the thread's id) and its buffer; nothing when there is none. */
+static void fast_connect(Instance *w) {
+    const char *off = getenv("DOBSIM_FMU_FAST");
+    if (off && strcmp(off, "0") == 0) return;
+    pthread_mutex_lock(&lock);
+    if (!py_state) py_state = resolve_python(real_library) ? 1 : -1;
+    pthread_mutex_unlock(&lock);
+    if (py_state < 0) return;
+    int g = py.ensure();
+    PyObject *pending = py.sys_get("_dobsim_fast"), *key = py.long_from_ulong(py.thread_ident());
+    PyObject *ref = pending && key ? py.dict_get(pending, key) : NULL; /* borrowed */
+    PyObject *slave = ref ? py.call_object(ref, NULL) : NULL;          /* the weak reference's object */
+    if (ref) py.dict_del(pending, key);
+    if (key) py.decref(key);
+    PyObject *layout = slave ? py.call_method(slave, "_fast_connect", NULL) : NULL;
+    PyObject *addr = NULL, *size = NULL, *kinds = NULL;
+    if (layout && (addr = py.tuple_get(layout, 0)) && (size = py.tuple_get(layout, 1)) &&
+        (kinds = py.tuple_get(layout, 2)) && (w->step = py.get_attr(slave, "_fast_step"))) {
+        w->buf = (double *)py.as_voidptr(addr);
+        w->n = (size_t)py.as_long(size);
+        w->kind = malloc(w->n + 1);
+        if (w->buf && w->kind && (size_t)py.bytes_size(kinds) == w->n) {
+            memcpy(w->kind, py.bytes_as(kinds), w->n);
+            w->slave = slave;
+            slave = NULL;
+        } else {
+            free(w->kind);
+            w->kind = NULL;
+            py.decref(w->step);
+            w->step = NULL;
+        }
+    }
+    if (layout) py.decref(layout);
+    if (slave) py.decref(slave); /* not fast: a None layout, or an override of the per-call methods */
+    py.err_clear();
+    py.release(g);
+}
+
+/* Before a call takes pythonfmu's path: the component learns the marks set here. */
+static int fast_before(Instance *w) {
+    if (!w->slave || !w->marks) return 1;
+    int g = py.ensure();
+    PyObject *r = py.call_method(w->slave, "_fast_sync", "i", w->marks);
+    if (r) py.decref(r);
+    else { /* the component would not see them: pythonfmu's path from now on */
+        py.err_clear();
+        fast_release(w);
+    }
+    py.release(g);
+    w->marks = 0;
+    return r != NULL;
+}
+
+/* After it: read the component's flags back (pythonfmu's path may have initialised it, refreshed
+ * its outputs, restored a state...); after an error the fast path is off for good. */
+static void fast_after(Instance *w, fmi2Status status) {
+    w->fast_time = 0;
+    if (!w->slave) return;
+    int g = py.ensure();
+    PyObject *r = status > fmi2Discard ? NULL : py.call_method(w->slave, "_fast_status", NULL);
+    long bits = r ? py.as_long(r) : -1;
+    if (r) py.decref(r);
+    if (bits < 0) {
+        py.err_clear();
+        fast_release(w);
+    } else {
+        w->active = (bits & FAST_INITIALIZED) != 0;
+        w->clean = (bits & FAST_CLEAN) != 0;
+    }
+    py.release(g);
+}
+
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 const char *fmi2GetVersion(void) { return fmi2Version; }
 
@@ -277,15 +444,125 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     if (!c && !loggingOn) /* pythonfmu drops every message, the reason too, unless logging is on */
         c = real.fmi2Instantiate(instanceName, fmuType, fmuGUID, fmuResourceLocation, functions, visible,
                                  fmi2True);
-    return c;
+    if (!c) return NULL;
+    Instance *w = calloc(1, sizeof *w);
+    if (!w) {
+        real.free_instance(c);
+        return NULL;
+    }
+    w->real = c;
+    if (fmuType == fmi2CoSimulation) fast_connect(w);
+    return w;
 }
 
 void fmi2FreeInstance(fmi2Component c) {
-    if (c) real.free_instance(c);
+    Instance *w = c;
+    if (!w) return;
+    fast_disable(w);
+    real.free_instance(w->real);
+    free(w);
 }
 
+/* pythonfmu's path, name##_slow: c is the host's Instance, pythonfmu's the shadowing c inside. */
+#define DOBSIM_SLOW(name, params, args) \
+    static fmi2Status name##_slow params { \
+        Instance *w_ = c; \
+        if (!w_ || !real.name) return fmi2Error; \
+        fast_before(w_); \
+        fmi2Status s_; \
+        { \
+            fmi2Component c = w_->real; \
+            s_ = real.name args; \
+        } \
+        fast_after(w_, s_); \
+        return s_; \
+    }
 #define DOBSIM_FORWARD(name, params, args) \
-    fmi2Status name params { return c && real.name ? real.name args : fmi2Error; }
+    DOBSIM_SLOW(name, params, args) \
+    fmi2Status name params { return name##_slow args; }
+DOBSIM_FORWARDED_OWN(DOBSIM_SLOW)
+
+static int in_buffer(const Instance *w, const fmi2ValueReference vr[], size_t nvr) {
+    for (size_t i = 0; i < nvr; i++)
+        if (vr[i] >= w->n) return 0;
+    return 1;
+}
+
+fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]) {
+    Instance *w = c;
+    if (w && w->active && w->clean && !w->marks && in_buffer(w, vr, nvr)) {
+        for (size_t i = 0; i < nvr; i++) value[i] = w->buf[vr[i]];
+        return fmi2OK;
+    }
+    return fmi2GetReal_slow(c, vr, nvr, value); /* stale outputs: the component refreshes them */
+}
+
+fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[]) {
+    Instance *w = c;
+    if (w && w->active && in_buffer(w, vr, nvr)) {
+        for (size_t i = 0; i < nvr; i++) {
+            w->buf[vr[i]] = value[i];
+            char k = w->kind[vr[i]]; /* Component._mark */
+            if (k == 'u') w->marks |= 1;
+            else if (k == 'p') w->marks |= 2;
+        }
+        if (w->marks & 1) w->clean = 0;
+        return fmi2OK;
+    }
+    return fmi2SetReal_slow(c, vr, nvr, value);
+}
+
+fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
+                      fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
+    Instance *w = c;
+    if (!w || !w->active)
+        return fmi2DoStep_slow(c, currentCommunicationPoint, communicationStepSize, noSetFMUStatePriorToCurrentPoint);
+    int g = py.ensure();
+    PyObject *args[3] = {py.float_from(currentCommunicationPoint), py.float_from(communicationStepSize),
+                         py.long_from_long(w->marks)};
+    PyObject *r = args[0] && args[1] && args[2] ? py.vectorcall(w->step, args, 3, NULL) : NULL;
+    for (int i = 0; i < 3; i++)
+        if (args[i]) py.decref(args[i]);
+    long bits = r ? py.as_long(r) : -1;
+    if (r) py.decref(r);
+    if (bits < 0) { /* not the component's doing (no memory): off, and the step is not taken */
+        py.err_clear();
+        fast_release(w);
+        py.release(g);
+        return fmi2Error;
+    }
+    py.release(g);
+    w->marks = 0;
+    w->active = (bits & FAST_INITIALIZED) != 0;
+    w->clean = (bits & FAST_CLEAN) != 0;
+    if (bits & FAST_RAISED) /* pythonfmu's doStep raises the component's exception and reports it */
+        return fmi2DoStep_slow(c, currentCommunicationPoint, communicationStepSize, noSetFMUStatePriorToCurrentPoint);
+    if (bits & FAST_MESSAGES) /* pythonfmu passes the queued messages to the host's logger after a call */
+        real.fmi2SetReal(w->real, NULL, 0, NULL);
+    w->fast_time = 1; /* cppfmu: the step's end, or its start when discarded */
+    w->last_time = bits & FAST_DISCARD ? currentCommunicationPoint : currentCommunicationPoint + communicationStepSize;
+    return bits & FAST_DISCARD ? fmi2Discard : fmi2OK;
+}
+
+fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
+    Instance *w = c;
+    if (w && w->fast_time && s == fmi2LastSuccessfulTime && value) {
+        *value = w->last_time;
+        return fmi2OK;
+    }
+    return fmi2GetRealStatus_slow(c, s, value);
+}
+
+/* pythonfmu's reset makes a new Python component: the fast path takes that one. */
+fmi2Status fmi2Reset(fmi2Component c) {
+    Instance *w = c;
+    if (!w) return fmi2Error;
+    int had = w->slave != NULL;
+    fast_disable(w);
+    fmi2Status s = fmi2Reset_slow(c);
+    if (had && s <= fmi2Warning) fast_connect(w);
+    return s;
+}
 
 #else /* FMI 3.0 */
 

@@ -392,8 +392,10 @@ class Component(Fmi2Slave):
         """fmi2DoStep for the entry library: the marks taken, then :meth:`do_step`; the result bits
         say discarded, messages queued for the host's logger, raised (kept for pythonfmu's own
         fmi2DoStep to raise), and the status bits of :meth:`_fast_status`."""
-        if marks:
-            self._fast_sync(marks)
+        if marks & 1:  # as _fast_sync, inline: this runs every step
+            self._stale_output = True
+        if marks & 2:
+            self._stale_setup = True
         try:
             ok = self.do_step(current_time, step_size)
         except BaseException as err:

@@ -1,0 +1,171 @@
+"""The FMU entry library's one-crossing path (fmus/tooling/c/loader.c, Component._fast_*): a host
+that steps a dobsim FMI 2.0 FMU sees what pythonfmu's path (DOBSIM_FMU_FAST=0) gives it, bit for
+bit, for every call order -- gets before the first step, a get after a set without a step (direct
+feedthrough), parameters, FMU state restored and deserialised, lastSuccessfulTime, reset, a
+discarded step, a component that raises, messages -- while the loop of set, doStep, get enters
+Python once per step. Real FMUs in FMPy's ctypes host; the Python calls are counted with a
+profile hook (the FMU runs in this interpreter)."""
+import ctypes
+import importlib.util
+import sys
+
+import pytest
+from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import (FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE,
+                       fmi2LastSuccessfulTime)
+
+PROBE = '''
+from dobsim.fmus._component import Component, Input, Output, Parameter, StepFailed
+
+
+class FastProbe(Component):
+    """test component: y = g u (direct feedthrough) + s, s += h u; a message at t_say, a discarded
+    step (mode 1) or an exception (mode 2) at t_fail"""
+    parameters = (Parameter("g", 2.0), Parameter("t_say", 0.003), Parameter("t_fail", 1.0),
+                  Parameter("mode", 0, integer=True))
+    inputs = (Input("u", start=0.25),)
+    outputs = (Output("y", depends=("u",)),)
+
+    def setup(self):
+        self.s = 0.0
+
+    def output(self):
+        self.y["y"][...] = float(self.p["g"]) * float(self.u["u"]) + self.s
+
+    def step(self, t, h):
+        if abs(t - float(self.p["t_say"])) < 1e-9:
+            self.message(f"probe says t={t:g}", "warning")
+        if t + h > float(self.p["t_fail"]) + 1e-12:
+            if int(self.p["mode"]) == 1:
+                raise StepFailed(f"probe discards at t={t:g}")
+            if int(self.p["mode"]) == 2:
+                raise RuntimeError(f"probe bug at t={t:g}")
+        self.s += h * float(self.u["u"])
+'''
+
+
+@pytest.fixture(scope="module")
+def probe_fmu(tmp_path_factory):
+    from dobsim.fmus.tooling.fmi2 import build_fmu
+    from dobsim.fmus.tooling.pipeline import component_classes
+    tmp = tmp_path_factory.mktemp("fastprobe")
+    src = tmp / "fast_probe.py"
+    src.write_text(PROBE)
+    spec = importlib.util.spec_from_file_location("fast_probe", src)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return build_fmu("FastProbe", tmp / "out", component_classes([mod]))
+
+
+class Host:
+    """One FMPy instance that records every result, status and message, and the Python methods
+    of the component the calls entered (``calls``)."""
+
+    def __init__(self, fmu, fast, monkeypatch):
+        self.md = read_model_description(str(fmu))
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        self.log, self.calls = [], []
+        monkeypatch.setenv("DOBSIM_FMU_FAST", "1" if fast else "0")  # read at fmi2Instantiate
+        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=extract(str(fmu)),
+                             modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName="probe")
+        self._logger = fmi2CallbackLoggerTYPE(
+            lambda env, name, status, category, message: self.log.append((status, message.decode())))
+        self._callbacks = fmi2CallbackFunctions(logger=self._logger, allocateMemory=defaultCallbacks.allocateMemory,
+                                                freeMemory=defaultCallbacks.freeMemory)
+        self.fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
+
+    def __call__(self, name, *args):
+        """Call FMU2Slave.name(*args): its result, or ("status", n) when it failed."""
+        def profile(frame, event, arg):
+            if event == "call" and "_component" in frame.f_code.co_filename:
+                self.calls.append(frame.f_code.co_name)
+        sys.setprofile(profile)
+        try:
+            result = getattr(self.fmu, name)(*args)
+        except FMICallException as err:
+            return ("status", err.status)
+        finally:
+            sys.setprofile(None)
+        return list(result) if isinstance(result, (list, tuple)) else result
+
+    def real(self, *names):
+        return [self.vr[n] for n in names]
+
+
+def scenario(host, mode=0):
+    """The calls, in an order that exercises every fallback; returns every result."""
+    out, vr = [], host.real
+    out.append(host("setReal", vr("t_fail"), [0.0055]))
+    out.append(host("setInteger", [host.vr["mode"]], [mode]))
+    out.append(host("setupExperiment", None, 0.0))
+    out.append(host("enterInitializationMode"))
+    out.append(host("exitInitializationMode"))
+    out.append(host("getReal", vr("y", "u", "g", "t_fail")))      # before the first step, parameters
+    t, h = 0.0, 1e-3
+    for i in range(8):
+        out.append(host("setReal", vr("u"), [0.5 + i]))
+        out.append(host("getReal", vr("y")))                       # set without step: sees the new u
+        out.append(host("doStep", t, h))
+        if isinstance(out[-1], tuple):  # discarded or failed ("status", n): no more steps
+            break
+        out.append(host("getReal", vr("y", "u")))
+        out.append(host("getRealStatus", fmi2LastSuccessfulTime))
+        if i == 2:
+            state = host("getFMUstate")
+            blob = host("serializeFMUstate", state)
+        t += h
+    if mode == 0:
+        out.append(host("setFMUstate", state))                     # back to t = 3 ms
+        out.append(host("getReal", vr("y")))
+        out.append(host("setReal", vr("g"), [3.0]))                # a tunable-by-host parameter
+        out.append(host("doStep", 0.003, h))
+        out.append(host("getReal", vr("y")))
+        out.append(host("setFMUstate", host("deSerializeFMUstate", blob)))
+        out.append(host("getReal", vr("y")))
+        out.append(host("reset"))
+        out.append(host("setupExperiment", None, 0.0))
+        out.append(host("enterInitializationMode"))
+        out.append(host("exitInitializationMode"))
+        for i in range(3):
+            out.append(host("doStep", i * h, h))
+            out.append(host("getReal", vr("y")))
+    out.append(host.log)
+    return out
+
+
+@pytest.mark.parametrize("mode", [0, 1, 2], ids=["run", "discard", "raise"])
+def test_fast_path_is_pythonfmus_path_bit_for_bit(probe_fmu, monkeypatch, mode):
+    slow, fast = Host(probe_fmu, False, monkeypatch), Host(probe_fmu, True, monkeypatch)
+    expected, got = scenario(slow, mode), scenario(fast, mode)
+    assert got == expected
+    assert any("probe says t=0.003" in message for _, message in got[-1])
+    if mode:  # the failure is the component's, as pythonfmu reports it: discard, or error/fatal
+        assert ("status", 2) in got if mode == 1 else ("status", 3) in got or ("status", 4) in got
+        assert any(f"probe {'discards' if mode == 1 else 'bug'} at t=0.005" in m for _, m in got[-1])
+    # pythonfmu's path enters Python in every set, get and doStep; the fast one only in doStep
+    # and in a get after an input was set (the output depends on it)
+    assert "_fast_step" not in slow.calls and slow.calls.count("set_real") >= 6
+    assert fast.calls.count("_fast_step") >= 6 and "do_step" in fast.calls
+    assert fast.calls.count("set_real") < slow.calls.count("set_real")
+    assert fast.calls.count("get_real") < slow.calls.count("get_real")
+    for host in (slow, fast):
+        host.fmu.terminate() if not mode else None
+        host.fmu.freeInstance()
+
+
+def test_one_crossing_per_step_without_feedthrough(example_built, monkeypatch):
+    """MassSpringDamper (outputs are its state): set F, doStep, get x, v enters Python once."""
+    host = Host(example_built / "fmus" / "MassSpringDamper.fmu", True, monkeypatch)
+    host("setupExperiment", None, 0.0)
+    host("enterInitializationMode")
+    host("exitInitializationMode")
+    host.calls.clear()
+    for i in range(20):
+        host("setReal", host.real("F"), [1.0])
+        host("doStep", i * 1e-3, 1e-3)
+        host("getReal", host.real("x", "v"))
+    assert host.calls.count("_fast_step") == 20
+    assert not {"set_real", "get_real", "_fast_status", "_fast_sync"} & set(host.calls)
+    host.fmu.terminate()
+    host.fmu.freeInstance()

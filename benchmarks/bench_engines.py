@@ -1,7 +1,8 @@
 """Per-step cost of dobsim against other co-simulation engines, side by side in one run.
 
 Cases: (a) a closed loop of two stock pythonfmu FMUs (first-order plant, P controller), built
-here with pythonfmu; (b) dobsim's example (5 FMUs); (c) a loop of two C FMUs (Gain + Lag from
+here with pythonfmu; (a2) the same loop and arithmetic as two dobsim FMUs (dobsim.Component),
+built here; (b) dobsim's example (5 FMUs); (c) a loop of two C FMUs (Gain + Lag from
 tests/cfmu), compiled here; (d) the main system of each paper (oadp/oadp, qcm/s2_dob,
 flexjoint/c3, liu2024/s2). Engines: dobsim with the Python and the compiled kernel, ecos
 in-process (ecospy), libcosim (libcosimpy), FMPy ``simulate_ssp``, and the direct loop without
@@ -83,6 +84,65 @@ class Controller(Fmi2Slave):
         self.u = self.kp * (self.r - self.y)
         return True
 '''
+
+
+# case (a'): the same loop and arithmetic as two dobsim FMUs (dobsim.Component), built here
+DOBSIM_LOOP = '''
+from dobsim import Component, Input, Output, Parameter
+
+
+class LoopPlant(Component):
+    """First-order plant y' = (u - y) / tau, explicit Euler (the stock Plant's arithmetic)."""
+    output_reads_inputs = False
+    parameters = (Parameter("tau", 0.5),)
+    inputs = (Input("u"),)
+    outputs = (Output("y"),)
+
+    def setup(self):
+        self.state = 0.0
+
+    def output(self):
+        self.y["y"][...] = self.state
+
+    def step(self, t, h):
+        self.state += h * (float(self.u["u"]) - self.state) / float(self.p["tau"])
+
+
+class LoopController(Component):
+    """P controller u = kp (r - y), its output the last step's (the stock Controller's)."""
+    output_reads_inputs = False
+    parameters = (Parameter("kp", 2.0), Parameter("r", 1.0))
+    inputs = (Input("y"),)
+    outputs = (Output("u"),)
+
+    def setup(self):
+        self.u_now = 0.0
+
+    def output(self):
+        self.y["u"][...] = self.u_now
+
+    def step(self, t, h):
+        self.u_now = float(self.p["kp"]) * (float(self.p["r"]) - float(self.u["y"]))
+'''
+
+
+def make_dobsim_loop(work, stop):
+    """The two dobsim FMUs of DOBSIM_LOOP in a plain SSP 1.0 archive."""
+    import importlib.util
+
+    from cfmu.system import make_ssp
+    from dobsim.fmus.tooling.fmi2 import build_fmu
+    from dobsim.fmus.tooling.pipeline import component_classes
+    src = work / "dobsim_loop.py"
+    src.write_text(DOBSIM_LOOP)
+    spec = importlib.util.spec_from_file_location("dobsim_loop", src)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    classes = component_classes([module])
+    fmus = {name: build_fmu(model, work / "dobsim_loop", classes)
+            for name, model in (("plant", "LoopPlant"), ("controller", "LoopController"))}
+    return make_ssp(work / "dobsim_loop.ssp", fmus, [("plant.y", "controller.y"), ("controller.u", "plant.u")],
+                    stop=stop)
 
 
 def make_stock_loop(work, stop):
@@ -293,7 +353,7 @@ def run_direct(spec, n):
         out = subprocess.run([*spec["bare"], str(n)], check=True, capture_output=True, text=True).stdout
         t = Clock(map(float, out.split()))
         return t, t
-    if case == "a":
+    if case in ("a", "a2"):  # the same arithmetic
         from pythonfmu.fmi2slave import Fmi2Slave  # noqa: F401  (the classes need pythonfmu)
         namespace = {}
         exec(textwrap.dedent(STOCK_PLANT), namespace)
@@ -369,7 +429,7 @@ def main():
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--steps", type=int, default=10000, help="macro steps of cases a, b, c")
     ap.add_argument("--paper-steps", type=int, default=2000, help="macro steps of each paper system")
-    ap.add_argument("--cases", default="a,b,c,d")
+    ap.add_argument("--cases", default="a,a2,b,c,d")
     ap.add_argument("--engines", default=",".join(ENGINES))
     ap.add_argument("--timeout", type=float, default=900.0, help="per child process [s]")
     ap.add_argument("--child", help=argparse.SUPPRESS)
@@ -391,6 +451,9 @@ def run_all(a, build, work):
     if "a" in cases:
         plan.append(("(a) 2 stock pythonfmu FMUs", {"case": "a", "ssp": make_stock_loop(work, a.steps * 1e-3),
                                                     "h": 1e-3, "n": a.steps, "order": ["plant", "controller"]}))
+    if "a2" in cases:
+        plan.append(("(a') the same loop, 2 dobsim FMUs", {"case": "a2", "ssp": make_dobsim_loop(work, a.steps * 1e-3),
+                                                          "h": 1e-3, "n": a.steps, "order": ["plant", "controller"]}))
     if "b" in cases:
         plan.append(("(b) example msd_pd", {"case": "b", "ssp": build / "ssp/example/msd_pd.ssp",
                                             "h": 1e-3, "n": a.steps}))

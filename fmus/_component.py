@@ -202,9 +202,7 @@ class Component(Fmi2Slave):
                     description=item.description, getter=self._getter(view, ix, integer),
                     setter=None if group == "y" else self._setter(view, ix))
                 self.register_variable(var)
-        # for the FMU's entry library (fmus/tooling/c/loader.c), which takes the component this
-        # thread's fmi2Instantiate made; weak: a component made outside an FMU is not kept
-        sys.__dict__.setdefault("_dobsim_fast", {})[threading.get_ident()] = weakref.ref(self)
+        _fast_register(self)
 
     def _allocate(self):
         """Lay out the value buffer and the state flags (shared by the FMI 2.0 and 3.0 faces).
@@ -367,10 +365,14 @@ class Component(Fmi2Slave):
     _fast_error = None
 
     def _fast_connect(self):
-        """(address of the value buffer, its length, one byte per value reference: b"p" parameter,
+        """(address of the value buffer, its length, one byte per buffer index: b"p" parameter,
         b"u" input that stales the outputs, b"n" other), or None: pythonfmu's path for every call."""
+        return self._fast_layout(Component, _FAST_METHODS)
+
+    def _fast_layout(self, base, methods):
+        """:meth:`_fast_connect`'s result when the class has ``base``'s own ``methods``, else None."""
         cls = type(self)
-        if any(getattr(cls, name) is not getattr(Component, name) for name in _FAST_METHODS):
+        if any(getattr(cls, name) is not getattr(base, name) for name in methods):
             return None
         if self._buf.dtype != np.float64 or not self._buf.flags.c_contiguous:
             return None
@@ -397,7 +399,7 @@ class Component(Fmi2Slave):
         if marks & 2:
             self._stale_setup = True
         try:
-            ok = self.do_step(current_time, step_size)
+            ok = Component.do_step(self, current_time, step_size)  # FMI 3.0's do_step wraps it
         except BaseException as err:
             self._fast_error = err
             return _FAST_RAISED
@@ -442,6 +444,13 @@ class Component(Fmi2Slave):
         state = copy.deepcopy(state)
         self._buf[...] = state.pop("_buf")
         vars(self).update(state)
+
+
+def _fast_register(component):
+    """Leave the component just made for the FMU's entry library (fmus/tooling/c/loader.c), which
+    takes the one this thread's instantiation made; weakly: a component made outside an FMU is
+    not kept."""
+    sys.__dict__.setdefault("_dobsim_fast", {})[threading.get_ident()] = weakref.ref(component)
 
 
 def _default_experiment(experiment):

@@ -20,6 +20,8 @@ This file is bundled into every FMI 3.0 FMU as ``fmus/_fmi3.py`` of its private 
 """
 from __future__ import annotations
 
+from array import array
+
 from pythonfmu3 import (
     Dimension,
     Float64,
@@ -31,7 +33,7 @@ from pythonfmu3 import (
 from pythonfmu3.enums import Fmi3Status
 from pythonfmu3.fmi3slave import Fmi3StepResult
 
-from dobsim.fmus._component import Component, _default_experiment
+from dobsim.fmus._component import _FAST_METHODS, Component, _default_experiment, _fast_register
 
 TIME_VR = 0
 _CAUSALITY = dict(p=Fmi3Causality.parameter, u=Fmi3Causality.input, y=Fmi3Causality.output)
@@ -79,6 +81,7 @@ class Component3(Fmi3Slave):
                 self._float_vrs.add(var.value_reference)
             self._slices.append(idx)
         self._index_cache = {}
+        _fast_register(self)
 
     def _indices(self, vrs, floats):
         """Buffer indices (a list) of the values of vrs (a tuple), checked for the variables' type."""
@@ -118,6 +121,18 @@ class Component3(Fmi3Slave):
 
     def do_step(self, current_time, step_size):
         return _STEP_OK if Component.do_step(self, current_time, step_size) else _STEP_FAILED
+
+    def _fast_connect(self):
+        """Component's layout for the entry library's fast path, and per value reference the first
+        buffer index and count of its values (count -1: time and Int32 ones, pythonfmu3's path)."""
+        layout = self._fast_layout(Component3, _FAST_METHODS + ("get_float64", "set_float64", "_indices"))
+        if layout is None:
+            return None
+        runs = array("q")
+        for vr, idx in enumerate(self._slices):
+            fast = idx is not None and vr in self._float_vrs
+            runs.extend((idx[0] if fast and idx else 0, len(idx) if fast else -1))
+        return (*layout, runs.tobytes())
 
 
 def fmi3_class(wrapper):

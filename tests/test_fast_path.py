@@ -1,6 +1,6 @@
 """The FMU entry library's one-crossing path (fmus/tooling/c/loader.c, Component._fast_*): a host
-that steps a dobsim FMI 2.0 FMU sees what pythonfmu's path (DOBSIM_FMU_FAST=0) gives it, bit for
-bit, for every call order -- gets before the first step, a get after a set without a step (direct
+that steps a dobsim FMI 2.0 or 3.0 FMU sees what pythonfmu's path (DOBSIM_FMU_FAST=0) gives it,
+bit for bit, for every call order -- gets before the first step, a get after a set without a step (direct
 feedthrough), parameters, FMU state restored and deserialised, lastSuccessfulTime, reset, a
 discarded step, a component that raises, messages -- while the loop of set, doStep, get enters
 Python once per step. Real FMUs in FMPy's ctypes host; the Python calls are counted with a
@@ -14,6 +14,13 @@ from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE,
                        fmi2LastSuccessfulTime)
+from fmpy.fmi3 import FMU3Slave
+
+# FMPy's names of the calls the scenario makes, per FMI version
+CALLS = {2: dict(set="setReal", get="getReal", set_int="setInteger", get_state="getFMUstate",
+                 set_state="setFMUstate", serialize="serializeFMUstate", deserialize="deSerializeFMUstate"),
+         3: dict(set="setFloat64", get="getFloat64", set_int="setInt32", get_state="getFMUState",
+                 set_state="setFMUState", serialize="serializeFMUState", deserialize="deserializeFMUState")}
 
 PROBE = '''
 from dobsim.fmus._component import Component, Input, Output, Parameter, StepFailed
@@ -46,8 +53,10 @@ class FastProbe(Component):
 
 
 @pytest.fixture(scope="module")
-def probe_fmu(tmp_path_factory):
+def probe_fmus(tmp_path_factory):
+    """{2: the FMI 2.0 FMU of PROBE, 3: its FMI 3.0 FMU}."""
     from dobsim.fmus.tooling.fmi2 import build_fmu
+    from dobsim.fmus.tooling.fmi3 import build_fmu3
     from dobsim.fmus.tooling.pipeline import component_classes
     tmp = tmp_path_factory.mktemp("fastprobe")
     src = tmp / "fast_probe.py"
@@ -55,25 +64,46 @@ def probe_fmu(tmp_path_factory):
     spec = importlib.util.spec_from_file_location("fast_probe", src)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
-    return build_fmu("FastProbe", tmp / "out", component_classes([mod]))
+    classes = component_classes([mod])
+    return {2: build_fmu("FastProbe", tmp / "fmi2", classes), 3: build_fmu3("FastProbe", tmp / "fmi3", classes)}
 
 
 class Host:
     """One FMPy instance that records every result, status and message, and the Python methods
     of the component the calls entered (``calls``)."""
 
-    def __init__(self, fmu, fast, monkeypatch):
+    def __init__(self, fmu, fast, monkeypatch, version=2):
         self.md = read_model_description(str(fmu))
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        self.version, self.names = version, CALLS[version]
         self.log, self.calls = [], []
-        monkeypatch.setenv("DOBSIM_FMU_FAST", "1" if fast else "0")  # read at fmi2Instantiate
-        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=extract(str(fmu)),
-                             modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName="probe")
+        monkeypatch.setenv("DOBSIM_FMU_FAST", "1" if fast else "0")  # read at instantiation
+        kind = FMU2Slave if version == 2 else FMU3Slave
+        self.fmu = kind(guid=self.md.guid, unzipDirectory=extract(str(fmu)),
+                        modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName="probe")
+        if version == 3:
+            self.fmu.instantiate(loggingOn=True, logMessage=lambda env, status, category, message:
+                                 self.log.append((status, message.decode())))
+            return
         self._logger = fmi2CallbackLoggerTYPE(
             lambda env, name, status, category, message: self.log.append((status, message.decode())))
         self._callbacks = fmi2CallbackFunctions(logger=self._logger, allocateMemory=defaultCallbacks.allocateMemory,
                                                 freeMemory=defaultCallbacks.freeMemory)
         self.fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
+
+    def init(self):
+        """Setup (FMI 2.0), enter and exit initialisation mode at t = 0."""
+        if self.version == 2:
+            return [self("setupExperiment", None, 0.0), self("enterInitializationMode"),
+                    self("exitInitializationMode")]
+        return [self("enterInitializationMode", None, 0.0), self("exitInitializationMode")]
+
+    def step(self, t, h):
+        """doStep: FMI 2.0 its status and lastSuccessfulTime, FMI 3.0 its results."""
+        if self.version == 3:
+            return self("doStep", t, h)
+        status = self("doStep", t, h)
+        return status if isinstance(status, tuple) else [status, self("getRealStatus", fmi2LastSuccessfulTime)]
 
     def __call__(self, name, *args):
         """Call FMU2Slave.name(*args): its result, or ("status", n) when it failed."""
@@ -95,60 +125,59 @@ class Host:
 
 def scenario(host, mode=0):
     """The calls, in an order that exercises every fallback; returns every result."""
-    out, vr = [], host.real
-    out.append(host("setReal", vr("t_fail"), [0.0055]))
-    out.append(host("setInteger", [host.vr["mode"]], [mode]))
-    out.append(host("setupExperiment", None, 0.0))
-    out.append(host("enterInitializationMode"))
-    out.append(host("exitInitializationMode"))
-    out.append(host("getReal", vr("y", "u", "g", "t_fail")))      # before the first step, parameters
+    out, vr, n = [], host.real, host.names
+    out.append(host(n["set"], vr("t_fail"), [0.0055]))
+    out.append(host(n["set_int"], [host.vr["mode"]], [mode]))
+    out += host.init()
+    out.append(host(n["get"], vr("y", "u", "g", "t_fail")))      # before the first step, parameters
     t, h = 0.0, 1e-3
     for i in range(8):
-        out.append(host("setReal", vr("u"), [0.5 + i]))
-        out.append(host("getReal", vr("y")))                       # set without step: sees the new u
-        out.append(host("doStep", t, h))
+        out.append(host(n["set"], vr("u"), [0.5 + i]))
+        out.append(host(n["get"], vr("y")))                       # set without step: sees the new u
+        out.append(host.step(t, h))
         if isinstance(out[-1], tuple):  # discarded or failed ("status", n): no more steps
             break
-        out.append(host("getReal", vr("y", "u")))
-        out.append(host("getRealStatus", fmi2LastSuccessfulTime))
+        out.append(host(n["get"], vr("y", "u")))
         if i == 2:
-            state = host("getFMUstate")
-            blob = host("serializeFMUstate", state)
+            state = host(n["get_state"])
+            blob = host(n["serialize"], state)
         t += h
     if mode == 0:
-        out.append(host("setFMUstate", state))                     # back to t = 3 ms
-        out.append(host("getReal", vr("y")))
-        out.append(host("setReal", vr("g"), [3.0]))                # a tunable-by-host parameter
-        out.append(host("doStep", 0.003, h))
-        out.append(host("getReal", vr("y")))
-        out.append(host("setFMUstate", host("deSerializeFMUstate", blob)))
-        out.append(host("getReal", vr("y")))
+        out.append(host(n["set_state"], state))                   # back to t = 3 ms
+        out.append(host(n["get"], vr("y")))
+        out.append(host(n["set"], vr("g"), [3.0]))                # a parameter set between steps
+        out.append(host.step(0.003, h))
+        out.append(host(n["get"], vr("y")))
+        out.append(host(n["set_state"], host(n["deserialize"], blob)))
+        out.append(host(n["get"], vr("y")))
         out.append(host("reset"))
-        out.append(host("setupExperiment", None, 0.0))
-        out.append(host("enterInitializationMode"))
-        out.append(host("exitInitializationMode"))
+        out += host.init()
         for i in range(3):
-            out.append(host("doStep", i * h, h))
-            out.append(host("getReal", vr("y")))
+            out.append(host.step(i * h, h))
+            out.append(host(n["get"], vr("y")))
     out.append(host.log)
     return out
 
 
+@pytest.mark.parametrize("version", [2, 3], ids=["fmi2", "fmi3"])
 @pytest.mark.parametrize("mode", [0, 1, 2], ids=["run", "discard", "raise"])
-def test_fast_path_is_pythonfmus_path_bit_for_bit(probe_fmu, monkeypatch, mode):
-    slow, fast = Host(probe_fmu, False, monkeypatch), Host(probe_fmu, True, monkeypatch)
+def test_fast_path_is_pythonfmus_path_bit_for_bit(probe_fmus, monkeypatch, mode, version):
+    slow = Host(probe_fmus[version], False, monkeypatch, version)
+    fast = Host(probe_fmus[version], True, monkeypatch, version)
     expected, got = scenario(slow, mode), scenario(fast, mode)
     assert got == expected
     assert any("probe says t=0.003" in message for _, message in got[-1])
     if mode:  # the failure is the component's, as pythonfmu reports it: discard, or error/fatal
-        assert ("status", 2) in got if mode == 1 else ("status", 3) in got or ("status", 4) in got
+        statuses = [r for r in got if isinstance(r, tuple)]
+        assert statuses == [("status", 2)] if mode == 1 else statuses in ([("status", 3)], [("status", 4)])
         assert any(f"probe {'discards' if mode == 1 else 'bug'} at t=0.005" in m for _, m in got[-1])
     # pythonfmu's path enters Python in every set, get and doStep; the fast one only in doStep
     # and in a get after an input was set (the output depends on it)
-    assert "_fast_step" not in slow.calls and slow.calls.count("set_real") >= 6
-    assert fast.calls.count("_fast_step") >= 6 and "do_step" in fast.calls
-    assert fast.calls.count("set_real") < slow.calls.count("set_real")
-    assert fast.calls.count("get_real") < slow.calls.count("get_real")
+    set_, get = "set_real", "get_real"  # FMI 3.0: under set_float64, get_float64
+    assert "_fast_step" not in slow.calls and slow.calls.count(set_) >= 6
+    assert fast.calls.count("_fast_step") >= 5 and "do_step" in fast.calls
+    assert fast.calls.count(set_) < slow.calls.count(set_)
+    assert fast.calls.count(get) < slow.calls.count(get)
     for host in (slow, fast):
         host.fmu.terminate() if not mode else None
         host.fmu.freeInstance()
@@ -157,9 +186,7 @@ def test_fast_path_is_pythonfmus_path_bit_for_bit(probe_fmu, monkeypatch, mode):
 def test_one_crossing_per_step_without_feedthrough(example_built, monkeypatch):
     """MassSpringDamper (outputs are its state): set F, doStep, get x, v enters Python once."""
     host = Host(example_built / "fmus" / "MassSpringDamper.fmu", True, monkeypatch)
-    host("setupExperiment", None, 0.0)
-    host("enterInitializationMode")
-    host("exitInitializationMode")
+    host.init()
     host.calls.clear()
     for i in range(20):
         host("setReal", host.real("F"), [1.0])

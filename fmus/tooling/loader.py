@@ -54,8 +54,9 @@ from pathlib import Path
 ENV_VAR = "DOBSIM_PYTHON"
 C_DIR = Path(__file__).parent / "c"  # loader.c, fmi2_calls.h; the shim's shim.c, thread_state.c
 CONFIG_HEADER = "dobsim_fmu_config.h"  # what differs per FMU, written at build time
-# the FMI 3.0 calls that loader.c forwards by a definition of its own
-FORWARDED_OWN = ("fmi3EnterInitializationMode",)
+# the FMI 3.0 calls that loader.c forwards by a definition of its own (the time variable; the
+# one-crossing fast path)
+FORWARDED_OWN = ("fmi3EnterInitializationMode", "fmi3GetFloat64", "fmi3SetFloat64", "fmi3DoStep", "fmi3Reset")
 
 
 def real_name(model):

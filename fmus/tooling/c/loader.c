@@ -246,14 +246,13 @@ static int loaded_or_why(char *message, size_t n) {
 
 #define DOBSIM_MESSAGE_SIZE (8192 + 1024)
 
-#if DOBSIM_FMI_MAJOR == 2
-
-/* --- FMI 2.0: one Python crossing per step --------------------------------------------------
+/* --- One Python crossing per step ------------------------------------------------------------
  * pythonfmu enters Python for every call (fmi2SetReal, fmi2DoStep, fmi2GetReal: three crossings
- * a step). A dobsim Component keeps every value in one float64 buffer indexed by value reference
- * (fmus/_component.py), so once it is initialised this library serves fmi2SetReal and
- * fmi2GetReal from that buffer itself and enters Python once per fmi2DoStep, through the
- * component's _fast_step. What the component's own get/set would have done is mirrored: a set
+ * a step; pythonfmu3 the same). A dobsim Component keeps every value in one float64 buffer
+ * (fmus/_component.py; FMI 2.0: index = value reference, FMI 3.0: a value reference is a run of
+ * it), so once it is initialised this library serves fmi2SetReal/fmi3SetFloat64 and
+ * fmi2GetReal/fmi3GetFloat64 from that buffer itself and enters Python once per doStep, through
+ * the component's _fast_step. What the component's own get/set would have done is mirrored: a set
  * input (parameter) marks the outputs (the setup) stale, exactly as Component._mark does, and a
  * get while they are stale, any other call, a component that overrides the per-call methods, or
  * DOBSIM_FMU_FAST=0 takes pythonfmu's path (the marks handed over first, the component's flags
@@ -277,6 +276,7 @@ static struct {
     PyObject *(*call_method)(PyObject *, const char *, const char *, ...);
     PyObject *(*get_attr)(PyObject *, const char *);
     PyObject *(*tuple_get)(PyObject *, long);
+    long (*tuple_size)(PyObject *);
     char *(*bytes_as)(PyObject *);
     long (*bytes_size)(PyObject *);
     PyObject *(*vectorcall)(PyObject *, PyObject *const *, size_t, PyObject *);
@@ -299,7 +299,8 @@ static int resolve_python(void *lib) {
     DOBSIM_PY(float_from, "PyFloat_FromDouble") DOBSIM_PY(dict_get, "PyDict_GetItem")
     DOBSIM_PY(dict_del, "PyDict_DelItem") DOBSIM_PY(call_object, "PyObject_CallObject")
     DOBSIM_PY(call_method, "PyObject_CallMethod") DOBSIM_PY(get_attr, "PyObject_GetAttrString")
-    DOBSIM_PY(tuple_get, "PyTuple_GetItem") DOBSIM_PY(bytes_as, "PyBytes_AsString")
+    DOBSIM_PY(tuple_get, "PyTuple_GetItem")
+    DOBSIM_PY(tuple_size, "PyTuple_Size") DOBSIM_PY(bytes_as, "PyBytes_AsString")
     DOBSIM_PY(bytes_size, "PyBytes_Size") DOBSIM_PY(vectorcall, "PyObject_Vectorcall")
     DOBSIM_PY(decref, "Py_DecRef") DOBSIM_PY(err_clear, "PyErr_Clear")
     return 1;
@@ -307,14 +308,16 @@ static int resolve_python(void *lib) {
 #undef DOBSIM_PY
 
 
-/* What the host holds as its fmi2Component. */
+/* What the host holds as its fmi2Component / fmi3Instance. */
 typedef struct {
-    fmi2Component real;   /* pythonfmu's instance */
+    void *real;           /* pythonfmu's instance */
     PyObject *slave;      /* the Python component (a reference), NULL: pythonfmu's path only */
     PyObject *step;       /* its bound _fast_step */
     double *buf;          /* its value buffer, index = value reference */
     size_t n;
-    char *kind;           /* per value reference: 'p' parameter, 'u' input marking the outputs, 'n' */
+    char *kind;           /* per buffer index: 'p' parameter, 'u' input marking the outputs, 'n' */
+    long long *runs;      /* FMI 3.0: per value reference its first index and count (< 0: not fast) */
+    size_t nruns;
     int active;           /* initialised: set/get/doStep may take the fast path */
     int clean;            /* the buffer's outputs are current (the component's flags are clear) */
     int marks;            /* flags set here since Python last saw them: 1 outputs, 2 setup stale */
@@ -328,8 +331,10 @@ static void fast_release(Instance *w) { /* GIL held */
     if (w->step) py.decref(w->step);
     if (w->slave) py.decref(w->slave);
     free(w->kind);
+    free(w->runs);
     w->slave = w->step = NULL;
     w->kind = NULL;
+    w->runs = NULL;
     w->active = 0;
 }
 
@@ -356,19 +361,26 @@ static void fast_connect(Instance *w) {
     if (ref) py.dict_del(pending, key);
     if (key) py.decref(key);
     PyObject *layout = slave ? py.call_method(slave, "_fast_connect", NULL) : NULL;
-    PyObject *addr = NULL, *size = NULL, *kinds = NULL;
-    if (layout && (addr = py.tuple_get(layout, 0)) && (size = py.tuple_get(layout, 1)) &&
-        (kinds = py.tuple_get(layout, 2)) && (w->step = py.get_attr(slave, "_fast_step"))) {
+    PyObject *addr = NULL, *size = NULL, *kinds = NULL, *runs = NULL;
+    long items = layout ? py.tuple_size(layout) : -1;
+    if (items >= 3 && (addr = py.tuple_get(layout, 0)) && (size = py.tuple_get(layout, 1)) &&
+        (kinds = py.tuple_get(layout, 2)) && (items < 4 || (runs = py.tuple_get(layout, 3))) &&
+        (w->step = py.get_attr(slave, "_fast_step"))) {
         w->buf = (double *)py.as_voidptr(addr);
         w->n = (size_t)py.as_long(size);
         w->kind = malloc(w->n + 1);
-        if (w->buf && w->kind && (size_t)py.bytes_size(kinds) == w->n) {
+        w->nruns = runs ? (size_t)py.bytes_size(runs) / (2 * sizeof(long long)) : 0;
+        w->runs = runs ? malloc(2 * sizeof(long long) * (w->nruns + 1)) : NULL;
+        if (w->buf && w->kind && (size_t)py.bytes_size(kinds) == w->n && (!runs || w->runs)) {
             memcpy(w->kind, py.bytes_as(kinds), w->n);
+            if (runs) memcpy(w->runs, py.bytes_as(runs), 2 * sizeof(long long) * w->nruns);
             w->slave = slave;
             slave = NULL;
         } else {
             free(w->kind);
+            free(w->runs);
             w->kind = NULL;
+            w->runs = NULL;
             py.decref(w->step);
             w->step = NULL;
         }
@@ -396,11 +408,11 @@ static int fast_before(Instance *w) {
 
 /* After it: read the component's flags back (pythonfmu's path may have initialised it, refreshed
  * its outputs, restored a state...); after an error the fast path is off for good. */
-static void fast_after(Instance *w, fmi2Status status) {
+static void fast_after(Instance *w, int status) {
     w->fast_time = 0;
     if (!w->slave) return;
     int g = py.ensure();
-    PyObject *r = status > fmi2Discard ? NULL : py.call_method(w->slave, "_fast_status", NULL);
+    PyObject *r = status > 2 /* discard */ ? NULL : py.call_method(w->slave, "_fast_status", NULL);
     long bits = r ? py.as_long(r) : -1;
     if (r) py.decref(r);
     if (bits < 0) {
@@ -412,6 +424,50 @@ static void fast_after(Instance *w, fmi2Status status) {
     }
     py.release(g);
 }
+
+/* doStep's one crossing: _fast_step(t, h, marks); its result bits, or -1 (the fast path is then off). */
+static long fast_step(Instance *w, double t, double h) {
+    int g = py.ensure();
+    PyObject *args[3] = {py.float_from(t), py.float_from(h), py.long_from_long(w->marks)};
+    PyObject *r = args[0] && args[1] && args[2] ? py.vectorcall(w->step, args, 3, NULL) : NULL;
+    for (int i = 0; i < 3; i++)
+        if (args[i]) py.decref(args[i]);
+    long bits = r ? py.as_long(r) : -1;
+    if (r) py.decref(r);
+    if (bits < 0) { /* not the component's doing (no memory): off, and the step is not taken */
+        py.err_clear();
+        fast_release(w);
+    }
+    py.release(g);
+    if (bits < 0) return -1;
+    w->marks = 0;
+    w->active = (bits & FAST_INITIALIZED) != 0;
+    w->clean = (bits & FAST_CLEAN) != 0;
+    return bits;
+}
+
+/* A wrapped instance of pythonfmu's (NULL stays NULL), connected to its component when co-simulation. */
+static void *wrap_instance(void *real_instance, int cosimulation, void (*free_real)(void *)) {
+    if (!real_instance) return NULL;
+    Instance *w = calloc(1, sizeof *w);
+    if (!w) {
+        free_real(real_instance);
+        return NULL;
+    }
+    w->real = real_instance;
+    if (cosimulation) fast_connect(w);
+    return w;
+}
+
+static void free_instance(void *c) {
+    Instance *w = c;
+    if (!w) return;
+    fast_disable(w);
+    real.free_instance(w->real);
+    free(w);
+}
+
+#if DOBSIM_FMI_MAJOR == 2
 
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 const char *fmi2GetVersion(void) { return fmi2Version; }
@@ -444,24 +500,10 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     if (!c && !loggingOn) /* pythonfmu drops every message, the reason too, unless logging is on */
         c = real.fmi2Instantiate(instanceName, fmuType, fmuGUID, fmuResourceLocation, functions, visible,
                                  fmi2True);
-    if (!c) return NULL;
-    Instance *w = calloc(1, sizeof *w);
-    if (!w) {
-        real.free_instance(c);
-        return NULL;
-    }
-    w->real = c;
-    if (fmuType == fmi2CoSimulation) fast_connect(w);
-    return w;
+    return wrap_instance(c, fmuType == fmi2CoSimulation, real.free_instance);
 }
 
-void fmi2FreeInstance(fmi2Component c) {
-    Instance *w = c;
-    if (!w) return;
-    fast_disable(w);
-    real.free_instance(w->real);
-    free(w);
-}
+void fmi2FreeInstance(fmi2Component c) { free_instance(c); }
 
 /* pythonfmu's path, name##_slow: c is the host's Instance, pythonfmu's the shadowing c inside. */
 #define DOBSIM_SLOW(name, params, args) \
@@ -517,24 +559,8 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
     Instance *w = c;
     if (!w || !w->active)
         return fmi2DoStep_slow(c, currentCommunicationPoint, communicationStepSize, noSetFMUStatePriorToCurrentPoint);
-    int g = py.ensure();
-    PyObject *args[3] = {py.float_from(currentCommunicationPoint), py.float_from(communicationStepSize),
-                         py.long_from_long(w->marks)};
-    PyObject *r = args[0] && args[1] && args[2] ? py.vectorcall(w->step, args, 3, NULL) : NULL;
-    for (int i = 0; i < 3; i++)
-        if (args[i]) py.decref(args[i]);
-    long bits = r ? py.as_long(r) : -1;
-    if (r) py.decref(r);
-    if (bits < 0) { /* not the component's doing (no memory): off, and the step is not taken */
-        py.err_clear();
-        fast_release(w);
-        py.release(g);
-        return fmi2Error;
-    }
-    py.release(g);
-    w->marks = 0;
-    w->active = (bits & FAST_INITIALIZED) != 0;
-    w->clean = (bits & FAST_CLEAN) != 0;
+    long bits = fast_step(w, currentCommunicationPoint, communicationStepSize);
+    if (bits < 0) return fmi2Error;
     if (bits & FAST_RAISED) /* pythonfmu's doStep raises the component's exception and reports it */
         return fmi2DoStep_slow(c, currentCommunicationPoint, communicationStepSize, noSetFMUStatePriorToCurrentPoint);
     if (bits & FAST_MESSAGES) /* pythonfmu passes the queued messages to the host's logger after a call */
@@ -580,28 +606,117 @@ static int loaded_or_logged(fmi3InstanceEnvironment env, fmi3LogMessageCallback 
 
 #define DOBSIM_INSTANTIATION(name, params, args) \
     fmi3Instance name params { \
-        return loaded_or_logged(instanceEnvironment, logMessage) && real.name ? real.name args : NULL; \
+        if (!loaded_or_logged(instanceEnvironment, logMessage) || !real.name) return NULL; \
+        return wrap_instance(real.name args, strcmp(#name, "fmi3InstantiateCoSimulation") == 0, real.free_instance); \
     }
 DOBSIM_INSTANTIATIONS(DOBSIM_INSTANTIATION)
 
-void fmi3FreeInstance(fmi3Instance c) {
-    if (c) real.free_instance(c);
-}
+void fmi3FreeInstance(fmi3Instance c) { free_instance(c); }
+
+/* pythonfmu3's path, name##_slow: c is the host's Instance, pythonfmu3's the shadowing c inside. */
+#define DOBSIM_SLOW(name, params, args) \
+    static fmi3Status name##_slow params { \
+        Instance *w_ = c; \
+        if (!w_ || !real.name) return fmi3Error; \
+        fast_before(w_); \
+        fmi3Status s_; \
+        { \
+            fmi3Instance c = w_->real; \
+            s_ = real.name args; \
+        } \
+        fast_after(w_, s_); \
+        return s_; \
+    }
+#define DOBSIM_FORWARD(name, params, args) \
+    DOBSIM_SLOW(name, params, args) \
+    fmi3Status name params { return name##_slow args; }
+DOBSIM_FORWARDED_OWN(DOBSIM_SLOW)
 
 /* pythonfmu3 drops startTime here: hand it to the slave as the time variable (value reference 0,
  * which dobsim's FMI 3.0 slave takes before initialisation only). */
 fmi3Status fmi3EnterInitializationMode(fmi3Instance c, fmi3Boolean toleranceDefined, fmi3Float64 tolerance,
                                        fmi3Float64 startTime, fmi3Boolean stopTimeDefined, fmi3Float64 stopTime) {
     const fmi3ValueReference time_vr = 0;
-    if (c && real.fmi3SetFloat64 && real.fmi3SetFloat64(c, &time_vr, 1, &startTime, 1) > fmi3Warning)
-        return fmi3Error;
-    return c && real.fmi3EnterInitializationMode ?
-        real.fmi3EnterInitializationMode(c, toleranceDefined, tolerance, startTime, stopTimeDefined, stopTime) :
-        fmi3Error;
+    if (fmi3SetFloat64_slow(c, &time_vr, 1, &startTime, 1) > fmi3Warning) return fmi3Error;
+    return fmi3EnterInitializationMode_slow(c, toleranceDefined, tolerance, startTime, stopTimeDefined, stopTime);
 }
 
-#define DOBSIM_FORWARD(name, params, args) \
-    fmi3Status name params { return c && real.name ? real.name args : fmi3Error; }
+/* The buffer run of every value reference, when all are Float64 ones that hold nValues values. */
+static int runs_hold(const Instance *w, const fmi3ValueReference vr[], size_t nvr, size_t nValues) {
+    size_t total = 0;
+    for (size_t i = 0; i < nvr; i++) {
+        if (vr[i] >= w->nruns || w->runs[2 * vr[i] + 1] < 0) return 0;
+        total += (size_t)w->runs[2 * vr[i] + 1];
+    }
+    return total == nValues;
+}
+
+fmi3Status fmi3GetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, fmi3Float64 values[],
+                          size_t nValues) {
+    Instance *w = c;
+    if (w && w->active && w->clean && !w->marks && w->runs && runs_hold(w, vr, nvr, nValues)) {
+        size_t k = 0;
+        for (size_t i = 0; i < nvr; i++) {
+            const double *from = w->buf + w->runs[2 * vr[i]];
+            for (long long j = 0; j < w->runs[2 * vr[i] + 1]; j++) values[k++] = from[j];
+        }
+        return fmi3OK;
+    }
+    return fmi3GetFloat64_slow(c, vr, nvr, values, nValues);
+}
+
+fmi3Status fmi3SetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, const fmi3Float64 values[],
+                          size_t nValues) {
+    Instance *w = c;
+    if (w && w->active && w->runs && runs_hold(w, vr, nvr, nValues)) {
+        size_t k = 0;
+        for (size_t i = 0; i < nvr; i++) {
+            long long first = w->runs[2 * vr[i]];
+            for (long long j = 0; j < w->runs[2 * vr[i] + 1]; j++) {
+                w->buf[first + j] = values[k++];
+                char kind = w->kind[first + j]; /* Component._mark */
+                if (kind == 'u') w->marks |= 1;
+                else if (kind == 'p') w->marks |= 2;
+            }
+        }
+        if (w->marks & 1) w->clean = 0;
+        return fmi3OK;
+    }
+    return fmi3SetFloat64_slow(c, vr, nvr, values, nValues);
+}
+
+fmi3Status fmi3DoStep(fmi3Instance c, fmi3Float64 currentCommunicationPoint, fmi3Float64 communicationStepSize,
+                      fmi3Boolean noSetFMUStatePriorToCurrentPoint, fmi3Boolean *eventHandlingNeeded,
+                      fmi3Boolean *terminateSimulation, fmi3Boolean *earlyReturn, fmi3Float64 *lastSuccessfulTime) {
+    Instance *w = c;
+    if (!w || !w->active)
+        return fmi3DoStep_slow(c, currentCommunicationPoint, communicationStepSize, noSetFMUStatePriorToCurrentPoint,
+                               eventHandlingNeeded, terminateSimulation, earlyReturn, lastSuccessfulTime);
+    long bits = fast_step(w, currentCommunicationPoint, communicationStepSize);
+    if (bits < 0) return fmi3Error;
+    if (bits & FAST_RAISED) /* pythonfmu3's doStep raises the component's exception and reports it */
+        return fmi3DoStep_slow(c, currentCommunicationPoint, communicationStepSize, noSetFMUStatePriorToCurrentPoint,
+                               eventHandlingNeeded, terminateSimulation, earlyReturn, lastSuccessfulTime);
+    if (bits & FAST_MESSAGES) /* pythonfmu3 passes the queued messages to the host's logger after a call */
+        real.fmi3SetFloat64(w->real, NULL, 0, NULL, 0);
+    /* as pythonfmu3 (Component3.do_step's result, terminateSimulation on a discard) and cppfmu */
+    int discard = (bits & FAST_DISCARD) != 0;
+    if (terminateSimulation) *terminateSimulation = discard ? fmi3True : fmi3False;
+    if (lastSuccessfulTime)
+        *lastSuccessfulTime = discard ? currentCommunicationPoint : currentCommunicationPoint + communicationStepSize;
+    return discard ? fmi3Discard : fmi3OK;
+}
+
+/* pythonfmu3's reset makes a new Python component: the fast path takes that one. */
+fmi3Status fmi3Reset(fmi3Instance c) {
+    Instance *w = c;
+    if (!w) return fmi3Error;
+    int had = w->slave != NULL;
+    fast_disable(w);
+    fmi3Status s = fmi3Reset_slow(c);
+    if (had && s <= fmi3Warning) fast_connect(w);
+    return s;
+}
 
 #endif
 

@@ -346,10 +346,11 @@ static void fast_disable(Instance *w) {
 }
 
 /* The component this thread's instantiation made (fmus/_component.py registers it in
- * sys._dobsim_fast under the thread's id) and its buffer; nothing when there is none. */
-static void fast_connect(Instance *w) {
+ * sys._dobsim_fast under the thread's id) and its buffer, when take; nothing when there is none.
+ * The registration is taken out either way (a later instance on this thread finds only its own). */
+static void fast_connect(Instance *w, int take) {
     const char *off = getenv("DOBSIM_FMU_FAST");
-    if (off && strcmp(off, "0") == 0) return;
+    if (off && strcmp(off, "0") == 0) take = 0;
     pthread_mutex_lock(&lock);
     if (!py_state) py_state = resolve_python(real_library) ? 1 : -1;
     pthread_mutex_unlock(&lock);
@@ -360,7 +361,7 @@ static void fast_connect(Instance *w) {
     PyObject *slave = ref ? py.call_object(ref, NULL) : NULL;          /* the weak reference's object */
     if (ref) py.dict_del(pending, key);
     if (key) py.decref(key);
-    PyObject *layout = slave ? py.call_method(slave, "_fast_connect", NULL) : NULL;
+    PyObject *layout = slave && take ? py.call_method(slave, "_fast_connect", NULL) : NULL;
     PyObject *addr = NULL, *size = NULL, *kinds = NULL, *runs = NULL;
     long items = layout ? py.tuple_size(layout) : -1;
     if (items >= 3 && (addr = py.tuple_get(layout, 0)) && (size = py.tuple_get(layout, 1)) &&
@@ -455,7 +456,7 @@ static void *wrap_instance(void *real_instance, int cosimulation, void (*free_re
         return NULL;
     }
     w->real = real_instance;
-    if (cosimulation) fast_connect(w);
+    fast_connect(w, cosimulation);
     return w;
 }
 
@@ -509,8 +510,7 @@ void fmi2FreeInstance(fmi2Component c) { free_instance(c); }
 #define DOBSIM_SLOW(name, params, args) \
     static fmi2Status name##_slow params { \
         Instance *w_ = c; \
-        if (!w_ || !real.name) return fmi2Error; \
-        fast_before(w_); \
+        if (!w_ || !real.name || !fast_before(w_)) return fmi2Error; \
         fmi2Status s_; \
         { \
             fmi2Component c = w_->real; \
@@ -586,7 +586,7 @@ fmi2Status fmi2Reset(fmi2Component c) {
     int had = w->slave != NULL;
     fast_disable(w);
     fmi2Status s = fmi2Reset_slow(c);
-    if (had && s <= fmi2Warning) fast_connect(w);
+    if (s <= fmi2Warning) fast_connect(w, had);
     return s;
 }
 
@@ -617,8 +617,7 @@ void fmi3FreeInstance(fmi3Instance c) { free_instance(c); }
 #define DOBSIM_SLOW(name, params, args) \
     static fmi3Status name##_slow params { \
         Instance *w_ = c; \
-        if (!w_ || !real.name) return fmi3Error; \
-        fast_before(w_); \
+        if (!w_ || !real.name || !fast_before(w_)) return fmi3Error; \
         fmi3Status s_; \
         { \
             fmi3Instance c = w_->real; \
@@ -714,7 +713,7 @@ fmi3Status fmi3Reset(fmi3Instance c) {
     int had = w->slave != NULL;
     fast_disable(w);
     fmi3Status s = fmi3Reset_slow(c);
-    if (had && s <= fmi3Warning) fast_connect(w);
+    if (s <= fmi3Warning) fast_connect(w, had);
     return s;
 }
 

@@ -36,6 +36,16 @@ instantiation whatever ``loggingOn`` says, so it is not repeated); the calls for
 ``<model>_pythonfmu.so`` (pythonfmu3's binary) are read from the standard's
 ``fmi3FunctionTypes.h`` (:func:`fmi3_functions`); every call on a NULL instance returns fmi3Error.
 
+Once a dobsim component is initialised, the entry library also takes the FMI calls of every step
+off pythonfmu's path (which enters Python in each of them): fmi2SetReal/fmi3SetFloat64 and
+fmi2GetReal/fmi3GetFloat64 read and write the component's value buffer from C, marking what
+``Component._mark`` would, and fmi2DoStep/fmi3DoStep enters Python once, in
+``Component._fast_step``. A get while the outputs are stale (an input they depend on was set),
+every other call, a component overriding the per-call methods, model exchange and
+``DOBSIM_FMU_FAST=0`` in the environment go pythonfmu's way, after the component learned the
+marks set in C, and the component's flags are read back after: the Python code sees the same
+calls, values and flags in the same order, so results are bit-identical (tests/test_fast_path.py).
+
 What differs per FMU reaches the fixed C files through a header written at build time,
 ``dobsim_fmu_config.h`` (:func:`config_header`): the FMI version, the model, the building Python
 and, for FMI 3.0, the tables of forwarded calls as X-macros (the FMI 2.0 ones are fixed, in

@@ -54,7 +54,7 @@ class FastProbe(Component):
 
 @pytest.fixture(scope="module")
 def probe_fmus(tmp_path_factory):
-    """{2: the FMI 2.0 FMU of PROBE, 3: its FMI 3.0 FMU}."""
+    """probe_fmus(version) -> the FMU of PROBE for FMI ``version`` (2 or 3), built on first use."""
     from dobsim.fmus.tooling.fmi2 import build_fmu
     from dobsim.fmus.tooling.fmi3 import build_fmu3
     from dobsim.fmus.tooling.pipeline import component_classes
@@ -64,8 +64,14 @@ def probe_fmus(tmp_path_factory):
     spec = importlib.util.spec_from_file_location("fast_probe", src)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
-    classes = component_classes([mod])
-    return {2: build_fmu("FastProbe", tmp / "fmi2", classes), 3: build_fmu3("FastProbe", tmp / "fmi3", classes)}
+    classes, built = component_classes([mod]), {}
+
+    def get(version):
+        if version not in built:
+            build = build_fmu if version == 2 else build_fmu3
+            built[version] = build("FastProbe", tmp / f"fmi{version}", classes)
+        return built[version]
+    return get
 
 
 class Host:
@@ -159,11 +165,12 @@ def scenario(host, mode=0):
     return out
 
 
-@pytest.mark.parametrize("version", [2, 3], ids=["fmi2", "fmi3"])
+# FMI 3.0 in the full lane: its build would add seconds to the fast one
+@pytest.mark.parametrize("version", [2, pytest.param(3, marks=pytest.mark.slow)], ids=["fmi2", "fmi3"])
 @pytest.mark.parametrize("mode", [0, 1, 2], ids=["run", "discard", "raise"])
 def test_fast_path_is_pythonfmus_path_bit_for_bit(probe_fmus, monkeypatch, mode, version):
-    slow = Host(probe_fmus[version], False, monkeypatch, version)
-    fast = Host(probe_fmus[version], True, monkeypatch, version)
+    slow = Host(probe_fmus(version), False, monkeypatch, version)
+    fast = Host(probe_fmus(version), True, monkeypatch, version)
     expected, got = scenario(slow, mode), scenario(fast, mode)
     assert got == expected
     assert any("probe says t=0.003" in message for _, message in got[-1])

@@ -128,17 +128,12 @@ class LoopController(Component):
 
 def make_dobsim_loop(work, stop):
     """The two dobsim FMUs of DOBSIM_LOOP in a plain SSP 1.0 archive."""
-    import importlib.util
-
     from cfmu.system import make_ssp
     from dobsim.fmus.tooling.fmi2 import build_fmu
-    from dobsim.fmus.tooling.pipeline import component_classes
+    from dobsim.fmus.tooling.user import classes_of
     src = work / "dobsim_loop.py"
     src.write_text(DOBSIM_LOOP)
-    spec = importlib.util.spec_from_file_location("dobsim_loop", src)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    classes = component_classes([module])
+    classes = classes_of([src])
     fmus = {name: build_fmu(model, work / "dobsim_loop", classes)
             for name, model in (("plant", "LoopPlant"), ("controller", "LoopController"))}
     return make_ssp(work / "dobsim_loop.ssp", fmus, [("plant.y", "controller.y"), ("controller.u", "plant.u")],

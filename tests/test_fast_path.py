@@ -186,8 +186,10 @@ def test_fast_path_is_pythonfmus_path_bit_for_bit(probe_fmus, monkeypatch, mode,
     assert fast.calls.count(set_) < slow.calls.count(set_)
     assert fast.calls.count(get) < slow.calls.count(get)
     for host in (slow, fast):
-        host.fmu.terminate() if not mode else None
-        host.fmu.freeInstance()
+        if mode == 0:
+            host.fmu.terminate()
+        if mode != 2:  # after an exception pythonfmu's destructor would release its Python objects
+            host.fmu.freeInstance()  # a second time (cleanPyObject): the instance is left as it is
 
 
 def test_one_crossing_per_step_without_feedthrough(example_built, monkeypatch):

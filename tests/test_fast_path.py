@@ -13,7 +13,7 @@ import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE,
-                       fmi2LastSuccessfulTime)
+                       fmi2LastSuccessfulTime, fmi2Terminated)
 from fmpy.fmi3 import FMU3Slave
 
 # FMPy's names of the calls the scenario makes, per FMI version
@@ -109,7 +109,9 @@ class Host:
         if self.version == 3:
             return self("doStep", t, h)
         status = self("doStep", t, h)
-        return status if isinstance(status, tuple) else [status, self("getRealStatus", fmi2LastSuccessfulTime)]
+        if isinstance(status, tuple):  # failed: and what FMPy asks then
+            return status + (self("getBooleanStatus", fmi2Terminated), self("getRealStatus", fmi2LastSuccessfulTime))
+        return [status, self("getRealStatus", fmi2LastSuccessfulTime)]
 
     def __call__(self, name, *args):
         """Call FMU2Slave.name(*args): its result, or ("status", n) when it failed."""
@@ -175,8 +177,10 @@ def test_fast_path_is_pythonfmus_path_bit_for_bit(probe_fmus, monkeypatch, mode,
     assert got == expected
     assert any("probe says t=0.003" in message for _, message in got[-1])
     if mode:  # the failure is the component's, as pythonfmu reports it: discard, or error/fatal
-        statuses = [r for r in got if isinstance(r, tuple)]
+        statuses = [r[:2] for r in got if isinstance(r, tuple)]
         assert statuses == [("status", 2)] if mode == 1 else statuses in ([("status", 3)], [("status", 4)])
+        if mode == 1 and version == 2:  # terminated (FMPy asks), lastSuccessfulTime the step's start
+            assert [r[2:] for r in got if isinstance(r, tuple)] == [(1, 0.005)]
         assert any(f"probe {'discards' if mode == 1 else 'bug'} at t=0.005" in m for _, m in got[-1])
     # pythonfmu's path enters Python in every set, get and doStep; the fast one only in doStep
     # and in a get after an input was set (the output depends on it)
@@ -192,15 +196,16 @@ def test_fast_path_is_pythonfmus_path_bit_for_bit(probe_fmus, monkeypatch, mode,
             host.fmu.freeInstance()  # a second time (cleanPyObject): the instance is left as it is
 
 
-def test_one_crossing_per_step_without_feedthrough(example_built, monkeypatch):
-    """MassSpringDamper (outputs are its state): set F, doStep, get x, v enters Python once."""
-    host = Host(example_built / "fmus" / "MassSpringDamper.fmu", True, monkeypatch)
+def test_one_crossing_per_step(probe_fmus, monkeypatch):
+    """set u, doStep, get y (after the step: nothing set since) enters Python once, in doStep."""
+    host = Host(probe_fmus(2), True, monkeypatch)
+    host("setReal", host.real("t_say"), [1.0])  # no message (handing one to the logger is a call)
     host.init()
     host.calls.clear()
     for i in range(20):
-        host("setReal", host.real("F"), [1.0])
+        host("setReal", host.real("u"), [1.0 + i])
         host("doStep", i * 1e-3, 1e-3)
-        host("getReal", host.real("x", "v"))
+        host("getReal", host.real("y"))
     assert host.calls.count("_fast_step") == 20
     assert not {"set_real", "get_real", "_fast_status", "_fast_sync"} & set(host.calls)
     host.fmu.terminate()

@@ -5,7 +5,7 @@
  *   DOBSIM_FORWARDED       every other call pythonfmu's binary exports: forwarded as they are,
  *                          fmi2Error on a NULL instance;
  *   DOBSIM_FORWARDED_OWN   forwarded calls that loader.c defines by hand: the calls of the one-
- *                          crossing fast path (get/set Real, doStep, reset, lastSuccessfulTime).
+ *                          crossing fast path (get/set Real, doStep, reset, lastSuccessfulTime, terminated).
  *
  * The FMI 3.0 tables are read from the standard's fmi3FunctionTypes.h at build time and written
  * into the generated dobsim_fmu_config.h; this one is fixed (fmi2FunctionTypes.h leaves some
@@ -68,7 +68,6 @@
     X(fmi2CancelStep, (fmi2Component c), (c)) \
     X(fmi2GetStatus, (fmi2Component c, const fmi2StatusKind s, fmi2Status *value), (c, s, value)) \
     X(fmi2GetIntegerStatus, (fmi2Component c, const fmi2StatusKind s, fmi2Integer *value), (c, s, value)) \
-    X(fmi2GetBooleanStatus, (fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value), (c, s, value)) \
     X(fmi2GetStringStatus, (fmi2Component c, const fmi2StatusKind s, fmi2String *value), (c, s, value))
 
 #define DOBSIM_FORWARDED_OWN(X) \
@@ -80,6 +79,7 @@
     X(fmi2DoStep, (fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize, \
                    fmi2Boolean noSetFMUStatePriorToCurrentPoint), \
       (c, currentCommunicationPoint, communicationStepSize, noSetFMUStatePriorToCurrentPoint)) \
-    X(fmi2GetRealStatus, (fmi2Component c, const fmi2StatusKind s, fmi2Real *value), (c, s, value))
+    X(fmi2GetRealStatus, (fmi2Component c, const fmi2StatusKind s, fmi2Real *value), (c, s, value)) \
+    X(fmi2GetBooleanStatus, (fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value), (c, s, value))
 
 #endif

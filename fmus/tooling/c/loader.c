@@ -321,8 +321,9 @@ typedef struct {
     int active;           /* initialised: set/get/doStep may take the fast path */
     int clean;            /* the buffer's outputs are current (the component's flags are clear) */
     int marks;            /* flags set here since Python last saw them: 1 outputs, 2 setup stale */
-    int fast_time;        /* the last doStep was fast: its lastSuccessfulTime is ... */
+    int fast_time;        /* the last completed doStep was fast: lastSuccessfulTime is ... */
     double last_time;
+    int discarded;        /* a fast doStep was discarded: cppfmu's fmi2Terminated, which stays true */
 } Instance;
 
 enum { FAST_DISCARD = 1, FAST_MESSAGES = 2, FAST_RAISED = 4, FAST_INITIALIZED = 8, FAST_CLEAN = 16 };
@@ -410,7 +411,6 @@ static int fast_before(Instance *w) {
 /* After it: read the component's flags back (pythonfmu's path may have initialised it, refreshed
  * its outputs, restored a state...); after an error the fast path is off for good. */
 static void fast_after(Instance *w, int status) {
-    w->fast_time = 0;
     if (!w->slave) return;
     int g = py.ensure();
     PyObject *r = status > 2 /* discard */ ? NULL : py.call_method(w->slave, "_fast_status", NULL);
@@ -557,15 +557,24 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
     Instance *w = c;
-    if (!w || !w->active)
-        return fmi2DoStep_slow(c, currentCommunicationPoint, communicationStepSize, noSetFMUStatePriorToCurrentPoint);
+    if (!w || !w->active) {
+        fmi2Status s = fmi2DoStep_slow(c, currentCommunicationPoint, communicationStepSize,
+                                       noSetFMUStatePriorToCurrentPoint);
+        if (w && s <= fmi2Discard) w->fast_time = 0; /* cppfmu's lastSuccessfulTime is current */
+        return s;
+    }
     long bits = fast_step(w, currentCommunicationPoint, communicationStepSize);
     if (bits < 0) return fmi2Error;
-    if (bits & FAST_RAISED) /* pythonfmu's doStep raises the component's exception and reports it */
-        return fmi2DoStep_slow(c, currentCommunicationPoint, communicationStepSize, noSetFMUStatePriorToCurrentPoint);
+    if (bits & FAST_RAISED) { /* pythonfmu's doStep raises the component's exception and reports it */
+        fmi2Status s = fmi2DoStep_slow(c, currentCommunicationPoint, communicationStepSize,
+                                       noSetFMUStatePriorToCurrentPoint);
+        if (s <= fmi2Discard) w->fast_time = 0; /* a step that throws leaves cppfmu's lastSuccessfulTime */
+        return s;
+    }
     if (bits & FAST_MESSAGES) /* pythonfmu passes the queued messages to the host's logger after a call */
         real.fmi2SetReal(w->real, NULL, 0, NULL);
     w->fast_time = 1; /* cppfmu: the step's end, or its start when discarded */
+    if (bits & FAST_DISCARD) w->discarded = 1;
     w->last_time = bits & FAST_DISCARD ? currentCommunicationPoint : currentCommunicationPoint + communicationStepSize;
     return bits & FAST_DISCARD ? fmi2Discard : fmi2OK;
 }
@@ -577,6 +586,15 @@ fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *
         return fmi2OK;
     }
     return fmi2GetRealStatus_slow(c, s, value);
+}
+
+fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
+    Instance *w = c;
+    if (w && w->discarded && s == fmi2Terminated && value) { /* as cppfmu after a discarded step */
+        *value = fmi2True;
+        return fmi2OK;
+    }
+    return fmi2GetBooleanStatus_slow(c, s, value);
 }
 
 /* pythonfmu's reset makes a new Python component: the fast path takes that one. */

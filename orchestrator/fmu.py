@@ -63,13 +63,13 @@ FUNCTION_TYPE3 = {"Enumeration": "Int64"}
 _FUNCTIONS = {}
 
 
-def loaded_once(cls):
+def loaded_once(fmpy_class):
     """An fmpy FMU class (FMU2Slave, FMU2Model, ...) whose ctypes function table is built once per
     loaded library and shared by its instances (read-only after it is built).
 
     Parameters
     ----------
-    cls : type
+    fmpy_class : type
         fmpy's class; the subclass keeps its name, from which fmpy's table builder takes the FMI
         version prefix.
 
@@ -78,13 +78,12 @@ def loaded_once(cls):
     type
     """
     def _loadFunctions(self):
-        key = (cls, self.dll._handle)
+        key = (fmpy_class, self.dll._handle)
         if key not in _FUNCTIONS:
-            cls._loadFunctions(self)
+            fmpy_class._loadFunctions(self)
             _FUNCTIONS[key] = self._functions
         self._functions = _FUNCTIONS[key]
-    return type(cls.__name__, (cls,), {"_loadFunctions": _loadFunctions, "__module__": __name__})
-
+    return type(fmpy_class.__name__, (fmpy_class,), {"_loadFunctions": _loadFunctions, "__module__": __name__})
 
 
 def _tail(log):

@@ -78,8 +78,11 @@ typedef struct {
 
 /* FMI 3.0 numeric types beside Float64, Int32 and Boolean (kernel.py's TYPED3); Enumeration
  * values are Int64 */
-enum { C_F32 = 0, C_I8, C_U8, C_I16, C_U16, C_U32, C_I64, N_CTYPES };
-static const size_t CTYPE_SIZE[N_CTYPES] = {sizeof(float), 1, 1, 2, 2, 4, 8};
+enum { C_F32 = 0, C_I8, C_U8, C_I16, C_U16, C_U32, C_I64, C_I64X, C_U64X, N_CTYPES };
+static const size_t CTYPE_SIZE[N_CTYPES] = {sizeof(float), 1, 1, 2, 2, 4, 8, 8, 8};
+/* Int64 / UInt64 (C_I64X, C_U64X) are "wide": exact, their signals live in the int64 vector
+ * isig (a UInt64 bit for bit), never in the doubles of sig */
+#define WIDE(ctype) ((ctype) >= C_I64X)
 typedef fmi3Status (*Set3AnyFn)(fmi3Instance, const fmi3ValueReference *, size_t, const void *, size_t);
 typedef fmi3Status (*Get3AnyFn)(fmi3Instance, const fmi3ValueReference *, size_t, void *, size_t);
 
@@ -150,6 +153,7 @@ typedef struct {
     TypedPort *typed; /* FMI 3.0 ports of the other numeric types, outputs after inputs */
     Py_ssize_t n_typed;
     double *undo;     /* sig values overwritten by this step's publish (restored on a stop) */
+    int64_t *iundo;   /* isig values alike (wide typed outputs) */
     int published;    /* published in the current macro step */
 } Comp;
 
@@ -167,6 +171,11 @@ typedef struct {
     int zero_first_inputs;
     int64_t *record;
     Py_ssize_t n_record;
+    Py_buffer isig_buf; /* the int64 signals (Int64 / UInt64), or none */
+    int64_t *isig;
+    Py_ssize_t n_isig;
+    int64_t *irecord;   /* indices of isig written to each int64 row */
+    Py_ssize_t n_irecord;
     Py_ssize_t ending;  /* FMI 3.0: a component that completed this macro step's doStep and asked
                            to end (terminateSimulation with fmi3OK/Warning), or -1 */
     double ending_t;    /* its t + N h */
@@ -349,17 +358,20 @@ static void Kernel_dealloc(Kernel *self)
             }
             PyMem_Free(c->typed);
             PyMem_Free(c->undo);
+            PyMem_Free(c->iundo);
         }
         PyMem_Free(self->comps);
     }
     PyMem_Free(self->order);
     PyMem_Free(self->record);
+    PyMem_Free(self->irecord);
+    if (self->isig != NULL) PyBuffer_Release(&self->isig_buf);
     if (self->sig != NULL) PyBuffer_Release(&self->sig_buf);
     Py_TYPE(self)->tp_free((PyObject *)self);
 }
 
 /* A typed port from (input, kind, ctype, function address, function name, port 6-tuple). */
-static int make_typed(TypedPort *tp, PyObject *t, Py_ssize_t n_sig, const char *what)
+static int make_typed(TypedPort *tp, PyObject *t, Py_ssize_t n_sig, Py_ssize_t n_isig, const char *what)
 {
     const char *name;
     if (!PyTuple_Check(t) || PyTuple_GET_SIZE(t) != 6) {
@@ -378,14 +390,19 @@ static int make_typed(TypedPort *tp, PyObject *t, Py_ssize_t n_sig, const char *
     }
     snprintf(tp->name, sizeof tp->name, "%s", name);
     /* the Port's own buffer (REAL: doubles) holds the initial values; buf their typed copy */
-    if (make_port(&tp->p, PyTuple_GET_ITEM(t, 5), tp->kind == REAL ? REAL : INTEGER, tp->input, 1, n_sig, what) < 0)
+    if (make_port(&tp->p, PyTuple_GET_ITEM(t, 5), tp->kind == REAL ? REAL : INTEGER, tp->input, 1,
+                  WIDE(tp->ctype) ? n_isig : n_sig, what) < 0)
         return -1;
+    if (WIDE(tp->ctype) && (tp->kind != INTEGER || tp->p.pos != NULL)) { /* a double cannot hold their initial values */
+        PyErr_Format(PyExc_ValueError, "%s: Int64 / UInt64 ports are Integer and whole arrays in order", what);
+        return -1;
+    }
     tp->buf = PyMem_Calloc(tp->p.total ? tp->p.total : 1, CTYPE_SIZE[tp->ctype]);
     if (tp->buf == NULL) {
         PyErr_NoMemory();
         return -1;
     }
-    for (size_t i = 0; i < tp->p.total; i++)
+    for (size_t i = 0; i < tp->p.total && !WIDE(tp->ctype); i++)
         put_value(tp->buf, tp->ctype, i, tp->p.rval ? tp->p.rval[i] : (double)tp->p.ival[i]);
     return 0;
 }
@@ -465,18 +482,19 @@ static int make_comp(Kernel *self, Comp *c, PyObject *t, Py_ssize_t i)
         PyErr_NoMemory();
         return -1;
     }
-    size_t n_out = c->rout.n + c->iout.n + c->bout.n;
+    size_t n_out = c->rout.n + c->iout.n + c->bout.n, n_wide = 0;
     for (Py_ssize_t j = 0; j < c->n_typed; j++) {
         snprintf(what, sizeof what, "component %zd typed port %zd", i, j);
         if (!c->fmi3) {
             PyErr_Format(PyExc_ValueError, "%s: only FMI 3.0 components have typed ports", what);
             return -1;
         }
-        if (make_typed(&c->typed[j], PyTuple_GET_ITEM(typed, j), self->n_sig, what) < 0) return -1;
-        if (!c->typed[j].input) n_out += c->typed[j].p.n;
+        if (make_typed(&c->typed[j], PyTuple_GET_ITEM(typed, j), self->n_sig, self->n_isig, what) < 0) return -1;
+        if (!c->typed[j].input) *(WIDE(c->typed[j].ctype) ? &n_wide : &n_out) += c->typed[j].p.n;
     }
     c->undo = PyMem_Calloc(n_out ? n_out : 1, sizeof(double));
-    if (c->undo == NULL) {
+    c->iundo = PyMem_Calloc(n_wide ? n_wide : 1, sizeof(int64_t));
+    if (c->undo == NULL || c->iundo == NULL) {
         PyErr_NoMemory();
         return -1;
     }
@@ -486,17 +504,17 @@ static int make_comp(Kernel *self, Comp *c, PyObject *t, Py_ssize_t i)
 static int Kernel_init(Kernel *self, PyObject *args, PyObject *kwds)
 {
     static char *kwlist[] = {"sig", "components", "order", "jacobi", "start", "h", "limit",
-                             "zero_first_inputs", "record", NULL};
-    PyObject *sig, *comps, *order, *record;
+                             "zero_first_inputs", "record", "isig", "irecord", NULL};
+    PyObject *sig, *comps, *order, *record, *isig = Py_None, *irecord = Py_None;
     int jacobi, zero_first;
     size_t n;
     if (self->sig != NULL || self->comps != NULL) {
         PyErr_SetString(PyExc_RuntimeError, "Kernel already initialised");
         return -1;
     }
-    if (!PyArg_ParseTupleAndKeywords(args, kwds, "OO!OpdddpO", kwlist, &sig, &PyList_Type, &comps,
+    if (!PyArg_ParseTupleAndKeywords(args, kwds, "OO!OpdddpO|OO", kwlist, &sig, &PyList_Type, &comps,
                                      &order, &jacobi, &self->start, &self->h, &self->limit,
-                                     &zero_first, &record))
+                                     &zero_first, &record, &isig, &irecord))
         return -1;
     self->jacobi = jacobi;
     self->ending = -1;
@@ -510,6 +528,19 @@ static int Kernel_init(Kernel *self, PyObject *args, PyObject *kwds)
     }
     self->sig = self->sig_buf.buf;
     self->n_sig = self->sig_buf.len / 8;
+    if (isig != Py_None) {
+        if (PyObject_GetBuffer(isig, &self->isig_buf, PyBUF_C_CONTIGUOUS | PyBUF_WRITABLE | PyBUF_FORMAT) < 0)
+            return -1;
+        const char *f = self->isig_buf.format ? self->isig_buf.format : "B";
+        if (*f == '<' || *f == '=' || *f == '@') f++;
+        if (self->isig_buf.itemsize != 8 || !strchr("lq", *f)) {
+            PyBuffer_Release(&self->isig_buf);
+            PyErr_SetString(PyExc_TypeError, "isig: expected a writable contiguous int64 array");
+            return -1;
+        }
+        self->isig = self->isig_buf.buf;
+        self->n_isig = self->isig_buf.len / 8;
+    }
 
     self->n_comps = PyList_GET_SIZE(comps);
     self->comps = PyMem_Calloc(self->n_comps ? (size_t)self->n_comps : 1, sizeof(Comp));
@@ -542,6 +573,12 @@ static int Kernel_init(Kernel *self, PyObject *args, PyObject *kwds)
     if (self->record == NULL) return -1;
     self->n_record = (Py_ssize_t)n;
     if (check_index(self->record, n, self->n_sig, "record") < 0) return -1;
+    if (irecord != Py_None) {
+        self->irecord = copy_array(irecord, sizeof(int64_t), 'i', &n, "irecord");
+        if (self->irecord == NULL) return -1;
+        self->n_irecord = (Py_ssize_t)n;
+        if (check_index(self->irecord, n, self->n_isig, "irecord") < 0) return -1;
+    }
     return 0;
 }
 
@@ -598,7 +635,9 @@ static int set_inputs(Kernel *K, Py_ssize_t ci, int zero, double t, Stop *stop)
     for (Py_ssize_t j = 0; j < c->n_typed; j++) {
         TypedPort *tp = &c->typed[j];
         if (!tp->input || !tp->p.n) continue;
-        for (i = 0; i < tp->p.n; i++) {
+        for (i = 0; WIDE(tp->ctype) && i < tp->p.n; i++) /* exact: the int64 bits as they are */
+            ((int64_t *)tp->buf)[i] = zero ? 0 : K->isig[tp->p.idx[i]];
+        for (i = 0; !WIDE(tp->ctype) && i < tp->p.n; i++) {
             const double v = sig[tp->p.idx[i]];
             put_value(tp->buf, tp->ctype, AT(tp->p, i),
                       zero ? 0.0 : tp->kind == REAL ? v * tp->p.factor[i] + tp->p.offset[i] : v);
@@ -738,10 +777,15 @@ static int publish(Kernel *K, Py_ssize_t ci, double t, Stop *stop)
         *u++ = sig[c->bout.idx[i]];
         sig[c->bout.idx[i]] = (c->fmi3 ? c->bout.bval[i] : c->bout.ival[i] != 0) ? 1.0 : 0.0;
     }
+    int64_t *iu = c->iundo;
     for (Py_ssize_t j = 0; j < c->n_typed; j++) {
         const TypedPort *tp = &c->typed[j];
         if (tp->input) continue;
-        for (i = 0; i < tp->p.n; i++) {
+        for (i = 0; WIDE(tp->ctype) && i < tp->p.n; i++) {
+            *iu++ = K->isig[tp->p.idx[i]];
+            K->isig[tp->p.idx[i]] = ((const int64_t *)tp->buf)[i];
+        }
+        for (i = 0; !WIDE(tp->ctype) && i < tp->p.n; i++) {
             *u++ = sig[tp->p.idx[i]];
             sig[tp->p.idx[i]] = get_value(tp->buf, tp->ctype, i);
         }
@@ -761,8 +805,14 @@ static void undo(Kernel *K)
         for (i = 0; i < c->rout.n; i++) K->sig[c->rout.idx[i]] = *u++;
         for (i = 0; i < c->iout.n; i++) K->sig[c->iout.idx[i]] = *u++;
         for (i = 0; i < c->bout.n; i++) K->sig[c->bout.idx[i]] = *u++;
-        for (Py_ssize_t m = 0; m < c->n_typed; m++)
-            for (i = 0; !c->typed[m].input && i < c->typed[m].p.n; i++) K->sig[c->typed[m].p.idx[i]] = *u++;
+        const int64_t *iu = c->iundo;
+        for (Py_ssize_t m = 0; m < c->n_typed; m++) {
+            const TypedPort *tp = &c->typed[m];
+            for (i = 0; !tp->input && i < tp->p.n; i++) {
+                if (WIDE(tp->ctype)) K->isig[tp->p.idx[i]] = *iu++;
+                else K->sig[tp->p.idx[i]] = *u++;
+            }
+        }
         c->published = 0;
     }
 }
@@ -809,9 +859,11 @@ static long long n_records(long long k0, long long k_end, long long k_stop, long
 static PyObject *Kernel_run(Kernel *self, PyObject *args)
 {
     long long k0, k_end, k_stop, every, k;
-    PyObject *times_obj, *rows_obj, *progress_obj = Py_None;
-    Py_buffer tb, rb, pb = {0};
-    if (!PyArg_ParseTuple(args, "LLLLOO|O", &k0, &k_end, &k_stop, &every, &times_obj, &rows_obj, &progress_obj))
+    PyObject *times_obj, *rows_obj, *progress_obj = Py_None, *irows_obj = Py_None;
+    Py_buffer tb, rb, pb = {0}, ib = {0};
+    int have_ib = 0;
+    if (!PyArg_ParseTuple(args, "LLLLOO|OO", &k0, &k_end, &k_stop, &every, &times_obj, &rows_obj, &progress_obj,
+                          &irows_obj))
         return NULL;
     if (k0 < 0 || every < 1) {
         PyErr_SetString(PyExc_ValueError, "run: k0 must be >= 0 and record_every >= 1");
@@ -831,9 +883,31 @@ static PyObject *Kernel_run(Kernel *self, PyObject *args)
     }
     long long cap = tb.len / 8;
     if (self->n_record && rb.len / 8 / self->n_record < cap) cap = rb.len / 8 / self->n_record;
+    if (self->n_irecord) { /* the int64 rows (Int64 / UInt64 columns) */
+        if (irows_obj == Py_None ||
+            PyObject_GetBuffer(irows_obj, &ib, PyBUF_C_CONTIGUOUS | PyBUF_WRITABLE | PyBUF_FORMAT) < 0) {
+            if (irows_obj == Py_None)
+                PyErr_SetString(PyExc_TypeError, "run: irows_out is needed for the recorded int64 signals");
+            PyBuffer_Release(&tb);
+            PyBuffer_Release(&rb);
+            return NULL;
+        }
+        have_ib = 1;
+        const char *f = ib.format ? ib.format : "B";
+        if (*f == '<' || *f == '=' || *f == '@') f++;
+        if (ib.itemsize != 8 || !strchr("lq", *f)) {
+            PyBuffer_Release(&tb);
+            PyBuffer_Release(&rb);
+            PyBuffer_Release(&ib);
+            PyErr_SetString(PyExc_TypeError, "run: irows_out must be a C-contiguous int64 array");
+            return NULL;
+        }
+        if (ib.len / 8 / self->n_irecord < cap) cap = ib.len / 8 / self->n_irecord;
+    }
     if (n_records(k0, k_end, k_stop, every) > cap) {
         PyBuffer_Release(&tb);
         PyBuffer_Release(&rb);
+        if (have_ib) PyBuffer_Release(&ib);
         PyErr_Format(PyExc_ValueError, "run: steps %lld..%lld record %lld rows, the buffers hold %lld",
                      k0, k_end, n_records(k0, k_end, k_stop, every), cap);
         return NULL;
@@ -842,11 +916,13 @@ static PyObject *Kernel_run(Kernel *self, PyObject *args)
         if (PyObject_GetBuffer(progress_obj, &pb, PyBUF_C_CONTIGUOUS | PyBUF_WRITABLE | PyBUF_FORMAT) < 0) {
             PyBuffer_Release(&tb);
             PyBuffer_Release(&rb);
+            if (have_ib) PyBuffer_Release(&ib);
             return NULL;
         }
         if (!is_float64(&pb) || pb.len < 4 * 8) {
             PyBuffer_Release(&tb);
             PyBuffer_Release(&rb);
+            if (have_ib) PyBuffer_Release(&ib);
             PyBuffer_Release(&pb);
             PyErr_SetString(PyExc_TypeError, "run: progress must be a C-contiguous float64 array of 4 or more");
             return NULL;
@@ -855,6 +931,7 @@ static PyObject *Kernel_run(Kernel *self, PyObject *args)
         self->progress[3] = 0.0;
     }
     double *times = tb.buf, *rows = rb.buf;
+    int64_t *irows = ib.buf;
     Py_ssize_t n_rows = 0, r;
     Stop stop = {K_OK, -1, NULL, 0, -1, 0.0, 0.0};
     /* The GIL is released while the FMUs step: a Python FMU takes it back for each call
@@ -868,6 +945,7 @@ static PyObject *Kernel_run(Kernel *self, PyObject *args)
             times[n_rows] = self->start + (double)kn * self->h;
             double *row = rows + n_rows * self->n_record;
             for (r = 0; r < self->n_record; r++) row[r] = self->sig[self->record[r]];
+            for (r = 0; r < self->n_irecord; r++) irows[n_rows * self->n_irecord + r] = self->isig[self->irecord[r]];
             n_rows++;
             if (self->progress) self->progress[3] = (double)n_rows;
         }
@@ -880,6 +958,7 @@ static PyObject *Kernel_run(Kernel *self, PyObject *args)
     Py_END_ALLOW_THREADS
     PyBuffer_Release(&tb);
     PyBuffer_Release(&rb);
+    if (have_ib) PyBuffer_Release(&ib);
     if (self->progress) {
         self->progress = NULL;
         PyBuffer_Release(&pb);
@@ -900,7 +979,7 @@ static PyObject *Kernel_run(Kernel *self, PyObject *args)
 
 static PyMethodDef Kernel_methods[] = {
     {"run", (PyCFunction)Kernel_run, METH_VARARGS,
-     "run(k0, k_end, k_stop, record_every, times_out, rows_out[, progress]) -> (code, k_reached, n_rows, comp, detail)"},
+     "run(k0, k_end, k_stop, record_every, times_out, rows_out[, progress[, irows_out]]) -> (code, k_reached, n_rows, comp, detail)"},
     {NULL, NULL, 0, NULL}};
 
 static PyTypeObject KernelType = {

@@ -76,8 +76,8 @@ class Delivery:
         self.times.append(t)
         self.strs.append(list(self.strings) if rec_s is None else [self.strings[i] for i in rec_s])
 
-    def keep_block(self, ts, rs):
-        """Buffer rows of the compiled kernel (numbers only), delivering when due.
+    def keep_block(self, ts, rs, strs=None):
+        """Buffer rows of the compiled kernel, delivering when due.
 
         Parameters
         ----------
@@ -85,13 +85,15 @@ class Delivery:
             Their times [s].
         rs : numpy.ndarray
             The rows, shape (len(ts), recorded columns).
+        strs : list of list, optional
+            The rows' recorded object columns (the kernel's Int64 / UInt64 ones); default: none.
         """
         i, times = 0, self.times
         while i < len(ts):
             take = min(self.chunk_rows - len(times), len(ts) - i)
             self.rows[len(times):len(times) + take] = rs[i:i + take]
             times.extend(ts[i:i + take].tolist())
-            self.strs.extend([[]] * take)
+            self.strs.extend([[]] * take if strs is None else strs[i:i + take])
             i += take
             self.due()
 

@@ -28,7 +28,12 @@ to buffer position ``pos[i]``, and the positions no input writes keep their init
 in order. The other FMI 3.0 numeric types (Float32, Int8, UInt8, Int16, UInt16, UInt32, and
 Enumeration through fmi3Get/SetInt64) travel in typed ports, converted to and from the doubles
 of sig as numpy converts them (a Float32 output is watched for divergence after the Float64
-ones). Int64, UInt64, String and Binary are not carried (a double cannot hold them exactly):
+ones). Int64 and UInt64 (a double cannot hold them exactly) are carried exactly in a second,
+int64 signal vector ``isig`` (a UInt64 stored bit for bit), through fmi3Get/SetInt64 and
+fmi3Get/SetUInt64 typed ports: an output publishes its values into ``isig``, an input is set from
+``isig`` slots of the same type (as the Python loop's exact ints of ``Execution.strings``; other
+pairings, and Int64 arrays an input wires only in part, keep the Python loop), and the rows
+record ``isig[irecord]`` into ``irows_out``. String and Binary are not carried:
 :func:`orchestrator.plan.unsupported` names them and the Python loop runs the system.
 
 * Jacobi: for c in order, if active: set its inputs. Then for c in order, if active:
@@ -52,14 +57,14 @@ then it is FMI_ERROR), in two kinds:
 An FMI 3.0 earlyReturn with a status <= fmi3Warning stops it with EARLY_RETURN (dobsim steps a
 fixed grid; its instances do not allow early return). On every other stop, ``sig`` is put
 back to its values at t_k (nothing of the stopped macro step is published, also in
-Gauss-Seidel) and the components after the stopping one do not step. After each completed
+Gauss-Seidel) and the components after the stopping one do not step (``isig`` alike). After each completed
 macro step k -> k+1 a row (t_{k+1}, sig[record]) is written when (k+1) % record_every == 0 or
 k+1 == k_stop.
 
 API
 ---
-``K = build(sig, components, order, master, start, h, limit, zero_first_inputs, record)``
-``K.run(k0, k_end, k_stop, record_every, times_out, rows_out[, progress])`` steps k = k0 .. k_end-1 and
+``K = build(sig, components, order, master, start, h, limit, zero_first_inputs, record[, isig, irecord])``
+``K.run(k0, k_end, k_stop, record_every, times_out, rows_out[, progress[, irows_out]])`` steps k = k0 .. k_end-1 and
 returns ``(code, k_reached, n_rows, comp, detail)``:
 
 * ``progress`` (optional) float64 (4,): written while stepping for a watchdog thread:
@@ -67,7 +72,8 @@ returns ``(code, k_reached, n_rows, comp, detail)``:
   of component ``comp`` at ``t`` has not returned), ``rows`` the rows written so far;
 
 * ``times_out`` float64 (n,), ``rows_out`` float64 (n, len(record)), C-contiguous, written from
-  row 0; ``n`` must hold every row of the call (ValueError otherwise);
+  row 0; ``n`` must hold every row of the call (ValueError otherwise); ``irows_out`` int64
+  (n, len(irecord)), needed when ``irecord`` is not empty, gets the rows' ``isig[irecord]``;
 * ``code``: OK (k_reached == k_end), TERMINATED, DIVERGED, FMI_ERROR or EARLY_RETURN; on a stop
   ``k_reached`` is the macro step that stopped (sig holds t_{k_reached}; its row is not
   written: on TERMINATED the caller appends it, as the run's last row, when it is not there);
@@ -108,7 +114,9 @@ FUNCTIONS3 = ("fmi3SetFloat64", "fmi3SetInt32", "fmi3SetBoolean", "fmi3GetFloat6
 FMI3_TYPES = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean"}  # kind -> its port's FMI 3.0 type
 # the other FMI 3.0 numeric types, carried in typed ports (their C type code in _kernel.c); an
 # Enumeration's values go through fmi3Get/SetInt64
-TYPED3 = {"Float32": 0, "Int8": 1, "UInt8": 2, "Int16": 3, "UInt16": 4, "UInt32": 5, "Enumeration": 6}
+TYPED3 = {"Float32": 0, "Int8": 1, "UInt8": 2, "Int16": 3, "UInt16": 4, "UInt32": 5, "Enumeration": 6,
+          "Int64": 7, "UInt64": 8}
+WIDE = ("Int64", "UInt64")  # the typed ports whose signals are slots of isig, not of sig
 MASTERS = ("jacobi", "gauss-seidel")
 
 
@@ -165,7 +173,8 @@ class Component:
     increments on every message of status >= Error (``ctypes.addressof(c_int64)``), or 0: a
     doStep end during which it grew is a fault, not an FMU-requested end. typed: FMI 3.0 ports
     of the other numeric types (:data:`TYPED3`), each ``(input, kind, ctype, function address,
-    function name, port)`` with kind 0 Real, 1 Integer, 2 Boolean and port as the fields above.
+    function name, port)`` with kind 0 Real, 1 Integer, 2 Boolean and port as the fields above
+    (Int64 / UInt64 ports: src/dst index ``isig``).
     """
     component: int
     functions: tuple
@@ -201,7 +210,7 @@ class Component:
                 tuple((bool(i), int(k), int(c), int(a), str(n), port(p, k == 0 and i)) for i, k, c, a, n, p in self.typed))
 
 
-def build(sig, components, order, master, start, h, limit, zero_first_inputs, record):
+def build(sig, components, order, master, start, h, limit, zero_first_inputs, record, isig=None, irecord=()):
     """The compiled kernel over ``components`` (list of :class:`Component`).
 
     Parameters
@@ -221,6 +230,10 @@ def build(sig, components, order, master, start, h, limit, zero_first_inputs, re
         Inputs of step k == 0 are 0 / false (FMPy's convention).
     record : sequence of int
         Indices of sig written to each row.
+    isig : numpy.ndarray, int64, optional
+        The Int64 / UInt64 signals (UInt64 bit for bit), kept and updated in place like ``sig``.
+    irecord : sequence of int, optional
+        Indices of isig written to each int64 row (``irows_out`` of ``run``).
 
     Returns
     -------
@@ -242,7 +255,10 @@ def build(sig, components, order, master, start, h, limit, zero_first_inputs, re
         raise ValueError(f"master must be one of {MASTERS}, got {master!r}")
     if not isinstance(sig, np.ndarray) or sig.dtype != np.float64 or not sig.flags.c_contiguous:
         raise TypeError("sig must be a C-contiguous float64 numpy array")
+    if isig is not None and (not isinstance(isig, np.ndarray) or isig.dtype != np.int64 or not isig.flags.c_contiguous):
+        raise TypeError("isig must be a C-contiguous int64 numpy array")
     if len(set(order)) != len(order):
         raise ValueError(f"order names a component twice: {list(order)}")
     return _kernel.Kernel(sig, [c.as_tuple() for c in components], _idx(order), master == "jacobi",
-                          float(start), float(h), float(limit), bool(zero_first_inputs), _idx(record))
+                          float(start), float(h), float(limit), bool(zero_first_inputs), _idx(record),
+                          isig, _idx(irecord))

@@ -134,19 +134,23 @@ def compiled_loop(ex, stop_k, every, out):
         True when a component ended the run.
     """
     from dobsim.orchestrator import kernel, plan
-    K = plan.for_execution(ex, ex.record)
+    wide = plan.Wide(ex)  # the Int64 / UInt64 signals, exact: an int64 vector while the kernel steps
+    wide.load(ex.strings)
+    K = plan.for_execution(ex, ex.record, wide)
     steps, cap = 64, 0
     while ex.k < stop_k and stopping.requested() is None:
         k_end = min(stop_k, ex.k + steps)
         if (k_end - ex.k) // every + 2 > cap:
             cap = 2 * ((k_end - ex.k) // every + 2)
             t_buf, r_buf = np.empty(cap), np.empty((cap, len(ex.names)))
+            i_buf = np.empty((cap, len(wide.record)), dtype=np.int64)
         t0 = _time.monotonic()
-        out.kernel_buffers = (t_buf, r_buf)
-        code, k, n, c, detail = K.run(ex.k, k_end, stop_k, every, t_buf, r_buf, ex.progress)
+        out.kernel_buffers = (t_buf, r_buf, i_buf, wide)
+        code, k, n, c, detail = K.run(ex.k, k_end, stop_k, every, t_buf, r_buf, ex.progress, i_buf)
         out.kernel_buffers = None
         ex.k, ex.t = k, ex.time(k)
-        out.keep_block(t_buf[:n], r_buf[:n])
+        wide.store(ex.strings)
+        out.keep_block(t_buf[:n], r_buf[:n], wide.rows(i_buf[:n]) if len(wide.record) else None)
         if code == kernel.OK:
             took = _time.monotonic() - t0
             steps = steps * 2 if took < 0.05 else (max(1, steps // 2) if took > 0.2 else steps)
@@ -217,7 +221,8 @@ def take_over(ex, out, signum):
     if signum is None:
         what += f" within the step timeout of {ex.settings.step_timeout:g} s"
     bufs = out.kernel_buffers
-    block = None if bufs is None else (bufs[0][:int(p[3])], bufs[1][:int(p[3])])
+    n = int(p[3])
+    block = None if bufs is None else (bufs[0][:n], bufs[1][:n], bufs[3].rows(bufs[2][:n]) if len(bufs[3].record) else None)
     files = out.abandon("interrupted" if signum else "fault", what, block)
     kept = (f"kept in {' and '.join(files)}" if files else
             "not written (no results folder; rows kept in memory are lost)")

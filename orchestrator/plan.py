@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dobsim.orchestrator.kernel import FMI3_TYPES, FUNCTIONS, FUNCTIONS3, TYPED3, Component, build
+from dobsim.orchestrator.kernel import FMI3_TYPES, FUNCTIONS, FUNCTIONS3, TYPED3, WIDE, Component, build
 
 FIELD = {"Real": "real", "Integer": "integer", "Enumeration": "integer", "Boolean": "boolean"}
 
@@ -33,6 +33,8 @@ class Plan:
     zero_first_inputs : bool
     record : numpy.ndarray of intp
         The signals written to each row.
+    irecord : numpy.ndarray of intp, optional
+        The Int64 / UInt64 signals (slots of ``Execution.strings``) written to each int64 row.
     """
     components: list
     order: list
@@ -42,21 +44,85 @@ class Plan:
     limit: float
     zero_first_inputs: bool
     record: np.ndarray
+    irecord: np.ndarray = ()
 
-    def build(self, sig):
+    def build(self, sig, isig=None):
         """The kernel over ``sig`` (:func:`orchestrator.kernel.build`).
 
         Parameters
         ----------
         sig : numpy.ndarray
             The Execution's signal vector.
+        isig : numpy.ndarray, optional
+            Its int64 signals (:attr:`Wide.isig`).
 
         Returns
         -------
         Kernel
         """
         return build(sig, self.components, self.order, self.master, self.start, self.h, self.limit,
-                     self.zero_first_inputs, self.record)
+                     self.zero_first_inputs, self.record, isig, self.irecord)
+
+
+class Wide:
+    """The compiled kernel's int64 signal vector: the Int64 / UInt64 slots of
+    ``Execution.strings`` (exact Python ints there), a UInt64 stored bit for bit.
+
+    Parameters
+    ----------
+    ex : orchestrator.execution.Execution
+        The execution (wired); in a compiled run every slot of its ``strings`` is an Int64 /
+        UInt64 one (String and Binary keep the Python loop).
+    """
+
+    def __init__(self, ex):
+        n = len(ex.strings)
+        self.isig = np.zeros(n, dtype=np.int64)
+        self.unsigned = np.zeros(n, dtype=bool)  # the slots a UInt64 output writes
+        for w in ex.wired.values():
+            for o in w.out:
+                if o.port.fmi_type == "UInt64":
+                    self.unsigned[o.dst] = True
+        self.record = np.arange(n) if ex.record_strings is None else np.asarray(ex.record_strings, dtype=np.intp)
+        self.ucols = np.flatnonzero(self.unsigned[self.record])
+
+    def load(self, strings):
+        """Set ``isig`` from the Python ints of ``strings``.
+
+        Parameters
+        ----------
+        strings : list of int
+        """
+        self.isig[:] = [v - (1 << 64) if v >= 1 << 63 else v for v in strings]
+
+    def store(self, strings):
+        """Write ``isig`` back into ``strings`` as Python ints (in place).
+
+        Parameters
+        ----------
+        strings : list of int
+        """
+        signed, unsigned = self.isig.tolist(), self.isig.view(np.uint64).tolist()
+        strings[:] = [u if f else s for s, u, f in zip(signed, unsigned, self.unsigned.tolist())]
+
+    def rows(self, irows):
+        """The recorded object columns of int64 rows, as ``Delivery.keep`` keeps them.
+
+        Parameters
+        ----------
+        irows : numpy.ndarray of int64, shape (n, len(record))
+
+        Returns
+        -------
+        list of list of int
+            One list per row.
+        """
+        out = irows.tolist()
+        if len(self.ucols) and len(out):
+            for row, urow in zip(out, irows.view(np.uint64)[:, self.ucols].tolist()):
+                for j, u in zip(self.ucols.tolist(), urow):
+                    row[j] = u
+        return out
 
 
 def _port3(port, src, fac=None, off=None):
@@ -157,8 +223,8 @@ def components_of(ex):
 
 def unsupported(ex):
     """Why the kernel cannot step this Execution (None when it can): a signal of a type it
-    does not carry (String, Binary; FMI 3.0: Int64 and UInt64, carried exactly by the Python loop),
-    an FMI 3.0 FMU that uses Event Mode or may return early, or a Model Exchange component whose
+    does not carry (String, Binary; an FMI 3.0 Int64 / UInt64 input fed by another type, or
+    wired in part of an array), an FMI 3.0 FMU that uses Event Mode or may return early, or a Model Exchange component whose
     step is not compiled.
 
     Parameters
@@ -170,8 +236,18 @@ def unsupported(ex):
     str or None
         A one-line note naming the component, the type and a variable.
     """
+    unsigned = {}  # the strings slots of the Int64 / UInt64 outputs: their type
+    for w in ex.wired.values():
+        for o in w.out:
+            unsigned.update((int(d), o.port.fmi_type) for d in o.dst)
     for name, w in ex.wired.items():
         inst = ex.instances[name]
+        for i in w.inp:  # the kernel sets an Int64 / UInt64 input from isig slots of its own type only
+            wide = inst.fmi3 and i.port.fmi_type in WIDE
+            if (wide or i.objects) and i.port.type not in ("String", "Binary") and (i.pos is not None or not i.objects or not wide
+                                        or any(unsigned.get(int(s)) != i.port.fmi_type for s in i.src)):
+                return (f"component {name!r}: FMI 3.0 {i.port.fmi_type} input {i.port.variables[0].name} "
+                        "fed by another type or wired in part of its array is set by the Python kernel only")
         if getattr(inst, "interface", "cs") == "me":  # its compiled step (orchestrator/me.py)
             why = inst.kernel_unsupported()
             if why:
@@ -191,7 +267,7 @@ def unsupported(ex):
     return None
 
 
-def plan_of(ex, record=None):
+def plan_of(ex, record=None, irecord=()):
     """The :class:`Plan` of an Execution with its settings.
 
     Parameters
@@ -200,6 +276,8 @@ def plan_of(ex, record=None):
         The execution, its instances instantiated.
     record : sequence of int, optional
         The signals recorded, as indices into ``ex.sig`` (default: all).
+    irecord : sequence of int, optional
+        The Int64 / UInt64 signals recorded, as indices into ``ex.strings`` (default: none).
 
     Returns
     -------
@@ -208,10 +286,10 @@ def plan_of(ex, record=None):
     s = ex.settings
     comps, order = components_of(ex)
     return Plan(comps, order, s.master, s.start, s.step, s.divergence_limit, s.zero_first_inputs,
-                np.arange(len(ex.sig)) if record is None else record)
+                np.arange(len(ex.sig)) if record is None else record, irecord)
 
 
-def for_execution(ex, record=None):
+def for_execution(ex, record=None, wide=None):
     """The kernel over an Execution with its settings, recording every numeric signal (or those
     named by ``record``).
 
@@ -221,10 +299,17 @@ def for_execution(ex, record=None):
         The execution, its instances instantiated.
     record : sequence of int, optional
         The signals recorded, as indices into ``ex.sig`` (default: all).
+    wide : Wide, optional
+        The int64 signals (Int64 / UInt64) and the recorded ones; default: none recorded, over a
+        :class:`Wide` of ``ex`` loaded from ``ex.strings``.
 
     Returns
     -------
     Kernel
         As :func:`orchestrator.kernel.build` returns it, over ``ex.sig``.
     """
-    return plan_of(ex, record).build(ex.sig)
+    if wide is None:
+        wide = Wide(ex)
+        wide.load(ex.strings)
+        wide.record = ()
+    return plan_of(ex, record, wide.record).build(ex.sig, wide.isig)

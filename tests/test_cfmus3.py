@@ -61,7 +61,7 @@ def test_fmi3_c_fmu_validates_with_zero_messages(c_fmus3, name):
     # fmpy 0.3 lists an <Alias> as a variable of its own and expects it among the
     # InitialUnknowns, where FMI 3.0 gives it no place (no value reference of its own)
     alias = "f64_alias, f64_out"
-    assert [m for m in validate_fmu(str(c_fmus3[name])) if name not in ("Feedthrough3", "Typed3") or alias not in m] == []
+    assert [m for m in validate_fmu(str(c_fmus3[name])) if name not in ("Feedthrough3", "Typed3", "Numbers3") or alias not in m] == []
     md = read_model_description(str(c_fmus3[name]))
     assert md.fmiVersion == "3.0" and md.coSimulation and not md.modelExchange
     with zipfile.ZipFile(c_fmus3[name]) as z:

@@ -191,6 +191,53 @@ def test_a_float32_output_diverges_alike_in_both_kernels(typed_chain):
     assert errors[0] == errors[1] and "a.f32_out" in errors[0] and "exceeds the divergence limit" in errors[0]
 
 
+@pytest.fixture(scope="module")
+def wide_chain(c_fmus3, tmp_path_factory):
+    """a -> b -> c, three Numbers3 (every numeric type, Int64 / UInt64 included), every type
+    wired; a's 64-bit inputs bound beyond 2**53 (-2**53 - 3, 2**64 - 1), c stepping every 2nd
+    macro step (its pending 64-bit outputs cross chunk ends)."""
+    fmu = c_fmus3["Numbers3"]
+    names = [n for n in NUMERIC]
+    cons = [(f"{x}.{n}_out", f"{y}.{n}_in") for x, y in (("a", "b"), ("b", "c")) for n in names]
+    params = {"a.i64_in": -9007199254740995, "a.u64_in": 2**64 - 1, "a.i8_in": -3, "a.enum_in": 3}
+    return make_ssp(tmp_path_factory.mktemp("wide") / "wide.ssp", {"a": fmu, "b": fmu, "c": fmu}, cons, params,
+                    version="2.0", stop=0.5, step=0.1)
+
+
+@pytest.mark.parametrize("master", ["jacobi", "gauss-seidel"])
+def test_the_compiled_kernel_carries_int64_and_uint64_exactly(wide_chain, master, tmp_path):
+    """Issue 24 item 1: Int64 / UInt64 on the compiled kernel (its int64 signal vector), equal to
+    the Python loop's exact ints in every column, in the Result, the CSV and the MCAP."""
+    runs = [simulate(wide_chain, kernel=k, master=master, rates={"c": 2}, out_dir=tmp_path / k, keep=True)
+            for k in ("python", "compiled")]
+    assert [r.meta["kernel"] for r in runs] == ["python", "compiled"]  # no fallback
+    assert runs[0].names == runs[1].names and np.array_equal(runs[0].data, runs[1].data)
+    wide = [n for n in runs[0].names if n.endswith(("i64_out", "u64_out"))]
+    assert len(wide) == 6 and all(runs[0][n] == runs[1][n] for n in wide)
+    py, comp = runs
+    assert comp["c.i64_out"][-1] == -9007199254740995 and comp["c.u64_out"][-1] == 2**64 - 1
+    assert comp["b.u64_out"][0] == 2**64 - 1 and all(type(v) is int for v in comp["c.u64_out"])
+    # recorded alike: CSV exact integers, MCAP JSON integers / decimal text beyond 2**53
+    assert (tmp_path / "python" / "results.csv").read_bytes() == (tmp_path / "compiled" / "results.csv").read_bytes()
+    msgs = []
+    for k in ("python", "compiled"):
+        with open(tmp_path / k / "results.mcap", "rb") as f:
+            msgs.append([(c.topic, m.log_time, json.loads(m.data)) for _, c, m in make_reader(f).iter_messages()
+                         if c.topic in ("/a", "/b", "/c")])
+    assert len(msgs[0]) == 18 and msgs[0] == msgs[1] and msgs[1][-1][2]["u64_out"] == "18446744073709551615"
+    rows = list(csv.reader(open(tmp_path / "compiled" / "results.csv")))
+    assert dict(zip(rows[0], rows[-1]))["c.u64_out"] == "18446744073709551615"
+
+
+def test_an_int64_output_into_another_type_keeps_the_python_loop(c_fmus3, tmp_path):
+    fmu = c_fmus3["Numbers3"]
+    path = make_ssp(tmp_path / "mixed.ssp", {"a": fmu, "b": fmu}, [("a.i64_out", "b.f64_in")],
+                    {"a.i64_in": 7}, version="2.0", stop=0.2, step=0.1)
+    res = simulate(path, kernel="compiled", keep=True)
+    assert res.meta["kernel"] == "python" and np.all(res["b.f64_out"] == 7.0)
+    assert any("'b': FMI 3.0 Float64 input f64_in fed by another type" in n for n in res.meta["notes"])
+
+
 # --- FMI 3.0 structural parameters (Integrators3: n sizes u, k and x) ------------------------
 @pytest.mark.parametrize("kernel", ["python", "compiled"])
 def test_a_structural_parameter_resizes_the_arrays(c_fmus3, kernel):

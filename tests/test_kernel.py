@@ -484,10 +484,10 @@ def test_an_fmi3_type_the_kernel_does_not_carry_keeps_the_python_loop(example_bu
     try:
         assert ex.kernel == "compiled" and plan.unsupported(ex) is None
         port = ex.wired["plant"].out[0][0]
-        port.fmi_type = "UInt64"  # as _Wired lays out a UInt64 output: carried exactly by the Python loop
+        port.type = "Binary"  # as _Wired lays out a Binary output: carried by the Python loop
         why = plan.unsupported(ex)
-        assert why.startswith("component 'plant': FMI 3.0 UInt64 signals (") and "\n" not in why
-        with pytest.raises(ValueError, match="UInt64"):
+        assert why.startswith("component 'plant': Binary signals (") and "\n" not in why
+        with pytest.raises(ValueError, match="Binary"):
             components_of(ex)
     finally:
         ex.close()

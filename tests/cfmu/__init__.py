@@ -91,6 +91,8 @@ lastSuccessfulTime; get/set of arrays are row-major copies, nValues checked.
   has an ``<Alias>`` ``f64_alias``. DefaultExperiment stop 1, stepSize 0.1.
 - ``Typed3``: Feedthrough3 without Int64, UInt64, String and Binary (the same source compiled
   with NUMBERS_ONLY): the types a float64 holds exactly, which the compiled kernel carries.
+- ``Numbers3``: Feedthrough3 without String and Binary (compiled with NO_TEXT): every numeric
+  type, Int64 and UInt64 beyond 2^53 included, all of which the compiled kernel carries.
 - ``Sampler3``: x' = u (input ``u`` [1], start 1; output ``x`` [2]); every ``period`` [5]
   (0.25 s) a time event sets ``held`` [3] (alias ``sample``) = x and counts ``samples`` [4].
   hasEventMode and mightReturnEarlyFromDoStep: without Event Mode it samples inside its step at
@@ -141,7 +143,7 @@ HERE = Path(__file__).resolve().parent
 MODELS = ("Counter", "Feedthrough", "Oscillator", "NoDeps", "Crash", "Hang", "Gain", "Lag", "Once", "Stair",
           "Vector", "BouncingBall", "VanDerPol", "Dahlquist", "StairME", "Quit", "MassSpringDamper",
           "Leak")
-MODELS3 = ("Gain3", "Lag3", "Stop3", "Feedthrough3", "Sampler3", "Typed3", "Integrators3", "Clocked3")
+MODELS3 = ("Gain3", "Lag3", "Stop3", "Feedthrough3", "Sampler3", "Typed3", "Numbers3", "Integrators3", "Clocked3")
 MODELS3_ME = ("BouncingBall3", "VanDerPol3")  # FMI 3.0 Model Exchange (MODELS3 are co-simulation only FMUs)
 HEADERS = Path(fmpy.__file__).parent / "c-code"
 CFLAGS = ("-fPIC", "-O2", "-Wall", "-Wextra", "-Werror", "-fvisibility=hidden")

@@ -8,7 +8,8 @@
  * <Alias> `f64_alias` (FMI 3.0 puts aliases inside the variable they alias).
  *
  * Compiled with NUMBERS_ONLY (models3/Typed3.c) it is Typed3: the types a float64 holds exactly
- * (no String, Binary, Int64, UInt64), which the compiled kernel carries. */
+ * (no String, Binary, Int64, UInt64); with NO_TEXT (models3/Numbers3.c) Numbers3: every numeric
+ * type, Int64 and UInt64 included (no String, Binary), all of which the compiled kernel carries. */
 #include <stddef.h>
 #include <string.h>
 
@@ -82,8 +83,10 @@ static const Variable VARIABLES[] = {
     PAIR(VR_I32, TInt32, i32),   PAIR(VR_U32, TUInt32, u32),  PAIR(VR_BOOL, TBoolean, b),
     PAIR(VR_ENUM, TInt64, e),
 #ifndef NUMBERS_ONLY
-    PAIR(VR_I64, TInt64, i64),   PAIR(VR_U64, TUInt64, u64),  PAIR(VR_STR, TString, str),
-    PAIR(VR_BIN, TBinary, bin),
+    PAIR(VR_I64, TInt64, i64),   PAIR(VR_U64, TUInt64, u64),
+#endif
+#if !defined(NUMBERS_ONLY) && !defined(NO_TEXT)
+    PAIR(VR_STR, TString, str),  PAIR(VR_BIN, TBinary, bin),
 #endif
 };
 
@@ -95,6 +98,8 @@ static fmi3Status step(Instance *c, fmi3Float64 t, fmi3Float64 h) {
 const Model MODEL = {
 #ifdef NUMBERS_ONLY
     .token = "{8a41d2c6-5e3f-4b07-9c18-7f2e6d0b4a93}",
+#elif defined(NO_TEXT)
+    .token = "{c6e1f0a2-93b4-4d5e-8f7a-2b1c0d9e4f36}",
 #else
     .token = "{3f2a9c4e-7d1b-4e8a-b6c5-0d9e8f7a6b51}",
 #endif

@@ -643,3 +643,31 @@ def test_an_fmi3_early_return_is_the_same_fault_in_both_kernels(tally_ssp, maste
         ref.close()
         ex.close()
     del shim, keep
+
+
+@pytest.mark.filterwarnings("ignore:inputs? .* (is|are) not connected:UserWarning")
+@pytest.mark.parametrize("master", MASTERS)
+def test_a_stopped_macro_step_puts_the_int64_signals_back(c_fmus3, tmp_path, master):
+    """a -> b (Numbers3, Int64 and UInt64 wired): a publishes its 64-bit outputs, then b's Float32
+    output (1e30) diverges in the same macro step; the kernel's undo restores the int64 vector as it
+    restores sig (a sentinel set before the run is back, not a's values)."""
+    from cfmu.system import make_ssp
+    fmu = c_fmus3["Numbers3"]
+    path = make_ssp(tmp_path / "undo.ssp", {"a": fmu, "b": fmu}, [("a.i64_out", "b.i64_in"), ("a.u64_out", "b.u64_in")],
+                    {"b.f32_in": 1e30}, version="2.0", stop=0.3, step=0.1)
+    ex = load(path, master, 3)
+    try:
+        wide = plan.Wide(ex)
+        wide.load(ex.strings)
+        assert sorted(ex.strings) == sorted([9007199254740993, 18000000000000000000] * 2)  # the FMUs' starts
+        wide.isig[:] = -12345
+        sig = ex.sig.copy()
+        p = plan.plan_of(ex, ex.record, wide.record)
+        p.limit = 1e20  # below b.f32_out: its publish stops the macro step (the start values passed 1e300)
+        K = p.build(ex.sig, wide.isig)
+        t_buf, r_buf, i_buf = np.empty(4), np.empty((4, len(ex.sig))), np.empty((4, len(wide.record)), dtype=np.int64)
+        code, k, n, c, detail = K.run(0, 3, 3, 1, t_buf, r_buf, None, i_buf)
+        assert (code, k, n, list(ex.instances)[c]) == (kernel.DIVERGED, 0, 0, "b")
+        assert wide.isig.tolist() == [-12345] * len(ex.strings) and np.array_equal(ex.sig, sig)
+    finally:
+        ex.close()

@@ -308,8 +308,8 @@ def for_execution(ex, record=None, wide=None):
     Kernel
         As :func:`orchestrator.kernel.build` returns it, over ``ex.sig``.
     """
+    p = plan_of(ex, record, () if wide is None else wide.record)  # raises first on what the kernel cannot carry
     if wide is None:
         wide = Wide(ex)
         wide.load(ex.strings)
-        wide.record = ()
-    return plan_of(ex, record, wide.record).build(ex.sig, wide.isig)
+    return p.build(ex.sig, wide.isig)

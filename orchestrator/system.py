@@ -351,6 +351,21 @@ def read_ssd(path, label=None):
         return None, P
     base = path.parent
     system = root.find("ssd:System", NS)
+    components = _ssd_components(system, base, label, P)
+    for key, value in _bindings(system, base, label, P).items():
+        cname, _, var = key.partition(".")
+        if cname not in components or not var:
+            P.append(Problem(label, f'parameter "{key}"', "ssp-parameter-binding",
+                             "does not name component.variable of this system"))
+            continue
+        components[cname].parameters[var] = value
+    units = {u.get("name"): _base(u.find("ssc:BaseUnit", NS)) for u in root.iterfind("ssd:Units/ssc:Unit", NS)}
+    return Ssd(system.get("name"), path, label, components, _ssd_connections(system),
+               Experiment(**_default_experiment(root, label, P)), units), P
+
+
+def _ssd_components(system, base, label, P):
+    """{name: SsdComponent} of the system's Elements (FMU components only; others are problems)."""
     components = {}
     for comp in system.iterfind("ssd:Elements/*", NS):
         name, tag = comp.get("name"), local(comp)
@@ -373,13 +388,11 @@ def read_ssd(path, label=None):
         source = comp.get("source") or ""
         components[name] = SsdComponent(name, base / PurePosixPath(source), source, connectors,
                                         _bindings(comp, base, label, P), comp.sourceline)
-    for key, value in _bindings(system, base, label, P).items():
-        cname, _, var = key.partition(".")
-        if cname not in components or not var:
-            P.append(Problem(label, f'parameter "{key}"', "ssp-parameter-binding",
-                             "does not name component.variable of this system"))
-            continue
-        components[cname].parameters[var] = value
+    return components
+
+
+def _ssd_connections(system):
+    """The system's Connections, as SsdConnection (checked later, against the FMUs)."""
     connections = []
     for con in system.iterfind("ssd:Connections/ssd:Connection", NS):
         lt = con.find("ssc:LinearTransformation", NS)
@@ -392,6 +405,11 @@ def read_ssd(path, label=None):
         connections.append(SsdConnection(con.get("startElement"), con.get("startConnector"),
                                          con.get("endElement"), con.get("endConnector"),
                                          line=con.sourceline, **kw))
+    return tuple(connections)
+
+
+def _default_experiment(root, label, P):
+    """Experiment fields of the DefaultExperiment (times and dobsim's annotation)."""
     fields = {}
     exp = root.find("ssd:DefaultExperiment", NS)
     if exp is not None:
@@ -399,8 +417,7 @@ def read_ssd(path, label=None):
             if exp.get(attr):
                 fields[key] = float(exp.get(attr))
         fields.update(_annotation(exp, label, P))
-    units = {u.get("name"): _base(u.find("ssc:BaseUnit", NS)) for u in root.iterfind("ssd:Units/ssc:Unit", NS)}
-    return Ssd(system.get("name"), path, label, components, tuple(connections), Experiment(**fields), units), P
+    return fields
 
 
 # --- the System: SSD + FMUs, wired ---------------------------------------------------------------
@@ -444,42 +461,11 @@ def resolve(ssd, label_of=None):
     """
     P, fmus, comps = [], {}, {}
     for name, c in ssd.components.items():
-        el = f'component "{name}" (line {c.line})'
         if c.source not in fmus:
-            flabel = label_of(c) if label_of else str(c.source)
-            if not c.source.is_file():
-                where = "is not in the archive" if label_of else f"not found ({c.source})"
-                P.append(Problem(ssd.label, el, "ssp-component", f'source "{c.href}" {where}'))
-                fmus[c.source] = None
-            else:
-                fmus[c.source], found = read_fmu(c.source, flabel)
-                P += found
-        fmu = fmus[c.source]
-        if fmu is None:
-            continue
-        sizes = _structural(fmu, c.parameters)
-        if sizes:  # bound structural parameters size the arrays its connectors are checked against
-            found = []
-            for k, v in sizes.items():
-                problems, sizes[k] = _bind(ssd.label, name, fmu, k, v)
-                found += problems
-            P += found
-            if found:
-                continue
-            fmu = resized(fmu, sizes)
-        elements = _elements(fmu)
-        for cn in c.connectors.values():
-            cel = f'component "{name}" connector "{cn.name}" (line {cn.line})'
-            found = elements.get(cn.name)
-            if found is None:
-                P.append(Problem(ssd.label, cel, "ssp-connector", f'no variable named "{cn.name}" in {fmu.path.name}'))
-                continue
-            P += [Problem(ssd.label, cel, "ssp-connector", why) for why in _connector_problems(cn, found)]
-        params = {}
-        for pname, value in c.parameters.items():
-            found, params[pname] = _bind(ssd.label, name, fmu, pname, value)
-            P += found
-        comps[name] = Component(name, fmu, c.connectors, params)
+            fmus[c.source] = _source_fmu(ssd, name, c, label_of, P)
+        comp = None if fmus[c.source] is None else _resolved_component(ssd, name, c, fmus[c.source], P)
+        if comp is not None:
+            comps[name] = comp
 
     units = dict(ssd.units)
     for f in fmus.values():
@@ -498,6 +484,46 @@ def resolve(ssd, label_of=None):
     if len(comps) != len(ssd.components):
         return None, P
     return System(ssd.name, ssd.path, ssd.label, comps, tuple(wires), exp, ssd.path.parent), P
+
+
+def _source_fmu(ssd, name, c, label_of, P):
+    """The FmuModel of a component's source (None when it is missing or unreadable: problems in P)."""
+    if not c.source.is_file():
+        where = "is not in the archive" if label_of else f"not found ({c.source})"
+        P.append(Problem(ssd.label, f'component "{name}" (line {c.line})', "ssp-component",
+                         f'source "{c.href}" {where}'))
+        return None
+    fmu, found = read_fmu(c.source, label_of(c) if label_of else str(c.source))
+    P += found
+    return fmu
+
+
+def _resolved_component(ssd, name, c, fmu, P):
+    """The Component of an SsdComponent over its FMU, connectors and values checked (None when a
+    bound structural parameter is refused)."""
+    sizes = _structural(fmu, c.parameters)
+    if sizes:  # bound structural parameters size the arrays its connectors are checked against
+        found = []
+        for k, v in sizes.items():
+            problems, sizes[k] = _bind(ssd.label, name, fmu, k, v)
+            found += problems
+        P += found
+        if found:
+            return None
+        fmu = resized(fmu, sizes)
+    elements = _elements(fmu)
+    for cn in c.connectors.values():
+        cel = f'component "{name}" connector "{cn.name}" (line {cn.line})'
+        found = elements.get(cn.name)
+        if found is None:
+            P.append(Problem(ssd.label, cel, "ssp-connector", f'no variable named "{cn.name}" in {fmu.path.name}'))
+            continue
+        P += [Problem(ssd.label, cel, "ssp-connector", why) for why in _connector_problems(cn, found)]
+    params = {}
+    for pname, value in c.parameters.items():
+        found, params[pname] = _bind(ssd.label, name, fmu, pname, value)
+        P += found
+    return Component(name, fmu, c.connectors, params)
 
 
 def connection_wires(label, connectors, elements, con, units, fed, P):
@@ -535,19 +561,7 @@ def connection_wires(label, connectors, elements, con, units, fed, P):
         P.append(Problem(label, el, "unsupported-feature",
                          "connections to the system's own connectors are not supported"))
         return wires
-    ends = []
-    for e, cn, ix in ((con.start_element, con.start_connector, con.start_indices),
-                      (con.end_element, con.end_connector, con.end_indices)):
-        if e not in connectors:
-            P.append(Problem(label, el, "ssp-connection", f'no component "{e}"'))
-        elif cn not in connectors[e]:
-            P.append(Problem(label, el, "ssp-connection", f'component "{e}" has no connector "{cn}"'))
-        elif e in elements and cn in elements[e]:
-            found, why = _select(elements[e][cn], ix)
-            if why:
-                P.append(Problem(label, el, "ssp-connection", f"{e}.{cn}: {why}"))
-            else:
-                ends.append(found)
+    ends = _connection_ends(label, el, connectors, elements, con, P)
     if len(ends) != 2:
         return wires
     a, b = ends
@@ -564,6 +578,24 @@ def connection_wires(label, connectors, elements, con, units, fed, P):
         if wire is not None:
             wires.append(wire)
     return wires
+
+
+def _connection_ends(label, el, connectors, elements, con, P):
+    """[start Variables, end Variables] of a connection, each end that does not resolve a problem in P."""
+    ends = []
+    for e, cn, ix in ((con.start_element, con.start_connector, con.start_indices),
+                      (con.end_element, con.end_connector, con.end_indices)):
+        if e not in connectors:
+            P.append(Problem(label, el, "ssp-connection", f'no component "{e}"'))
+        elif cn not in connectors[e]:
+            P.append(Problem(label, el, "ssp-connection", f'component "{e}" has no connector "{cn}"'))
+        elif e in elements and cn in elements[e]:
+            found, why = _select(elements[e][cn], ix)
+            if why:
+                P.append(Problem(label, el, "ssp-connection", f"{e}.{cn}: {why}"))
+            else:
+                ends.append(found)
+    return ends
 
 
 def _elements(fmu):

@@ -1,4 +1,4 @@
-"""dobsim.System (orchestrator/compose.py) and ``dobsim compose`` / ``dobsim info``: systems of
+"""dobsim.System (orchestrator/compose/) and ``dobsim compose`` / ``dobsim info``: systems of
 third-party-style C FMUs composed without XML, checked at the call with the reader's rules,
 run, and compared with FMPy's own run of each FMU."""
 import json

@@ -6,7 +6,7 @@
     make_ssp(tmp_path / "arrays.ssp", {"g": fmus3["Gain3"], "lag": fmus3["Lag3"], "old": fmus["Lag"]},
              [("g.y[2]", "lag.u"), ("lag.y", "old.u")], {"g.M": [[1, 0], [0, 1]]}, version="2.0")
 
-A thin call of :class:`dobsim.System` (``orchestrator/compose.py``), which types the connectors
+A thin call of :class:`dobsim.System` (``orchestrator/compose/``), which types the connectors
 from each FMU's modelDescription, checks connections and values with the SSP reader's rules
 and writes the SSD with dobsim.orchestrator.sspwriter (schema-checked) before the archive.
 """

@@ -43,13 +43,7 @@ def plot(result_csv, signals=(), out=None, title=None, same_axes=False):
     import matplotlib.pyplot as plt
 
     res = read_results(result_csv)
-    names = list(signals) or res.numeric_names
-    missing = [n for n in names if n not in res]
-    if missing:
-        raise KeyError(f"{result_csv}: no signal(s) {', '.join(missing)}; recorded: {', '.join(res.names)}")
-    text = [n for n in names if n in res.strings]
-    if text:
-        raise ValueError(f"{result_csv}: {', '.join(text)} hold text (String), not numbers to plot")
+    names = _plotted(result_csv, res, signals)
     groups = {}  # one axis per component; another tool's names may have no "component." part
     for n in names:
         groups.setdefault("" if same_axes else n.split(".", 1)[0] if "." in n else "", []).append(n)
@@ -69,6 +63,18 @@ def plot(result_csv, signals=(), out=None, title=None, same_axes=False):
     fig.savefig(out, dpi=110)
     plt.close(fig)
     return out
+
+
+def _plotted(result_csv, res, signals):
+    """The signals to plot (default: every numeric one); KeyError / ValueError for one not recorded or text."""
+    names = list(signals) or res.numeric_names
+    missing = [n for n in names if n not in res]
+    if missing:
+        raise KeyError(f"{result_csv}: no signal(s) {', '.join(missing)}; recorded: {', '.join(res.names)}")
+    text = [n for n in names if n in res.strings]
+    if text:
+        raise ValueError(f"{result_csv}: {', '.join(text)} hold text (String), not numbers to plot")
+    return names
 
 
 def plot_cases(cases, x, y, out=None):
@@ -112,19 +118,9 @@ def plot_cases(cases, x, y, out=None):
     ok = frame[frame.status == "ok"]
     fig, ax = plt.subplots(figsize=(7, 4.5))
     if len(x) == 1:
-        ax.plot(ok[x[0]], ok[y], "o", alpha=0.4, label="cases")
-        mean = ok.groupby(x[0])[y].mean()
-        ax.plot(mean.index, mean.values, "-", label="mean")
-        ax.set_ylabel(y)
-        ax.legend()
+        _against_one(ax, ok, x[0], y)
     else:
-        table = ok.pivot_table(index=x[1], columns=x[0], values=y, aggfunc="mean")
-        if table.notna().all().all() and table.size >= 4:
-            mesh = ax.pcolormesh(table.columns, table.index, table.values, shading="nearest")
-        else:
-            mesh = ax.scatter(ok[x[0]], ok[x[1]], c=ok[y])
-        fig.colorbar(mesh, ax=ax, label=y)
-        ax.set_ylabel(x[1])
+        _against_two(fig, ax, ok, x, y)
     ax.set_xlabel(x[0])
     failed = len(frame) - len(ok)
     ax.set_title(f"{y}: {len(ok)} ok cases" + (f" ({failed} failed, not shown)" if failed else ""))
@@ -136,3 +132,23 @@ def plot_cases(cases, x, y, out=None):
     fig.savefig(out, dpi=110)
     plt.close(fig)
     return out
+
+
+def _against_one(ax, ok, x, y):
+    """Every case as a point, the mean per value of x as a line."""
+    ax.plot(ok[x], ok[y], "o", alpha=0.4, label="cases")
+    mean = ok.groupby(x)[y].mean()
+    ax.plot(mean.index, mean.values, "-", label="mean")
+    ax.set_ylabel(y)
+    ax.legend()
+
+
+def _against_two(fig, ax, ok, x, y):
+    """A heat map of the mean when the cases form a grid (at least 2 x 2), else points coloured by y."""
+    table = ok.pivot_table(index=x[1], columns=x[0], values=y, aggfunc="mean")
+    if table.notna().all().all() and table.size >= 4:
+        mesh = ax.pcolormesh(table.columns, table.index, table.values, shading="nearest")
+    else:
+        mesh = ax.scatter(ok[x[0]], ok[x[1]], c=ok[y])
+    fig.colorbar(mesh, ax=ax, label=y)
+    ax.set_ylabel(x[1])

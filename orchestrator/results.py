@@ -306,11 +306,38 @@ def read_mcap(path):
     ValueError
         Not an MCAP file of dobsim's results.
     """
+    path = Path(path)
+    channels, meta, rows = _mcap_records(path)
+    numeric, units, types, strings, kinds, time, data = [], [], [], {}, [], None, []
+    for cid, (comp, fields) in channels.items():
+        msgs = [m for _, m in sorted(rows[cid], key=lambda r: r[0])]
+        if time is None:
+            time = np.array([m["time"] for m in msgs], dtype=float)
+        for var, prop in fields:
+            key = f"{comp}.{var}"
+            kind = prop.get("fmiType")
+            if prop.get("type") == "string" or kind in OBJECT_TYPES:
+                kind = kind if kind in OBJECT_TYPES else "String"
+                strings[key] = [_from_json(m[var], kind) for m in msgs]
+                kinds.append(kind)
+                continue
+            numeric.append(key)
+            units.append(prop.get("unit", ""))
+            types.append(prop.get("fmiType", {"integer": "Integer", "boolean": "Boolean"}.get(prop.get("type"), "Real")))
+            data.append([float(m[var]) for m in msgs])
+    res = Result(numeric, units, meta, types, list(strings), kinds)
+    time = np.empty(0) if time is None else time
+    res.add(time, np.array(data, dtype=float).T.reshape(len(time), len(numeric)), strings)
+    return res
+
+
+def _mcap_records(path):
+    """({channel id: (component, [(field, JSON schema property)])}, dobsim's metadata,
+    {channel id: [(sequence, message dict)]}) of a results.mcap; ValueError when it is not one."""
     import json
 
     from mcap.exceptions import McapError
     from mcap.reader import make_reader
-    path = Path(path)
     channels, meta, rows = {}, {}, {}
     try:
         with open(path, "rb") as f:
@@ -334,27 +361,7 @@ def read_mcap(path):
                 rows[channel.id].append((message.sequence, json.loads(message.data)))
     except (McapError, OSError, KeyError, ValueError, struct.error) as err:
         raise ValueError(f"{path}: not a results.mcap of dobsim ({err})") from None
-    numeric, units, types, strings, kinds, time, data = [], [], [], {}, [], None, []
-    for cid, (comp, fields) in channels.items():
-        msgs = [m for _, m in sorted(rows[cid], key=lambda r: r[0])]
-        if time is None:
-            time = np.array([m["time"] for m in msgs], dtype=float)
-        for var, prop in fields:
-            key = f"{comp}.{var}"
-            kind = prop.get("fmiType")
-            if prop.get("type") == "string" or kind in OBJECT_TYPES:
-                kind = kind if kind in OBJECT_TYPES else "String"
-                strings[key] = [_from_json(m[var], kind) for m in msgs]
-                kinds.append(kind)
-                continue
-            numeric.append(key)
-            units.append(prop.get("unit", ""))
-            types.append(prop.get("fmiType", {"integer": "Integer", "boolean": "Boolean"}.get(prop.get("type"), "Real")))
-            data.append([float(m[var]) for m in msgs])
-    res = Result(numeric, units, meta, types, list(strings), kinds)
-    time = np.empty(0) if time is None else time
-    res.add(time, np.array(data, dtype=float).T.reshape(len(time), len(numeric)), strings)
-    return res
+    return channels, meta, rows
 
 
 OBJECT_TYPES = ("String", "Binary", "Int64")  # the kinds of the object columns

@@ -505,13 +505,7 @@ def simulate(path, options=None, *, parameters=None, ssv=(), out_dir=None, progr
         An FMU failed, a signal diverged or results could not be written; ``err.result`` holds
         every row before it. :class:`Interrupted` when :func:`request_stop` (a signal) ended it.
     """
-    known = {f.name for f in fields(RunOptions)}
-    unknown = set(option_fields) - known
-    if unknown:
-        raise TypeError(f"simulate() got unknown option(s) {', '.join(sorted(unknown))}; "
-                        f"RunOptions has {', '.join(sorted(known))}")
-    opts = replace_fields(options or RunOptions(), **option_fields)
-    opts.rates, opts.order = dict(opts.rates or {}), list(opts.order or [])
+    opts = _run_options(options, option_fields)
     ex = lock = None
     recorder, summary = Recorder(), Summary()
     try:
@@ -523,21 +517,38 @@ def simulate(path, options=None, *, parameters=None, ssv=(), out_dir=None, progr
             observers += [CsvWriter(out_dir), McapWriter(out_dir)]
         if progress:
             observers.append(Progress(ex.settings.n_steps, desc=ex.system.name))
-        try:
-            ex.run(observers)
-        except (FMUError, OutputError) as err:
-            raise SimulationError(f"{ex.system.name}: {err}", _result(recorder, summary, ex, keep)) from None
-        res = _result(recorder, summary, ex, keep)
-        if stopping.requested() is not None:
-            raise Interrupted(f"{ex.system.name}: interrupted at t={ex.t:.9g}", res, stopping.requested())
-        res.snapshot = getattr(ex, "snapshot", None)
-        return res
+        return _ran(ex, observers, recorder, summary, keep)
     finally:
         stopping.forget()  # answered: the next run is not stopped by it
         if ex is not None:
             ex.close()
         if lock is not None:
             lock.close()
+
+
+def _run_options(options, option_fields):
+    """options with simulate()'s keyword fields applied (TypeError naming an unknown one)."""
+    known = {f.name for f in fields(RunOptions)}
+    unknown = set(option_fields) - known
+    if unknown:
+        raise TypeError(f"simulate() got unknown option(s) {', '.join(sorted(unknown))}; "
+                        f"RunOptions has {', '.join(sorted(known))}")
+    opts = replace_fields(options or RunOptions(), **option_fields)
+    opts.rates, opts.order = dict(opts.rates or {}), list(opts.order or [])
+    return opts
+
+
+def _ran(ex, observers, recorder, summary, keep):
+    """Run ex to its end; its Result, or the SimulationError / Interrupted that carries it."""
+    try:
+        ex.run(observers)
+    except (FMUError, OutputError) as err:
+        raise SimulationError(f"{ex.system.name}: {err}", _result(recorder, summary, ex, keep)) from None
+    res = _result(recorder, summary, ex, keep)
+    if stopping.requested() is not None:
+        raise Interrupted(f"{ex.system.name}: interrupted at t={ex.t:.9g}", res, stopping.requested())
+    res.snapshot = getattr(ex, "snapshot", None)
+    return res
 
 
 def _result(recorder, summary, ex, keep):

@@ -155,6 +155,18 @@ def check_model_description(root, label):
     by_index = {i + 1: sv for i, sv in enumerate(svs)}
     units = {u.get("name") for u in root.findall("UnitDefinitions/Unit")}
     types = {t.get("name"): t for t in root.findall("TypeDefinitions/SimpleType")}
+    _type_problems(types, units, add)
+    _variable_problems(svs, units, types, add)
+    ms = root.find("ModelStructure")
+    _outputs_problems(ms, by_index, add)
+    deriv_idx = _initial_unknowns_problems(root, ms, by_index, add)
+    if root.find("ModelExchange") is not None:
+        P += _model_exchange_problems(root, by_index, deriv_idx, add)
+    return P
+
+
+def _type_problems(types, units, add):
+    """A SimpleType's unit that UnitDefinitions lacks."""
     for t in types.values():
         for child in t:
             u = child.get("unit") if isinstance(child.tag, str) else None
@@ -162,6 +174,9 @@ def check_model_description(root, label):
                 add(f'type "{t.get("name")}" (line {t.sourceline})', "units",
                     f'unit "{u}" is not defined in UnitDefinitions')
 
+
+def _variable_problems(svs, units, types, add):
+    """Each ScalarVariable's description, causality/variability/initial, start, unit and declaredType."""
     for sv in svs:
         el = _var_label(sv)
         caus = sv.get("causality", "local")
@@ -194,7 +209,9 @@ def check_model_description(root, label):
             if dt and dt not in types:
                 add(el, "types", f'declaredType "{dt}" is not defined in TypeDefinitions')
 
-    ms = root.find("ModelStructure")
+
+def _outputs_problems(ms, by_index, add):
+    """ModelStructure/Outputs: every output exactly once, in index order, depending on inputs only."""
     outputs = [i for i, sv in by_index.items() if sv.get("causality") == "output"]
     inputs = {i for i, sv in by_index.items() if sv.get("causality") == "input"}
     listed = [u for u in (ms.findall("Outputs/Unknown") if ms is not None else [])]
@@ -218,11 +235,17 @@ def check_model_description(root, label):
     if idx != sorted(idx):
         add("ModelStructure/Outputs", "model-structure-outputs", "Unknowns are not ordered by index")
 
-    def effective_initial(sv):
-        caus, var = sv.get("causality", "local"), sv.get("variability", "continuous")
-        if var not in VARIABILITIES.get(caus, set()):
-            return None
-        return sv.get("initial") or legal_initial(caus, var)[1]
+
+def _effective_initial(sv):
+    """A ScalarVariable's initial, given or by default (None for an illegal causality/variability)."""
+    caus, var = sv.get("causality", "local"), sv.get("variability", "continuous")
+    if var not in VARIABILITIES.get(caus, set()):
+        return None
+    return sv.get("initial") or legal_initial(caus, var)[1]
+
+
+def _initial_unknowns_problems(root, ms, by_index, add):
+    """ModelStructure/InitialUnknowns against FMI 2.0 2.2.8; returns the Derivatives' indices."""
     # FMI 2.0 section 2.2.8: outputs with initial approx/calculated, calculated parameters and,
     # for Model Exchange, continuous states and their derivatives with initial approx/calculated
     deriv_idx = [int(u.get("index", 0)) for u in (ms.findall("Derivatives/Unknown") if ms is not None else [])]
@@ -234,9 +257,9 @@ def check_model_description(root, label):
         except (AttributeError, TypeError, ValueError):
             pass
     continuous = [i for i in sorted(set(deriv_idx + state_idx)) if i in by_index
-                  and effective_initial(by_index[i]) in ("approx", "calculated")]
+                  and _effective_initial(by_index[i]) in ("approx", "calculated")]
     expected = [i for i, sv in by_index.items()
-                if (sv.get("causality") == "output" and effective_initial(sv) in ("approx", "calculated"))
+                if (sv.get("causality") == "output" and _effective_initial(sv) in ("approx", "calculated"))
                 or sv.get("causality") == "calculatedParameter"
                 or (i in continuous and root.find("ModelExchange") is not None)]
     allowed = set(expected) | set(continuous)
@@ -245,7 +268,7 @@ def check_model_description(root, label):
     for i in expected:
         if i not in init_idx:
             add(_var_label(by_index[i]), "model-structure-initial-unknowns",
-                f'{by_index[i].get("causality", "local")} with initial="{effective_initial(by_index[i])}" '
+                f'{by_index[i].get("causality", "local")} with initial="{_effective_initial(by_index[i])}" '
                 "is missing from ModelStructure/InitialUnknowns")
     for u, i in zip(inits, init_idx):
         sv = by_index.get(i)
@@ -259,7 +282,7 @@ def check_model_description(root, label):
             add(_var_label(sv), "model-structure-initial-unknowns", "is listed more than once in InitialUnknowns")
         for d in (u.get("dependencies") or "").split():
             dv = by_index.get(int(d))
-            ok = dv is not None and (dv.get("causality") == "input" or effective_initial(dv) in ("exact", "approx"))
+            ok = dv is not None and (dv.get("causality") == "input" or _effective_initial(dv) in ("exact", "approx"))
             if not ok:
                 add(f'ModelStructure/InitialUnknowns/Unknown "{sv.get("name") if sv is not None else i}" '
                     f"(line {u.sourceline})", "model-structure-initial-unknowns",
@@ -267,9 +290,7 @@ def check_model_description(root, label):
                     "an input nor a variable with initial exact/approx")
     if init_idx != sorted(init_idx):
         add("ModelStructure/InitialUnknowns", "model-structure-initial-unknowns", "Unknowns are not ordered by index")
-    if root.find("ModelExchange") is not None:
-        P += _model_exchange_problems(root, by_index, deriv_idx, add)
-    return P
+    return deriv_idx
 
 
 def _model_exchange_problems(root, by_index, deriv_idx, add):

@@ -531,8 +531,6 @@ def _dynamic_one(path):
     """The smoke run of one FMU in this process: ``dobsim run FMU`` for DYNAMIC_STEPS steps (the
     run's own path: :class:`~dobsim.orchestrator.execution.Execution`, default kernel), twice,
     then one step repeated from a saved FMU state; returns Problem dicts."""
-    import ctypes
-
     import numpy as np
 
     from dobsim.errors import Diverged, FMUError
@@ -545,13 +543,7 @@ def _dynamic_one(path):
     step = fmu.default_step or DEFAULT_STEP
     options = RunOptions(start=start, step=step, stop=start + DYNAMIC_STEPS * step)
     _NOW["fmi"] = "fmi3" if fmu.fmi_version.startswith("3.") else "fmi2"
-    # `dobsim run FMU` (its default step) refuses a periodic clock off that step's grid: say so
-    from dobsim.orchestrator import clocks
-    for c in clocks.clocks_of(fmu):
-        if c.causality == "input" and c.variability == "constant" and c.interval and clocks.off_grid(c, step):
-            P.append(Problem(label, f'Clock "{c.name}"', "unsupported-feature",
-                             clocks.off_grid(c, step) + " (the FMU's default step; run it with a --step that divides "
-                             "them)", "warning"))
+    P += _off_grid_clocks(fmu, label, step)
     if P:
         return [asdict(p) for p in P]  # what run refuses is not smoke-run
 
@@ -565,7 +557,7 @@ def _dynamic_one(path):
             ended = ex.run([rec]) == "ended"
             res = rec.result
             if run == 1 and fmu.can_get_set_state and not ended:
-                _state_problem(ex)
+                P.extend(_fmu_state_problems(ex, label))
             return res
         except Diverged as err:
             P.append(Problem(label, f'output "{err.variable}"', "dynamic-finite",
@@ -578,27 +570,6 @@ def _dynamic_one(path):
                 ex.close()
         return None
 
-    def _state_problem(ex):
-        # one step, then the same step again from the FMU state saved before it (the run's own step)
-        (name, inst), = ex.instances.items()
-        f, me = inst.STATE, getattr(inst, "interface", "cs") == "me"
-        k, t, sig, strings = ex.k, ex.t, ex.sig.copy(), list(ex.strings)
-        state = f["type"]()
-        inst.call(f["get"], ctypes.byref(state))
-        if me:  # both steps from a fresh integrator at t: its history is not FMU state
-            inst.restart(t)
-        first = ex.sig.copy() if ex.step() else None
-        inst.call(f["set"], state)
-        if me:
-            inst.restart(t)
-        ex.k, ex.t, ex.sig[:], ex.strings[:] = k, t, sig, strings
-        again = ex.sig.copy() if ex.step() else None
-        inst.call(f["free"], ctypes.byref(state))
-        if first is not None and again is not None and not np.array_equal(first, again):
-            i = int(np.flatnonzero(first != again)[0])
-            P.append(Problem(label, f'output "{ex.names[i].split(".", 1)[1]}"', "dynamic-fmu-state", f"the step after {f['set']} gives {float(again[i])!r}, "
-                             f"the original step gave {float(first[i])!r}"))
-
     first = run_once(1)
     second = run_once(2) if first is not None else None
     if second is not None and first.data.shape == second.data.shape and not np.array_equal(first.data, second.data):
@@ -607,6 +578,44 @@ def _dynamic_one(path):
                          f"a second instance in the same process gives {float(second.data[k, i])!r} at step {k}, "
                          f"the first gave {float(first.data[k, i])!r}"))
     return [asdict(p) for p in P]
+
+
+def _off_grid_clocks(fmu, label, step):
+    """`dobsim run FMU` (its default step) refuses a periodic clock off that step's grid: say so."""
+    from dobsim.orchestrator import clocks
+    return [Problem(label, f'Clock "{c.name}"', "unsupported-feature",
+                    clocks.off_grid(c, step) + " (the FMU's default step; run it with a --step that divides "
+                    "them)", "warning")
+            for c in clocks.clocks_of(fmu)
+            if c.causality == "input" and c.variability == "constant" and c.interval and clocks.off_grid(c, step)]
+
+
+def _fmu_state_problems(ex, label):
+    """One step, then the same step again from the FMU state saved before it (the run's own step):
+    [the dynamic-fmu-state Problem] when they differ, else []."""
+    import ctypes
+
+    import numpy as np
+    (name, inst), = ex.instances.items()
+    f, me = inst.STATE, getattr(inst, "interface", "cs") == "me"
+    k, t, sig, strings = ex.k, ex.t, ex.sig.copy(), list(ex.strings)
+    state = f["type"]()
+    inst.call(f["get"], ctypes.byref(state))
+    if me:  # both steps from a fresh integrator at t: its history is not FMU state
+        inst.restart(t)
+    first = ex.sig.copy() if ex.step() else None
+    inst.call(f["set"], state)
+    if me:
+        inst.restart(t)
+    ex.k, ex.t, ex.sig[:], ex.strings[:] = k, t, sig, strings
+    again = ex.sig.copy() if ex.step() else None
+    inst.call(f["free"], ctypes.byref(state))
+    if first is not None and again is not None and not np.array_equal(first, again):
+        i = int(np.flatnonzero(first != again)[0])
+        return [Problem(label, f'output "{ex.names[i].split(".", 1)[1]}"', "dynamic-fmu-state",
+                        f"the step after {f['set']} gives {float(again[i])!r}, "
+                        f"the original step gave {float(first[i])!r}")]
+    return []
 
 
 def _dynamic_child(paths, timeout=DYNAMIC_TIMEOUT):

@@ -163,14 +163,7 @@ def check_model_description(root, label):
     if not (root.get("description") or "").strip():
         add("fmiModelDescription", "description", "the model has no description")
     variables = [v for v in root.findall("ModelVariables/*") if v.tag in VARIABLE_TYPES]
-    by_vr = {}
-    for v in variables:
-        vr = _uint(v.get("valueReference"))
-        if vr in by_vr:
-            add(_label(v), "value-references",
-                f'valueReference {vr} is also the value reference of {_label(by_vr[vr])}')
-        else:
-            by_vr[vr] = v
+    by_vr = _value_references(variables, add)
     units = {u.get("name") for u in root.findall("UnitDefinitions/Unit")}
     types = {t.get("name"): t for t in root.findall("TypeDefinitions/*")}
     for t in types.values():
@@ -179,6 +172,27 @@ def check_model_description(root, label):
             add(f'type "{t.get("name")}" (line {t.sourceline})', "units",
                 f'unit "{u}" is not defined in UnitDefinitions')
 
+    _independent_problems(variables, add)
+    P += _variable_problems(variables, by_vr, units, types, label)
+    P += _model_structure_problems(root, variables, by_vr, label)
+    return P
+
+
+def _value_references(variables, add):
+    """{valueReference: variable}; a value reference used twice is a problem."""
+    by_vr = {}
+    for v in variables:
+        vr = _uint(v.get("valueReference"))
+        if vr in by_vr:
+            add(_label(v), "value-references",
+                f'valueReference {vr} is also the value reference of {_label(by_vr[vr])}')
+        else:
+            by_vr[vr] = v
+    return by_vr
+
+
+def _independent_problems(variables, add):
+    """Exactly one independent variable, a Float32 or Float64."""
     independent = [v for v in variables if v.get("causality") == "independent"]
     if len(independent) != 1:
         add("ModelVariables", "independent",
@@ -186,6 +200,15 @@ def check_model_description(root, label):
     for v in independent:
         if v.tag not in FLOATS:
             add(_label(v), "independent", f"the independent variable is a {v.tag} (must be Float32 or Float64)")
+
+
+def _variable_problems(variables, by_vr, units, types, label):
+    """Each variable's description, variability, causality/variability/initial, start, unit,
+    declaredType and dimensions."""
+    P = []
+
+    def add(element, rule, msg):
+        P.append(Problem(label, element, rule, msg))
 
     for v in variables:
         el = _label(v)
@@ -221,8 +244,6 @@ def check_model_description(root, label):
         elif dt and types[dt].tag != f"{v.tag}Type":
             add(el, "types", f'declaredType "{dt}" is a {types[dt].tag}, not a {v.tag}Type')
         P += _dimension_problems(v, by_vr, label)
-
-    P += _model_structure_problems(root, variables, by_vr, label)
     return P
 
 
@@ -271,6 +292,32 @@ def _dimension_problems(v, by_vr, label):
     return P
 
 
+class _Structure:
+    """The <ModelStructure> of one FMU: its unknowns, named through the variables, problems through add."""
+
+    def __init__(self, root, by_vr, add):
+        self.ms, self.by_vr, self.add = root.find("ModelStructure"), by_vr, add
+
+    def unknowns(self, tag):
+        return self.ms.findall(tag) if self.ms is not None else []
+
+    def name(self, vr):
+        v = self.by_vr.get(vr)
+        return v.get("name") if v is not None else "no such variable"
+
+    def dependencies(self, u, tag, known, what, rule):
+        """A dependency on no variable or on a variable that is not a known of this list."""
+        deps = _refs(u.get("dependencies"))
+        kinds = (u.get("dependenciesKind") or "").split()
+        where = f'ModelStructure/{tag} "{self.name(_uint(u.get("valueReference")))}" (line {u.sourceline})'
+        if u.get("dependenciesKind") is not None and len(kinds) != len(deps):
+            self.add(where, rule, f"{len(deps)} dependencies but {len(kinds)} dependenciesKind")
+        for d, text in zip(deps, (u.get("dependencies") or "").split()):
+            dv = self.by_vr.get(d)
+            if dv is None or not known(dv):
+                self.add(where, rule, f"dependency {text} ({self.name(d)}) is not {what}")
+
+
 def _model_structure_problems(root, variables, by_vr, label):
     """Problems of <ModelStructure>: Outputs and InitialUnknowns (FMI 3.0, "Model Structure")."""
     P = []
@@ -278,53 +325,43 @@ def _model_structure_problems(root, variables, by_vr, label):
     def add(element, rule, msg):
         P.append(Problem(label, element, rule, msg))
 
-    ms = root.find("ModelStructure")
-
-    def unknowns(tag):
-        return ms.findall(tag) if ms is not None else []
-
-    def name(vr):
-        v = by_vr.get(vr)
-        return v.get("name") if v is not None else "no such variable"
-
-    def dependencies(u, tag, known, what, rule):
-        """A dependency on no variable or on a variable that is not a known of this list."""
-        deps = _refs(u.get("dependencies"))
-        kinds = (u.get("dependenciesKind") or "").split()
-        where = f'ModelStructure/{tag} "{name(_uint(u.get("valueReference")))}" (line {u.sourceline})'
-        if u.get("dependenciesKind") is not None and len(kinds) != len(deps):
-            add(where, rule, f"{len(deps)} dependencies but {len(kinds)} dependenciesKind")
-        for d, text in zip(deps, (u.get("dependencies") or "").split()):
-            dv = by_vr.get(d)
-            if dv is None or not known(dv):
-                add(where, rule, f"dependency {text} ({name(d)}) is not {what}")
-
+    s = _Structure(root, by_vr, add)
     # the states: continuous ones (named by derivative attributes of ContinuousStateDerivatives)
     # and clocked ones
-    derivs = [by_vr.get(_uint(u.get("valueReference"))) for u in unknowns("ContinuousStateDerivative")]
+    derivs = [by_vr.get(_uint(u.get("valueReference"))) for u in s.unknowns("ContinuousStateDerivative")]
     states = {_uint(d.get("derivative")) for d in derivs if d is not None and d.get("derivative")}
-    states |= {_uint(u.get("valueReference")) for u in unknowns("ClockedState")}
+    states |= {_uint(u.get("valueReference")) for u in s.unknowns("ClockedState")}
 
+    _output_problems(s, variables, by_vr, states)
+    _initial_unknown_problems(s, variables, by_vr, derivs, states)
+    return P
+
+
+def _output_problems(s, variables, by_vr, states):
+    """Every output listed once as ModelStructure/Output, depending on knowns only."""
     def output_known(dv):
         return (dv.get("causality") in ("input", "parameter", "structuralParameter", "independent")
                 or _uint(dv.get("valueReference")) in states)
 
     outputs = [v for v in variables if v.get("causality") == "output"]
-    listed = [_uint(u.get("valueReference")) for u in unknowns("Output")]
+    listed = [_uint(u.get("valueReference")) for u in s.unknowns("Output")]
     for v in outputs:
         n = listed.count(_uint(v.get("valueReference")))
         if n != 1:
-            add(_label(v), "model-structure-outputs",
-                f"output is listed {n} times as ModelStructure/Output (must be exactly once)")
-    for u, vr in zip(unknowns("Output"), listed):
+            s.add(_label(v), "model-structure-outputs",
+                  f"output is listed {n} times as ModelStructure/Output (must be exactly once)")
+    for u, vr in zip(s.unknowns("Output"), listed):
         v = by_vr.get(vr)
         if v is None or v.get("causality") != "output":
-            add(f"ModelStructure/Output (line {u.sourceline})", "model-structure-outputs",
-                f'valueReference {u.get("valueReference")} ({name(vr)}) is not a variable with causality="output"')
+            s.add(f"ModelStructure/Output (line {u.sourceline})", "model-structure-outputs",
+                  f'valueReference {u.get("valueReference")} ({s.name(vr)}) is not a variable with causality="output"')
             continue
-        dependencies(u, "Output", output_known, "an input, state, parameter or the independent variable",
-                     "model-structure-outputs")
+        s.dependencies(u, "Output", output_known, "an input, state, parameter or the independent variable",
+                       "model-structure-outputs")
 
+
+def _initial_unknown_problems(s, variables, by_vr, derivs, states):
+    """ModelStructure/InitialUnknown: the expected ones listed, once, depending on knowns only."""
     # FMI 3.0 <InitialUnknown>: non-clocked outputs with initial approx/calculated, calculated parameters,
     # continuous states and their derivatives with initial approx/calculated; clocked variables
     # the FMU initializes may be listed too
@@ -337,26 +374,25 @@ def _model_structure_problems(root, variables, by_vr, label):
                 or _uint(v.get("valueReference")) in continuous]
     allowed = {_uint(v.get("valueReference")) for v in expected} | \
         {_uint(v.get("valueReference")) for v in variables if v.get("clocks")}
-    init = [_uint(u.get("valueReference")) for u in unknowns("InitialUnknown")]
+    init = [_uint(u.get("valueReference")) for u in s.unknowns("InitialUnknown")]
     for v in expected:
         if _uint(v.get("valueReference")) not in init:
-            add(_label(v), "model-structure-initial-unknowns",
-                f'{v.get("causality", "local")} with initial="{effective_initial(v)}" is missing from '
-                "ModelStructure/InitialUnknown")
+            s.add(_label(v), "model-structure-initial-unknowns",
+                  f'{v.get("causality", "local")} with initial="{effective_initial(v)}" is missing from '
+                  "ModelStructure/InitialUnknown")
 
     def initial_known(dv):  # (a variable of an illegal causality/variability pair is reported already)
         return dv.get("causality") in ("input", "independent") or effective_initial(dv) in ("exact", None)
     seen = set()
-    for u, vr in zip(unknowns("InitialUnknown"), init):
+    for u, vr in zip(s.unknowns("InitialUnknown"), init):
         if vr not in allowed:
-            add(f"ModelStructure/InitialUnknown (line {u.sourceline})", "model-structure-initial-unknowns",
-                f"valueReference {u.get('valueReference')} ({name(vr)}) is not an initial unknown (an output, "
-                "calculatedParameter, state or state derivative with initial approx/calculated, or a clocked "
-                "variable)")
+            s.add(f"ModelStructure/InitialUnknown (line {u.sourceline})", "model-structure-initial-unknowns",
+                  f"valueReference {u.get('valueReference')} ({s.name(vr)}) is not an initial unknown (an output, "
+                  "calculatedParameter, state or state derivative with initial approx/calculated, or a clocked "
+                  "variable)")
             continue
         if vr in seen:
-            add(_label(by_vr[vr]), "model-structure-initial-unknowns", "is listed more than once as InitialUnknown")
+            s.add(_label(by_vr[vr]), "model-structure-initial-unknowns", "is listed more than once as InitialUnknown")
         seen.add(vr)
-        dependencies(u, "InitialUnknown", initial_known, "an input, a variable with initial=\"exact\" or the "
-                     "independent variable", "model-structure-initial-unknowns")
-    return P
+        s.dependencies(u, "InitialUnknown", initial_known, "an input, a variable with initial=\"exact\" or the "
+                       "independent variable", "model-structure-initial-unknowns")

@@ -1184,63 +1184,81 @@ def couple(instances, system, groups, master, rates, snapshots=False):
     for group in groups or ():
         group = list(group)
         label = ",".join(group)
-        if len(set(group)) < 2:
-            raise SSPError(f"--couple {label}: a group needs two or more components")
-        for name in group:
-            if name not in instances:
-                raise SSPError(f"--couple {label}: unknown component {name!r} (components: {', '.join(instances)})")
-            if getattr(instances[name], "interface", "cs") != "me":
-                raise SSPError(f"--couple {label}: component {name!r} does not run as Model Exchange")
-            if name in seen:
-                raise SSPError(f"--couple {label}: component {name!r} is in two groups")
-            seen.add(name)
-        if master != "jacobi":
-            raise SSPError(f"--couple {label}: coupled components need the Jacobi master (got {master}): "
-                           "every member's inputs must be set before the group steps")
-        if len({rates.get(n, 1) for n in group}) > 1:
-            raise SSPError(f"--couple {label}: the coupled components must have one rate")
-        if snapshots:
-            raise SSPError(f"--couple {label}: snapshots of coupled components are not supported")
+        _check_group(instances, group, label, seen, master, rates, snapshots)
         members = [inst for name, inst in instances.items() if name in group]  # master order
-        links, feeds = [], {}  # feeds: input node -> the output nodes of its member that depend on it
-        for dst in members:
-            for v in dst.fmu_model.inputs:
-                w = system.wire_into(dst.name, v.name)
-                if w is None or w.start not in group:
-                    continue
-                if v.type != "Real" or w.output.type != "Real":
-                    raise SSPError(f"--couple {label}: connection {w.start}.{w.output.name} -> {dst.name}.{v.name} "
-                                   "is not Real (only Real connections are evaluated inside the group)")
-                links.append((instances[w.start], w.output.vr, dst, v.vr, float(w.factor), float(w.offset),
-                              (w.start, w.output.name), (dst.name, v.name)))
+        links = _group_links(instances, system, group, members, label)
+        feeds = {}  # input node -> the output nodes of its member that depend on it
         for inst in members:
             for out, ins in inst.fmu_model.feedthrough.items():
                 for i in ins:
                     feeds.setdefault((inst.name, i), []).append((inst.name, out))
-        # order the links: a link whose source output depends (through feedthrough and other
-        # links) on a link's destination comes after it; a cycle is an algebraic loop
-        into = {lk[7]: lk for lk in links}  # destination input node -> its link
-        order, state = [], {}
-
-        def visit(lk, path):
-            key = lk[7]
-            if state.get(key) == 2:
-                return
-            if state.get(key) == 1:
-                loop = path[path.index(key):] + [key]
-                raise SSPError(f"--couple {label}: algebraic loop " + " -> ".join(f"{c}.{v}" for c, v in loop))
-            state[key] = 1
-            src_comp, src_var = lk[6]
-            for (comp, var), outs in feeds.items():  # the links feeding the source output directly
-                if comp == src_comp and (src_comp, src_var) in outs and (comp, var) in into:
-                    visit(into[comp, var], path + [key, (src_comp, src_var)])
-            state[key] = 2
-            order.append(lk)
-        for lk in links:
-            visit(lk, [])
+        order = _link_order(links, feeds, label)
         box = {}
         for inst in members:
             inst._coupled = (box, members, [lk[:6] for lk in order])
+
+
+def _check_group(instances, group, label, seen, master, rates, snapshots):
+    """SSPError for a group couple() refuses (see there); its members are added to seen."""
+    if len(set(group)) < 2:
+        raise SSPError(f"--couple {label}: a group needs two or more components")
+    for name in group:
+        if name not in instances:
+            raise SSPError(f"--couple {label}: unknown component {name!r} (components: {', '.join(instances)})")
+        if getattr(instances[name], "interface", "cs") != "me":
+            raise SSPError(f"--couple {label}: component {name!r} does not run as Model Exchange")
+        if name in seen:
+            raise SSPError(f"--couple {label}: component {name!r} is in two groups")
+        seen.add(name)
+    if master != "jacobi":
+        raise SSPError(f"--couple {label}: coupled components need the Jacobi master (got {master}): "
+                       "every member's inputs must be set before the group steps")
+    if len({rates.get(n, 1) for n in group}) > 1:
+        raise SSPError(f"--couple {label}: the coupled components must have one rate")
+    if snapshots:
+        raise SSPError(f"--couple {label}: snapshots of coupled components are not supported")
+
+
+def _group_links(instances, system, group, members, label):
+    """The connections between a group's members: (source instance, output vr, destination,
+    input vr, factor, offset, source node, destination node); SSPError for one not Real."""
+    links = []
+    for dst in members:
+        for v in dst.fmu_model.inputs:
+            w = system.wire_into(dst.name, v.name)
+            if w is None or w.start not in group:
+                continue
+            if v.type != "Real" or w.output.type != "Real":
+                raise SSPError(f"--couple {label}: connection {w.start}.{w.output.name} -> {dst.name}.{v.name} "
+                               "is not Real (only Real connections are evaluated inside the group)")
+            links.append((instances[w.start], w.output.vr, dst, v.vr, float(w.factor), float(w.offset),
+                          (w.start, w.output.name), (dst.name, v.name)))
+    return links
+
+
+def _link_order(links, feeds, label):
+    """The links in evaluation order: a link whose source output depends (through feedthrough and
+    other links) on a link's destination comes after it; a cycle is an algebraic loop (SSPError)."""
+    into = {lk[7]: lk for lk in links}  # destination input node -> its link
+    order, state = [], {}
+
+    def visit(lk, path):
+        key = lk[7]
+        if state.get(key) == 2:
+            return
+        if state.get(key) == 1:
+            loop = path[path.index(key):] + [key]
+            raise SSPError(f"--couple {label}: algebraic loop " + " -> ".join(f"{c}.{v}" for c, v in loop))
+        state[key] = 1
+        src_comp, src_var = lk[6]
+        for (comp, var), outs in feeds.items():  # the links feeding the source output directly
+            if comp == src_comp and (src_comp, src_var) in outs and (comp, var) in into:
+                visit(into[comp, var], path + [key, (src_comp, src_var)])
+        state[key] = 2
+        order.append(lk)
+    for lk in links:
+        visit(lk, [])
+    return order
 
 
 def coupled_step(inst, t, h):

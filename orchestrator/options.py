@@ -187,16 +187,7 @@ def resolve_options(system, o):
         raise SSPError(f"master must be one of {', '.join(ALGORITHMS)}, got {master!r}")
     step, source = _step(system, o)
     start, stop = _times(system, o, step)
-    n_steps = int(math.floor((stop - start) / step + 1e-9))
-    if n_steps * step < (stop - start) * (1 - 1e-12):
-        warn(f"stop time {stop} is not a multiple of the step {step}; stopping at {start + n_steps * step}")
-    extra = pick("extra_step", False)
-    if extra == "auto":  # FMPy: time += h; while time < stop
-        t, count = start, 0
-        while t < stop:
-            t, count = t + step, count + 1
-        extra = count > n_steps
-    n_steps += bool(extra)
+    n_steps = _n_steps(start, stop, step, pick("extra_step", False))
     rates = _rates(system, o, conv)
     limit = o.divergence_limit if o.divergence_limit is not None else (
         exp.divergence_limit if exp.divergence_limit is not None else DEFAULT_DIVERGENCE_LIMIT)
@@ -216,6 +207,20 @@ def resolve_options(system, o):
                     zero_first_inputs=bool(pick("zero_first_inputs", False)), kernel=o.kernel,
                     step_source=source, event_mode=bool(pick("event_mode", True)),
                     early_return=bool(pick("early_return", True)), step_timeout=step_timeout)
+
+
+def _n_steps(start, stop, step, extra):
+    """Macro steps from start to stop (a warning when stop is off the grid), plus the extra step
+    (True, or "auto": the one FMPy's ``time += h; while time < stop`` takes)."""
+    n_steps = int(math.floor((stop - start) / step + 1e-9))
+    if n_steps * step < (stop - start) * (1 - 1e-12):
+        warn(f"stop time {stop} is not a multiple of the step {step}; stopping at {start + n_steps * step}")
+    if extra == "auto":  # FMPy: time += h; while time < stop
+        t, count = start, 0
+        while t < stop:
+            t, count = t + step, count + 1
+        extra = count > n_steps
+    return n_steps + bool(extra)
 
 
 def _step(system, o):

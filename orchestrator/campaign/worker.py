@@ -153,9 +153,6 @@ def run_case(ref, case_id, parameters, ssv, options, metric_texts, keep, timeout
         ((names, time (K,), data (K, n)) when ``keep`` is True; a fault keeps its rows up to the
         fault). ``keep`` a folder path: the trajectory is written to <keep>/<case_id>.parquet.
     """
-    from dobsim.orchestrator import SimulationError, simulate
-    from dobsim.orchestrator.campaign.metrics import evaluate, parse
-
     t0 = time.perf_counter()
     before = maps_in_use()
     warnings.simplefilter("ignore")  # the driver's probe already showed the system's warnings
@@ -164,12 +161,7 @@ def run_case(ref, case_id, parameters, ssv, options, metric_texts, keep, timeout
     box = {}
 
     def work():
-        try:
-            box["out"] = ("ok", None, simulate(path, parameters=parameters, ssv=ssv, **options))
-        except SimulationError as err:
-            box["out"] = ("fault", str(err), err.result)
-        except Exception as err:  # a case-level error (bad value, unreadable .ssv): recorded
-            box["out"] = ("error", str(err) or type(err).__name__, None)
+        box["out"] = _simulated(path, parameters, ssv, options)
 
     if timeout:
         # The case runs in its own thread so that a hanging FMU cannot hold the answer back;
@@ -183,7 +175,29 @@ def run_case(ref, case_id, parameters, ssv, options, metric_texts, keep, timeout
                     "seeds": {}, "metrics": {}, "trajectory": None}
     else:
         work()
-    status, message, res = box["out"]
+    out = _case_row(*box["out"], case_id, metric_texts, keep)
+    if before is not None:
+        _case_maps.append(maps_in_use() - before)
+    out["maps"] = map_headroom()
+    out["wall_time"] = time.perf_counter() - t0
+    return out
+
+
+def _simulated(path, parameters, ssv, options):
+    """(status, message, Result or None) of one simulate() of a case; never raises for a failing case."""
+    from dobsim.orchestrator import SimulationError, simulate
+    try:
+        return "ok", None, simulate(path, parameters=parameters, ssv=ssv, **options)
+    except SimulationError as err:
+        return "fault", str(err), err.result
+    except Exception as err:  # a case-level error (bad value, unreadable .ssv): recorded
+        return "error", str(err) or type(err).__name__, None
+
+
+def _case_row(status, message, res, case_id, metric_texts, keep):
+    """run_case's answer before its maps and wall time: status, metrics, seeds, the trajectory
+    (returned, or written under the folder ``keep``)."""
+    from dobsim.orchestrator.campaign.metrics import evaluate, parse
     out = {"status": status, "message": message, "worker": _worker_name(), "metrics": {},
            "seeds": dict(res.meta.get("seeds", {})) if res is not None else {}, "trajectory": None}
     if res is not None and status == "ok":
@@ -199,10 +213,6 @@ def run_case(ref, case_id, parameters, ssv, options, metric_texts, keep, timeout
             write_trajectory(Path(keep).parent, case_id, *traj)
         else:
             out["trajectory"] = traj
-    if before is not None:
-        _case_maps.append(maps_in_use() - before)
-    out["maps"] = map_headroom()
-    out["wall_time"] = time.perf_counter() - t0
     return out
 
 

@@ -253,31 +253,9 @@ def plan(system, cases, options, metrics, sources=None):
         raise CampaignError(f"run options: {', '.join(managed)} cannot be given to a campaign")
     base_params, base_ssv = dict(options.pop("parameters", {}) or {}), tuple(options.pop("ssv", ()) or ())
     cases = list(cases)
-    if not cases:
-        raise CampaignError("design: empty (no cases)")
-    for c in cases:
-        for key in c:
-            if key not in (SEEDS, SSV) and "." not in key:
-                raise CampaignError(f"design: {key!r} is not a component.variable parameter name")
-    parsed = [parse(m) for m in metrics]
-    names = [m.name for m in parsed]
-    dup = {n for n in names if names.count(n) > 1} | (set(names) & set(store.COLUMNS + (SSV,)))
-    if dup:
-        raise CampaignError(f"metrics: column name(s) {', '.join(sorted(dup))} used twice or reserved")
-    if any("*" in k for c in cases for k in c if k != SEEDS):
-        raise CampaignError("design: only '*.seed' may use a wildcard")
+    parsed = _checked_design(cases, metrics)
 
-    ssv_sets = {base_ssv + tuple(str(s) for s in c.get(SSV, ())) for c in cases}
-    union = {}
-    for c in cases:
-        for k, v in c.items():
-            if k not in (SEEDS, SSV):
-                union.setdefault(k, v)
-    first, *others = sorted(ssv_sets)
-    labels = {k: (sources or {}).get(k, "design") for k in union}
-    recorded, seed_names = _probe(system, options, {**base_params, **union}, list(first), labels)
-    for s in others:  # every parameter set must load too
-        _probe(system, options, {**base_params, **union}, list(s), labels)
+    recorded, seed_names = _probe_design(system, options, cases, base_params, base_ssv, sources)
     try:
         cases = resolve_seeds(cases, list(seed_names))
     except DesignError as err:
@@ -295,6 +273,42 @@ def plan(system, cases, options, metrics, sources=None):
             "signals": recorded, "seeds": seed_names,
             "design": [{k: list(v) if k == SSV else v for k, v in c.items()} for c in cases]}
     return out, info
+
+
+def _probe_design(system, options, cases, base_params, base_ssv, sources):
+    """(recorded signals, seed names) of the system probed with every parameter of the design
+    (its first value) under each distinct list of .ssv files."""
+    ssv_sets = {base_ssv + tuple(str(s) for s in c.get(SSV, ())) for c in cases}
+    union = {}
+    for c in cases:
+        for k, v in c.items():
+            if k not in (SEEDS, SSV):
+                union.setdefault(k, v)
+    first, *others = sorted(ssv_sets)
+    labels = {k: (sources or {}).get(k, "design") for k in union}
+    recorded, seed_names = _probe(system, options, {**base_params, **union}, list(first), labels)
+    for s in others:  # every parameter set must load too
+        _probe(system, options, {**base_params, **union}, list(s), labels)
+    return recorded, seed_names
+
+
+def _checked_design(cases, metrics):
+    """The parsed metrics; CampaignError for an empty design, a parameter name that is not
+    component.variable, a wildcard other than '*.seed', or a metric column name used twice or reserved."""
+    if not cases:
+        raise CampaignError("design: empty (no cases)")
+    for c in cases:
+        for key in c:
+            if key not in (SEEDS, SSV) and "." not in key:
+                raise CampaignError(f"design: {key!r} is not a component.variable parameter name")
+    parsed = [parse(m) for m in metrics]
+    names = [m.name for m in parsed]
+    dup = {n for n in names if names.count(n) > 1} | (set(names) & set(store.COLUMNS + (SSV,)))
+    if dup:
+        raise CampaignError(f"metrics: column name(s) {', '.join(sorted(dup))} used twice or reserved")
+    if any("*" in k for c in cases for k in c if k != SEEDS):
+        raise CampaignError("design: only '*.seed' may use a wildcard")
+    return parsed
 
 
 def _needs_run(case, stored, metric_names, keep, out, retry_failed):

@@ -155,6 +155,18 @@ def check_model_description(root, label):
     by_index = {i + 1: sv for i, sv in enumerate(svs)}
     units = {u.get("name") for u in root.findall("UnitDefinitions/Unit")}
     types = {t.get("name"): t for t in root.findall("TypeDefinitions/SimpleType")}
+    _type_problems(types, units, add)
+    _variable_problems(svs, units, types, add)
+    ms = root.find("ModelStructure")
+    _outputs_problems(ms, by_index, add)
+    deriv_idx = _initial_unknowns_problems(root, ms, by_index, add)
+    if root.find("ModelExchange") is not None:
+        P += _model_exchange_problems(root, by_index, deriv_idx, add)
+    return P
+
+
+def _type_problems(types, units, add):
+    """A SimpleType's unit that UnitDefinitions lacks."""
     for t in types.values():
         for child in t:
             u = child.get("unit") if isinstance(child.tag, str) else None
@@ -162,6 +174,9 @@ def check_model_description(root, label):
                 add(f'type "{t.get("name")}" (line {t.sourceline})', "units",
                     f'unit "{u}" is not defined in UnitDefinitions')
 
+
+def _variable_problems(svs, units, types, add):
+    """Each ScalarVariable's description, causality/variability/initial, start, unit and declaredType."""
     for sv in svs:
         el = _var_label(sv)
         caus = sv.get("causality", "local")
@@ -194,7 +209,9 @@ def check_model_description(root, label):
             if dt and dt not in types:
                 add(el, "types", f'declaredType "{dt}" is not defined in TypeDefinitions')
 
-    ms = root.find("ModelStructure")
+
+def _outputs_problems(ms, by_index, add):
+    """ModelStructure/Outputs: every output exactly once, in index order, depending on inputs only."""
     outputs = [i for i, sv in by_index.items() if sv.get("causality") == "output"]
     inputs = {i for i, sv in by_index.items() if sv.get("causality") == "input"}
     listed = [u for u in (ms.findall("Outputs/Unknown") if ms is not None else [])]
@@ -218,11 +235,17 @@ def check_model_description(root, label):
     if idx != sorted(idx):
         add("ModelStructure/Outputs", "model-structure-outputs", "Unknowns are not ordered by index")
 
-    def effective_initial(sv):
-        caus, var = sv.get("causality", "local"), sv.get("variability", "continuous")
-        if var not in VARIABILITIES.get(caus, set()):
-            return None
-        return sv.get("initial") or legal_initial(caus, var)[1]
+
+def _effective_initial(sv):
+    """A ScalarVariable's initial, given or by default (None for an illegal causality/variability)."""
+    caus, var = sv.get("causality", "local"), sv.get("variability", "continuous")
+    if var not in VARIABILITIES.get(caus, set()):
+        return None
+    return sv.get("initial") or legal_initial(caus, var)[1]
+
+
+def _initial_unknowns_problems(root, ms, by_index, add):
+    """ModelStructure/InitialUnknowns against FMI 2.0 2.2.8; returns the Derivatives' indices."""
     # FMI 2.0 section 2.2.8: outputs with initial approx/calculated, calculated parameters and,
     # for Model Exchange, continuous states and their derivatives with initial approx/calculated
     deriv_idx = [int(u.get("index", 0)) for u in (ms.findall("Derivatives/Unknown") if ms is not None else [])]
@@ -234,9 +257,9 @@ def check_model_description(root, label):
         except (AttributeError, TypeError, ValueError):
             pass
     continuous = [i for i in sorted(set(deriv_idx + state_idx)) if i in by_index
-                  and effective_initial(by_index[i]) in ("approx", "calculated")]
+                  and _effective_initial(by_index[i]) in ("approx", "calculated")]
     expected = [i for i, sv in by_index.items()
-                if (sv.get("causality") == "output" and effective_initial(sv) in ("approx", "calculated"))
+                if (sv.get("causality") == "output" and _effective_initial(sv) in ("approx", "calculated"))
                 or sv.get("causality") == "calculatedParameter"
                 or (i in continuous and root.find("ModelExchange") is not None)]
     allowed = set(expected) | set(continuous)
@@ -245,7 +268,7 @@ def check_model_description(root, label):
     for i in expected:
         if i not in init_idx:
             add(_var_label(by_index[i]), "model-structure-initial-unknowns",
-                f'{by_index[i].get("causality", "local")} with initial="{effective_initial(by_index[i])}" '
+                f'{by_index[i].get("causality", "local")} with initial="{_effective_initial(by_index[i])}" '
                 "is missing from ModelStructure/InitialUnknowns")
     for u, i in zip(inits, init_idx):
         sv = by_index.get(i)
@@ -259,7 +282,7 @@ def check_model_description(root, label):
             add(_var_label(sv), "model-structure-initial-unknowns", "is listed more than once in InitialUnknowns")
         for d in (u.get("dependencies") or "").split():
             dv = by_index.get(int(d))
-            ok = dv is not None and (dv.get("causality") == "input" or effective_initial(dv) in ("exact", "approx"))
+            ok = dv is not None and (dv.get("causality") == "input" or _effective_initial(dv) in ("exact", "approx"))
             if not ok:
                 add(f'ModelStructure/InitialUnknowns/Unknown "{sv.get("name") if sv is not None else i}" '
                     f"(line {u.sourceline})", "model-structure-initial-unknowns",
@@ -267,9 +290,7 @@ def check_model_description(root, label):
                     "an input nor a variable with initial exact/approx")
     if init_idx != sorted(init_idx):
         add("ModelStructure/InitialUnknowns", "model-structure-initial-unknowns", "Unknowns are not ordered by index")
-    if root.find("ModelExchange") is not None:
-        P += _model_exchange_problems(root, by_index, deriv_idx, add)
-    return P
+    return deriv_idx
 
 
 def _model_exchange_problems(root, by_index, deriv_idx, add):
@@ -510,8 +531,6 @@ def _dynamic_one(path):
     """The smoke run of one FMU in this process: ``dobsim run FMU`` for DYNAMIC_STEPS steps (the
     run's own path: :class:`~dobsim.orchestrator.execution.Execution`, default kernel), twice,
     then one step repeated from a saved FMU state; returns Problem dicts."""
-    import ctypes
-
     import numpy as np
 
     from dobsim.errors import Diverged, FMUError
@@ -524,13 +543,7 @@ def _dynamic_one(path):
     step = fmu.default_step or DEFAULT_STEP
     options = RunOptions(start=start, step=step, stop=start + DYNAMIC_STEPS * step)
     _NOW["fmi"] = "fmi3" if fmu.fmi_version.startswith("3.") else "fmi2"
-    # `dobsim run FMU` (its default step) refuses a periodic clock off that step's grid: say so
-    from dobsim.orchestrator import clocks
-    for c in clocks.clocks_of(fmu):
-        if c.causality == "input" and c.variability == "constant" and c.interval and clocks.off_grid(c, step):
-            P.append(Problem(label, f'Clock "{c.name}"', "unsupported-feature",
-                             clocks.off_grid(c, step) + " (the FMU's default step; run it with a --step that divides "
-                             "them)", "warning"))
+    P += _off_grid_clocks(fmu, label, step)
     if P:
         return [asdict(p) for p in P]  # what run refuses is not smoke-run
 
@@ -544,7 +557,7 @@ def _dynamic_one(path):
             ended = ex.run([rec]) == "ended"
             res = rec.result
             if run == 1 and fmu.can_get_set_state and not ended:
-                _state_problem(ex)
+                P.extend(_fmu_state_problems(ex, label))
             return res
         except Diverged as err:
             P.append(Problem(label, f'output "{err.variable}"', "dynamic-finite",
@@ -557,27 +570,6 @@ def _dynamic_one(path):
                 ex.close()
         return None
 
-    def _state_problem(ex):
-        # one step, then the same step again from the FMU state saved before it (the run's own step)
-        (name, inst), = ex.instances.items()
-        f, me = inst.STATE, getattr(inst, "interface", "cs") == "me"
-        k, t, sig, strings = ex.k, ex.t, ex.sig.copy(), list(ex.strings)
-        state = f["type"]()
-        inst.call(f["get"], ctypes.byref(state))
-        if me:  # both steps from a fresh integrator at t: its history is not FMU state
-            inst.restart(t)
-        first = ex.sig.copy() if ex.step() else None
-        inst.call(f["set"], state)
-        if me:
-            inst.restart(t)
-        ex.k, ex.t, ex.sig[:], ex.strings[:] = k, t, sig, strings
-        again = ex.sig.copy() if ex.step() else None
-        inst.call(f["free"], ctypes.byref(state))
-        if first is not None and again is not None and not np.array_equal(first, again):
-            i = int(np.flatnonzero(first != again)[0])
-            P.append(Problem(label, f'output "{ex.names[i].split(".", 1)[1]}"', "dynamic-fmu-state", f"the step after {f['set']} gives {float(again[i])!r}, "
-                             f"the original step gave {float(first[i])!r}"))
-
     first = run_once(1)
     second = run_once(2) if first is not None else None
     if second is not None and first.data.shape == second.data.shape and not np.array_equal(first.data, second.data):
@@ -586,6 +578,44 @@ def _dynamic_one(path):
                          f"a second instance in the same process gives {float(second.data[k, i])!r} at step {k}, "
                          f"the first gave {float(first.data[k, i])!r}"))
     return [asdict(p) for p in P]
+
+
+def _off_grid_clocks(fmu, label, step):
+    """`dobsim run FMU` (its default step) refuses a periodic clock off that step's grid: say so."""
+    from dobsim.orchestrator import clocks
+    return [Problem(label, f'Clock "{c.name}"', "unsupported-feature",
+                    clocks.off_grid(c, step) + " (the FMU's default step; run it with a --step that divides "
+                    "them)", "warning")
+            for c in clocks.clocks_of(fmu)
+            if c.causality == "input" and c.variability == "constant" and c.interval and clocks.off_grid(c, step)]
+
+
+def _fmu_state_problems(ex, label):
+    """One step, then the same step again from the FMU state saved before it (the run's own step):
+    [the dynamic-fmu-state Problem] when they differ, else []."""
+    import ctypes
+
+    import numpy as np
+    (name, inst), = ex.instances.items()
+    f, me = inst.STATE, getattr(inst, "interface", "cs") == "me"
+    k, t, sig, strings = ex.k, ex.t, ex.sig.copy(), list(ex.strings)
+    state = f["type"]()
+    inst.call(f["get"], ctypes.byref(state))
+    if me:  # both steps from a fresh integrator at t: its history is not FMU state
+        inst.restart(t)
+    first = ex.sig.copy() if ex.step() else None
+    inst.call(f["set"], state)
+    if me:
+        inst.restart(t)
+    ex.k, ex.t, ex.sig[:], ex.strings[:] = k, t, sig, strings
+    again = ex.sig.copy() if ex.step() else None
+    inst.call(f["free"], ctypes.byref(state))
+    if first is not None and again is not None and not np.array_equal(first, again):
+        i = int(np.flatnonzero(first != again)[0])
+        return [Problem(label, f'output "{ex.names[i].split(".", 1)[1]}"', "dynamic-fmu-state",
+                        f"the step after {f['set']} gives {float(again[i])!r}, "
+                        f"the original step gave {float(first[i])!r}")]
+    return []
 
 
 def _dynamic_child(paths, timeout=DYNAMIC_TIMEOUT):

@@ -21,6 +21,10 @@ import time
 import warnings
 from pathlib import Path
 
+from dobsim.errors import SimulationError
+from dobsim.orchestrator.campaign.metrics import evaluate, parse
+from dobsim.orchestrator.execution import simulate
+
 
 def _folder(sha256):
     return Path(tempfile.gettempdir()) / f"dobsim-campaign-{sha256[:20]}"
@@ -185,7 +189,6 @@ def run_case(ref, case_id, parameters, ssv, options, metric_texts, keep, timeout
 
 def _simulated(path, parameters, ssv, options):
     """(status, message, Result or None) of one simulate() of a case; never raises for a failing case."""
-    from dobsim.orchestrator import SimulationError, simulate
     try:
         return "ok", None, simulate(path, parameters=parameters, ssv=ssv, **options)
     except SimulationError as err:
@@ -197,7 +200,6 @@ def _simulated(path, parameters, ssv, options):
 def _case_row(status, message, res, case_id, metric_texts, keep):
     """run_case's answer before its maps and wall time: status, metrics, seeds, the trajectory
     (returned, or written under the folder ``keep``)."""
-    from dobsim.orchestrator.campaign.metrics import evaluate, parse
     out = {"status": status, "message": message, "worker": _worker_name(), "metrics": {},
            "seeds": dict(res.meta.get("seeds", {})) if res is not None else {}, "trajectory": None}
     if res is not None and status == "ok":

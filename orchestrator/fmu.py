@@ -746,7 +746,70 @@ class Instance2(Instance):
             self.release()
 
 
-class Instance3(Instance):
+class ArrayValues3:
+    """Single values of an FMI 3.0 instance, array elements included (a base of :class:`Instance3`,
+    before :class:`Instance`). An array has one value reference and is set and got whole: setting
+    one element sets its array with the values set so far, starting from its start values (ports
+    kept per value reference in ``_arrays``, which the instance starts empty)."""
+
+    def _array(self, var):
+        """(Port of var's whole array, the port's values so far)."""
+        if var.vr not in self._arrays:
+            elements = [v for v in self.fmu_model.variables if v.vr == var.vr and v.array == var.array]
+            port = self.port(var.type, elements)
+            for k, v in enumerate(elements):
+                port.values[k] = self.typed_value(v, v.start if v.start is not None else 0)
+            self._arrays[var.vr] = port
+        return self._arrays[var.vr]
+
+    def set_value(self, var, value):
+        """Set one variable or one array element (its array is set whole).
+
+        Parameters
+        ----------
+        var : orchestrator.fmumodel.Variable
+            The variable or element.
+        value : float, int, bool or str
+            The value, converted to the variable's type.
+
+        Raises
+        ------
+        SSPError
+            An Integer or Enumeration variable given a non-integral value.
+        FMUError
+            The FMU refused the value.
+        """
+        if not var.shape:
+            super().set_value(var, value)
+            return
+        port = self._array(var)
+        port.values[var.index] = self.typed_value(var, value)
+        self.write(port)
+
+    def get_value(self, var):
+        """Get one variable or one array element.
+
+        Parameters
+        ----------
+        var : orchestrator.fmumodel.Variable
+            The variable or element.
+
+        Returns
+        -------
+        float, int, bool or str
+            Its value.
+
+        Raises
+        ------
+        FMUError
+            The FMU returned a status above fmi3Warning.
+        """
+        port = self.port(var.type, [v for v in self.fmu_model.variables if v.vr == var.vr and v.array == var.array])
+        self.read(port)
+        return PYTHON[var.type](port.values[var.index])
+
+
+class Instance3(ArrayValues3, Instance):
     """An FMI 3.0 co-simulation instance (fmi3InstantiateCoSimulation), with the methods of
     :class:`Instance2`.
 
@@ -757,8 +820,7 @@ class Instance3(Instance):
     (``mightReturnEarlyFromDoStep``): :meth:`do_step` then continues the step from the
     ``lastSuccessfulTime`` it returned at (after the event it returned for) until the
     communication point, so the master's fixed grid holds. An array is set and got whole
-    (FMI 3.0 has one value reference per array): setting one element sets the array with the
-    values set so far, starting from its start values.
+    (FMI 3.0 has one value reference per array; :class:`ArrayValues3`).
 
     Parameters
     ----------
@@ -775,7 +837,7 @@ class Instance3(Instance):
 
     def __init__(self, name, fmu, folder=None):
         super().__init__(name, fmu, folder)
-        self._arrays = {}  # vr -> (elements, values set so far) of arrays set element by element
+        self._arrays = {}  # vr -> the port of an array set element by element (ArrayValues3)
         cs = fmu.md.coSimulation
         self.event_mode = bool(cs.hasEventMode)
         self.early_return_allowed = bool(cs.mightReturnEarlyFromDoStep)
@@ -985,62 +1047,6 @@ class Instance3(Instance):
         if port.type == "Binary":
             return port.vr, port.nvr, port.sizes, port.buffer, port.total
         return port.vr, port.nvr, port.buffer, port.total
-
-    def _array(self, var):
-        """(Port of var's whole array, the port's values so far)."""
-        if var.vr not in self._arrays:
-            elements = [v for v in self.fmu_model.variables if v.vr == var.vr and v.array == var.array]
-            port = self.port(var.type, elements)
-            for k, v in enumerate(elements):
-                port.values[k] = self.typed_value(v, v.start if v.start is not None else 0)
-            self._arrays[var.vr] = port
-        return self._arrays[var.vr]
-
-    def set_value(self, var, value):
-        """Set one variable or one array element (its array is set whole).
-
-        Parameters
-        ----------
-        var : orchestrator.fmumodel.Variable
-            The variable or element.
-        value : float, int, bool or str
-            The value, converted to the variable's type.
-
-        Raises
-        ------
-        SSPError
-            An Integer or Enumeration variable given a non-integral value.
-        FMUError
-            The FMU refused the value.
-        """
-        if not var.shape:
-            super().set_value(var, value)
-            return
-        port = self._array(var)
-        port.values[var.index] = self.typed_value(var, value)
-        self.write(port)
-
-    def get_value(self, var):
-        """Get one variable or one array element.
-
-        Parameters
-        ----------
-        var : orchestrator.fmumodel.Variable
-            The variable or element.
-
-        Returns
-        -------
-        float, int, bool or str
-            Its value.
-
-        Raises
-        ------
-        FMUError
-            The FMU returned a status above fmi3Warning.
-        """
-        port = self.port(var.type, [v for v in self.fmu_model.variables if v.vr == var.vr and v.array == var.array])
-        self.read(port)
-        return PYTHON[var.type](port.values[var.index])
 
 
 def open_instance(name, fmu, folder=None):

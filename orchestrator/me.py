@@ -325,35 +325,7 @@ class _ModelExchange:
             if code == 1:
                 self.ended_at = self._st.ended_at
             return True
-        end = t + h
-        if self._inputs_changed:  # the right-hand side may jump with the inputs: restart there
-            self.solver.reset(t)
-            self._inputs_changed = False
-        now = t
-        while True:
-            target, time_event = end, False
-            if self.next_event is not None and self.next_event <= end + 1e-12 * max(1.0, abs(end)):
-                # within rounding of the step's end: the event's own time (t + h may round below it)
-                target, time_event = self.next_event, True
-            state_event, now = self.solver.advance(now, target, time_event)
-            self.time = now
-            time_event = time_event and now >= target
-            step_event = False
-            if self.step_events:
-                step_event, terminate = self._completed_step(now)
-                if terminate:
-                    self.ended_at = now
-                    return True
-            if state_event or time_event or step_event:
-                self.events += 1
-                self.call(self.F["enter_event"], what=f"{self.F['enter_event']}(t={now:.9g})")
-                if self._event_iteration(now):
-                    self.ended_at = now
-                    return True
-                self.call(self.F["enter_ct"], what=f"{self.F['enter_ct']}(t={now:.9g})")
-                self.solver.reset(now)
-            if now >= end:
-                return True
+        return _python_step(self, t, h)
 
     def _raise_fault(self):
         """Raise the error of the compiled step's fault, as the Python code raises it."""
@@ -484,6 +456,41 @@ class _ModelExchange:
         defined, next_event = struct.unpack("<?d", data[:n])
         self.next_event = next_event if defined else None
         super().set_state(data[n:])
+
+
+def _python_step(inst, t, h):
+    """:meth:`_ModelExchange.do_step` in Python, the reference the compiled step is held to:
+    integrate ``inst`` (an ME instance or a :class:`Coupled` group) from t to t + h [s] with the
+    inputs held, every event on the way handled; True."""
+    end = t + h
+    if inst._inputs_changed:  # the right-hand side may jump with the inputs: restart there
+        inst.solver.reset(t)
+        inst._inputs_changed = False
+    now = t
+    while True:
+        target, time_event = end, False
+        if inst.next_event is not None and inst.next_event <= end + 1e-12 * max(1.0, abs(end)):
+            # within rounding of the step's end: the event's own time (t + h may round below it)
+            target, time_event = inst.next_event, True
+        state_event, now = inst.solver.advance(now, target, time_event)
+        inst.time = now
+        time_event = time_event and now >= target
+        step_event = False
+        if inst.step_events:
+            step_event, terminate = inst._completed_step(now)
+            if terminate:
+                inst.ended_at = now
+                return True
+        if state_event or time_event or step_event:
+            inst.events += 1
+            inst.call(inst.F["enter_event"], what=f"{inst.F['enter_event']}(t={now:.9g})")
+            if inst._event_iteration(now):
+                inst.ended_at = now
+                return True
+            inst.call(inst.F["enter_ct"], what=f"{inst.F['enter_ct']}(t={now:.9g})")
+            inst.solver.reset(now)
+        if now >= end:
+            return True
 
 
 class InstanceME2(_ModelExchange, Instance2):

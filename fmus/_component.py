@@ -143,7 +143,87 @@ _FAST_METHODS = ("get_real", "set_real", "do_step", "_mark", "_refresh")
 _FAST_DISCARD, _FAST_MESSAGES, _FAST_RAISED, _FAST_INITIALIZED, _FAST_CLEAN = 1, 2, 4, 8, 16
 
 
-class Component(Fmi2Slave):
+class _FastPath:
+    """The entry library's fast path (fmus/tooling/c/loader.c), a base of :class:`Component`
+    and of the FMI 3.0 face's class. Once initialised, the FMU's C entry library serves
+    fmi2SetReal/fmi2GetReal from ``_buf`` and marks what :meth:`Component._mark` would; it
+    enters Python once a step, through :meth:`_fast_step`."""
+
+    _fast_error = None
+
+    def _fast_connect(self):
+        """(address of the value buffer, its length, one byte per buffer index: b"p" parameter,
+        b"u" input that stales the outputs, b"n" other), or None: pythonfmu's path for every call."""
+        return self._fast_layout(Component, _FAST_METHODS)
+
+    def _fast_layout(self, base, methods):
+        """:meth:`_fast_connect`'s result when the class has ``base``'s own ``methods``, else None."""
+        cls = type(self)
+        if any(getattr(cls, name) is not getattr(base, name) for name in methods):
+            return None
+        if self._buf.dtype != np.float64 or not self._buf.flags.c_contiguous:
+            return None
+        return self._buf.__array_interface__["data"][0], len(self._buf), b"".join(_FAST_KIND[k] for k in self._kind)
+
+    def _fast_sync(self, marks):
+        """Take the marks the entry library set (1: an input, 2: a parameter was set)."""
+        if marks & 1:
+            self._stale_output = True
+        if marks & 2:
+            self._stale_setup = True
+
+    def _fast_status(self):
+        """Initialised (_FAST_INITIALIZED) and outputs current (_FAST_CLEAN), as result bits."""
+        return ((_FAST_INITIALIZED if self._initialized else 0)
+                | (0 if self._stale_setup or self._stale_output else _FAST_CLEAN))
+
+    def _fast_step(self, current_time, step_size, marks):
+        """fmi2DoStep for the entry library: the marks taken, then :meth:`do_step`; the result bits
+        say discarded, messages queued for the host's logger, raised (kept for pythonfmu's own
+        fmi2DoStep to raise), and the status bits of :meth:`_fast_status`."""
+        if marks & 1:  # as _fast_sync, inline: this runs every step
+            self._stale_output = True
+        if marks & 2:
+            self._stale_setup = True
+        try:
+            ok = Component.do_step(self, current_time, step_size)  # FMI 3.0's do_step wraps it
+        except BaseException as err:
+            self._fast_error = err
+            return _FAST_RAISED
+        return ((0 if ok else _FAST_DISCARD) | (_FAST_MESSAGES if self.log_queue else 0)
+                | (_FAST_INITIALIZED if self._initialized else 0)
+                | (0 if self._stale_setup or self._stale_output else _FAST_CLEAN))
+
+
+class _FmuState:
+    """fmi2GetFMUstate/SetFMUstate of a :class:`Component` (and of the FMI 3.0 face's class),
+    before the pythonfmu slave in its bases: the port arrays are restored in place (the FMI
+    getters/setters hold references to them), every other attribute is deep-copied."""
+
+    _NOT_STATE = ("vars", "log_queue", "p", "u", "y", "_buf", "_mv", "_kind")
+
+    def _get_fmu_state(self):
+        state = {k: v for k, v in vars(self).items() if k not in self._NOT_STATE}
+        state = copy.deepcopy(state)
+        state["_buf"] = self._buf.copy()
+        return state
+
+    # serialized state (fmi2SerializeFMUstate): pickle, since the state holds numpy arrays
+    @staticmethod
+    def _fmu_state_to_bytes(state):
+        return pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL)
+
+    @staticmethod
+    def _fmu_state_from_bytes(data):
+        return pickle.loads(data)
+
+    def _set_fmu_state(self, state):
+        state = copy.deepcopy(state)
+        self._buf[...] = state.pop("_buf")
+        vars(self).update(state)
+
+
+class Component(_FastPath, _FmuState, Fmi2Slave):
     """Base of a co-simulation component that dobsim builds into FMI 2.0 and FMI 3.0 FMUs.
 
     A subclass declares its ports as class attributes and implements three methods; ``dobsim
@@ -359,54 +439,6 @@ class Component(Fmi2Slave):
             raise
         return True
 
-    # --- the entry library's fast path (fmus/tooling/c/loader.c) ---------------------------
-    # Once initialised, the FMU's C entry library serves fmi2SetReal/fmi2GetReal from _buf and
-    # marks what Component._mark would; it enters Python once a step, through _fast_step.
-    _fast_error = None
-
-    def _fast_connect(self):
-        """(address of the value buffer, its length, one byte per buffer index: b"p" parameter,
-        b"u" input that stales the outputs, b"n" other), or None: pythonfmu's path for every call."""
-        return self._fast_layout(Component, _FAST_METHODS)
-
-    def _fast_layout(self, base, methods):
-        """:meth:`_fast_connect`'s result when the class has ``base``'s own ``methods``, else None."""
-        cls = type(self)
-        if any(getattr(cls, name) is not getattr(base, name) for name in methods):
-            return None
-        if self._buf.dtype != np.float64 or not self._buf.flags.c_contiguous:
-            return None
-        return self._buf.__array_interface__["data"][0], len(self._buf), b"".join(_FAST_KIND[k] for k in self._kind)
-
-    def _fast_sync(self, marks):
-        """Take the marks the entry library set (1: an input, 2: a parameter was set)."""
-        if marks & 1:
-            self._stale_output = True
-        if marks & 2:
-            self._stale_setup = True
-
-    def _fast_status(self):
-        """Initialised (_FAST_INITIALIZED) and outputs current (_FAST_CLEAN), as result bits."""
-        return ((_FAST_INITIALIZED if self._initialized else 0)
-                | (0 if self._stale_setup or self._stale_output else _FAST_CLEAN))
-
-    def _fast_step(self, current_time, step_size, marks):
-        """fmi2DoStep for the entry library: the marks taken, then :meth:`do_step`; the result bits
-        say discarded, messages queued for the host's logger, raised (kept for pythonfmu's own
-        fmi2DoStep to raise), and the status bits of :meth:`_fast_status`."""
-        if marks & 1:  # as _fast_sync, inline: this runs every step
-            self._stale_output = True
-        if marks & 2:
-            self._stale_setup = True
-        try:
-            ok = Component.do_step(self, current_time, step_size)  # FMI 3.0's do_step wraps it
-        except BaseException as err:
-            self._fast_error = err
-            return _FAST_RAISED
-        return ((0 if ok else _FAST_DISCARD) | (_FAST_MESSAGES if self.log_queue else 0)
-                | (_FAST_INITIALIZED if self._initialized else 0)
-                | (0 if self._stale_setup or self._stale_output else _FAST_CLEAN))
-
     def _guard(self, fn):
         """Run fn; report a model error through the FMI logger and as StepFailed."""
         try:
@@ -420,30 +452,6 @@ class Component(Fmi2Slave):
 
     def _report(self, err):
         self.log(_describe(err, type(self), f"{self.instance_name} at t={self.time:g}"), Fmi2Status.error)
-
-    # fmi2GetFMUstate/SetFMUstate: the port arrays are restored in place (the FMI
-    # getters/setters hold references to them), every other attribute is deep-copied.
-    _NOT_STATE = ("vars", "log_queue", "p", "u", "y", "_buf", "_mv", "_kind")
-
-    def _get_fmu_state(self):
-        state = {k: v for k, v in vars(self).items() if k not in self._NOT_STATE}
-        state = copy.deepcopy(state)
-        state["_buf"] = self._buf.copy()
-        return state
-
-    # serialized state (fmi2SerializeFMUstate): pickle, since the state holds numpy arrays
-    @staticmethod
-    def _fmu_state_to_bytes(state):
-        return pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL)
-
-    @staticmethod
-    def _fmu_state_from_bytes(data):
-        return pickle.loads(data)
-
-    def _set_fmu_state(self, state):
-        state = copy.deepcopy(state)
-        self._buf[...] = state.pop("_buf")
-        vars(self).update(state)
 
 
 def _fast_register(component):

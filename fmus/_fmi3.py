@@ -33,7 +33,8 @@ from pythonfmu3 import (
 from pythonfmu3.enums import Fmi3Status
 from pythonfmu3.fmi3slave import Fmi3StepResult
 
-from dobsim.fmus._component import _FAST_METHODS, Component, _default_experiment, _fast_register
+from dobsim.fmus._component import (_FAST_METHODS, Component, _default_experiment, _fast_register, _FastPath,
+                                    _FmuState)
 
 TIME_VR = 0
 _CAUSALITY = dict(p=Fmi3Causality.parameter, u=Fmi3Causality.input, y=Fmi3Causality.output)
@@ -41,12 +42,13 @@ _STEP_OK = Fmi3StepResult()
 _STEP_FAILED = Fmi3StepResult(status=Fmi3Status.discard, terminateSimulation=True)
 
 # Component's members that belong to its FMI 2.0 face; every other one (buffer layout,
-# refresh, get/set on buffer indices, stepping, error reporting, FMU state) is used unchanged
+# refresh, get/set on buffer indices, stepping, error reporting) is used unchanged, and the
+# fast path and FMU state are the bases both faces share
 _FMI2_ONLY = {"__init__", "__dict__", "__weakref__", "__module__", "__qualname__", "__doc__",
               "_getter", "_setter", "_index_of", "do_step"}
 
 
-class Component3(Fmi3Slave):
+class Component3(_FastPath, _FmuState, Fmi3Slave):
     """FMI 3.0 slave running a Component's algorithm (see the module docstring)."""
 
     locals().update({k: v for k, v in vars(Component).items() if k not in _FMI2_ONLY})

@@ -141,11 +141,6 @@ def _cmd_run(args):
     return 0
 
 
-def _cmd_sweep(args):
-    from dobsim.cli.sweep import main as sweep
-    return sweep(args)
-
-
 def _cmd_plot(args):
     from dobsim.orchestrator.plot import plot, plot_cases
     if args.x or args.y:
@@ -200,32 +195,84 @@ def main(argv=None):
         return 2
 
 
-def _dispatch(argv):
-    if argv and argv[0] == "check":  # its own argument parser: dobsim check --help
-        from dobsim.orchestrator import check
-        return check.main(argv[1:])
-    if argv and argv[0] == "reproduce":
-        require("papers", "dobsim reproduce")
-        from dobsim.studies._harness import main as reproduce
-        return reproduce(argv[1:])
-    if argv and argv[0] == "synth":
-        papers = _papers("synth")
-        usage = f"usage: dobsim synth PAPER [args]  (PAPER: {', '.join(papers)}; dobsim synth PAPER --help for its args)"
-        if len(argv) >= 2 and argv[1] in ("-h", "--help"):
-            print(usage)
-            return 0
-        if len(argv) < 2 or argv[1].startswith("-"):
-            raise SystemExit(usage)
-        require("papers", f"dobsim {argv[0]}")
-        return _plugin(argv[0], argv[1], argv[2:]) or 0
+def _cmd_check(argv):
+    """dobsim check: its own argument parser (dobsim check --help)."""
+    from dobsim.orchestrator import check
+    return check.main(argv)
 
+
+def _cmd_reproduce(argv):
+    """dobsim reproduce PAPER | --list: the studies' harness (studies/_harness.py)."""
+    require("papers", "dobsim reproduce")
+    from dobsim.studies._harness import main as reproduce
+    return reproduce(argv)
+
+
+def _cmd_synth(argv):
+    """dobsim synth PAPER [args]: a paper's controller synthesis (studies/PAPER/synth.py)."""
+    papers = _papers("synth")
+    usage = f"usage: dobsim synth PAPER [args]  (PAPER: {', '.join(papers)}; dobsim synth PAPER --help for its args)"
+    if argv and argv[0] in ("-h", "--help"):
+        print(usage)
+        return 0
+    if not argv or argv[0].startswith("-"):
+        raise SystemExit(usage)
+    require("papers", "dobsim synth")
+    return _plugin("synth", argv[0], argv[1:]) or 0
+
+
+# the commands that parse their own arguments: each gets the arguments after its name
+_OWN_PARSER = {"check": _cmd_check, "reproduce": _cmd_reproduce, "synth": _cmd_synth}
+
+
+def _dispatch(argv):
+    """Run the command ``argv`` names: through :data:`_OWN_PARSER`, else parsed by :func:`_parser`."""
+    if argv and argv[0] in _OWN_PARSER:
+        return _OWN_PARSER[argv[0]](argv[1:])
+    args = _parser().parse_args(argv)
+    try:
+        return args.fn(args) or 0
+    except (ValueError, KeyError, OSError) as err:  # SSPError is a ValueError
+        # str() of a KeyError is its repr, in quotes
+        print(f"error: {err.args[0] if isinstance(err, KeyError) and err.args else err}", file=sys.stderr)
+        return 2
+
+
+def _parser():
+    """The argument parser of ``dobsim``: a subparser per command, its handler as ``fn``
+    (none for those of :data:`_OWN_PARSER`: listed for --help only)."""
     first, _, usage = __doc__.partition("\n")
     p = argparse.ArgumentParser(prog="dobsim", description=first.replace("``", ""),
                                 formatter_class=argparse.RawDescriptionHelpFormatter, epilog=usage.strip("\n"))
     from dobsim import __version__
     p.add_argument("--version", action="version", version=f"dobsim {__version__}")
     sub = p.add_subparsers(dest="cmd", required=True)
-    b = sub.add_parser("build", help="build FMUs and pack SSP archives")
+    from dobsim.cli import compose, sweep
+    for name, about, arguments, fn in (
+            ("build", "build FMUs and pack SSP archives", _build_arguments, _cmd_build),
+            ("new", "write a component template and its test", _new_arguments, _cmd_new),
+            ("run", "co-simulate an SSP system", _run_arguments, _cmd_run),
+            ("sweep", "parameter sweep / Monte-Carlo campaign of a system on Dask", sweep.add_arguments, sweep.main),
+            ("plot", "plot a run's results (results.csv, results.mcap, runs/<id>.parquet), "
+                     "or a metric of a campaign's cases.parquet", _plot_arguments, _cmd_plot),
+            ("check", "FMU and SSP compliance checks: dobsim check PATH ... (--help for more)", None, None),
+            ("compose", "write an SSP archive of your FMUs: components, connections, parameters",
+             compose.add_compose_arguments, compose.compose),
+            ("info", "what an FMU (variables, capabilities) or a system declares", compose.add_info_arguments,
+             compose.info),
+            ("layout", "a Foxglove layout for a system: one plot panel per component", compose.add_layout_arguments,
+             compose.layout),
+            ("reproduce", "run a paper's scenarios: dobsim reproduce PAPER", None, None),
+            ("synth", "controller synthesis: dobsim synth PAPER", None, None)):
+        command = sub.add_parser(name, help=about)
+        if arguments is not None:
+            arguments(command)
+            command.set_defaults(fn=fn)
+    return p
+
+
+def _build_arguments(b):
+    """The arguments of ``dobsim build``."""
     b.add_argument("--out", default="build", help="output folder (default: build)")
     b.add_argument("names", nargs="*", metavar="NAME|FILE.py",
                    help="FMU model names (default: all, and pack every system), or component files of "
@@ -235,17 +282,19 @@ def _dispatch(argv):
     b.add_argument("--name", metavar="CLASS", help="with FILE.py: build only this Component class")
     b.add_argument("--check", action="store_true",
                    help="run dobsim check --strict (with the smoke run) on every FMU built; exit 1 if one fails")
-    b.set_defaults(fn=_cmd_build)
 
-    n = sub.add_parser("new", help="write a component template and its test")
+
+def _new_arguments(n):
+    """The arguments of ``dobsim new``."""
     n.add_argument("what", choices=["component"])
     n.add_argument("name", help="class name, e.g. MyPi (writes my_pi.py and test_my_pi.py)")
     n.add_argument("--kind", choices=["controller", "plant", "source"], default="controller",
                    help="a discrete PI controller (default), a first-order plant, a seeded noise source")
     n.add_argument("--out", default=".", help="folder of the two files (default: the current one)")
-    n.set_defaults(fn=_cmd_new)
 
-    r = sub.add_parser("run", help="co-simulate an SSP system")
+
+def _run_arguments(r):
+    """The arguments of ``dobsim run``."""
     r.add_argument("system", help=".ssp archive, .ssd file, or one .fmu run on its own")
     r.add_argument("--master", choices=["jacobi", "gauss-seidel"], help="default: the SSD's, else gauss-seidel")
     r.add_argument("--step", type=float,
@@ -291,15 +340,10 @@ def _dispatch(argv):
                    help="accepted for older scripts: an earlier run's results in --out are always replaced "
                         "(a folder holding other files is refused)")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no warnings")
-    r.set_defaults(fn=_cmd_run)
 
-    from dobsim.cli.sweep import add_arguments as sweep_arguments
-    sw = sub.add_parser("sweep", help="parameter sweep / Monte-Carlo campaign of a system on Dask")
-    sweep_arguments(sw)
-    sw.set_defaults(fn=_cmd_sweep)
 
-    pl = sub.add_parser("plot", help="plot a run's results (results.csv, results.mcap, runs/<id>.parquet), "
-                                     "or a metric of a campaign's cases.parquet")
+def _plot_arguments(pl):
+    """The arguments of ``dobsim plot``."""
     pl.add_argument("result", help="results.csv, results.mcap, a campaign's runs/<id>.parquet or cases.parquet")
     pl.add_argument("signals", nargs="*", help="component.variable names (default: every numeric signal)")
     pl.add_argument("-o", "--output")
@@ -307,30 +351,6 @@ def _dispatch(argv):
     pl.add_argument("--x", action="append", default=[], metavar="PARAM",
                     help="cases.parquet: the parameter(s) on the axes (two: a heat map)")
     pl.add_argument("--y", metavar="METRIC", help="cases.parquet: the metric plotted")
-    pl.set_defaults(fn=_cmd_plot)
-
-    sub.add_parser("check", help="FMU and SSP compliance checks: dobsim check PATH ... (--help for more)")
-
-    from dobsim.cli import compose as _compose
-    co = sub.add_parser("compose", help="write an SSP archive of your FMUs: components, connections, parameters")
-    _compose.add_compose_arguments(co)
-    co.set_defaults(fn=_compose.compose)
-    inf = sub.add_parser("info", help="what an FMU (variables, capabilities) or a system declares")
-    _compose.add_info_arguments(inf)
-    inf.set_defaults(fn=_compose.info)
-    lay = sub.add_parser("layout", help="a Foxglove layout for a system: one plot panel per component")
-    _compose.add_layout_arguments(lay)
-    lay.set_defaults(fn=_compose.layout)
-
-    sub.add_parser("reproduce", help="run a paper's scenarios: dobsim reproduce PAPER")
-    sub.add_parser("synth", help="controller synthesis: dobsim synth PAPER")
-    args = p.parse_args(argv)
-    try:
-        return args.fn(args) or 0
-    except (ValueError, KeyError, OSError) as err:  # SSPError is a ValueError
-        # str() of a KeyError is its repr, in quotes
-        print(f"error: {err.args[0] if isinstance(err, KeyError) and err.args else err}", file=sys.stderr)
-        return 2
 
 
 def entry():

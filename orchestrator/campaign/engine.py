@@ -37,7 +37,7 @@ from urllib.parse import urlparse
 from dobsim.orchestrator.campaign import store
 from dobsim.orchestrator.campaign.design import SEEDS, SSV, DesignError, resolve_seeds
 from dobsim.orchestrator.campaign.metrics import check_signals, parse
-from dobsim.orchestrator.campaign.worker import map_limit
+from dobsim.orchestrator.campaign.worker import map_limit, run_case
 from dobsim.errors import CampaignError  # noqa: F401 (raised here)
 
 STATUSES = ("ok", "fault", "error", "timeout", "crashed")
@@ -489,7 +489,23 @@ def run(system, cases, options=None, out="campaign", workers=None, scheduler=Non
     CampaignError
         A bad ``timeout`` or ``ship``, a campaign that fails :func:`plan`, or an unreachable scheduler.
     """
-    say = (lambda msg: print(msg, file=sys.stderr, flush=True)) if progress else (lambda msg: None)
+    _check_engine_options(timeout, ship)
+    todo_cases, info = plan(system, cases, options, metrics, sources)
+    metric_names = [parse(m).name for m in metrics]
+    out = Path(out)
+    todo = _to_run(todo_cases, out, metric_names, keep_trajectories, retry_failed)
+    _write_campaign(out, info, todo_cases, cases, keep_trajectories, timeout)
+    rows = []
+    if todo:
+        with _client(workers, scheduler) as (client, where):
+            _announce(client, where, len(todo_cases), len(todo), progress)
+            rows = _execute(client, system, todo, info["options"], list(metrics), keep_trajectories,
+                            timeout, ship or ("bytes" if scheduler else "path"), out, progress)
+    return _case_table(out, [c.id for c in todo_cases], rows, metric_names)
+
+
+def _check_engine_options(timeout, ship):
+    """CampaignError for a bad ``timeout`` or ``ship`` or a bad ``DOBSIM_MAP_LIMIT``."""
     if timeout is not None and not timeout > 0:
         raise CampaignError(f"timeout must be > 0 s, got {timeout}")
     if ship not in (None, "path", "bytes"):
@@ -498,27 +514,33 @@ def run(system, cases, options=None, out="campaign", workers=None, scheduler=Non
         map_limit()
     except ValueError as err:
         raise CampaignError(str(err)) from None
-    todo_cases, info = plan(system, cases, options, metrics, sources)
-    metric_names = [parse(m).name for m in metrics]
-    out = Path(out)
+
+
+def _to_run(cases, out, metric_names, keep, retry_failed):
+    """The cases to run (each id once, in design order): those the store in ``out`` does not
+    hold complete (see :func:`_needs_run`)."""
     stored = {r["case_id"]: r for r in store.compact(out).to_dict("records")}  # a killed run's files
-    todo = [c for c in dict((c.id, c) for c in todo_cases).values()
-            if _needs_run(c, stored, metric_names, keep_trajectories, out, retry_failed)]
-    info.update(keep_trajectories=keep_trajectories, timeout=timeout,
-                case_ids=[c.id for c in todo_cases], spec=getattr(cases, "spec", None),
-                dobsim_version=_version())
+    return [c for c in dict((c.id, c) for c in cases).values()
+            if _needs_run(c, stored, metric_names, keep, out, retry_failed)]
+
+
+def _write_campaign(out, info, cases, design, keep, timeout):
+    """campaign.json: what :func:`plan` answered (``info``, completed here) and how the cases run."""
+    info.update(keep_trajectories=keep, timeout=timeout, case_ids=[c.id for c in cases],
+                spec=getattr(design, "spec", None), dobsim_version=_version())
     store.write_campaign(out, info)
-    order = [c.id for c in todo_cases]
-    rows = []
-    if todo:
-        with _client(workers, scheduler) as (client, where):
-            ship = ship or ("bytes" if scheduler else "path")
-            dashboard = _dashboard(client)
-            say(f"campaign: {len(todo_cases)} cases, {len(todo_cases) - len(todo)} in the store, "
-                f"{len(todo)} to run on a {where}; "
-                + (f"dashboard {dashboard}" if dashboard else "no dashboard"))
-            rows = _execute(client, system, todo, info["options"], list(metrics), keep_trajectories,
-                            timeout, ship, out, progress)
+
+
+def _announce(client, where, n_cases, n_todo, progress):
+    """With ``progress``: one line on stderr, the cases, where they run and the dashboard."""
+    dashboard = _dashboard(client)
+    if progress:
+        print(f"campaign: {n_cases} cases, {n_cases - n_todo} in the store, {n_todo} to run on a {where}; "
+              + (f"dashboard {dashboard}" if dashboard else "no dashboard"), file=sys.stderr, flush=True)
+
+
+def _case_table(out, order, rows, metric_names):
+    """The CaseTable of the store in ``out``: one row per case id of ``order``, in that order."""
     frame = store.compact(out, order, rows)
     frame = frame.set_index("case_id").loc[list(dict.fromkeys(order))].reset_index()
     return CaseTable(frame, out, len(rows), len(dict.fromkeys(order)) - len(rows), tuple(metric_names))
@@ -540,9 +562,6 @@ def _version():
 
 def _execute(client, system, todo, options, metrics, keep, timeout, ship, out, progress):
     """Run the cases, at most one per worker thread at a time; returns their rows, stored."""
-    from distributed import as_completed
-
-    from dobsim.orchestrator.campaign.worker import run_case
     ref, ssv_map = _payload(system, todo, ship)
     upload = None
     if ship == "bytes":  # every worker writes the files before it runs a case, replacements too
@@ -552,62 +571,100 @@ def _execute(client, system, todo, options, metrics, keep, timeout, ship, out, p
         ref = {"sha256": ref["sha256"], "ssv": sorted(ref["ssv"])}
     # on a shared file system the workers write the trajectories themselves, in parallel
     keep = str((out / store.RUNS).resolve()) if keep and ship == "path" else keep
-    queue, running, ac, rows = deque((c, 1) for c in todo), {}, as_completed(), []
-    tired, no_nanny = set(), set()  # workers short of memory maps; those that cannot be replaced
-    counts = dict.fromkeys(STATUSES, 0)
+    flight = _Flight(client, todo, out, (ref, ssv_map, options, metrics, keep, timeout))
     bar = None
     if progress:
         from tqdm import tqdm
         bar = tqdm(total=len(todo), unit="case", desc="cases", mininterval=0.5)
-
-    def submit(case, attempt):
-        f = client.submit(run_case, ref, case.id, case.parameters, [ssv_map.get(s, s) for s in case.ssv],
-                          options, metrics, keep, timeout, key=f"dobsim-case-{case.id}-{attempt}",
-                          pure=False, retries=0)
-        running[f.key] = (case, attempt)
-        ac.add(f)
-
     try:
-        slots = max(1, sum(client.nthreads().values()))
-        while queue or running:
-            while queue and len(running) < slots and not tired:  # a tired worker gets no case
-                submit(*queue.popleft())
-            finished = []
-            for f in ac.next_batch(block=True):
-                case, attempt = running.pop(f.key)
-                r = _outcome(f, attempt)
-                f.release()
-                if r is None:  # its worker died: once more, on another worker
-                    queue.appendleft((case, attempt + 1))
-                    continue
-                if r["status"] == "timeout":
-                    _replace_workers(client, {r["worker"]})
-                elif short_of_maps(r.get("maps")) and r["worker"] not in no_nanny:
-                    tired.add(r["worker"])
-                if r["trajectory"] is not None:
-                    store.write_trajectory(out, case.id, *r["trajectory"])
-                finished.append(_row(case, r, attempt))
-                counts[r["status"]] += 1
-            if tired:
-                tired, stuck = _recycle(client, tired)
-                if stuck - no_nanny:
-                    no_nanny |= stuck
-                    print(f"campaign: worker(s) {', '.join(sorted(stuck))} have no nanny and cannot be "
-                          "replaced; they fail cases once out of memory maps (vm.max_map_count)",
-                          file=sys.stderr, flush=True)
-            if finished:
-                store.write_cases(out, finished)  # before waiting again: a kill loses only cases in flight
-                rows += finished
-                slots = max(1, sum(client.nthreads().values()))  # workers may come and go
-                if bar is not None:
-                    bar.set_postfix({k: v for k, v in counts.items() if v}, refresh=False)
-                    bar.update(len(finished))
+        return flight.run(bar)
     finally:
         if bar is not None:
             bar.close()
         if upload is not None:
             client.unregister_worker_plugin(upload.name)
-    return rows
+
+
+class _Flight:
+    """The cases of :func:`_execute`: queued, running (futures), finished and stored; the
+    workers short of memory maps (``tired``) and those that cannot be replaced (``no_nanny``).
+
+    Parameters
+    ----------
+    client : distributed.Client
+    todo : list of Case
+    out : Path
+        The campaign folder.
+    case_args : tuple
+        ``(ref, ssv_map, options, metrics, keep, timeout)``: what every case is run with.
+    """
+
+    def __init__(self, client, todo, out, case_args):
+        from distributed import as_completed
+        self.client, self.out, self.case_args = client, out, case_args
+        self.queue, self.running, self.ac = deque((c, 1) for c in todo), {}, as_completed()
+        self.tired, self.no_nanny = set(), set()
+        self.counts = dict.fromkeys(STATUSES, 0)
+
+    def run(self, bar):
+        """Submit, collect and store until every case has a row; the rows, in finishing order."""
+        rows = []
+        slots = self.slots()
+        while self.queue or self.running:
+            while self.queue and len(self.running) < slots and not self.tired:  # a tired worker gets no case
+                self.submit(*self.queue.popleft())
+            finished = [self.finished(f) for f in self.ac.next_batch(block=True)]
+            finished = [row for row in finished if row is not None]
+            if self.tired:
+                self.recycle()
+            if finished:
+                store.write_cases(self.out, finished)  # before waiting again: a kill loses only cases in flight
+                rows += finished
+                slots = self.slots()  # workers may come and go
+                if bar is not None:
+                    bar.set_postfix({k: v for k, v in self.counts.items() if v}, refresh=False)
+                    bar.update(len(finished))
+        return rows
+
+    def slots(self):
+        """Cases run at once: the cluster's worker threads."""
+        return max(1, sum(self.client.nthreads().values()))
+
+    def submit(self, case, attempt):
+        """Submit one case (its ``attempt``-th run)."""
+        ref, ssv_map, options, metrics, keep, timeout = self.case_args
+        f = self.client.submit(run_case, ref, case.id, case.parameters, [ssv_map.get(s, s) for s in case.ssv],
+                               options, metrics, keep, timeout, key=f"dobsim-case-{case.id}-{attempt}",
+                               pure=False, retries=0)
+        self.running[f.key] = (case, attempt)
+        self.ac.add(f)
+
+    def finished(self, f):
+        """The row of a finished future (its trajectory stored); None when it runs once more."""
+        case, attempt = self.running.pop(f.key)
+        r = _outcome(f, attempt)
+        f.release()
+        if r is None:  # its worker died: once more, on another worker
+            self.queue.appendleft((case, attempt + 1))
+            return None
+        if r["status"] == "timeout":
+            _replace_workers(self.client, {r["worker"]})
+        elif short_of_maps(r.get("maps")) and r["worker"] not in self.no_nanny:
+            self.tired.add(r["worker"])
+        if r["trajectory"] is not None:
+            store.write_trajectory(self.out, case.id, *r["trajectory"])
+        row = _row(case, r, attempt)
+        self.counts[r["status"]] += 1
+        return row
+
+    def recycle(self):
+        """Replace the idle tired workers (:func:`_recycle`); say once which cannot be."""
+        self.tired, stuck = _recycle(self.client, self.tired)
+        if stuck - self.no_nanny:
+            self.no_nanny |= stuck
+            print(f"campaign: worker(s) {', '.join(sorted(stuck))} have no nanny and cannot be "
+                  "replaced; they fail cases once out of memory maps (vm.max_map_count)",
+                  file=sys.stderr, flush=True)
 
 
 def _outcome(future, attempt):

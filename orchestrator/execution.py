@@ -9,7 +9,8 @@ algorithm and observer:
 
 * :mod:`orchestrator.options`: :class:`RunOptions` and their resolution against a system;
 * :mod:`orchestrator.wiring`: the signal slots, the recorded columns, each component's ports;
-* :mod:`orchestrator.lifecycle`: instances opened, instantiated, initialised, saved, freed;
+* :mod:`orchestrator.lifecycle`: instances opened, instantiated, initialised, saved, freed, and
+  the run's snapshot (save_state, restore_state: a base of the Execution);
 * the Execution itself: the four operations the algorithms use (set_inputs, do_step, fetch,
   publish) and the macro step that undoes itself when it does not finish;
 * :mod:`orchestrator.loop`: the Python and compiled loops (:mod:`orchestrator.plan` makes the
@@ -40,7 +41,7 @@ from dobsim.orchestrator import inputs, loop, me, stopping
 from dobsim.orchestrator.algorithms import ALGORITHMS, GaussSeidel, dependency_order
 from dobsim.orchestrator.clocks import ClockHost
 from dobsim.orchestrator.fmu import FMUError
-from dobsim.orchestrator.lifecycle import LifeCycle
+from dobsim.orchestrator.lifecycle import LifeCycle, Snapshot
 from dobsim.orchestrator.observers import CsvWriter, McapWriter, Observer, Progress, Recorder, Summary
 from dobsim.orchestrator.options import (CONVENTIONS, DEFAULT_DIVERGENCE_LIMIT, RunOptions, Settings,  # noqa: F401
                                          resolve_options, warn)
@@ -112,7 +113,7 @@ class Watch(Observer):
                         component, variable, value, t)
 
 
-class Execution:
+class Execution(Snapshot):
     """A loaded system: instantiate, initialise, step, save/restore, free.
 
     Parameters
@@ -164,8 +165,7 @@ class Execution:
         times, driven = inputs.drive(system, o.input) if o.input is not None else (None, {})
         wiring = self.wiring = Wiring(system, o.record)
         self.h, self.start = s.step, s.start
-        algo = ALGORITHMS[s.master]
-        self.algorithm = algo(system, s.rates, s.order) if algo is GaussSeidel else algo(system, s.rates)
+        self.algorithm = _algorithm(system, s)
         self.order = self.algorithm.order
         self.init_order = dependency_order(system)[0] or list(system.components)
         self.sig, self.strings = np.zeros(wiring.n_signals), list(wiring.zero_strings)
@@ -173,14 +173,7 @@ class Execution:
                   "record_strings", "columns"):  # the recorded columns, as earlier releases named them
             setattr(self, a, getattr(wiring, a))
         solver = me.solver_options(o.solver, o.rtol, o.atol, o.solver_step, s.stop - s.start, s.step)
-        chosen = o.interface  # the option over the SSD's annotation (per component)
-        if chosen is None or isinstance(chosen, dict):
-            chosen = {**system.experiment.interfaces, **(chosen or {})} or None
-            # coupled components run as Model Exchange (me.couple names those that cannot)
-            coupled = {n: "me" for g in o.couple or system.experiment.couple for n in g if n in system.components
-                       and system.components[n].fmu.model_exchange}
-            chosen = {**(chosen or {}), **coupled} or None
-        interface = me.interfaces({n: c.fmu for n, c in system.components.items()}, chosen)
+        interface = _interfaces(system, o)
         self.kernel = s.kernel
         if not load_binaries:  # a probe: no dlopen in this process
             return
@@ -193,13 +186,10 @@ class Execution:
         self.input_times = times
         self.watch = Watch(s.divergence_limit)
         self.watchers = [self.watch]
-        if s.kernel == "compiled":
-            from dobsim.orchestrator import kernel, plan
-            why = kernel.UNAVAILABLE or plan.unsupported(self) or (
-                self.driven and "inputs driven from a table are set by the Python kernel")
-            if why:
-                self.kernel = "python"
-                self.notes.append(why)
+        why = _not_compiled(self) if s.kernel == "compiled" else None
+        if why:
+            self.kernel = "python"
+            self.notes.append(why)
 
     # --- the four operations the algorithms use ------------------------------------------
     def time(self, k):
@@ -343,29 +333,6 @@ class Execution:
         self.t = self.time(self.k)
         return True
 
-    def save_state(self):
-        """Snapshot of the running system: every FMU's serialized state plus the master's.
-
-        Returns
-        -------
-        dict
-            ``k``, ``t`` [s], ``sig`` (float64, one per signal), ``strings`` and ``fmus`` (``{name: state}``).
-        """
-        return {"k": self.k, "t": self.t, "sig": self.sig.copy(), "strings": list(self.strings),
-                "fmus": self.life.save()}
-
-    def restore_state(self, snapshot):
-        """Continue from a snapshot of the same system (after :meth:`initialize`).
-
-        Parameters
-        ----------
-        snapshot : dict
-            As :meth:`save_state` returns it.
-        """
-        self.life.restore(snapshot["fmus"], snapshot["t"])
-        self.k, self.t, self.sig[:] = snapshot["k"], snapshot["t"], snapshot["sig"]
-        self.strings[:] = snapshot.get("strings", self.strings)
-
     def close(self):
         """Free every instance; remove the work folder if this execution made it."""
         self.life.close()
@@ -386,6 +353,32 @@ class Execution:
         (``"done"``, ``"snapshot"``, ``"ended"``: see :attr:`ended_by`, or ``"interrupted"``).
         The loop, its parameters and what it raises: :func:`orchestrator.loop.run`."""
         return loop.run(self, observers, flush_seconds, chunk_rows)
+
+
+def _algorithm(system, settings):
+    """The master algorithm the settings name, on the system."""
+    algo = ALGORITHMS[settings.master]
+    return algo(system, settings.rates, settings.order) if algo is GaussSeidel else algo(system, settings.rates)
+
+
+def _interfaces(system, options):
+    """{component: 'cs' | 'me'}: the ``interface`` option over the SSD's annotation (per
+    component), coupled components as Model Exchange (:func:`orchestrator.me.interfaces`)."""
+    chosen = options.interface
+    if chosen is None or isinstance(chosen, dict):
+        chosen = {**system.experiment.interfaces, **(chosen or {})} or None
+        # coupled components run as Model Exchange (me.couple names those that cannot)
+        coupled = {n: "me" for g in options.couple or system.experiment.couple for n in g if n in system.components
+                   and system.components[n].fmu.model_exchange}
+        chosen = {**(chosen or {}), **coupled} or None
+    return me.interfaces({n: c.fmu for n, c in system.components.items()}, chosen)
+
+
+def _not_compiled(ex):
+    """Why the compiled kernel cannot run the loaded execution ``ex`` (falsy: it can)."""
+    from dobsim.orchestrator import kernel, plan
+    return kernel.UNAVAILABLE or plan.unsupported(ex) or (
+        ex.driven and "inputs driven from a table are set by the Python kernel")
 
 
 def run_metadata(system, settings, order, kernel):
@@ -510,20 +503,27 @@ def simulate(path, options=None, *, parameters=None, ssv=(), out_dir=None, progr
     recorder, summary = Recorder(), Summary()
     try:
         ex = Execution(path, opts, parameters, ssv)
-        observers = [recorder if keep else summary]
         if out_dir is not None:
             out_dir = Path(out_dir)
             lock = _claim(out_dir, replace)
-            observers += [CsvWriter(out_dir), McapWriter(out_dir)]
-        if progress:
-            observers.append(Progress(ex.settings.n_steps, desc=ex.system.name))
-        return _ran(ex, observers, recorder, summary, keep)
+        return _ran(ex, _observers(ex, recorder if keep else summary, out_dir, progress), recorder, summary, keep)
     finally:
         stopping.forget()  # answered: the next run is not stopped by it
         if ex is not None:
             ex.close()
         if lock is not None:
             lock.close()
+
+
+def _observers(ex, rows, out_dir, progress):
+    """Who sees the rows of ``ex``: ``rows`` (a Recorder or a Summary), the result files in
+    ``out_dir`` (None: none) and, with ``progress``, a progress bar."""
+    observers = [rows]
+    if out_dir is not None:
+        observers += [CsvWriter(out_dir), McapWriter(out_dir)]
+    if progress:
+        observers.append(Progress(ex.settings.n_steps, desc=ex.system.name))
+    return observers
 
 
 def _run_options(options, option_fields):

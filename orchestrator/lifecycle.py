@@ -1,5 +1,6 @@
 """The life cycle of a run's FMU instances: opened, instantiated with their parameters, through
-initialization mode, saved and restored, freed; and the work folder they are unpacked into."""
+initialization mode, saved and restored, freed; the work folder they are unpacked into; and the
+snapshot of a running system (:class:`Snapshot`, a base of the Execution)."""
 from __future__ import annotations
 
 import shutil
@@ -119,3 +120,31 @@ class LifeCycle:
         for inst in self.instances.values():
             inst.free()
         self.remove_workdir()
+
+
+class Snapshot:
+    """An :class:`~orchestrator.execution.Execution`'s snapshots: the master's step ``k``, time
+    ``t`` and signals with every FMU's state (its :class:`LifeCycle` ``life``)."""
+
+    def save_state(self):
+        """Snapshot of the running system: every FMU's serialized state plus the master's.
+
+        Returns
+        -------
+        dict
+            ``k``, ``t`` [s], ``sig`` (float64, one per signal), ``strings`` and ``fmus`` (``{name: state}``).
+        """
+        return {"k": self.k, "t": self.t, "sig": self.sig.copy(), "strings": list(self.strings),
+                "fmus": self.life.save()}
+
+    def restore_state(self, snapshot):
+        """Continue from a snapshot of the same system (after the Execution's ``initialize``).
+
+        Parameters
+        ----------
+        snapshot : dict
+            As :meth:`save_state` returns it.
+        """
+        self.life.restore(snapshot["fmus"], snapshot["t"])
+        self.k, self.t, self.sig[:] = snapshot["k"], snapshot["t"], snapshot["sig"]
+        self.strings[:] = snapshot.get("strings", self.strings)

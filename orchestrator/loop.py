@@ -44,25 +44,13 @@ def run(ex, observers=(), flush_seconds=1.0, chunk_rows=4096):
     OutputError
         An observer could not write its results (the others keep every row).
     """
-    s, o = ex.settings, ex.options
+    o = ex.options
     out = Delivery(observers, ex.columns, ex.metadata(), ex.sig, ex.strings, ex.record, ex.record_strings,
                    lambda: ex.k, chunk_rows, flush_seconds)
     status, message, completed = "fault", "", False  # a stop requested while loading ends the run at once
-    watchdog = None
-    if s.step_timeout is not None or stopping.watching():
-        watchdog = stopping.Watchdog(ex.progress, s.step_timeout, lambda signum: take_over(ex, out, signum))
-        watchdog.start()
+    watchdog = _watchdog(ex, out)
     try:
-        ex.initialize()
-        if o.resume_from is not None:
-            ex.restore_state(o.resume_from)
-        out.keep(ex.t)
-        stop_k = s.n_steps if o.save_state_at is None else int(round((o.save_state_at - s.start) / s.step))
-        every = s.record_every
-        loop = compiled_loop if ex.kernel == "compiled" else python_loop
-        ended = loop(ex, stop_k, every, out)
-        if (ended or stopping.requested() is not None) and ex.k % every and ex.k != stop_k:
-            out.keep(ex.t)  # the last row computed
+        ended = _step_to_end(ex, out)
         status = "ended" if ended else ("snapshot" if o.save_state_at is not None else "done")
         if stopping.requested() is not None:
             status = "interrupted"
@@ -81,6 +69,34 @@ def run(ex, observers=(), flush_seconds=1.0, chunk_rows=4096):
         if watchdog is not None:
             watchdog.done.set()
         out.finish(status, message, completed)
+
+
+def _watchdog(ex, out):
+    """The started Watchdog of ``ex`` (:func:`take_over` when a doStep does not return) when it
+    has a step timeout or stop signals are watched; else None."""
+    watchdog = None
+    if ex.settings.step_timeout is not None or stopping.watching():
+        watchdog = stopping.Watchdog(ex.progress, ex.settings.step_timeout, lambda signum: take_over(ex, out, signum))
+        watchdog.start()
+    return watchdog
+
+
+def _step_to_end(ex, out):
+    """Initialise ``ex`` (resumed from ``resume_from``), keep its first row, step it with its
+    kernel's loop to the end (or to ``save_state_at``) and keep the last row computed; True when
+    a component ended the run."""
+    s, o = ex.settings, ex.options
+    ex.initialize()
+    if o.resume_from is not None:
+        ex.restore_state(o.resume_from)
+    out.keep(ex.t)
+    stop_k = s.n_steps if o.save_state_at is None else int(round((o.save_state_at - s.start) / s.step))
+    every = s.record_every
+    loop = compiled_loop if ex.kernel == "compiled" else python_loop
+    ended = loop(ex, stop_k, every, out)
+    if (ended or stopping.requested() is not None) and ex.k % every and ex.k != stop_k:
+        out.keep(ex.t)  # the last row computed
+    return ended
 
 
 def python_loop(ex, stop_k, every, out):

@@ -216,16 +216,22 @@ def add_shim(fmu_path):
                 return fmu_path
             added = {real_entry: so.read_bytes(), shim_entry: shim.read_bytes()}
             new = fmu_path.with_suffix(".fmu.tmp")
-            with zipfile.ZipFile(new, "w", zipfile.ZIP_DEFLATED) as zout:
-                for item in z.infolist():
-                    if item.filename != so_name:
-                        zout.writestr(item, z.read(item.filename))
-                        continue
-                    zout.writestr(item, entry.read_bytes())
-                    for name, data in added.items():
-                        info = zipfile.ZipInfo(name, date_time=item.date_time)
-                        info.external_attr = item.external_attr
-                        info.compress_type = zipfile.ZIP_DEFLATED
-                        zout.writestr(info, data)
+            _copy_replacing(z, new, so_name, entry, added)
     os.replace(new, fmu_path)
     return fmu_path
+
+
+def _copy_replacing(z, new, so_name, entry, added):
+    """Copy the open archive ``z`` to ``new`` with ``so_name`` holding the file ``entry``,
+    followed by ``added`` ({name: bytes}, dated and permitted as ``so_name``)."""
+    with zipfile.ZipFile(new, "w", zipfile.ZIP_DEFLATED) as zout:
+        for item in z.infolist():
+            if item.filename != so_name:
+                zout.writestr(item, z.read(item.filename))
+                continue
+            zout.writestr(item, entry.read_bytes())
+            for name, data in added.items():
+                info = zipfile.ZipInfo(name, date_time=item.date_time)
+                info.external_attr = item.external_attr
+                info.compress_type = zipfile.ZIP_DEFLATED
+                zout.writestr(info, data)

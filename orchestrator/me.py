@@ -3,7 +3,8 @@
 :class:`InstanceME2` (and :class:`InstanceME3`) has the methods of a co-simulation instance
 (:class:`~dobsim.orchestrator.fmu.Instance2`), so the masters step it like any other
 component: :meth:`InstanceME2.do_step` integrates the continuous states from t to t + h with the
-inputs held (the values the master set before the step), running the FMI 2.0 event loop on the way (FMI 2.0 section 3.1):
+inputs held (the values the master set before the step), running the FMI 2.0 event loop on the
+way (FMI 2.0 section 3.1):
 
 - time events: the integrator stops at ``nextEventTime``;
 - state events: a sign change of an event indicator, located by CVODE's root finding (the fixed

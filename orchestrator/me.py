@@ -1,4 +1,4 @@
-"""Model Exchange: FMI 2.0 and FMI 3.0 ME instances integrated by dobsim between communication points.
+"""Model Exchange: FMI 2.0 and 3.0 ME instances integrated by dobsim between communication points.
 
 :class:`InstanceME2` (and :class:`InstanceME3`) has the methods of a co-simulation instance
 (:class:`~dobsim.orchestrator.fmu.Instance2`), so the masters step it like any other

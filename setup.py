@@ -7,5 +7,5 @@ from setuptools import Extension, setup
 
 setup(ext_modules=[Extension("dobsim.orchestrator._kernel", ["orchestrator/_kernel.c"], depends=["orchestrator/_me.c"],
                              extra_compile_args=["-O2", "-ffp-contract=off"], optional=True),
-                   Extension("dobsim.orchestrator._rowtext", ["orchestrator/_rowtext.c"], extra_compile_args=["-O2"],
-                             optional=True)])
+                   Extension("dobsim.orchestrator._rowtext", ["orchestrator/_rowtext.c"], depends=["orchestrator/_ryu.h"],
+                             extra_compile_args=["-O2"], optional=True)])

@@ -9,7 +9,10 @@ default: ``dobsim run FMU --out DIR`` (results.csv and results.mcap), ``fmpy sim
 --output-file F.csv`` and ecos's CLI ``ecos simulate --path FMU`` (the native executable the
 ecospy wheel ships in ``ecospy/binaries``; its CSV). Best of --repeat, interleaved, on the cores
 given by --cores: wall time and the process's CPU time (user + system, steadier on a loaded
-machine). An engine that is not installed is reported as such.
+machine). An engine that is not installed is reported as such. Each tool runs as installed:
+one untimed run first, with Python allowed to write bytecode (PYTHONDONTWRITEBYTECODE removed),
+so an editable checkout's modules are not compiled in every timed run as they would not be after
+``pip install``.
 """
 import argparse
 import os
@@ -64,7 +67,8 @@ def wall(cmd, cwd, cores):
     pinned = ["taskset", "-c", cores] if cores and shutil.which("taskset") else []
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    proc = subprocess.run(pinned + cmd, cwd=cwd, capture_output=True, text=True)
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    proc = subprocess.run(pinned + cmd, cwd=cwd, capture_output=True, text=True, env=env)
     seconds = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if proc.returncode != 0:
@@ -87,6 +91,10 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         ecos = ecos_cli(tmp) if "ecos" in engines else None
         best = {}
+        for engine in engines:  # untimed: the bytecode an installed tool has
+            cmd = commands(engine, fmu, args.steps, args.step, Path(tmp), ecos)
+            if cmd is not None:
+                wall(cmd, tmp, args.cores)
         for i in range(args.repeat):
             for engine in engines:
                 out = Path(tmp) / f"{engine}-{i}"

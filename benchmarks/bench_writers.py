@@ -100,8 +100,9 @@ def per_message_mcapfile(times, data, layouts):
     t0 = time.perf_counter()
     f = McapFile(io.BytesIO(), library="bench")
     ids = [f.channel(f"/c{c}", "json", f.schema(f"c{c}", "jsonschema", b"{}")) for c in range(len(layouts))]
+    text = rowtext.row_text(times, data, b"R" * data.shape[1])
     f.rows(np.rint(times * 1e9).astype(np.uint64), np.arange(len(times)),
-           [(cid, rowtext.json_messages(times, data, {}, layout)) for cid, layout in zip(ids, layouts)])
+           [(cid, rowtext.json_messages(text, {}, layout)) for cid, layout in zip(ids, layouts)])
     f.finish()
     return (time.perf_counter() - t0) / (len(times) * len(layouts)) * 1e6
 

@@ -1,12 +1,10 @@
 /* Recorded rows as text: the compiled fast path of orchestrator/rowtext.py (same output, byte for
  * byte; tests/test_results_files.py compares the two, and the shortest float text against repr()).
- * The numbers are formatted without the GIL (a results writer thread formats while the stepping
- * thread steps): '%.17g' by the C library's correctly rounded printf, JSON's float text (Python's
- * repr, the shortest that reads back) by trying fewer digits with printf and strtod. Where the C
- * library's decimal point is not '.' (a locale) the numbers take CPython's PyOS_double_to_string. */
+ * Every value is formatted once (row_text) and its text copied into the CSV lines (csv_text) and
+ * the JSON messages (json_text). A Real's text is Python's repr, the shortest that reads back:
+ * Ryu's digits (_ryu.h), without the GIL, or CPython's dtoa where Ryu is not available. */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
-#include <locale.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -16,6 +14,8 @@
 #error "mcap_messages writes MCAP's little-endian integers as stored: build without it (the Python path)"
 #endif
 #include <string.h>
+
+#include "_ryu.h"
 
 /* raw memory, so that it grows without the GIL; a failed allocation is remembered in failed */
 typedef struct { char *p; Py_ssize_t n, cap; int failed; } Buf;
@@ -34,87 +34,14 @@ static int put(Buf *b, const char *s, Py_ssize_t len) {
     return 0;
 }
 
-/* The first p significant digits of a > 0 (correctly rounded) into d, and the decimal point
- * position (a = 0.d * 10**decpt); e17 holds a's 17 digits ("%.16e"), rounded from when that is exact. */
-static void digits_of(double a, const char *e17, int p, char *d, int *decpt) {
-    int e = atoi(e17 + 19);
-    char all[17];
-    all[0] = e17[0];
-    memcpy(all + 1, e17 + 2, 16);
-    *decpt = e + 1;
-    if (p == 17) { memcpy(d, all, 17); return; }
-    int up = all[p] > '5', tie = all[p] == '5';
-    for (int i = p + 1; tie && i < 17; i++)
-        if (all[i] != '0') { tie = 0; up = 1; }
-    if (tie) {  /* ...5000: the 17 digits are rounded themselves; ask printf for p */
-        char s[40];
-        snprintf(s, sizeof s, "%.*e", p - 1, a);
-        d[0] = s[0];
-        if (p > 1) memcpy(d + 1, s + 2, p - 1);
-        *decpt = atoi(strchr(s, 'e') + 1) + 1;
-        return;
-    }
-    memcpy(d, all, p);
-    if (!up) return;
-    int i = p - 1;
-    while (i >= 0 && d[i] == '9') d[i--] = '0';
-    if (i >= 0) { d[i]++; return; }
-    d[0] = '1';  /* 9.99 -> 10.0 */
-    for (i = 1; i < p; i++) d[i] = '0';
-    *decpt += 1;
-}
-
-static double read_back(const char *d, int p, int decpt) {
-    char s[48];
-    int n = 0;
-    s[n++] = d[0];
-    s[n++] = '.';
-    memcpy(s + n, d + 1, p - 1);
-    n += p - 1;
-    snprintf(s + n, sizeof s - n, "e%d", decpt - 1);
-    return strtod(s, NULL);
-}
-
-/* Do p digits read back as a? d gets them: the nearest p-digit decimal, or (a a power of two,
- * whose interval is narrower below) the next one above. */
-static int reads_back(double a, const char *e17, int p, int pow2, char *d, int *decpt) {
-    digits_of(a, e17, p, d, decpt);
-    double back = read_back(d, p, *decpt);
-    if (back == a) return 1;
-    if (!pow2 || back > a) return 0;
-    int i = p - 1;
-    while (i >= 0 && d[i] == '9') d[i--] = '0';
-    if (i >= 0) d[i]++;
-    else { d[0] = '1'; for (i = 1; i < p; i++) d[i] = '0'; *decpt += 1; }
-    return read_back(d, p, *decpt) == a;
-}
-
-/* repr(v) of a finite v: the shortest digits that read back, fixed notation for 1e-4 <= |v| < 1e16. */
+#ifdef __SIZEOF_INT128__
+/* repr(v) of a finite v (Ryu's digits; ryu_ready): fixed notation for 1e-4 <= |v| < 1e16. */
 static int repr_double(char *out, double v) {
     if (v == 0) return sprintf(out, signbit(v) ? "-0.0" : "0.0");
-    int n = 0, exp2;
+    int n = 0, decpt;
     if (v < 0) out[n++] = '-';
-    double a = fabs(v);
-    int pow2 = frexp(a, &exp2) == 0.5;
-    char e17[40], d[17];
-    snprintf(e17, sizeof e17, "%.16e", a);
-    int p, decpt;
-    if (!reads_back(a, e17, 16, pow2, d, &decpt)) {
-        p = 17;
-        digits_of(a, e17, 17, d, &decpt);
-    } else if (!reads_back(a, e17, 15, pow2, d, &decpt)) {  /* most values of a run: 16 or 17 */
-        p = 16;
-        reads_back(a, e17, 16, pow2, d, &decpt);
-    } else {  /* the fewest digits: reading back holds from some count on */
-        int lo = 1, hi = 15;
-        while (lo < hi) {
-            int mid = (lo + hi) / 2;
-            if (reads_back(a, e17, mid, pow2, d, &decpt)) hi = mid;
-            else lo = mid + 1;
-        }
-        p = hi;
-        reads_back(a, e17, p, pow2, d, &decpt);
-    }
+    char d[20];
+    int p = ryu_digits(fabs(v), d, &decpt);
     while (p > 1 && d[p - 1] == '0') p--;
     if (decpt > -4 && decpt <= 16) {
         if (decpt <= 0) {
@@ -138,43 +65,65 @@ static int repr_double(char *out, double v) {
     return n + sprintf(out + n, "e%c%02d", decpt - 1 < 0 ? '-' : '+', abs(decpt - 1));
 }
 
-/* Without the GIL only where asked (a process on one core formats faster with CPython's dtoa,
- * and has no core to overlap with) and where the C library's decimal point is '.'. */
-static int c_locale(int gil_free) {
-    if (!gil_free) return 0;
-    const char *point = localeconv()->decimal_point;
-    return point && point[0] == '.' && point[1] == 0;
-}
+#endif
 
-/* '%.17g' (CSV) when json is 0; json.dumps's text of a float (repr; NaN, Infinity) when 1.
- * Called without the GIL when fast (the C locale), with it otherwise. */
-static int put_double(Buf *b, double v, int json, int fast) {
-    char s[48];
+/* A Real's text, once for every file that shows it: the shortest that reads back (Python's repr;
+ * the CSV text), nan, inf, -inf for the others (JSON's NaN, Infinity, -Infinity: json_text).
+ * Called without the GIL when fast (Ryu), with it otherwise (CPython's dtoa). */
+static int put_real(Buf *b, double v, int fast) {
     if (!isfinite(v)) {
-        const char *t = isnan(v) ? (json ? "NaN" : "nan") : v > 0 ? (json ? "Infinity" : "inf")
-                                                                  : (json ? "-Infinity" : "-inf");
+        const char *t = isnan(v) ? "nan" : v > 0 ? "inf" : "-inf";
         return put(b, t, (Py_ssize_t)strlen(t));
     }
-    if (fast) {
-        int n = json ? repr_double(s, v) : snprintf(s, sizeof s, "%.17g", v);
-        return put(b, s, n);
-    }
-    char *t = json ? PyOS_double_to_string(v, 'r', 0, Py_DTSF_ADD_DOT_0, NULL)
-                   : PyOS_double_to_string(v, 'g', 17, 0, NULL);
+#ifdef __SIZEOF_INT128__
+    char s[48];
+    if (fast) return put(b, s, repr_double(s, v));
+#endif
+    char *t = PyOS_double_to_string(v, 'r', 0, Py_DTSF_ADD_DOT_0, NULL);
     if (!t) { b->failed = 1; return -1; }
     int rc = put(b, t, (Py_ssize_t)strlen(t));
     PyMem_Free(t);
     return rc;
 }
 
-/* repr_text(v) -> str: repr_double's text, for the tests against repr(). */
+/* code 'R' a Real, 'B' a Boolean (1 or 0), else an integer kind (its decimal digits) */
+static int put_value(Buf *b, double v, char code, int fast) {
+    if (code == 'R') return put_real(b, v, fast);
+    if (code == 'B') return put(b, v != 0 ? "1" : "0", 1);
+    char s[32];
+    return put(b, s, snprintf(s, sizeof s, "%lld", (long long)v));
+}
+
+/* repr_text(v) -> str: put_real's text of a finite v (Ryu's once set_tables ran), for the tests
+ * against repr(). */
 static PyObject *repr_text(PyObject *self, PyObject *arg) {
     double v = PyFloat_AsDouble(arg);
     if (v == -1.0 && PyErr_Occurred()) return NULL;
     if (!isfinite(v)) return PyObject_Repr(arg);
-    char s[48];
-    int n = repr_double(s, v);
-    return PyUnicode_FromStringAndSize(s, n);
+    Buf b = {0};
+    PyObject *out = put_real(&b, v, ryu_ready) < 0 ? PyErr_NoMemory() : PyUnicode_FromStringAndSize(b.p, b.n);
+    PyMem_RawFree(b.p);
+    return out;
+}
+
+/* set_tables(pow5, pow5_inv) -> bool: Ryu's tables (RYU_POW5_TABLE and RYU_POW5_INV_TABLE values,
+ * two little-endian uint64 each, low first); True when Ryu formats from now on (a compiler with
+ * 128-bit integers). */
+static PyObject *set_tables(PyObject *self, PyObject *args) {
+    Py_buffer p5, inv;
+    if (!PyArg_ParseTuple(args, "y*y*", &p5, &inv)) return NULL;
+    int ok = p5.len == (Py_ssize_t)sizeof ryu_pow5 && inv.len == (Py_ssize_t)sizeof ryu_pow5_inv;
+    if (ok) {
+        memcpy(ryu_pow5, p5.buf, sizeof ryu_pow5);
+        memcpy(ryu_pow5_inv, inv.buf, sizeof ryu_pow5_inv);
+    }
+    PyBuffer_Release(&p5);
+    PyBuffer_Release(&inv);
+    if (!ok) { PyErr_SetString(PyExc_ValueError, "set_tables: wrong table sizes"); return NULL; }
+#ifdef __SIZEOF_INT128__
+    ryu_ready = 1;
+#endif
+    return PyBool_FromLong(ryu_ready);
 }
 
 static int as_doubles(PyObject *obj, Py_buffer *view, const char *what) {
@@ -187,13 +136,16 @@ static int as_doubles(PyObject *obj, Py_buffer *view, const char *what) {
     return 0;
 }
 
-/* csv_rows(times, data, m, gil_free=False) -> bytes: "t,v1,...,vm\n" per row, %.17g; data is
- * n x m row-major. */
-static PyObject *csv_rows(PyObject *self, PyObject *args) {
+/* row_text(times, data, m, codes) -> (text, ends): every value of a block as text, once for both
+ * files: per row the time, then data's m columns (n x m row-major), codes[j] in b"RIB"
+ * (put_value). ends: n * (m + 1) native int64 (bytes), where each value's text ends. Without the
+ * GIL once Ryu's tables are set. */
+static PyObject *row_text(PyObject *self, PyObject *args) {
     PyObject *t_obj, *d_obj;
-    Py_ssize_t m;
-    int gil_free = 0;
-    if (!PyArg_ParseTuple(args, "OOn|p", &t_obj, &d_obj, &m, &gil_free)) return NULL;
+    Py_ssize_t m, nk;
+    const char *codes;
+    if (!PyArg_ParseTuple(args, "OOny#", &t_obj, &d_obj, &m, &codes, &nk)) return NULL;
+    if (nk != m) { PyErr_SetString(PyExc_ValueError, "row_text: expected one code per column"); return NULL; }
     Py_buffer tv, dv;
     if (as_doubles(t_obj, &tv, "times") < 0) return NULL;
     if (as_doubles(d_obj, &dv, "data") < 0) { PyBuffer_Release(&tv); return NULL; }
@@ -201,117 +153,148 @@ static PyObject *csv_rows(PyObject *self, PyObject *args) {
     const double *t = tv.buf, *d = dv.buf;
     PyObject *out = NULL;
     Buf b = {0};
+    int64_t *ends = PyMem_RawMalloc((n * (m + 1) + 1) * sizeof(int64_t));
+    if (!ends) { PyErr_NoMemory(); goto done; }
     if (dv.len != n * m * (Py_ssize_t)sizeof(double)) {
         PyErr_SetString(PyExc_ValueError, "data: expected len(times) rows of m values");
         goto done;
     }
-    int fast = c_locale(gil_free), failed = 0;
+    int fast = ryu_ready, failed = 0;
     PyThreadState *ts = fast ? PyEval_SaveThread() : NULL;
+    int64_t *e = ends;
     for (Py_ssize_t i = 0; i < n && !failed; i++) {
-        failed = put_double(&b, t[i], 0, fast) < 0;
-        for (Py_ssize_t j = 0; j < m && !failed; j++)
-            failed = put(&b, ",", 1) < 0 || put_double(&b, d[i * m + j], 0, fast) < 0;
-        failed = failed || put(&b, "\n", 1) < 0;
+        failed = put_real(&b, t[i], fast) < 0;
+        *e++ = b.n;
+        for (Py_ssize_t j = 0; j < m && !failed; j++) {
+            failed = put_value(&b, d[i * m + j], codes[j], fast) < 0;
+            *e++ = b.n;
+        }
     }
     if (ts) PyEval_RestoreThread(ts);
     if (failed) {
         if (!PyErr_Occurred()) PyErr_NoMemory();
         goto done;
     }
-    out = PyBytes_FromStringAndSize(b.p ? b.p : "", b.n);
+    out = Py_BuildValue("(y#y#)", b.p ? b.p : "", b.n, (const char *)ends, n * (m + 1) * (Py_ssize_t)sizeof(int64_t));
 done:
+    PyMem_RawFree(ends);
     PyMem_RawFree(b.p);
     PyBuffer_Release(&tv);
     PyBuffer_Release(&dv);
     return out;
 }
 
-/* json_messages(times, data, m, parts, kinds, cols, gil_free=False) -> list of bytes, one per row:
- * parts[0] time parts[1] value(cols[0]) parts[2] ... parts[-1], kinds[j] in b"RIB" (Real, an
- * integer kind, Boolean) saying how data[:, cols[j]] is written. */
-static PyObject *json_messages(PyObject *self, PyObject *args) {
-    PyObject *t_obj, *d_obj, *parts, *cols;
-    Py_ssize_t m;
-    const char *kinds;
-    Py_ssize_t nk;
-    int gil_free = 0;
-    if (!PyArg_ParseTuple(args, "OOnO!y#O!|p", &t_obj, &d_obj, &m, &PyTuple_Type, &parts, &kinds, &nk,
-                          &PyTuple_Type, &cols, &gil_free)) return NULL;
-    Py_ssize_t nc = PyTuple_GET_SIZE(cols);
-    if (nk != nc || PyTuple_GET_SIZE(parts) != nc + 2) {
-        PyErr_SetString(PyExc_ValueError, "json_messages: expected len(parts) == len(kinds) + 2 == len(cols) + 2");
-        return NULL;
+static int text_of(PyObject *args, Py_buffer *tx, Py_buffer *en, Py_ssize_t m1, Py_ssize_t *n) {
+    if (m1 < 1 || en->len % (m1 * (Py_ssize_t)sizeof(int64_t))) {
+        PyErr_SetString(PyExc_ValueError, "ends: expected rows of m + 1 int64 ends");
+        return -1;
     }
-    Py_buffer tv, dv;
-    if (as_doubles(t_obj, &tv, "times") < 0) return NULL;
-    if (as_doubles(d_obj, &dv, "data") < 0) { PyBuffer_Release(&tv); return NULL; }
-    Py_ssize_t n = tv.len / (Py_ssize_t)sizeof(double);
-    const double *t = tv.buf, *d = dv.buf;
-    PyObject *out = NULL, *list = NULL;
-    Py_ssize_t *col = PyMem_Malloc((nc + 1) * sizeof(Py_ssize_t));
+    *n = en->len / (m1 * (Py_ssize_t)sizeof(int64_t));
+    const int64_t *e = en->buf;
+    for (Py_ssize_t k = 0, at = 0; k < *n * m1; at = e[k++])
+        if (e[k] < at || e[k] > tx->len) { PyErr_SetString(PyExc_ValueError, "ends: out of order or past the text"); return -1; }
+    return 0;
+}
+
+/* csv_text(text, ends, m1) -> bytes: row_text's values as CSV lines, "t,v1,...,vm\n". */
+static PyObject *csv_text(PyObject *self, PyObject *args) {
+    Py_buffer tx, en;
+    Py_ssize_t m1, n;
+    if (!PyArg_ParseTuple(args, "y*y*n", &tx, &en, &m1)) return NULL;
+    PyObject *out = NULL;
+    if (text_of(args, &tx, &en, m1, &n) == 0 && (out = PyBytes_FromStringAndSize(NULL, tx.len + n * m1))) {
+        char *p = PyBytes_AS_STRING(out);
+        const char *s = tx.buf;
+        const int64_t *e = en.buf;
+        Py_BEGIN_ALLOW_THREADS
+        for (Py_ssize_t k = 0, at = 0; k < n * m1; at = e[k++]) {
+            memcpy(p, s + at, e[k] - at);
+            p += e[k] - at;
+            *p++ = (k + 1) % m1 ? ',' : '\n';
+        }
+        Py_END_ALLOW_THREADS
+    }
+    PyBuffer_Release(&tx);
+    PyBuffer_Release(&en);
+    return out;
+}
+
+/* json_text(text, ends, m1, parts, codes, cols) -> list of bytes, one JSON message per row:
+ * parts[0] time parts[1] value(cols[0]) parts[2] ... parts[-1], cols indexing data's columns
+ * (the time is value 0 of a row), codes[j] b"RIB": a Real's nan/inf/-inf as NaN/Infinity/-Infinity
+ * (json.dumps), a Boolean as true/false. */
+static PyObject *json_text(PyObject *self, PyObject *args) {
+    Py_buffer tx, en;
+    Py_ssize_t m1, n, nk;
+    PyObject *parts, *cols, *out = NULL, *list = NULL;
+    const char *codes;
+    if (!PyArg_ParseTuple(args, "y*y*nO!y#O!", &tx, &en, &m1, &PyTuple_Type, &parts, &codes, &nk, &PyTuple_Type, &cols))
+        return NULL;
+    Py_ssize_t nc = PyTuple_GET_SIZE(cols);
+    Py_ssize_t *col = PyMem_Malloc((nc + 1) * sizeof(Py_ssize_t)), *ends = NULL;
+    const char **ps = PyMem_Malloc((nc + 2) * sizeof(char *));
+    Py_ssize_t *pn = PyMem_Malloc((nc + 2) * sizeof(Py_ssize_t));
     Buf b = {0};
-    if (!col) { PyErr_NoMemory(); goto done; }
-    if (dv.len != n * m * (Py_ssize_t)sizeof(double)) {
-        PyErr_SetString(PyExc_ValueError, "data: expected len(times) rows of m values");
+    if (!col || !ps || !pn) { PyErr_NoMemory(); goto done; }
+    if (text_of(args, &tx, &en, m1, &n) < 0) goto done;
+    if (nk != nc || PyTuple_GET_SIZE(parts) != nc + 2) {
+        PyErr_SetString(PyExc_ValueError, "json_text: expected len(parts) == len(codes) + 2 == len(cols) + 2");
         goto done;
     }
     for (Py_ssize_t j = 0; j < nc; j++) {
-        col[j] = PyLong_AsSsize_t(PyTuple_GET_ITEM(cols, j));
-        if (col[j] == -1 && PyErr_Occurred()) goto done;
-        if (col[j] < 0 || col[j] >= m) { PyErr_SetString(PyExc_IndexError, "cols: column out of range"); goto done; }
+        col[j] = PyLong_AsSsize_t(PyTuple_GET_ITEM(cols, j)) + 1;
+        if (col[j] == 0 && PyErr_Occurred()) goto done;
+        if (col[j] < 1 || col[j] >= m1) { PyErr_SetString(PyExc_IndexError, "cols: column out of range"); goto done; }
     }
-    for (Py_ssize_t j = 0; j < nc + 2; j++)
-        if (!PyBytes_Check(PyTuple_GET_ITEM(parts, j))) { PyErr_SetString(PyExc_TypeError, "parts: expected bytes"); goto done; }
-    const char **ps = PyMem_Malloc((nc + 2) * sizeof(char *));
-    Py_ssize_t *pn = PyMem_Malloc((nc + 2) * sizeof(Py_ssize_t)), *ends = PyMem_Malloc((n + 1) * sizeof(Py_ssize_t));
-    if (!ps || !pn || !ends) { PyErr_NoMemory(); goto free; }
     for (Py_ssize_t j = 0; j < nc + 2; j++) {
-        ps[j] = PyBytes_AS_STRING(PyTuple_GET_ITEM(parts, j));
-        pn[j] = PyBytes_GET_SIZE(PyTuple_GET_ITEM(parts, j));
+        PyObject *part = PyTuple_GET_ITEM(parts, j);
+        if (!PyBytes_Check(part)) { PyErr_SetString(PyExc_TypeError, "parts: expected bytes"); goto done; }
+        ps[j] = PyBytes_AS_STRING(part);
+        pn[j] = PyBytes_GET_SIZE(part);
     }
-    /* every message into one buffer without the GIL, then one bytes object each */
-    int fast = c_locale(gil_free), failed = 0;
-    PyThreadState *ts = fast ? PyEval_SaveThread() : NULL;
+    if (!(ends = PyMem_Malloc((n + 1) * sizeof(Py_ssize_t)))) { PyErr_NoMemory(); goto done; }
+    const char *s = tx.buf;
+    const int64_t *e = en.buf;
+    int failed = 0;
     ends[0] = 0;
+    Py_BEGIN_ALLOW_THREADS
     for (Py_ssize_t i = 0; i < n && !failed; i++) {
-        failed = put(&b, ps[0], pn[0]) < 0 || put_double(&b, t[i], 1, fast) < 0;
-        for (Py_ssize_t j = 0; j < nc && !failed; j++) {
-            double v = d[i * m + col[j]];
-            if (put(&b, ps[j + 1], pn[j + 1]) < 0) failed = 1;
-            else if (kinds[j] == 'R') failed = put_double(&b, v, 1, fast) < 0;
-            else if (kinds[j] == 'B') failed = v != 0 ? put(&b, "true", 4) < 0 : put(&b, "false", 5) < 0;
-            else {
-                char s[32];
-                failed = put(&b, s, snprintf(s, sizeof s, "%lld", (long long)v)) < 0;
+        const int64_t *row = e + i * m1;
+        for (Py_ssize_t j = 0; j <= nc && !failed; j++) {
+            Py_ssize_t c = j ? col[j - 1] : 0;
+            int64_t at = c ? row[c - 1] : (i ? row[-1] : 0);
+            const char *v = s + at;
+            Py_ssize_t len = row[c] - at;
+            char code = j ? codes[j - 1] : 'R';
+            if (code == 'B') { v = v[0] == '0' ? "false" : "true"; len = (Py_ssize_t)strlen(v); }
+            else if (code == 'R' && (v[0] == 'n' || v[0] == 'i' || (v[0] == '-' && v[1] == 'i'))) {
+                v = v[0] == 'n' ? "NaN" : v[0] == 'i' ? "Infinity" : "-Infinity";
+                len = (Py_ssize_t)strlen(v);
             }
+            failed = put(&b, ps[j], pn[j]) < 0 || put(&b, v, len) < 0;
         }
         failed = failed || put(&b, ps[nc + 1], pn[nc + 1]) < 0;
         ends[i + 1] = b.n;
     }
-    if (ts) PyEval_RestoreThread(ts);
-    if (failed) {
-        if (!PyErr_Occurred()) PyErr_NoMemory();
-        goto free;
-    }
-    if (!(list = PyList_New(n))) goto free;
+    Py_END_ALLOW_THREADS
+    if (failed) { PyErr_NoMemory(); goto done; }
+    if (!(list = PyList_New(n))) goto done;
     for (Py_ssize_t i = 0; i < n; i++) {
         PyObject *msg = PyBytes_FromStringAndSize(b.p + ends[i], ends[i + 1] - ends[i]);
-        if (!msg) goto free;
+        if (!msg) goto done;
         PyList_SET_ITEM(list, i, msg);
     }
     out = list;
     list = NULL;
-free:
-    PyMem_Free(ps);
-    PyMem_Free(pn);
-    PyMem_Free(ends);
-    goto done;
 done:
     Py_XDECREF(list);
     PyMem_Free(col);
-    PyMem_Free(b.p);
-    PyBuffer_Release(&tv);
-    PyBuffer_Release(&dv);
+    PyMem_Free(ps);
+    PyMem_Free(pn);
+    PyMem_Free(ends);
+    PyMem_RawFree(b.p);
+    PyBuffer_Release(&tx);
+    PyBuffer_Release(&en);
     return out;
 }
 
@@ -371,10 +354,13 @@ static PyObject *mcap_messages(PyObject *self, PyObject *args) {
 }
 
 static PyMethodDef methods[] = {
-    {"csv_rows", csv_rows, METH_VARARGS, "csv_rows(times, data, m, gil_free=False) -> bytes: CSV rows, %.17g."},
-    {"json_messages", json_messages, METH_VARARGS,
-     "json_messages(times, data, m, parts, kinds, cols, gil_free=False) -> list of bytes: one JSON message per row."},
-    {"repr_text", repr_text, METH_O, "repr_text(v) -> str: repr(v) of a finite float, formatted without the GIL."},
+    {"row_text", row_text, METH_VARARGS,
+     "row_text(times, data, m, codes) -> (text, ends): every value of a block as text, once."},
+    {"csv_text", csv_text, METH_VARARGS, "csv_text(text, ends, m1) -> bytes: row_text's rows as CSV lines."},
+    {"json_text", json_text, METH_VARARGS,
+     "json_text(text, ends, m1, parts, codes, cols) -> list of bytes: one JSON message per row."},
+    {"repr_text", repr_text, METH_O, "repr_text(v) -> str: repr(v) of a finite float, as row_text formats it."},
+    {"set_tables", set_tables, METH_VARARGS, "set_tables(pow5, pow5_inv) -> bool: Ryu's tables; True when Ryu is used."},
     {"mcap_messages", mcap_messages, METH_VARARGS,
      "mcap_messages(log_times, sequences, channel_ids, messages) -> bytes: a block's MCAP Message records."},
     {NULL, NULL, 0, NULL},

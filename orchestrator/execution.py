@@ -42,7 +42,7 @@ from dobsim.orchestrator.algorithms import ALGORITHMS, GaussSeidel, dependency_o
 from dobsim.orchestrator.clocks import ClockHost
 from dobsim.orchestrator.fmu import FMUError
 from dobsim.orchestrator.lifecycle import LifeCycle, Snapshot
-from dobsim.orchestrator.observers import CsvWriter, McapWriter, Observer, Progress, Recorder, Summary
+from dobsim.orchestrator.observers import BlockText, CsvWriter, McapWriter, Observer, Progress, Recorder, Summary
 from dobsim.orchestrator.options import (CONVENTIONS, DEFAULT_DIVERGENCE_LIMIT, RunOptions, Settings,  # noqa: F401
                                          resolve_options, warn)
 from dobsim.orchestrator.problems import SSPError, raise_errors
@@ -520,7 +520,8 @@ def _observers(ex, rows, out_dir, progress):
     ``out_dir`` (None: none) and, with ``progress``, a progress bar."""
     observers = [rows]
     if out_dir is not None:
-        observers += [CsvWriter(out_dir), McapWriter(out_dir)]
+        text = BlockText(users=2)  # the numbers formatted once for both files
+        observers += [CsvWriter(out_dir, text), McapWriter(out_dir, text)]
     if progress:
         observers.append(Progress(ex.settings.n_steps, desc=ex.system.name))
     return observers

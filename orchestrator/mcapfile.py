@@ -1,7 +1,7 @@
 """An MCAP file written a block of rows at a time.
 
 The records are framed by the ``mcap`` package's record classes; what this module adds is the
-block: all messages of a block of rows become chunks (zstd, at most about 1 MB uncompressed)
+block: all messages of a block of rows become chunks (zstd level 1, at most about 1 MB uncompressed)
 with their message indexes in one pass. ``mcap.writer.Writer`` frames each message in Python
 (about 5 µs a message, measured): for a 7-component system recording every step that cost as
 much as the simulation itself. The file layout is the one ``Writer`` writes (header, schemas
@@ -50,6 +50,8 @@ class McapFile:
 
     def __init__(self, f, library, chunk_bytes=CHUNK_BYTES):
         self._f, self._pos, self._chunk_bytes = f, 0, chunk_bytes
+        # level 1: half the time of the default 3 on a run's JSON rows, and no larger (measured)
+        self._zstd = zstandard.ZstdCompressor(level=1)
         self._schemas, self._channels, self._chunks, self._metadata = [], [], [], []
         self._counts = defaultdict(int)
         self._span = None   # (first, last) log time [ns]
@@ -151,7 +153,7 @@ class McapFile:
         body = mcap_messages(log_times, sequences, ids, messages)
         offsets = np.concatenate([[0], np.cumsum(sizes.ravel())[:-1]]).reshape(sizes.shape)
         first, last = int(log_times[0]), int(log_times[-1])
-        packed = zstandard.compress(body)
+        packed = self._zstd.compress(body)
         chunk = _framed(Chunk(compression="zstd", data=packed, message_start_time=first, message_end_time=last,
                               uncompressed_crc=zlib.crc32(body), uncompressed_size=len(body)))
         index_at, indexes = {}, []

@@ -15,10 +15,12 @@ that), and ``finished(status, message)`` once, also after a fault or an interrup
   negative: MCAP times are unsigned), and a ``dobsim`` metadata record.
 * :class:`Progress`: a progress bar over macro steps.
 
-The two file writers format and write on a thread of their own (:class:`BlockWriter`) where
-the process may use more than one core: the stepping thread hands each chunk over (a copy) and
-steps on while the rows are formatted (the compiled row text releases the GIL while it
-formats), compressed and written; on one core they are written on the stepping thread. ``finished``
+The two file writers of a run share each block's text (:class:`BlockText`: every number is
+formatted once, the shortest text that reads back, for both files) and write on a thread of their
+own (:class:`BlockWriter`) where the process may use more than one core: the stepping thread hands
+each chunk over (a copy) and steps on while the rows are formatted (the compiled row text releases
+the GIL while it formats), compressed and written; on one core they are written on the stepping
+thread. ``finished``
 waits until every row handed over is on disk, so a fault, a stop signal or the hung-FMU watchdog
 still keeps every row; a failed write (a full disk) is raised, as OSError, at the next chunk or
 by ``finished``.
@@ -39,7 +41,7 @@ import numpy as np
 
 from dobsim.orchestrator.mcapfile import McapFile
 from dobsim.orchestrator.results import Result
-from dobsim.orchestrator.rowtext import MessageLayout, csv_rows, json_messages
+from dobsim.orchestrator.rowtext import MessageLayout, codes_of, csv_rows, json_messages, row_text
 
 
 @dataclass(frozen=True)
@@ -148,10 +150,9 @@ def _cores():
         return os.cpu_count() or 1
 
 
-# A writer thread, and formatting without the GIL (about twice the CPU time of CPython's dtoa:
-# printf and strtod, measured), pay only where the writer has a core besides the stepping
-# thread's; pinned to one core the blocks are written on the stepping thread, as before.
-GIL_FREE = THREADED = _cores() > 1
+# A writer thread pays only where it has a core besides the stepping thread's (the compiled row
+# text formats without the GIL); pinned to one core the blocks are written on the stepping thread.
+THREADED = _cores() > 1
 
 
 class BlockWriter:
@@ -223,9 +224,46 @@ class BlockWriter:
             raise err
 
 
+class BlockText:
+    """The text of each recorded block (:func:`~orchestrator.rowtext.row_text`), made once for the
+    file writers that share it: the first writer to reach block i formats it, the others copy
+    its text (each writer asks for its blocks in order, on its own thread or on the stepping one).
+
+    Parameters
+    ----------
+    users : int, optional
+        How many writers share it.
+    """
+
+    def __init__(self, users=1):
+        self._users, self._lock, self._made = users, threading.Lock(), {}
+
+    def of(self, i, times, data, codes):
+        """The text of block i (times, data as in :meth:`Observer.recorded`; codes per column)."""
+        with self._lock:
+            entry = self._made.get(i)
+            if entry is None:
+                entry = self._made[i] = [row_text(times, data, codes), 0]
+            entry[1] += 1
+            if entry[1] == self._users:
+                del self._made[i]
+            return entry[0]
+
+
 class CsvWriter(Observer):
-    def __init__(self, out_dir):
+    """``results.csv`` and ``results.units.csv``.
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        The folder.
+    text : BlockText, optional
+        The row text, shared with another writer of the same run (the MCAP writer).
+    """
+
+    def __init__(self, out_dir, text=None):
         self.out_dir = Path(out_dir)
+        self._text = text or BlockText()
         self._f = None
         self._writer = None
 
@@ -247,6 +285,7 @@ class CsvWriter(Observer):
             w.writerow(["Real"] + columns.types + kinds)  # read_csv's types
         self._strings = list(columns.string_names)
         self._kinds = list(columns.string_kinds) or ["String"] * len(self._strings)
+        self._codes, self._block = codes_of(columns.types), 0
         self._f = open(self.path, "wb", buffering=0)
         self._write((",".join(header) + "\n").encode())
         self._writer = BlockWriter("dobsim-csv", self._rows)
@@ -263,8 +302,8 @@ class CsvWriter(Observer):
             raise
 
     def recorded(self, times, data, strings, k):
-        """Hand the rows to the writer thread, which appends them to results.csv (%.17g; whole
-        rows or nothing).
+        """Hand the rows to the writer thread, which appends them to results.csv (numbers as
+        ``repr``, the shortest text that reads back; whole rows or nothing).
 
         Parameters
         ----------
@@ -280,16 +319,17 @@ class CsvWriter(Observer):
             self._writer.put(times, data, strings, k)
 
     def _rows(self, times, data, strings, k):
+        text, self._block = self._text.of(self._block, times, data, self._codes), self._block + 1
         if not self._strings:
-            self._write(csv_rows(times, data, GIL_FREE))
+            self._write(csv_rows(text))
             return
-        text = io.StringIO()
-        w = csv.writer(text, quoting=csv.QUOTE_MINIMAL, lineterminator="\n")
+        out = io.StringIO()
+        w = csv.writer(out, quoting=csv.QUOTE_MINIMAL, lineterminator="\n")
         cols = [[v.hex() for v in strings[n]] if kind == "Binary" else strings[n]
                 for n, kind in zip(self._strings, self._kinds)]
-        for i, row in enumerate(np.column_stack([times, data])):
-            w.writerow([f"{v:.17g}" for v in row] + [c[i] for c in cols])
-        self._write(text.getvalue().encode())
+        for i, row in enumerate(text.rows()):
+            w.writerow(row + [c[i] for c in cols])
+        self._write(out.getvalue().encode())
 
     def finished(self, status, message=""):
         """Write the rows handed over and close results.csv.
@@ -322,6 +362,15 @@ def _hex(value):
 
 
 class McapWriter(Observer):
+    """``results.mcap``.
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        The folder.
+    text : BlockText, optional
+        The row text, shared with another writer of the same run (the CSV writer).
+    """
     # Binary is base64 text; a 64-bit integer is a JSON integer within +-2**53 (what a double,
     # and so a JavaScript reader such as Foxglove, holds exactly), its decimal text beyond
     JSON_TYPES = {"Real": {"type": "number"}, "Integer": {"type": "integer"}, "Enumeration": {"type": "integer"},
@@ -329,8 +378,9 @@ class McapWriter(Observer):
                   "Binary": {"type": "string", "contentEncoding": "base64"},
                   "Int64": {"type": ["integer", "string"]}}
 
-    def __init__(self, out_dir):
+    def __init__(self, out_dir, text=None):
         self.path = Path(out_dir) / "results.mcap"
+        self._text = text or BlockText()
         self._f = None
         self._writer = None
 
@@ -354,7 +404,7 @@ class McapWriter(Observer):
             self._channels.append((cid, MessageLayout.of(fields)))
         self._mcap.metadata("dobsim", {k: v if isinstance(v, str) else json.dumps(v, default=_hex)
                                        for k, v in meta.items()})
-        self._seq = 0
+        self._seq, self._codes, self._block = 0, codes_of(columns.types), 0
         self._origin = min(0.0, float(meta.get("start", 0.0)))  # MCAP times are unsigned
         self._writer = BlockWriter("dobsim-mcap", self._rows)
 
@@ -386,7 +436,8 @@ class McapWriter(Observer):
 
     def _rows(self, times, data, strings, k):
         n = len(times)
-        messages = [(cid, json_messages(times, data, strings, layout, GIL_FREE)) for cid, layout in self._channels]
+        text, self._block = self._text.of(self._block, times, data, self._codes), self._block + 1
+        messages = [(cid, json_messages(text, strings, layout)) for cid, layout in self._channels]
         log_times = np.rint((times - self._origin) * 1e9).astype(np.uint64)
         self._mcap.rows(log_times, np.arange(self._seq, self._seq + n), messages)
         self._seq += n

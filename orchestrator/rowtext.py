@@ -1,16 +1,17 @@
-"""Recorded rows as text: CSV rows (``%.17g``), JSON messages (the text ``json.dumps`` gives) and
-the MCAP Message records that carry them.
+"""Recorded rows as text: each value formatted once (:func:`row_text`), then copied into the CSV
+lines (:func:`csv_rows`) and the JSON messages (:func:`json_messages`, the text ``json.dumps``
+gives), and the MCAP Message records that carry them.
 
-Writing the results was as costly as stepping a 7-component system (every value is formatted
-once per file), so the compiled ``orchestrator._rowtext`` (built at install, optional) does it,
-with the GIL or, for a writer thread with a core of its own, without (``gil_free``);
-the ``_reference_*`` functions here are the plain-Python definition of the same output, used
-where the extension is not built and for String fields, and tested byte for byte against it.
+A Real's text is the shortest that reads back (``repr``), in both files. Writing the results was
+as costly as stepping a 7-component system, so the compiled ``orchestrator._rowtext`` (built at
+install, optional) does it, its numbers by the Ryu algorithm (``orchestrator/_ryu.h``, about ten
+times CPython's speed, without the GIL: a writer thread overlaps the stepping thread); the
+``_reference_*`` functions here are the plain-Python definition of the same output, used where
+the extension is not built and for String fields, and tested byte for byte against it.
 """
 from __future__ import annotations
 
 import base64
-import io
 import json
 import struct
 from dataclasses import dataclass
@@ -21,6 +22,25 @@ try:
     from dobsim.orchestrator import _rowtext
 except ImportError:  # no C compiler at install: the reference path
     _rowtext = None
+
+
+def _ryu_tables():
+    """Ryu's tables (orchestrator/_ryu.h), exact: 5**i and 2**j // 5**i + 1 at 125 bits, as two
+    little-endian uint64 each (d2s_full_table.h of the reference implementation)."""
+    def packed(values):
+        return b"".join((v & (2**64 - 1)).to_bytes(8, "little") + (v >> 64).to_bytes(8, "little") for v in values)
+
+    pow5, inv = [], []
+    for i in range(342):
+        p = 5 ** i
+        bits = p.bit_length()
+        if i < 326:
+            pow5.append(p >> (bits - 125) if bits > 125 else p << (125 - bits))
+        inv.append((1 << (bits - 1 + 125)) // p + 1)
+    return packed(pow5), packed(inv)
+
+
+RYU = _rowtext is not None and _rowtext.set_tables(*_ryu_tables())
 
 
 @dataclass(frozen=True)
@@ -58,17 +78,49 @@ class MessageLayout:
     def __post_init__(self):
         parts = ['{"time": '] + [", " + json.dumps(v) + ": " for v in self.names] + ["}"]
         object.__setattr__(self, "_parts", tuple(p.encode() for p in parts))
-        object.__setattr__(self, "_codes", b"".join(b"R" if k == "Real" else b"B" if k == "Boolean" else b"I"
-                                                    for k in self.kinds))
+        object.__setattr__(self, "_codes", codes_of(self.kinds))
         object.__setattr__(self, "_format", "%s".join(p.replace("%", "%%") for p in parts))
 
 
-def _block(times, data):
-    return np.ascontiguousarray(times, dtype=np.float64), np.ascontiguousarray(data, dtype=np.float64)
+def codes_of(types):
+    """The row text's code of each numeric column: b"R" Real, b"B" Boolean, b"I" an integer kind.
+
+    Parameters
+    ----------
+    types : sequence of str
+        The kind of each numeric column ("Real", "Integer", "Enumeration", "Boolean").
+
+    Returns
+    -------
+    bytes
+    """
+    return b"".join(b"R" if k == "Real" else b"B" if k == "Boolean" else b"I" for k in types)
 
 
-def csv_rows(times, data, gil_free=False):
-    """CSV text of rows: ``t,v1,...,vm`` with ``%.17g``, one line each.
+class RowText:
+    """The text of every value of a block of rows, made once for every file that shows it.
+
+    Column 0 of a row is its time, then the numeric columns. Made by :func:`row_text`; the compiled
+    path keeps one bytes object and the end of each value's text in it, the reference path a list
+    of str per row (:attr:`cells`).
+    """
+
+    def __init__(self, n, m1, text=None, ends=None, cells=None):
+        self.n, self.m1, self.text, self.ends, self.cells = n, m1, text, ends, cells
+
+    def rows(self):
+        """Every row's value texts (list of list of str)."""
+        if self.cells is None:
+            ends = np.frombuffer(self.ends, dtype=np.int64).tolist()
+            starts = [0] + ends[:-1]
+            flat = [self.text[a:b].decode() for a, b in zip(starts, ends)]
+            self.cells = [flat[i:i + self.m1] for i in range(0, len(flat), self.m1)]
+        return self.cells
+
+
+def row_text(times, data, codes):
+    """Every value of a block as text: a Real as ``repr`` (``nan``, ``inf``, ``-inf``), an integer kind
+    as its digits, a Boolean as 1 or 0.
 
     Parameters
     ----------
@@ -76,76 +128,104 @@ def csv_rows(times, data, gil_free=False):
         Simulation times [s].
     data : array_like, shape (n, m)
         The numeric columns.
-    gil_free : bool, optional
-        Format without holding the GIL (the same text, by the C library's printf; more CPU
-        time, but a writer thread then overlaps the stepping thread).
+    codes : bytes, length m
+        Per column b"R", b"I" or b"B" (:func:`codes_of`).
+
+    Returns
+    -------
+    RowText
+    """
+    times = np.ascontiguousarray(times, dtype=np.float64)
+    data = np.ascontiguousarray(data, dtype=np.float64)
+    n, m = data.shape
+    if len(codes) != m:
+        raise ValueError(f"row_text: {len(codes)} codes for {m} columns")
+    if _rowtext is None:
+        return RowText(n, m + 1, cells=_reference_row_text(times, data, codes))
+    text, ends = _rowtext.row_text(times, data, m, codes)
+    return RowText(n, m + 1, text, ends)
+
+
+def _reference_row_text(times, data, codes):
+    cols = [_texts(times, "R")] + [_texts(data[:, j], chr(c)) for j, c in enumerate(codes)]
+    return [list(row) for row in zip(*cols)]
+
+
+def _texts(values, code):
+    if code == "B":
+        return ["1" if v else "0" for v in (values != 0).tolist()]
+    if code != "R":
+        return list(map(str, values.astype(np.int64).tolist()))
+    return [repr(v) for v in values.tolist()]  # nan, inf, -inf as CSV writes them
+
+
+def csv_rows(text):
+    """CSV lines of a block: ``t,v1,...,vm``, one per row.
+
+    Parameters
+    ----------
+    text : RowText
+        The block's text.
 
     Returns
     -------
     bytes
     """
-    times, data = _block(times, data)
-    if _rowtext is None:
-        return _reference_csv_rows(times, data)
-    return _rowtext.csv_rows(times, data, data.shape[1], gil_free)
+    if text.cells is not None or _rowtext is None:
+        return _reference_csv_rows(text)
+    return _rowtext.csv_text(text.text, text.ends, text.m1)
 
 
-def _reference_csv_rows(times, data):
-    text = io.StringIO()
-    np.savetxt(text, np.column_stack([times, data]), delimiter=",", fmt="%.17g")
-    return text.getvalue().encode()
+def _reference_csv_rows(text):
+    return "".join(",".join(row) + "\n" for row in text.rows()).encode()
 
 
-def json_messages(times, data, strings, layout, gil_free=False):
+_JSON_SPECIAL = {"nan": "NaN", "inf": "Infinity", "-inf": "-Infinity"}
+
+
+def json_messages(text, strings, layout):
     """One JSON message per row, byte for byte what ``json.dumps`` writes.
 
     Parameters
     ----------
-    times : array_like, shape (n,)
-        Simulation times [s] (the ``time`` field).
-    data : array_like, shape (n, m)
-        The numeric columns.
+    text : RowText
+        The block's text (the ``time`` field and the numeric columns).
     strings : dict of str to sequence of str
         The String columns (each of length n).
     layout : MessageLayout
         The message's fields.
-    gil_free : bool, optional
-        Format without holding the GIL (as in :func:`csv_rows`).
 
     Returns
     -------
     list of bytes, length n
     """
-    times, data = _block(times, data)
-    if _rowtext is None or any(k in ("String", "Binary", "Int64") for k in layout.kinds):
-        return _reference_json_messages(times, data, strings, layout)
-    return _rowtext.json_messages(times, data, data.shape[1], layout._parts, layout._codes, tuple(layout.keys),
-                                  gil_free)
+    if text.cells is not None or _rowtext is None or any(k in ("String", "Binary", "Int64") for k in layout.kinds):
+        return _reference_json_messages(text, strings, layout)
+    return _rowtext.json_text(text.text, text.ends, text.m1, layout._parts, layout._codes, tuple(layout.keys))
 
 
 def _json_values(values, kind):
-    """The JSON text of each value of one column (list of str): floats by ``float.__repr__``
-    (NaN, Infinity, -Infinity as json writes them), integers, true/false, JSON strings."""
+    """The JSON text of the values of an object column (String, Binary, Int64)."""
     if kind == "String":
         return list(map(json.dumps, values))
     if kind == "Binary":
         return ['"' + base64.b64encode(v).decode() + '"' for v in values]
-    if kind == "Int64":
-        return [str(v) if -2**53 <= v <= 2**53 else f'"{v}"' for v in values]
-    if kind == "Boolean":
-        return ["true" if v else "false" for v in (values != 0).tolist()]
-    if kind != "Real":
-        return list(map(str, values.astype(np.int64).tolist()))
-    text = list(map(float.__repr__, values.tolist()))
-    for i in np.flatnonzero(~np.isfinite(values)).tolist():
-        text[i] = json.dumps(float(values[i]))
-    return text
+    return [str(v) if -2**53 <= v <= 2**53 else f'"{v}"' for v in values]
 
 
-def _reference_json_messages(times, data, strings, layout):
-    cols = [_json_values(times, "Real")] + [
-        _json_values(strings[key] if kind in ("String", "Binary", "Int64") else data[:, key], kind)
-        for kind, key in zip(layout.kinds, layout.keys)]
+def _reference_json_messages(text, strings, layout):
+    rows = text.rows()
+    special = _JSON_SPECIAL.get
+    cols = [[special(r[0], r[0]) for r in rows]]
+    for kind, key in zip(layout.kinds, layout.keys):
+        if kind in ("String", "Binary", "Int64"):
+            cols.append(_json_values(strings[key], kind))
+        elif kind == "Boolean":
+            cols.append(["false" if r[key + 1] == "0" else "true" for r in rows])
+        elif kind == "Real":
+            cols.append([special(r[key + 1], r[key + 1]) for r in rows])
+        else:
+            cols.append([r[key + 1] for r in rows])
     return [(layout._format % row).encode() for row in zip(*cols)]
 
 

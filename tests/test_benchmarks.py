@@ -65,6 +65,18 @@ def test_paper_benchmarks_run_on_a_tiny_size(built, script, args, line):
     assert line in run(script, *_args(args, built))
 
 
+def test_the_example_direct_loop_does_the_systems_work(example_built, monkeypatch):
+    """bench_example.direct, the (b) row's loop without FMI, calls the five components'
+    algorithms as the FMUs do: the plant's trajectory is the FMU run's, bit for bit (one
+    machine, one run)."""
+    monkeypatch.syspath_prepend(str(BENCH))
+    from bench_example import direct
+    from dobsim import simulate
+    with pytest.warns(UserWarning, match="not connected"):  # the sensor's third summand
+        r = simulate(example_built / "ssp" / "example" / "msd_pd.ssp", stop=0.3)
+    assert direct(0.3, 1e-3) == r["plant.x"][-1]
+
+
 def test_tables_rewrites_the_marked_sections_with_the_scripts_output(example_built, tmp_path):
     doc = tmp_path / "performance.md"
     doc.write_text("# Performance\n\ntext kept\n\n<!-- bench:short -->\nold numbers\n<!-- /bench:short -->\n\n"

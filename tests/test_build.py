@@ -1,6 +1,10 @@
 """Every FMU that `dobsim build` writes is complete and valid; every SSP archive is laid out for
 third-party tools."""
+import importlib.util
+import os
 import re
+import subprocess
+import sys
 import zipfile
 from importlib import metadata
 
@@ -75,6 +79,31 @@ def test_bundled_code_imports_only_its_private_package(built):
                     assert not re.search(r"^\s*(from|import)\s+dobsim\b", text, re.M), f"{fmu.name}: {name}"
     privates = {_bundled(f)[0] for f in (built / "fmus").glob("*.fmu")} | {_bundled(f)[0] for f in (built / "fmus3").glob("*.fmu")}
     assert len(privates) == len(list((built / "fmus").glob("*.fmu"))) + len(list((built / "fmus3").glob("*.fmu")))
+
+
+@pytest.mark.parametrize("folder", ["fmus", "fmus3"])
+def test_fmus_carry_checked_bytecode_and_import_pythonfmus_builder_lazily(example_built, folder, tmp_path):
+    """Each bundled Python file has its bytecode for this interpreter, checked against the
+    source's hash (PEP 552), so a host unpacking the FMU for every run does not compile it again;
+    the bundled pythonfmu imports its builder on first use only."""
+    fmu = example_built / folder / "MassSpringDamper.fmu"
+    with zipfile.ZipFile(fmu) as z:
+        z.extractall(tmp_path)
+        sources = [n for n in z.namelist() if n.startswith("resources/") and n.endswith(".py")]
+    assert sources
+    for name in sources:
+        folder_, _, file = name.rpartition("/")
+        pyc = (tmp_path / folder_ / "__pycache__" / f"{file[:-3]}.{sys.implementation.cache_tag}.pyc").read_bytes()
+        source = (tmp_path / name).read_bytes()
+        assert pyc[:16] == importlib.util.MAGIC_NUMBER + b"\x03\0\0\0" + importlib.util.source_hash(source), name
+    package = "pythonfmu" if folder == "fmus" else "pythonfmu3"
+    probe = (f"import sys; import {package}; assert '{package}.builder' not in sys.modules; "
+             f"assert {package}.FmuBuilder.__name__ == 'FmuBuilder'")
+    proc = subprocess.run([sys.executable, "-v", "-c", probe], cwd=tmp_path / "resources",
+                          capture_output=True, text=True, env={**os.environ, "PYTHONDONTWRITEBYTECODE": "1"})
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    slave = f"{package}/__pycache__/fmi{'2' if folder == 'fmus' else '3'}slave.{sys.implementation.cache_tag}.pyc"
+    assert f"code object from '{tmp_path / 'resources' / slave}'" in proc.stderr  # not compiled from source
 
 
 def test_requirements_follow_imports_in_functions_too(tmp_path, monkeypatch):

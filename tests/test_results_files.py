@@ -1,5 +1,5 @@
-"""The result files' writers: the compiled row text against its plain-Python definition (with
-and without the GIL), the writer thread, and dobsim's block MCAP writer against the mcap
+"""The result files' writers: the compiled row text (Ryu's numbers) against its plain-Python
+definition and repr, the writer thread, and dobsim's block MCAP writer against the mcap
 package's reader and its Writer."""
 import io
 import json
@@ -37,15 +37,24 @@ def block(n=400, m=12, seed=3):
     return np.cumsum(rng.random(n)) * 1e-3, data
 
 
-@pytest.mark.parametrize("gil_free", [False, True])
-def test_the_compiled_csv_rows_equal_numpys_savetxt(gil_free):
+CODES = b"RIB" + b"R" * 9  # block()'s columns: a Real, an Int32, a Boolean, Reals
+
+
+def test_the_compiled_row_text_and_csv_lines_equal_their_definition():
     if rowtext._rowtext is None:
         pytest.skip("dobsim.orchestrator._rowtext is not built here")
     t, data = block()
-    fast = rowtext.csv_rows(t, data, gil_free)
-    assert fast == rowtext._reference_csv_rows(t, data)
+    text = rowtext.row_text(t, data, CODES)
+    reference = rowtext.RowText(len(t), data.shape[1] + 1, cells=rowtext._reference_row_text(t, data, CODES))
+    assert text.rows() == reference.rows()
+    assert [row[0] for row in reference.rows()] == [repr(v) for v in t.tolist()]   # a Real: repr
+    assert [row[4] for row in reference.rows()] == [repr(v) for v in data[:, 3].tolist()]
+    assert [row[2] for row in reference.rows()] == [str(int(v)) for v in data[:, 1]]       # an Int32: its digits
+    assert [row[3] for row in reference.rows()] == ["1" if v else "0" for v in data[:, 2]]  # a Boolean: 1 / 0
+    fast = rowtext.csv_rows(text)
+    assert fast == rowtext.csv_rows(reference)
     back = np.loadtxt(io.BytesIO(fast), delimiter=",")
-    np.testing.assert_array_equal(back, np.column_stack([t, data]))  # %.17g round-trips, NaN included
+    np.testing.assert_array_equal(back, np.column_stack([t, data]))  # the shortest text reads back, NaN included
 
 
 LAYOUT = MessageLayout(names=("x", "n", "on", 'q"1', "100%", "ü", "e"),
@@ -53,24 +62,37 @@ LAYOUT = MessageLayout(names=("x", "n", "on", 'q"1', "100%", "ü", "e"),
                        keys=(0, 1, 2, 3, 4, 1, 5))
 
 
-@pytest.mark.parametrize("gil_free", [False, True])
-def test_json_messages_are_what_json_dumps_writes(gil_free):
+def test_json_messages_are_what_json_dumps_writes():
     t, data = block()
     expected = []
     for i in range(len(t)):
         msg = {"time": float(t[i]), "x": float(data[i, 0]), "n": int(data[i, 1]), "on": bool(data[i, 2]),
                'q"1': float(data[i, 3]), "100%": float(data[i, 4]), "ü": int(data[i, 1]), "e": float(data[i, 5])}
         expected.append(json.dumps(msg).encode())
-    assert rowtext._reference_json_messages(t, data, {}, LAYOUT) == expected
-    assert rowtext.json_messages(t, data, {}, LAYOUT, gil_free) == expected   # the compiled path where built
+    reference = rowtext.RowText(len(t), data.shape[1] + 1, cells=rowtext._reference_row_text(t, data, CODES))
+    assert rowtext.json_messages(reference, {}, LAYOUT) == expected
+    text = rowtext.row_text(t, data, CODES)
+    assert rowtext.json_messages(text, {}, LAYOUT) == expected   # the compiled path where built
 
 
-def test_the_float_text_formatted_without_the_gil_is_repr():
-    """The writer thread's JSON numbers: the shortest digits by printf and strtod, against
-    CPython's own repr on every power of two and its neighbours (where the rounding interval is
-    lopsided), random bit patterns, short decimals and the times of a run."""
-    if rowtext._rowtext is None:
-        pytest.skip("dobsim.orchestrator._rowtext is not built here")
+def test_each_value_is_formatted_once_for_both_files(monkeypatch):
+    """A run's two writers share one BlockText: block i is formatted by the first writer that
+    reaches it and dropped once the second has taken it."""
+    made = []
+    monkeypatch.setattr(observers, "row_text", lambda *a: made.append(a) or rowtext.row_text(*a))
+    text = observers.BlockText(users=2)
+    t, data = block(n=20)
+    first = text.of(0, t, data, CODES)
+    assert text.of(0, t, data, CODES) is first and len(made) == 1 and not text._made
+    assert text.of(1, t, data, CODES) is not first and len(made) == 2
+
+
+def test_ryus_float_text_is_repr():
+    """The files' numbers: Ryu's shortest digits (orchestrator/_ryu.h) against CPython's own repr
+    on every power of two and its neighbours (where the rounding interval is lopsided), random bit
+    patterns, integers, short decimals and the times of a run."""
+    if not rowtext.RYU:
+        pytest.skip("dobsim.orchestrator._rowtext is not built here, or without 128-bit integers")
     rng = np.random.default_rng(7)
     pow2 = 2.0 ** np.arange(-1074, 1024)
     bits = rng.integers(0, 2 ** 63, 60000, dtype=np.int64).view(np.float64)
@@ -133,7 +155,7 @@ def test_the_compiled_mcap_message_records_equal_their_definition():
 def test_string_fields_take_the_reference_path():
     layout = MessageLayout(names=("x", "s"), kinds=("Real", "String"), keys=(0, "c.s"))
     t, data = np.array([0.0, 0.5]), np.array([[1.0], [np.nan]])
-    out = rowtext.json_messages(t, data, {"c.s": ['a "quoted"', "ü\n"]}, layout)
+    out = rowtext.json_messages(rowtext.row_text(t, data, b"R"), {"c.s": ['a "quoted"', "ü\n"]}, layout)
     assert out == [json.dumps({"time": 0.0, "x": 1.0, "s": 'a "quoted"'}).encode(),
                    json.dumps({"time": 0.5, "x": float("nan"), "s": "ü\n"}).encode()]
 

@@ -207,6 +207,6 @@ def test_conventions_are_cli_options(c_fmus, tmp_path):
         assert proc.returncode == 0, proc.stderr
     fm = list(csv.DictReader(open(tmp_path / "fmpy" / "results.csv")))
     own = list(csv.DictReader(open(tmp_path / "dobsim" / "results.csv")))
-    assert own[0]["gain.y"] == "-3"   # bindings applied, outputs exchanged at initialisation
-    assert fm[0]["gain.y"] == "-0"    # FMPy: no bindings (k = -1 by default), no initial exchange
+    assert own[0]["gain.y"] == "-3.0"   # bindings applied, outputs exchanged at initialisation
+    assert fm[0]["gain.y"] == "-0.0"    # FMPy: no bindings (k = -1 by default), no initial exchange
     assert fm[2]["gain.y"] != own[2]["gain.y"]

@@ -147,7 +147,8 @@ def test_requirements_are_exactly_what_the_file_imports(tmp_path, monkeypatch):
     for fmu, want in zip(built, ([pin["numpy"]],) * 2 + ([pin["numpy"], pin["scipy"]],)):
         names, requirements = _members(fmu)
         assert requirements == want, fmu
-        bundled = {n.split("/", 2)[2] for n in names if re.match(r"resources/_dobsim_\w+_[0-9a-f]{8}/", n)}
+        bundled = {n.split("/", 2)[2] for n in names
+                   if re.match(r"resources/_dobsim_\w+_[0-9a-f]{8}/", n) and "__pycache__" not in n}
         extra = {"fmus/_fmi3.py"} if "fmus3" in str(fmu) else set()
         assert bundled == {"__init__.py", "fmus/__init__.py", "fmus/_component.py"} | extra, fmu
     for fmu in built[:2]:

@@ -8,6 +8,9 @@ model description, the further modules the entry imports). The strategies are
 from __future__ import annotations
 
 import importlib
+import importlib.util
+import marshal
+import re
 import sys
 import tempfile
 import zipfile
@@ -147,9 +150,53 @@ def build(model, out_dir, standard, classes=None):
                 data = zin.read(item.filename)
                 if item.filename == "modelDescription.xml":
                     data = standard.complete(data, cls)
-                zout.writestr(item.filename, data)
+                for name, content in runtime_files(item.filename, data):
+                    zout.writestr(name, content)
     native.add_shim(target)
     return target
+
+
+# The pythonfmu package bundled in resources/ imports its builder (argparse, tempfile, zipfile, ...)
+# when it is imported; an FMU never builds one, so the bundled copy imports it on first use.
+_BUILDER_IMPORT = re.compile(rb"^from \.builder import FmuBuilder\n", re.M)
+_LAZY_BUILDER = b"""
+
+def __getattr__(name):  # dobsim: the builder on first use (an FMU never builds one)
+    if name == "FmuBuilder":
+        from .builder import FmuBuilder
+        return FmuBuilder
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+"""
+
+
+def runtime_files(name, data):
+    """The archive entries for the entry ``name`` of pythonfmu's archive: itself (the bundled
+    pythonfmu's ``__init__`` importing its builder lazily) and, for a Python file in resources/,
+    its bytecode for the building interpreter (``__pycache__``, checked against the source's hash,
+    PEP 552): a host unpacks the FMU into a new folder for every run, where Python would compile
+    every module again. Other Python versions ignore it.
+
+    Parameters
+    ----------
+    name : str
+        The entry's path in the archive.
+    data : bytes
+        Its content.
+
+    Returns
+    -------
+    list of (str, bytes)
+    """
+    if re.fullmatch(r"resources/pythonfmu3?/__init__\.py", name) and _BUILDER_IMPORT.search(data):
+        data = _BUILDER_IMPORT.sub(b"", data) + _LAZY_BUILDER
+    files = [(name, data)]
+    if name.startswith("resources/") and name.endswith(".py"):
+        folder, _, file = name.rpartition("/")
+        code = compile(data, name, "exec", dont_inherit=True)
+        header = importlib.util.MAGIC_NUMBER + (0b11).to_bytes(4, "little") + importlib.util.source_hash(data)
+        files.append((f"{folder}/__pycache__/{file[:-3]}.{sys.implementation.cache_tag}.pyc",
+                      header + marshal.dumps(code)))
+    return files
 
 
 def build_all(out_dir, standard, names=None, progress=print):

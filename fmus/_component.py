@@ -147,7 +147,8 @@ class _FastPath:
     """The entry library's fast path (fmus/tooling/c/loader.c), a base of :class:`Component`
     and of the FMI 3.0 face's class. Once initialised, the FMU's C entry library serves
     fmi2SetReal/fmi2GetReal from ``_buf`` and marks what :meth:`Component._mark` would; it
-    enters Python once a step, through :meth:`_fast_step`."""
+    enters Python once a step, through :meth:`_fast_step`, and once for a get of outputs that
+    inputs set since made stale, through :meth:`_fast_refresh`."""
 
     _fast_error = None
 
@@ -175,6 +176,22 @@ class _FastPath:
     def _fast_status(self):
         """Initialised (_FAST_INITIALIZED) and outputs current (_FAST_CLEAN), as result bits."""
         return ((_FAST_INITIALIZED if self._initialized else 0)
+                | (0 if self._stale_setup or self._stale_output else _FAST_CLEAN))
+
+    def _fast_refresh(self, marks):
+        """fmi2GetReal / fmi3GetFloat64 of stale outputs for the entry library: the marks taken,
+        the outputs refreshed in the buffer (:meth:`Component._refresh`, as :meth:`get_real`
+        does); the result bits of :meth:`_fast_step` (raised: the entry library takes pythonfmu's
+        get, which refreshes again and reports the error)."""
+        if marks & 1:
+            self._stale_output = True
+        if marks & 2:
+            self._stale_setup = True
+        try:
+            self._refresh()
+        except BaseException:
+            return _FAST_RAISED
+        return ((_FAST_MESSAGES if self.log_queue else 0) | (_FAST_INITIALIZED if self._initialized else 0)
                 | (0 if self._stale_setup or self._stale_output else _FAST_CLEAN))
 
     def _fast_step(self, current_time, step_size, marks):
@@ -237,7 +254,10 @@ class Component(_FastPath, _FmuState, Fmi2Slave):
     * ``output_reads_inputs`` (True): set False when ``output()`` reads no input (a plant whose
       outputs are its state): setting an input then does not re-run ``output()``;
     * ``evaluate_inputs_before_step`` (True): set False for a sampled component whose ``step()``
-      uses the sample its last ``output()`` took, not the inputs set just before the step.
+      uses the sample its last ``output()`` took, not the inputs set just before the step;
+    * ``output_before_step`` (True): set False when ``step()`` does not use what ``output()``
+      computes (it reads ``self.u``, ``self.p`` and its own state, or does nothing): a step then
+      runs ``output()`` once, after it, not also before it (the outputs are the same).
 
     In the methods, ``self.p[name]``, ``self.u[name]`` and ``self.y[name]`` are numpy arrays of the
     declared shape (0-d for scalars) over the FMU's value buffer: read with ``float(...)``, write
@@ -261,6 +281,10 @@ class Component(_FastPath, _FmuState, Fmi2Slave):
     #: a component whose output() does not read self.u (a plant whose outputs are its state)
     #: sets this False: setting an input then leaves the outputs valid (no output() re-run)
     output_reads_inputs = True
+    #: a component whose step() does not use what output() computes (it reads self.u, self.p and
+    #: its own state, or does nothing: a static law) sets this False: a step then runs output()
+    #: once, after it, not also before it with the inputs just set
+    output_before_step = True
     #: the model description's DefaultExperiment, a hint to hosts: dict(start=, stop=, step=)
     #: (any of them; seconds), e.g. the sample time of a discrete controller as ``step``
     experiment = None
@@ -423,8 +447,8 @@ class Component(_FastPath, _FmuState, Fmi2Slave):
             del self._fast_error
             raise err
         try:
-            if not self.evaluate_inputs_before_step and self._initialized:
-                self._stale_output = False
+            if self._initialized and not (self.output_before_step and self.evaluate_inputs_before_step):
+                self._stale_output = False  # step() uses no output() of the inputs set since
             if self._stale_setup or self._stale_output:
                 self._refresh()
             self.step(current_time, step_size)

@@ -4,6 +4,7 @@ from dobsim.plants.oadp_signals import harmonic_reference
 
 
 class HarmonicSource2(Component):
+    output_before_step = False  # step() does nothing
     description = ("y_i = offset_i + A_i sin(w_i t + phi_i), i = 1, 2, with y' and y'' "
                    "(reference q_d and its derivatives, or a disturbance d0)")
     parameters = (

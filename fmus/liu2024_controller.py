@@ -35,6 +35,7 @@ def ports(m):
 
 
 class Liu2024Controller(Component):
+    output_before_step = False  # step() advances w, s from z alone
     locals().update(ports(2))
 
     def setup(self):

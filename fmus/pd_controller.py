@@ -4,6 +4,7 @@ from dobsim.controllers.pd import PD
 
 
 class PdController(Component):
+    output_before_step = False  # step() does nothing
     description = "PD position controller F = kp (r - x) - kd v"
     parameters = (
         Parameter("kp", 16.0, "N/m", "proportional gain", tunable=True),

@@ -36,6 +36,7 @@ def ports(n):
 
 
 class QcmController4(Component):
+    output_before_step = False  # step() does nothing
     locals().update(ports(4))
 
     def setup(self):

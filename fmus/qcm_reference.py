@@ -34,6 +34,7 @@ def ports(args):
 
 
 class QcmReference4(Component):
+    output_before_step = False  # step() does nothing
     locals().update(ports((4, 5)))
 
     def setup(self):

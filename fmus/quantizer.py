@@ -16,6 +16,7 @@ def ports(n):
 
 
 class Quantizer(Component):
+    output_before_step = False  # step() does nothing
     locals().update(ports(1))
 
     def setup(self):

@@ -6,6 +6,7 @@ TERMS = 6
 
 
 class SineSum(Component):
+    output_before_step = False  # step() does nothing
     description = "y = offset + sum_k a_k sin(w_k t + phi_k), k = 1..6"
     parameters = (
         Parameter("offset", 0.0, "", "constant offset", tunable=True),

@@ -5,6 +5,7 @@ from dobsim.plants.stepper_motor import THETA_REF
 
 
 class StateFeedbackController(Component):
+    output_before_step = False  # step() does nothing
     description = "Static feedback of the measured state u = -K (z - x_ref) (Liu et al. 2024 ref. [22])"
     parameters = (
         Parameter("K", K_REF22[0].tolist(), "", "feedback gain K (1 x 3)", tunable=True),

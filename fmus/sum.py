@@ -20,10 +20,15 @@ def ports(n):
 
 
 class Sum(Component):
+    output_before_step = False  # step() does nothing
     locals().update(ports(1))
 
     def output(self):
         p, u = self.p, self.u
+        if self.n == 1:  # Python floats: the same operations, in the same order, as on 0-d arrays, faster
+            self.y["y"][...] = (float(p["k1"]) * float(u["u1"]) + float(p["k2"]) * float(u["u2"])
+                                + float(p["k3"]) * float(u["u3"]) + float(p["offset"]))
+            return
         self.y["y"][...] = p["k1"] * u["u1"] + p["k2"] * u["u2"] + p["k3"] * u["u3"] + p["offset"]
 
     def step(self, t, h):

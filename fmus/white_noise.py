@@ -21,6 +21,7 @@ def ports(n):
 
 
 class WhiteNoise(Component):
+    output_before_step = False  # step() does nothing
     locals().update(ports(1))
 
     def setup(self):

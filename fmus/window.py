@@ -24,6 +24,7 @@ def ports(n):
 
 
 class Window(Component):
+    output_before_step = False  # step() does nothing
     locals().update(ports(1))
 
     def output(self):

@@ -7,8 +7,9 @@ import numpy as np
 
 
 def sine_sum(t, offset, amplitude, omega, phase):
-    """offset + sum_k a_k sin(w_k t + phi_k)."""
-    return offset + float(np.sum(np.asarray(amplitude) * np.sin(np.asarray(omega) * t + np.asarray(phase))))
+    """offset + sum_k a_k sin(w_k t + phi_k) (float)."""
+    terms = np.asarray(amplitude) * np.sin(np.asarray(omega) * t + np.asarray(phase))
+    return float(offset) + float(terms.sum())
 
 
 class BandLimitedWhiteNoise:

@@ -9,6 +9,7 @@ import ctypes
 import importlib.util
 import sys
 
+import numpy as np
 import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
@@ -210,3 +211,43 @@ def test_one_crossing_per_step(probe_fmus, monkeypatch):
     assert not {"set_real", "get_real", "_fast_status", "_fast_sync"} & set(host.calls)
     host.fmu.terminate()
     host.fmu.freeInstance()
+
+
+def test_a_get_after_a_set_enters_python_once(probe_fmus, monkeypatch):
+    """set u, then get y (a direct-feedthrough output: stale) enters Python once, through
+    _fast_refresh, not pythonfmu's get with its marks and status calls."""
+    host = Host(probe_fmus(2), True, monkeypatch)
+    host("setReal", host.real("t_say"), [1.0])
+    host.init()
+    host.calls.clear()
+    for i in range(5):
+        host("setReal", host.real("u"), [1.0 + i])
+        assert host("getReal", host.real("y")) == [2.0 * (1.0 + i) + 1e-3 * sum(1.0 + k for k in range(i))]
+        host("doStep", i * 1e-3, 1e-3)
+    assert host.calls.count("_fast_refresh") == 5 and host.calls.count("_fast_step") == 5
+    assert not {"set_real", "get_real", "_fast_status", "_fast_sync"} & set(host.calls)
+    host.fmu.terminate()
+    host.fmu.freeInstance()
+
+
+def test_output_before_step_false_runs_output_once_a_step_with_the_same_outputs():
+    """Sum declares output_before_step = False (its step() does nothing): each step runs output()
+    once, after it, against twice with the flag True, and the outputs are the same bit for bit."""
+    from dobsim.fmus.sum import Sum
+
+    def run(before):
+        cls = type("SumProbe", (Sum,), {"output_before_step": before, "calls": 0,
+                                        "output": lambda self: (setattr(self, "calls", self.calls + 1),
+                                                                Sum.output(self))})
+        c = cls(instance_name="s")
+        c.setup_experiment(0.0)
+        c.exit_initialization_mode()
+        ys = []
+        for k in range(50):
+            c.set_real([4, 5], [np.sin(k), np.cos(3 * k)])  # u1, u2 (value references after k1-k3, offset)
+            c._fast_step(k * 1e-3, 1e-3, 1)
+            ys.append(c.get_real([7])[0])
+        return ys, c.calls
+
+    (fast, once), (slow, twice) = run(False), run(True)
+    assert fast == slow and once == 1 + 50 and twice == 1 + 2 * 50

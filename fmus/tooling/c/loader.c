@@ -313,6 +313,7 @@ typedef struct {
     void *real;           /* pythonfmu's instance */
     PyObject *slave;      /* the Python component (a reference), NULL: pythonfmu's path only */
     PyObject *step;       /* its bound _fast_step */
+    PyObject *refresh;    /* its bound _fast_refresh (NULL: a get of stale outputs takes pythonfmu's path) */
     double *buf;          /* its value buffer, index = value reference */
     size_t n;
     char *kind;           /* per buffer index: 'p' parameter, 'u' input marking the outputs, 'n' */
@@ -330,6 +331,8 @@ enum { FAST_DISCARD = 1, FAST_MESSAGES = 2, FAST_RAISED = 4, FAST_INITIALIZED = 
 
 static void fast_release(Instance *w) { /* GIL held */
     if (w->step) py.decref(w->step);
+    if (w->refresh) py.decref(w->refresh);
+    w->refresh = NULL;
     if (w->slave) py.decref(w->slave);
     free(w->kind);
     free(w->runs);
@@ -376,6 +379,7 @@ static void fast_connect(Instance *w, int take) {
         if (w->buf && w->kind && (size_t)py.bytes_size(kinds) == w->n && (!runs || w->runs)) {
             memcpy(w->kind, py.bytes_as(kinds), w->n);
             if (runs) memcpy(w->runs, py.bytes_as(runs), 2 * sizeof(long long) * w->nruns);
+            w->refresh = py.get_attr(slave, "_fast_refresh"); /* optional: an older component has none */
             w->slave = slave;
             slave = NULL;
         } else {
@@ -445,6 +449,30 @@ static long fast_step(Instance *w, double t, double h) {
     w->active = (bits & FAST_INITIALIZED) != 0;
     w->clean = (bits & FAST_CLEAN) != 0;
     return bits;
+}
+
+/* A get of stale outputs, the one crossing: _fast_refresh(marks) refreshes them in the buffer.
+ * 1: the buffer is current; 0: take pythonfmu's path (the component raised, which that path
+ * reports, or it has no fast refresh; after an error of the call itself the fast path is off). */
+static int fast_refresh(Instance *w) {
+    if (!w->refresh) return 0;
+    int g = py.ensure();
+    PyObject *marks = py.long_from_long(w->marks);
+    PyObject *r = marks ? py.vectorcall(w->refresh, &marks, 1, NULL) : NULL;
+    if (marks) py.decref(marks);
+    long bits = r ? py.as_long(r) : -1;
+    if (r) py.decref(r);
+    if (bits < 0) {
+        py.err_clear();
+        fast_release(w);
+    }
+    py.release(g);
+    if (bits < 0) return 0;
+    w->marks = 0; /* the component took them */
+    w->active = (bits & FAST_INITIALIZED) != 0;
+    w->clean = (bits & FAST_CLEAN) != 0;
+    if (bits & FAST_MESSAGES) return 0; /* pythonfmu's get passes the queued messages to the host */
+    return !(bits & FAST_RAISED) && w->active && w->clean;
 }
 
 /* A wrapped instance of pythonfmu's (NULL stays NULL), connected to its component when co-simulation. */
@@ -532,11 +560,11 @@ static int in_buffer(const Instance *w, const fmi2ValueReference vr[], size_t nv
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]) {
     Instance *w = c;
-    if (w && w->active && w->clean && !w->marks && in_buffer(w, vr, nvr)) {
+    if (w && w->active && in_buffer(w, vr, nvr) && ((w->clean && !w->marks) || fast_refresh(w))) {
         for (size_t i = 0; i < nvr; i++) value[i] = w->buf[vr[i]];
         return fmi2OK;
     }
-    return fmi2GetReal_slow(c, vr, nvr, value); /* stale outputs: the component refreshes them */
+    return fmi2GetReal_slow(c, vr, nvr, value); /* pythonfmu's path: the component refreshes, or reports */
 }
 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[]) {
@@ -671,7 +699,7 @@ static int runs_hold(const Instance *w, const fmi3ValueReference vr[], size_t nv
 fmi3Status fmi3GetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, fmi3Float64 values[],
                           size_t nValues) {
     Instance *w = c;
-    if (w && w->active && w->clean && !w->marks && w->runs && runs_hold(w, vr, nvr, nValues)) {
+    if (w && w->active && w->runs && runs_hold(w, vr, nvr, nValues) && ((w->clean && !w->marks) || fast_refresh(w))) {
         size_t k = 0;
         for (size_t i = 0; i < nvr; i++) {
             const double *from = w->buf + w->runs[2 * vr[i]];

@@ -5,6 +5,7 @@ from dobsim.controllers.smc_do import SampledSmcDo, case2_controller
 
 
 class AdaptiveSmcDo(Component):
+    output_before_step = False  # step() integrates from the held u and the new sample alone
     description = ("Paper 001 case 2: 2nd-order DO of d1, sigma = c1 x1 + x2 + d1h, control (7) "
                    "u = -[theta_hat.x + d2h + alpha sigma(0) e^{-alpha t} + c1 (x2 + d1h) + k1 sat + k2 sigma*], "
                    "adaptive law (8) theta_hat' = rho x sigma*")

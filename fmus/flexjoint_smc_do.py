@@ -66,6 +66,7 @@ def _gains(p, name, order):
 
 
 class FlexjointSmcDo(Component):
+    output_before_step = False  # step() integrates from the held u and the new sample alone
     locals().update(ports(True))
 
     def setup(self):

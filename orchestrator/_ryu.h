@@ -1,7 +1,9 @@
 /* The shortest decimal digits of a double that read back as it, by Ulf Adams's Ryu algorithm
- * ("Ryu: fast float-to-string conversion", PLDI 2018; the reference implementation is
- * github.com/ulfjack/ryu, d2s.c, Apache-2.0 / Boost): the digits Python's repr prints (shortest,
- * then nearest, ties to even), about ten times faster than CPython's dtoa and without the GIL.
+ * ("Ryu: fast float-to-string conversion", PLDI 2018): the digits Python's repr prints
+ * (shortest, then nearest, ties to even), about ten times faster than CPython's dtoa and without
+ * the GIL. ryu_d2d follows d2s.c of the reference implementation (github.com/ulfjack/ryu),
+ * Copyright 2018 Ulf Adams, used here under the Boost Software License, Version 1.0
+ * (https://www.boost.org/LICENSE_1_0.txt).
  *
  * The tables of 5**i and 2**j / 5**i (125-bit, two uint64 each) are computed by Python's exact
  * integers at import (orchestrator/rowtext.py) and handed over with set_tables(); until then,

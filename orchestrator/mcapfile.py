@@ -139,7 +139,8 @@ class McapFile:
         """
         n = len(log_times)
         ids = [cid for cid, _ in messages]
-        sizes = np.array([[len(m) for m in data] for _, data in messages], dtype=np.int64).T + 31  # + header
+        # each record's size: its payload and 31 bytes of header (opcode, length, channel, sequence, times)
+        sizes = np.array([np.fromiter(map(len, data), np.int64, n) for _, data in messages]).reshape(len(ids), n).T + 31
         row_end = np.cumsum(sizes.sum(axis=1))   # bytes up to the end of row i
         start = 0
         while start < n:

@@ -20,10 +20,9 @@ formatted once, the shortest text that reads back, for both files) and write on 
 own (:class:`BlockWriter`) where the process may use more than one core: the stepping thread hands
 each chunk over (a copy) and steps on while the rows are formatted (the compiled row text releases
 the GIL while it formats), compressed and written; on one core they are written on the stepping
-thread. ``finished``
-waits until every row handed over is on disk, so a fault, a stop signal or the hung-FMU watchdog
-still keeps every row; a failed write (a full disk) is raised, as OSError, at the next chunk or
-by ``finished``.
+thread. ``finished`` waits until every row handed over is on disk, so a fault, a stop signal or
+the hung-FMU watchdog still keeps every row; a failed write (a full disk) is raised, as OSError,
+at the next chunk or by ``finished``.
 * :class:`Summary`: only the row count and the last time (bounded memory for any run length).
 """
 from __future__ import annotations

@@ -29,7 +29,7 @@ from dobsim.fmus._component import Component, Input, Output, Parameter, StepFail
 
 class FastProbe(Component):
     """test component: y = g u (direct feedthrough) + s, s += h u; a message at t_say, a discarded
-    step (mode 1) or an exception (mode 2) at t_fail"""
+    step (mode 1) or an exception (mode 2) at t_fail; mode 3: output() refuses u > 5"""
     parameters = (Parameter("g", 2.0), Parameter("t_say", 0.003), Parameter("t_fail", 1.0),
                   Parameter("mode", 0, integer=True))
     inputs = (Input("u", start=0.25),)
@@ -39,6 +39,8 @@ class FastProbe(Component):
         self.s = 0.0
 
     def output(self):
+        if int(self.p["mode"]) == 3 and float(self.u["u"]) > 5.0:
+            raise StepFailed(f"probe refuses u={float(self.u['u']):g}")
         self.y["y"][...] = float(self.p["g"]) * float(self.u["u"]) + self.s
 
     def step(self, t, h):
@@ -251,3 +253,23 @@ def test_output_before_step_false_runs_output_once_a_step_with_the_same_outputs(
 
     (fast, once), (slow, twice) = run(False), run(True)
     assert fast == slow and once == 1 + 50 and twice == 1 + 2 * 50
+
+
+def test_an_output_refused_in_a_get_after_a_set_is_reported_as_pythonfmus_path_does(probe_fmus, monkeypatch):
+    """output() raising StepFailed in a get of stale outputs: the fast get falls back to
+    pythonfmu's, which reports it; results and messages equal pythonfmu's path throughout."""
+    runs = []
+    for fast in (False, True):
+        host = Host(probe_fmus(2), fast, monkeypatch)
+        host("setInteger", [host.vr["mode"]], [3])
+        host.init()
+        out = []
+        for i in range(3):
+            out.append(host("setReal", host.real("u"), [4.0 + i]))
+            out.append(host("getReal", host.real("y")))
+        out.append(host("setReal", host.real("u"), [1.0]))
+        out.append(host("getReal", host.real("y")))
+        runs.append(out + [host.log])
+    assert runs[1] == runs[0]
+    assert runs[1][1] == [8.0] and runs[1][3] == [10.0] and runs[1][5][0] == "status" and runs[1][7] == [2.0]
+    assert any("probe refuses u=6" in message for _, message in runs[1][-1])

@@ -184,7 +184,7 @@ done:
     return out;
 }
 
-static int text_of(PyObject *args, Py_buffer *tx, Py_buffer *en, Py_ssize_t m1, Py_ssize_t *n) {
+static int text_of(Py_buffer *tx, Py_buffer *en, Py_ssize_t m1, Py_ssize_t *n) {
     if (m1 < 1 || en->len % (m1 * (Py_ssize_t)sizeof(int64_t))) {
         PyErr_SetString(PyExc_ValueError, "ends: expected rows of m + 1 int64 ends");
         return -1;
@@ -202,7 +202,7 @@ static PyObject *csv_text(PyObject *self, PyObject *args) {
     Py_ssize_t m1, n;
     if (!PyArg_ParseTuple(args, "y*y*n", &tx, &en, &m1)) return NULL;
     PyObject *out = NULL;
-    if (text_of(args, &tx, &en, m1, &n) == 0 && (out = PyBytes_FromStringAndSize(NULL, tx.len + n * m1))) {
+    if (text_of(&tx, &en, m1, &n) == 0 && (out = PyBytes_FromStringAndSize(NULL, tx.len + n * m1))) {
         char *p = PyBytes_AS_STRING(out);
         const char *s = tx.buf;
         const int64_t *e = en.buf;
@@ -236,7 +236,7 @@ static PyObject *json_text(PyObject *self, PyObject *args) {
     Py_ssize_t *pn = PyMem_Malloc((nc + 2) * sizeof(Py_ssize_t));
     Buf b = {0};
     if (!col || !ps || !pn) { PyErr_NoMemory(); goto done; }
-    if (text_of(args, &tx, &en, m1, &n) < 0) goto done;
+    if (text_of(&tx, &en, m1, &n) < 0) goto done;
     if (nk != nc || PyTuple_GET_SIZE(parts) != nc + 2) {
         PyErr_SetString(PyExc_ValueError, "json_text: expected len(parts) == len(codes) + 2 == len(cols) + 2");
         goto done;

@@ -6,7 +6,10 @@ built here; (b) dobsim's example (5 FMUs); (c) a loop of two C FMUs (Gain + Lag 
 tests/cfmu), compiled here; (d) the main system of each paper (oadp/oadp, qcm/s2_dob,
 flexjoint/c3, liu2024/s2). Engines: dobsim with the Python and the compiled kernel, ecos
 in-process (ecospy), libcosim (libcosimpy), FMPy ``simulate_ssp``, and the direct loop without
-FMI where one exists (studies/*/direct.py, bench_example.direct).
+FMI where one exists: the studies' direct loops (studies/*/direct.py) for oadp, qcm and
+flexjoint, bench_example.direct and bench_liu2024.direct_s2, which call every component's own
+algorithm as its FMU does (tests/test_benchmarks.py checks their plant trajectories against the
+FMU runs, bit for bit).
 
 Method: every (case, engine) runs in its own fresh Python process pinned to one core
 (``taskset -c 0``), best of --repeat runs in that process; the ratios come from this one run.
@@ -374,9 +377,10 @@ def run_direct(spec, n):
     elif case == "flexjoint":
         from dobsim.studies.flexjoint.direct import run_case1
         def fn(): run_case1(step=h, stop=stop)
-    elif case == "liu2024":
-        from dobsim.studies.liu2024.direct import arm
-        def fn(): arm(c0=10.0, mu=5e-3, h=h, stop=stop, noise=True)
+    elif case == "liu2024":  # the ten components' algorithms (the study's loop computes its signals with math)
+        sys.path.insert(0, str(ROOT / "benchmarks"))
+        from bench_liu2024 import direct_s2
+        def fn(): direct_s2(stop, h)
     else:
         raise LookupError(f"no direct loop for case {case!r}")
     t0 = now()

@@ -195,16 +195,32 @@ class _FastPath:
                 | (0 if self._stale_setup or self._stale_output else _FAST_CLEAN))
 
     def _fast_step(self, current_time, step_size, marks):
-        """fmi2DoStep for the entry library: the marks taken, then :meth:`do_step`; the result bits
-        say discarded, messages queued for the host's logger, raised (kept for pythonfmu's own
-        fmi2DoStep to raise), and the status bits of :meth:`_fast_status`."""
+        """fmi2DoStep for the entry library, and the body of :meth:`Component.do_step` (one
+        Python frame a step): the marks taken, the inputs evaluated when the step needs them,
+        ``step()``, the time advanced, ``output()``. The result bits say discarded (a model
+        error, logged), messages queued for the host's logger, raised (another error, logged and
+        kept in ``_fast_error`` for pythonfmu's own fmi2DoStep to raise), and the status bits of
+        :meth:`_fast_status`."""
         if marks & 1:  # as _fast_sync, inline: this runs every step
             self._stale_output = True
         if marks & 2:
             self._stale_setup = True
+        ok = True
         try:
-            ok = Component.do_step(self, current_time, step_size)  # FMI 3.0's do_step wraps it
+            if self._initialized and not (self.output_before_step and self.evaluate_inputs_before_step):
+                self._stale_output = False  # step() uses no output() of the inputs set since
+            if self._stale_setup or self._stale_output:
+                self._refresh()
+            self.step(current_time, step_size)
+            self.time = current_time + step_size
+            self.output()
+            self._stale_output = False
+        except _MODEL_ERRORS as err:
+            self._report(err)
+            ok = False
         except BaseException as err:
+            if isinstance(err, Exception):  # a bug: logged where it is, then pythonfmu's own error status
+                self._report(err)
             self._fast_error = err
             return _FAST_RAISED
         return ((0 if ok else _FAST_DISCARD) | (_FAST_MESSAGES if self.log_queue else 0)
@@ -442,26 +458,13 @@ class Component(_FastPath, _FmuState, Fmi2Slave):
         self._initialized = True
 
     def do_step(self, current_time, step_size):
-        if self._fast_error is not None:  # raised in _fast_step: pythonfmu reports it as its own
-            err = self._fast_error
-            del self._fast_error
-            raise err
-        try:
-            if self._initialized and not (self.output_before_step and self.evaluate_inputs_before_step):
-                self._stale_output = False  # step() uses no output() of the inputs set since
-            if self._stale_setup or self._stale_output:
-                self._refresh()
-            self.step(current_time, step_size)
-            self.time = current_time + step_size
-            self.output()
-            self._stale_output = False
-        except _MODEL_ERRORS as err:
-            self._report(err)
-            return False
-        except Exception as err:  # a bug: logged where it is, then pythonfmu's own error status
-            self._report(err)
-            raise
-        return True
+        if self._fast_error is None:
+            status = self._fast_step(current_time, step_size, 0)
+            if not status & _FAST_RAISED:
+                return not status & _FAST_DISCARD
+        err = self._fast_error  # raised in _fast_step (now, or on the entry library's fast path)
+        del self._fast_error
+        raise err
 
     def _guard(self, fn):
         """Run fn; report a model error through the FMI logger and as StepFailed."""

@@ -1,5 +1,5 @@
 """FMU wrapper of plants.continuum_arm (Liu et al. 2024, eq. (1)-(2), section 5.1 example)."""
-import numpy as np
+import math
 
 from dobsim.fmus._component import Component, Input, Output, Parameter, StepFailed
 from dobsim.plants.continuum_arm import (A_EXAMPLE, B_EXAMPLE, D_EXAMPLE, L_EXAMPLE, X0_EXAMPLE,
@@ -40,5 +40,5 @@ class ContinuumArm(Component):
 
     def step(self, t, h):
         x = self.model.step(float(self.u["u"]), float(self.u["phi"]), h)
-        if not np.all(np.isfinite(x)):
+        if not all(map(math.isfinite, x.tolist())):  # np.all(np.isfinite(x)) costs 10x on 3 values
             raise StepFailed(f"state x is not finite at t={t + h:g} s (diverged): x = {x}")

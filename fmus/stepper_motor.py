@@ -1,5 +1,5 @@
 """FMU wrapper of plants.stepper_motor (Liu et al. 2024 section 5.2, spec section 8)."""
-import numpy as np
+import math
 
 from dobsim.fmus._component import Component, Input, Output, Parameter, StepFailed
 from dobsim.plants.stepper_motor import AM, BM, THETA_REF, X0, StepperMotor as Model
@@ -35,5 +35,5 @@ class StepperMotor(Component):
 
     def step(self, t, h):
         x = self.model.step(float(self.u["u"]), float(self.u["f"]), h)
-        if not np.all(np.isfinite(x)):
+        if not all(map(math.isfinite, x.tolist())):  # np.all(np.isfinite(x)) costs 10x on 3 values
             raise StepFailed(f"state x is not finite at t={t + h:g} s (diverged): x = {x}")

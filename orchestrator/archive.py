@@ -155,7 +155,7 @@ def read_entry(zf, name, label, limits=None):
     return data
 
 
-def safe_extract(archive, target, label=None, limits=None):
+def safe_extract(archive, target, label=None, limits=None, keep=None):
     """Extract a zip archive into target (created), refusing anything :func:`layout_problems`
     reports, and stopping at the size limits while streaming. Returns the target path.
 
@@ -169,6 +169,9 @@ def safe_extract(archive, target, label=None, limits=None):
         Name of the archive in messages (default: archive).
     limits : Limits, optional
         Size limits (default: :meth:`Limits.from_env`).
+    keep : callable, optional
+        ``keep(name)`` false: the entry is not extracted (an FMU's binaries for other platforms);
+        every entry is checked all the same. Default: extract everything.
 
     Returns
     -------
@@ -189,15 +192,21 @@ def safe_extract(archive, target, label=None, limits=None):
         if bad:
             raise SSPError(str(bad[0]), bad)
         target.mkdir(parents=True, exist_ok=True)
-        root, total = target.resolve(), 0
+        root, total, folders = os.path.realpath(target), 0, set()
         for info in zf.infolist():
-            dest = (root / info.filename).resolve()
-            if os.path.commonpath([root, dest]) != str(root):
-                raise SSPError(f"{label}: entry {info.filename!r} points outside the archive")
-            if info.is_dir():
-                dest.mkdir(parents=True, exist_ok=True)
+            # the names are checked above (no '..', absolute path or link); what is left is a
+            # link already in the target: each new folder's real path, and no link as a file
+            dest = os.path.normpath(os.path.join(root, info.filename))
+            folder = dest if info.is_dir() else os.path.dirname(dest)
+            if folder not in folders:
+                os.makedirs(folder, exist_ok=True)
+                if os.path.commonpath([root, os.path.realpath(folder)]) != root:
+                    raise SSPError(f"{label}: entry {info.filename!r} points outside the archive")
+                folders.add(folder)
+            if info.is_dir() or (keep is not None and not keep(info.filename)):
                 continue
-            dest.parent.mkdir(parents=True, exist_ok=True)
+            if os.path.commonpath([root, dest]) != root or os.path.islink(dest):
+                raise SSPError(f"{label}: entry {info.filename!r} points outside the archive")
             written = 0
             try:
                 with zf.open(info) as src, open(dest, "wb") as out:

@@ -28,6 +28,7 @@ import shutil
 import sys
 import tempfile
 import threading
+import types
 from pathlib import Path
 
 import fmpy
@@ -61,11 +62,53 @@ FUNCTION_TYPE3 = {"Enumeration": "Int64"}
 # fmpy's function table per (fmpy class, loaded library): fmpy builds it with inspect.signature for
 # every FMI function of every new instance, half the cost of a short run; libraries stay loaded
 _FUNCTIONS = {}
+_RESTYPES = {int: ctypes.c_int, bytes: ctypes.c_char_p}
+
+
+def function_table(fmpy_class, dll):
+    """fmpy's ctypes function table for ``fmpy_class`` on the loaded library ``dll``, as fmpy's
+    ``_loadFunctions`` builds it (every ``fmi2*``/``fmi3*`` method of the class, its annotations
+    as the argument and result types; a union's first member), read from the annotations
+    directly: ``inspect.signature`` took 1-2 ms a library. None when an annotation is not a
+    type (fmpy's own builder then runs).
+
+    Parameters
+    ----------
+    fmpy_class : type
+        fmpy's class (FMU2Slave, FMU2Model, FMU3Slave, FMU3Model).
+    dll : ctypes.CDLL
+        The FMU's library.
+
+    Returns
+    -------
+    dict of str to ctypes function, or None
+
+    Raises
+    ------
+    AttributeError
+        The library does not export one of the functions (as fmpy's builder).
+    """
+    prefix = "fmi2" if fmpy_class.__name__.startswith("FMU2") else "fmi3"
+    methods = {}
+    for klass in reversed(fmpy_class.__mro__):  # inherited first: a subclass's method wins
+        methods.update((k, v) for k, v in vars(klass).items() if k.startswith(prefix) and callable(v))
+    table = {}
+    for name in sorted(methods):  # inspect.getmembers's order
+        hints = dict(getattr(methods[name], "__annotations__", {}))
+        restype = hints.pop("return", "")
+        if any(isinstance(h, str) for h in hints.values()) or isinstance(restype, str):
+            return None  # postponed or missing annotations: not what this reads
+        c_fun = getattr(dll, name)
+        c_fun.argnames = list(hints)
+        c_fun.argtypes = [h.__args__[0] if isinstance(h, types.UnionType) else h for h in hints.values()]
+        c_fun.restype = _RESTYPES.get(restype, restype)
+        table[name] = c_fun
+    return table
 
 
 def loaded_once(fmpy_class):
     """An fmpy FMU class (FMU2Slave, FMU2Model, ...) whose ctypes function table is built once per
-    loaded library and shared by its instances (read-only after it is built).
+    loaded library (:func:`function_table`) and shared by its instances (read-only after it is built).
 
     Parameters
     ----------
@@ -80,8 +123,11 @@ def loaded_once(fmpy_class):
     def _loadFunctions(self):
         key = (fmpy_class, self.dll._handle)
         if key not in _FUNCTIONS:
-            fmpy_class._loadFunctions(self)
-            _FUNCTIONS[key] = self._functions
+            table = function_table(fmpy_class, self.dll)
+            if table is None:
+                fmpy_class._loadFunctions(self)
+                table = self._functions
+            _FUNCTIONS[key] = table
         self._functions = _FUNCTIONS[key]
     return type(fmpy_class.__name__, (fmpy_class,), {"_loadFunctions": _loadFunctions, "__module__": __name__})
 
@@ -166,11 +212,22 @@ def unpacked(fmu, once=False):
             folder = free[0]
         else:
             folder = archive.safe_extract(fmu.path, _CACHE["dir"] / f"{digest[:20]}-{len(entry['folders'])}",
-                                          fmu.label)
+                                          fmu.label, keep=_this_platform(fmu))
             entry["folders"].append(folder)
         if once:
             entry["busy"].add(folder)
         return folder
+
+
+def _this_platform(fmu):
+    """The ``keep`` of :func:`archive.safe_extract` that leaves out the binaries of other
+    platforms (their folders are made, empty: a missing platform's message lists them)."""
+    platform = fmpy.platform_tuple if fmu.fmi_version.startswith("3.") else fmpy.platform
+
+    def keep(name):
+        parts = name.split("/", 2)
+        return parts[0] != "binaries" or len(parts) < 3 or parts[1] == platform
+    return keep
 
 
 def release(folder):

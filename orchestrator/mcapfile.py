@@ -1,12 +1,14 @@
 """An MCAP file written a block of rows at a time.
 
-The records are framed by the ``mcap`` package's record classes; what this module adds is the
-block: all messages of a block of rows become chunks (zstd level 1, at most about 1 MB uncompressed)
-with their message indexes in one pass. ``mcap.writer.Writer`` frames each message in Python
-(about 5 µs a message, measured): for a 7-component system recording every step that cost as
-much as the simulation itself. The file layout is the one ``Writer`` writes (header, schemas
-and channels, metadata, chunks each followed by its message indexes, data end, a summary with
-schemas, channels, statistics, chunk and metadata indexes and summary offsets, footer).
+What this module adds to the ``mcap`` package's writer is the block: all messages of a block of
+rows become chunks (zstd level 1, at most about 1 MB uncompressed) with their message indexes in
+one pass. ``mcap.writer.Writer`` frames each message in Python (about 5 µs a message, measured):
+for a 7-component system recording every step that cost as much as the simulation itself. The
+file layout is the one ``Writer`` writes (header, schemas and channels, metadata, chunks each
+followed by its message indexes, data end, a summary with schemas, channels, statistics, chunk
+and metadata indexes and summary offsets, footer). The records are framed here, byte for byte as
+``mcap.records`` frames them (tests/test_results_files.py): importing that module (its
+dataclasses) took longer than a short run writes its file.
 """
 from __future__ import annotations
 
@@ -16,10 +18,6 @@ from collections import defaultdict
 
 import numpy as np
 import zstandard
-from mcap.data_stream import RecordBuilder
-from mcap.opcode import Opcode
-from mcap.records import (Channel, Chunk, ChunkIndex, DataEnd, Footer, Header, Metadata, MetadataIndex, Schema,
-                          Statistics, SummaryOffset)
 
 from dobsim.orchestrator.rowtext import mcap_messages
 
@@ -28,11 +26,31 @@ CHUNK_BYTES = 1 << 20          # uncompressed bytes per chunk, as mcap's Writer
 # cost a short run more than writing its file
 MCAP0_MAGIC = b"\x89MCAP0\r\n"
 
+# record opcodes (MCAP specification, "Records")
+HEADER, FOOTER, SCHEMA, CHANNEL, CHUNK, MESSAGE_INDEX, CHUNK_INDEX = 0x01, 0x02, 0x03, 0x04, 0x06, 0x07, 0x08
+ATTACHMENT_INDEX, STATISTICS, METADATA, METADATA_INDEX, SUMMARY_OFFSET, DATA_END = 0x0A, 0x0B, 0x0C, 0x0D, 0x0E, 0x0F
 
-def _framed(record):
-    builder = RecordBuilder()
-    record.write(builder)
-    return builder.end()
+
+def record(opcode, body):
+    """A framed record: opcode (uint8), body length (uint64), body."""
+    return struct.pack("<BQ", opcode, len(body)) + body
+
+
+def text(value):
+    """A string field: uint32 byte length, UTF-8 bytes."""
+    data = value.encode()
+    return struct.pack("<I", len(data)) + data
+
+
+def string_map(pairs):
+    """A Map<string, string> field: uint32 byte length, then key and value strings."""
+    data = b"".join(text(k) + text(v) for k, v in pairs.items())
+    return struct.pack("<I", len(data)) + data
+
+
+def id_map(pairs):
+    """A Map<uint16, uint64> field (channel id to offset or count)."""
+    return struct.pack("<I", 10 * len(pairs)) + b"".join(struct.pack("<HQ", k, v) for k, v in pairs.items())
 
 
 class McapFile:
@@ -55,7 +73,7 @@ class McapFile:
         self._schemas, self._channels, self._chunks, self._metadata = [], [], [], []
         self._counts = defaultdict(int)
         self._span = None   # (first, last) log time [ns]
-        self._write(MCAP0_MAGIC + _framed(Header(profile="", library=library)))
+        self._write(MCAP0_MAGIC + record(HEADER, text("") + text(library)))
 
     def _write(self, data):
         """Append whole records or nothing: a failed write (a full disk) is cut back."""
@@ -84,10 +102,12 @@ class McapFile:
         int
             Its id (1, 2, ...).
         """
-        record = Schema(id=len(self._schemas) + 1, data=data, encoding=encoding, name=name)
-        self._write(_framed(record))
-        self._schemas.append(record)
-        return record.id
+        sid = len(self._schemas) + 1
+        framed = record(SCHEMA, struct.pack("<H", sid) + text(name) + text(encoding)
+                        + struct.pack("<I", len(data)) + data)
+        self._write(framed)
+        self._schemas.append(framed)  # repeated in the summary
+        return sid
 
     def channel(self, topic, encoding, schema_id):
         """Add a channel record.
@@ -104,11 +124,11 @@ class McapFile:
         int
             Its id (1, 2, ...).
         """
-        record = Channel(id=len(self._channels) + 1, topic=topic, message_encoding=encoding, schema_id=schema_id,
-                         metadata={})
-        self._write(_framed(record))
-        self._channels.append(record)
-        return record.id
+        cid = len(self._channels) + 1
+        framed = record(CHANNEL, struct.pack("<HH", cid, schema_id) + text(topic) + text(encoding) + string_map({}))
+        self._write(framed)
+        self._channels.append(framed)  # repeated in the summary
+        return cid
 
     def metadata(self, name, data):
         """Add a metadata record (indexed in the summary).
@@ -120,8 +140,8 @@ class McapFile:
         data : dict of str to str
             Its key-value pairs.
         """
-        framed = _framed(Metadata(name=name, metadata=data))
-        index = MetadataIndex(offset=self._pos, length=len(framed), name=name)
+        framed = record(METADATA, text(name) + string_map(data))
+        index = record(METADATA_INDEX, struct.pack("<QQ", self._pos, len(framed)) + text(name))
         self._write(framed)
         self._metadata.append(index)
 
@@ -155,21 +175,20 @@ class McapFile:
         offsets = np.concatenate([[0], np.cumsum(sizes.ravel())[:-1]]).reshape(sizes.shape)
         first, last = int(log_times[0]), int(log_times[-1])
         packed = self._zstd.compress(body)
-        chunk = _framed(Chunk(compression="zstd", data=packed, message_start_time=first, message_end_time=last,
-                              uncompressed_crc=zlib.crc32(body), uncompressed_size=len(body)))
+        chunk = record(CHUNK, struct.pack("<QQQI", first, last, len(body), zlib.crc32(body)) + text("zstd")
+                       + struct.pack("<Q", len(packed)) + packed)
         index_at, indexes = {}, []
         at = self._pos + len(chunk)
         for j, cid in enumerate(ids):  # MessageIndex: channel id, byte length, (log time, offset) pairs
             pairs = np.column_stack([log_times, offsets[:, j]]).astype("<u8").tobytes()
-            record = struct.pack("<BQHI", Opcode.MESSAGE_INDEX, 6 + len(pairs), cid, len(pairs)) + pairs
+            framed = record(MESSAGE_INDEX, struct.pack("<HI", cid, len(pairs)) + pairs)
             index_at[cid] = at
-            at += len(record)
-            indexes.append(record)
+            at += len(framed)
+            indexes.append(framed)
         index = b"".join(indexes)
-        self._chunks.append(ChunkIndex(message_start_time=first, message_end_time=last, chunk_start_offset=self._pos,
-                                       chunk_length=len(chunk), message_index_offsets=index_at,
-                                       message_index_length=len(index), compression="zstd",
-                                       compressed_size=len(packed), uncompressed_size=len(body)))
+        self._chunks.append(record(CHUNK_INDEX, struct.pack("<QQQQ", first, last, self._pos, len(chunk))
+                                   + id_map(index_at) + struct.pack("<Q", len(index)) + text("zstd")
+                                   + struct.pack("<QQ", len(packed), len(body))))
         try:
             self._write(chunk + index)
         except OSError:
@@ -181,24 +200,20 @@ class McapFile:
 
     def finish(self):
         """Write the data end, the summary and the footer (the stream stays open)."""
-        summary, offsets, start = bytearray(), [], self._pos + len(_framed(DataEnd(data_section_crc=0)))
-        groups = [(Opcode.SCHEMA, self._schemas), (Opcode.CHANNEL, self._channels),
-                  (Opcode.STATISTICS, [Statistics(
-                      attachment_count=0, channel_count=len(self._channels), channel_message_counts=dict(self._counts),
-                      chunk_count=len(self._chunks), message_count=sum(self._counts.values()),
-                      message_end_time=self._span[1] if self._span else 0,
-                      message_start_time=self._span[0] if self._span else 0,
-                      metadata_count=len(self._metadata), schema_count=len(self._schemas))]),
-                  (Opcode.CHUNK_INDEX, self._chunks), (Opcode.ATTACHMENT_INDEX, []),
-                  (Opcode.METADATA_INDEX, self._metadata)]
+        data_end = record(DATA_END, struct.pack("<I", 0))
+        summary, offsets, start = bytearray(), [], self._pos + len(data_end)
+        first, last = self._span or (0, 0)
+        statistics = record(STATISTICS, struct.pack(
+            "<QHIIIIQQ", sum(self._counts.values()), len(self._schemas), len(self._channels), 0, len(self._metadata),
+            len(self._chunks), first, last) + id_map(self._counts))
+        groups = [(SCHEMA, self._schemas), (CHANNEL, self._channels), (STATISTICS, [statistics]),
+                  (CHUNK_INDEX, self._chunks), (ATTACHMENT_INDEX, []), (METADATA_INDEX, self._metadata)]
         for opcode, records in groups:
-            framed = b"".join(_framed(r) for r in records)
-            offsets.append(SummaryOffset(group_opcode=opcode, group_start=start + len(summary),
-                                         group_length=len(framed)))
+            framed = b"".join(records)
+            offsets.append(record(SUMMARY_OFFSET, struct.pack("<BQQ", opcode, start + len(summary), len(framed))))
             summary += framed
         offset_start = start + len(summary)
-        summary += b"".join(_framed(o) for o in offsets)
-        crc = zlib.crc32(struct.pack("<BQQQ", Opcode.FOOTER, 20, start, offset_start), zlib.crc32(summary))
-        self._write(_framed(DataEnd(data_section_crc=0)) + bytes(summary)
-                    + _framed(Footer(summary_start=start, summary_offset_start=offset_start, summary_crc=crc))
+        summary += b"".join(offsets)
+        crc = zlib.crc32(struct.pack("<BQQQ", FOOTER, 20, start, offset_start), zlib.crc32(summary))
+        self._write(data_end + bytes(summary) + record(FOOTER, struct.pack("<QQI", start, offset_start, crc))
                     + MCAP0_MAGIC)

@@ -15,9 +15,9 @@ import threading
 import time as _time
 
 
-# signal: the stop requested; wakeup: the socket pair of stop_on_signals, through which a
-# watchdog thread hears a signal while the main thread waits in an FMU call that does not return
-# (Python runs its signal handlers in the main thread only, between bytecodes)
+# signal: the stop requested; wakeup: (read end, write end) of stop_on_signals's wakeup channel,
+# through which a watchdog thread hears a signal while the main thread waits in an FMU call that
+# does not return (Python runs its signal handlers in the main thread only, between bytecodes)
 _STOP = {"signal": None, "wakeup": None}
 HUNG_GRACE = 0.5  # [s] a doStep still not returned this long after a stop signal is taken as hung
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -41,24 +41,35 @@ def stop_on_signals():
     The first signal stops the run after the current macro step (:func:`request_stop`), with
     every row kept and the files finalised; a second acts at once (the default action). While an
     FMU's doStep does not return, a watchdog thread of :meth:`Execution.run` hears the signal
-    through a wakeup socket (:func:`signal.set_wakeup_fd`): when the call has still not returned
+    through a wakeup pipe (:func:`signal.set_wakeup_fd`): when the call has still not returned
     :data:`HUNG_GRACE` seconds later (at once on a second signal), it writes the rows computed so
     far, finalises the files, prints ``component X did not return from fmi2DoStep at t=...`` and
     ends the process with status 128 + the signal number (the call cannot be abandoned).
     """
-    import socket
-
     def stop(signum, frame):  # finish the step, keep every row, finalise the files
         request_stop(signum)
         signal.signal(signum, signal.SIG_DFL)  # a second signal acts at once
     for sig in STOP_SIGNALS:
         signal.signal(sig, stop)
     if _STOP["wakeup"] is None:
-        r, w = socket.socketpair()
-        r.setblocking(False)
-        w.setblocking(False)
-        signal.set_wakeup_fd(w.fileno(), warn_on_full_buffer=False)
+        r, w = _wakeup_channel()
+        signal.set_wakeup_fd(w if isinstance(w, int) else w.fileno(), warn_on_full_buffer=False)
         _STOP["wakeup"] = (r, w)
+
+
+def _wakeup_channel():
+    """A non-blocking (read end, write end) for :func:`signal.set_wakeup_fd`: a pipe's file
+    descriptors, or on Windows (where it must be a socket) a socket pair."""
+    if os.name == "posix":  # the socket module took a short run's time to import
+        r, w = os.pipe()
+        os.set_blocking(r, False)
+        os.set_blocking(w, False)
+        return r, w
+    import socket
+    r, w = socket.socketpair()
+    r.setblocking(False)
+    w.setblocking(False)
+    return r, w
 
 
 class Watchdog(threading.Thread):
@@ -71,22 +82,25 @@ class Watchdog(threading.Thread):
         super().__init__(daemon=True, name="dobsim-watchdog")
         self.progress, self.limit, self.take_over = progress, limit, take_over
         self.done = threading.Event()
-        self.sock = _STOP["wakeup"][0] if _STOP["wakeup"] is not None else None
+        self.wakeup = _STOP["wakeup"][0] if _STOP["wakeup"] is not None else None
         self._signals()  # drop what arrived before this run
 
     def _signals(self):
+        if self.wakeup is None:
+            return []
         try:
-            return [b for b in self.sock.recv(256) if b in STOP_SIGNALS] if self.sock is not None else []
+            got = os.read(self.wakeup, 256) if isinstance(self.wakeup, int) else self.wakeup.recv(256)
         except (BlockingIOError, InterruptedError):
             return []
+        return [b for b in got if b in STOP_SIGNALS]
 
     def run(self):
-        """Poll the progress and the wakeup socket until :attr:`done` is set."""
+        """Poll the progress and the wakeup channel until :attr:`done` is set."""
         p, seen, since = self.progress, -1.0, 0.0
         signum = signalled = None
         while not self.done.is_set():
-            if self.sock is not None:
-                select.select([self.sock], [], [], 0.05)
+            if self.wakeup is not None:
+                select.select([self.wakeup], [], [], 0.05)
             else:
                 self.done.wait(0.05)
             now, calls = _time.monotonic(), float(p[0])

@@ -151,6 +151,38 @@ def test_archive_entries_escaping_the_folder_are_refused(tmp_path):
     assert not (tmp_path / "evil.txt").exists()
 
 
+def test_a_link_already_in_the_target_folder_is_not_followed(tmp_path):
+    """The names are checked before extraction; a link the target folder already holds (a folder
+    or a file) is caught while extracting, and nothing is written through it."""
+    good = tmp_path / "good.ssp"
+    with zipfile.ZipFile(good, "w") as zf:
+        zf.writestr("resources/a.txt", "a")
+        zf.writestr("b.txt", "b")
+    outside = tmp_path / "outside"
+    outside.mkdir()
+    for name, target in (("resources", outside), ("b.txt", outside / "b.txt")):
+        out = tmp_path / f"out-{name}"
+        out.mkdir()
+        (out / name).symlink_to(target)
+        with pytest.raises(SSPError, match=rf"entry '{name}[/a-z.]*' points outside the archive"):
+            safe_extract(good, out)
+    assert not list(outside.iterdir())
+    assert (safe_extract(good, tmp_path / "fresh") / "resources" / "a.txt").read_text() == "a"
+
+
+def test_an_fmu_is_unpacked_without_other_platforms_binaries(tmp_path):
+    """safe_extract's keep: the entries left out are checked and their folders made, empty."""
+    fmu = tmp_path / "x.fmu"
+    with zipfile.ZipFile(fmu, "w") as zf:
+        for name in ("modelDescription.xml", "binaries/linux64/x.so", "binaries/win64/x.dll", "binaries/README.txt",
+                     "resources/r.txt"):
+            zf.writestr(name, name)
+    out = safe_extract(fmu, tmp_path / "out", keep=lambda n: not n.startswith("binaries/win64/"))
+    files = sorted(str(p.relative_to(out)) for p in out.rglob("*") if p.is_file())
+    assert files == ["binaries/README.txt", "binaries/linux64/x.so", "modelDescription.xml", "resources/r.txt"]
+    assert (out / "binaries" / "win64").is_dir()
+
+
 def test_external_entities_are_not_resolved(example_ssp, tmp_path):
     secret = tmp_path / "secret.txt"
     secret.write_text("TOPSECRET")

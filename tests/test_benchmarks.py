@@ -7,8 +7,10 @@ fixture (the full lane).
 import re
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -75,6 +77,18 @@ def test_the_example_direct_loop_does_the_systems_work(example_built, monkeypatc
     with pytest.warns(UserWarning, match="not connected"):  # the sensor's third summand
         r = simulate(example_built / "ssp" / "example" / "msd_pd.ssp", stop=0.3)
     assert direct(0.3, 1e-3) == r["plant.x"][-1]
+
+
+def test_the_liu2024_direct_loop_does_the_systems_work(built, monkeypatch):
+    """bench_liu2024.direct_s2, the (d) row's liu2024/s2 loop without FMI, calls the ten
+    components' algorithms as the FMUs do: the plant's state is the FMU run's, bit for bit."""
+    monkeypatch.syspath_prepend(str(BENCH))
+    from bench_liu2024 import direct_s2
+    from dobsim import simulate
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)  # the sums' unconnected summands
+        r = simulate(built / "ssp" / "liu2024" / "s2.ssp", stop=0.05)
+    assert np.array_equal(direct_s2(0.05, 1e-4), r.vector("plant.x")[-1])
 
 
 def test_tables_rewrites_the_marked_sections_with_the_scripts_output(example_built, tmp_path):

@@ -185,11 +185,12 @@ def test_fast_path_is_pythonfmus_path_bit_for_bit(probe_fmus, monkeypatch, mode,
         if mode == 1 and version == 2:  # terminated (FMPy asks), lastSuccessfulTime the step's start
             assert [r[2:] for r in got if isinstance(r, tuple)] == [(1, 0.005)]
         assert any(f"probe {'discards' if mode == 1 else 'bug'} at t=0.005" in m for _, m in got[-1])
-    # pythonfmu's path enters Python in every set, get and doStep; the fast one only in doStep
-    # and in a get after an input was set (the output depends on it)
+    # pythonfmu's path enters Python in every set, get and doStep (do_step, whose body is
+    # _fast_step); the fast one only in doStep (_fast_step alone, do_step for a fallback) and in
+    # a get after an input was set (the output depends on it)
     set_, get = "set_real", "get_real"  # FMI 3.0: under set_float64, get_float64
-    assert "_fast_step" not in slow.calls and slow.calls.count(set_) >= 6
-    assert fast.calls.count("_fast_step") >= 5 and "do_step" in fast.calls
+    assert slow.calls.count("do_step") == slow.calls.count("_fast_step") >= 5 and slow.calls.count(set_) >= 6
+    assert fast.calls.count("_fast_step") >= 5 and fast.calls.count("do_step") == (mode == 2)
     assert fast.calls.count(set_) < slow.calls.count(set_)
     assert fast.calls.count(get) < slow.calls.count(get)
     for host in (slow, fast):

@@ -89,3 +89,22 @@ def test_the_sweep_probe_loads_no_fmu_binary(two_files_three_components):
         assert names == ex.names + ex.string_names and seeds == ex.metadata()["seeds"]
     finally:
         ex.close()
+
+
+@pytest.mark.parametrize("fmi3", [False, True], ids=["fmi2", "fmi3"])
+def test_the_function_table_read_from_annotations_is_fmpys(tmp_path, fmi3):
+    """fmu.function_table (once per library, without inspect.signature) gives every FMI
+    function the argument names, argument types and result type fmpy's own builder gives it,
+    for the co-simulation and the Model Exchange classes, on a C FMU exporting both."""
+    from fmpy.fmi2 import FMU2Model, FMU2Slave
+    from fmpy.fmi3 import FMU3Model, FMU3Slave
+    from cfmu import build, build3
+    path = (build3 if fmi3 else build)("VanDerPol3" if fmi3 else "VanDerPol", tmp_path)
+    folder = archive.safe_extract(path, tmp_path / "unpacked")
+    model, _ = fmumodel.read_fmu(path)
+    for cls in ((FMU3Slave, FMU3Model) if fmi3 else (FMU2Slave, FMU2Model)):
+        slave = cls(guid=model.guid, unzipDirectory=str(folder), modelIdentifier=model.model_identifier)
+        theirs = {k: (f.argnames, list(f.argtypes), f.restype) for k, f in slave._functions.items()}
+        ours = fmu.function_table(cls, slave.dll)
+        assert {k: (f.argnames, list(f.argtypes), f.restype) for k, f in ours.items()} == theirs
+        assert list(ours) == list(theirs) and len(ours) > 30

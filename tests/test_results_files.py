@@ -222,6 +222,48 @@ def test_mcapfile_reads_back_as_mcaps_own_writer_does(chunk_bytes):
     assert_message_indexes_point_at_their_messages(ours)
 
 
+def test_mcapfile_frames_every_record_as_mcaps_records_do():
+    """McapFile frames its records itself (mcap.records is slow to import): byte for byte the
+    framing of mcap's record classes, non-ASCII strings and empty maps included."""
+    from mcap import records as R
+    from mcap.data_stream import RecordBuilder
+
+    def theirs(rec):
+        b = RecordBuilder()
+        rec.write(b)
+        return b.end()
+    S, M = mcapfile, struct.pack
+    cases = [
+        (R.Header(profile="", library="dobsim ü"), S.record(S.HEADER, S.text("") + S.text("dobsim ü"))),
+        (R.Schema(id=3, name="plänt", encoding="jsonschema", data=b"{}"),
+         S.record(S.SCHEMA, M("<H", 3) + S.text("plänt") + S.text("jsonschema") + M("<I", 2) + b"{}")),
+        (R.Channel(id=2, topic="/c", message_encoding="json", schema_id=3, metadata={}),
+         S.record(S.CHANNEL, M("<HH", 2, 3) + S.text("/c") + S.text("json") + S.string_map({}))),
+        (R.Metadata(name="run", metadata={"k": "v", "ü": "a b"}),
+         S.record(S.METADATA, S.text("run") + S.string_map({"k": "v", "ü": "a b"}))),
+        (R.MetadataIndex(offset=7, length=9, name="run"), S.record(S.METADATA_INDEX, M("<QQ", 7, 9) + S.text("run"))),
+        (R.Chunk(compression="zstd", data=b"xyz", message_start_time=1, message_end_time=2, uncompressed_crc=5,
+                 uncompressed_size=6),
+         S.record(S.CHUNK, M("<QQQI", 1, 2, 6, 5) + S.text("zstd") + M("<Q", 3) + b"xyz")),
+        (R.ChunkIndex(message_start_time=1, message_end_time=2, chunk_start_offset=3, chunk_length=4,
+                      message_index_offsets={1: 10, 2: 20}, message_index_length=5, compression="zstd",
+                      compressed_size=6, uncompressed_size=7),
+         S.record(S.CHUNK_INDEX, M("<QQQQ", 1, 2, 3, 4) + S.id_map({1: 10, 2: 20}) + M("<Q", 5) + S.text("zstd")
+                  + M("<QQ", 6, 7))),
+        (R.Statistics(message_count=9, schema_count=1, channel_count=2, attachment_count=0, metadata_count=1,
+                      chunk_count=3, message_start_time=4, message_end_time=5, channel_message_counts={1: 4, 2: 5}),
+         S.record(S.STATISTICS, M("<QHIIIIQQ", 9, 1, 2, 0, 1, 3, 4, 5) + S.id_map({1: 4, 2: 5}))),
+        (R.SummaryOffset(group_opcode=S.CHUNK_INDEX, group_start=11, group_length=12),
+         S.record(S.SUMMARY_OFFSET, M("<BQQ", S.CHUNK_INDEX, 11, 12))),
+        (R.DataEnd(data_section_crc=0), S.record(S.DATA_END, M("<I", 0))),
+        (R.Footer(summary_start=1, summary_offset_start=2, summary_crc=3), S.record(S.FOOTER, M("<QQI", 1, 2, 3))),
+        (R.MessageIndex(channel_id=4, records=[(1, 2), (3, 4)]),
+         S.record(S.MESSAGE_INDEX, M("<HI", 4, 32) + np.array([1, 2, 3, 4], "<u8").tobytes())),
+    ]
+    for rec, ours in cases:
+        assert ours == theirs(rec), type(rec).__name__
+
+
 def assert_message_indexes_point_at_their_messages(raw):
     """Each MessageIndex entry after a chunk is the offset of a message of its channel and log
     time in that chunk's records (readers that seek use them; reading whole chunks does not)."""

@@ -229,7 +229,7 @@ def _dispatch(argv):
     """Run the command ``argv`` names: through :data:`_OWN_PARSER`, else parsed by :func:`_parser`."""
     if argv and argv[0] in _OWN_PARSER:
         return _OWN_PARSER[argv[0]](argv[1:])
-    args = _parser().parse_args(argv)
+    args = _parser(argv[0] if argv else None).parse_args(argv)
     try:
         return args.fn(args) or 0
     except (ValueError, KeyError, OSError) as err:  # SSPError is a ValueError
@@ -238,37 +238,50 @@ def _dispatch(argv):
         return 2
 
 
-def _parser():
+def _parser(command=None):
     """The argument parser of ``dobsim``: a subparser per command, its handler as ``fn``
-    (none for those of :data:`_OWN_PARSER`: listed for --help only)."""
+    (none for those of :data:`_OWN_PARSER`: listed for --help only). Given the ``command`` a
+    command line names, only that subparser is made (making them all took a short run's time);
+    without one, or with a name that is not a command, all are (for --help and the error)."""
     first, _, usage = __doc__.partition("\n")
     p = argparse.ArgumentParser(prog="dobsim", description=first.replace("``", ""),
                                 formatter_class=argparse.RawDescriptionHelpFormatter, epilog=usage.strip("\n"))
     from dobsim import __version__
     p.add_argument("--version", action="version", version=f"dobsim {__version__}")
     sub = p.add_subparsers(dest="cmd", required=True)
-    from dobsim.cli import compose, sweep
-    for name, about, arguments, fn in (
-            ("build", "build FMUs and pack SSP archives", _build_arguments, _cmd_build),
-            ("new", "write a component template and its test", _new_arguments, _cmd_new),
-            ("run", "co-simulate an SSP system", _run_arguments, _cmd_run),
-            ("sweep", "parameter sweep / Monte-Carlo campaign of a system on Dask", sweep.add_arguments, sweep.main),
-            ("plot", "plot a run's results (results.csv, results.mcap, runs/<id>.parquet), "
-                     "or a metric of a campaign's cases.parquet", _plot_arguments, _cmd_plot),
-            ("check", "FMU and SSP compliance checks: dobsim check PATH ... (--help for more)", None, None),
-            ("compose", "write an SSP archive of your FMUs: components, connections, parameters",
-             compose.add_compose_arguments, compose.compose),
-            ("info", "what an FMU (variables, capabilities) or a system declares", compose.add_info_arguments,
-             compose.info),
-            ("layout", "a Foxglove layout for a system: one plot panel per component", compose.add_layout_arguments,
-             compose.layout),
-            ("reproduce", "run a paper's scenarios: dobsim reproduce PAPER", None, None),
-            ("synth", "controller synthesis: dobsim synth PAPER", None, None)):
-        command = sub.add_parser(name, help=about)
-        if arguments is not None:
-            arguments(command)
-            command.set_defaults(fn=fn)
+    commands = _commands()
+    if command not in {c[0] for c in commands}:
+        command = None
+    for name, about, arguments, fn in commands:
+        if command in (None, name):
+            command_parser = sub.add_parser(name, help=about)
+            if arguments is not None:
+                arguments(command_parser)
+                command_parser.set_defaults(fn=fn)
     return p
+
+
+def _commands():
+    """(name, help, the function adding its arguments, its handler) of every command, in
+    ``dobsim --help``'s order."""
+    from dobsim.cli import compose, sweep
+    return (
+        ("build", "build FMUs and pack SSP archives", _build_arguments, _cmd_build),
+        ("new", "write a component template and its test", _new_arguments, _cmd_new),
+        ("run", "co-simulate an SSP system", _run_arguments, _cmd_run),
+        ("sweep", "parameter sweep / Monte-Carlo campaign of a system on Dask", sweep.add_arguments, sweep.main),
+        ("plot", "plot a run's results (results.csv, results.mcap, runs/<id>.parquet), "
+                 "or a metric of a campaign's cases.parquet", _plot_arguments, _cmd_plot),
+        ("check", "FMU and SSP compliance checks: dobsim check PATH ... (--help for more)", None, None),
+        ("compose", "write an SSP archive of your FMUs: components, connections, parameters",
+         compose.add_compose_arguments, compose.compose),
+        ("info", "what an FMU (variables, capabilities) or a system declares", compose.add_info_arguments,
+         compose.info),
+        ("layout", "a Foxglove layout for a system: one plot panel per component", compose.add_layout_arguments,
+         compose.layout),
+        ("reproduce", "run a paper's scenarios: dobsim reproduce PAPER", None, None),
+        ("synth", "controller synthesis: dobsim synth PAPER", None, None),
+    )
 
 
 def _build_arguments(b):

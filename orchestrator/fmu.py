@@ -24,6 +24,7 @@ import collections
 import ctypes
 import hashlib
 import os
+import re
 import shutil
 import sys
 import tempfile
@@ -219,14 +220,21 @@ def unpacked(fmu, once=False):
         return folder
 
 
+# binaries/<folder> of a platform: FMI 2.0's names (2.0.4 section 2.1.2) and FMI 3.0's
+# <arch>-<os> tuples (3.0 section 2.5.1.1)
+_PLATFORM_FOLDER = re.compile(r"(win|linux|darwin)(32|64)|[a-z0-9_]+-(windows|linux|darwin)")
+
+
 def _this_platform(fmu):
-    """The ``keep`` of :func:`archive.safe_extract` that leaves out the binaries of other
-    platforms (their folders are made, empty: a missing platform's message lists them)."""
+    """The ``keep`` of :func:`archive.safe_extract` that leaves out the binaries of the other
+    platforms (their folders are made, empty: a missing platform's message lists them); any
+    other folder of ``binaries`` (a library an FMU loads from beside its own) is kept."""
     platform = fmpy.platform_tuple if fmu.fmi_version.startswith("3.") else fmpy.platform
 
     def keep(name):
         parts = name.split("/", 2)
-        return parts[0] != "binaries" or len(parts) < 3 or parts[1] == platform
+        return (parts[0] != "binaries" or len(parts) < 3 or parts[1] == platform
+                or not _PLATFORM_FOLDER.fullmatch(parts[1]))
     return keep
 
 

@@ -183,6 +183,22 @@ def test_an_fmu_is_unpacked_without_other_platforms_binaries(tmp_path):
     assert (out / "binaries" / "win64").is_dir()
 
 
+@pytest.mark.parametrize("version, ours, theirs", [("2.0", "linux64", ("win64", "darwin64", "linux32", "x86_64-linux")),
+                                                   ("3.0", "x86_64-linux", ("x86_64-windows", "aarch64-darwin"))])
+def test_unpacking_leaves_out_other_platforms_folders_only(version, ours, theirs):
+    """What dobsim leaves out of an FMU it unpacks: the binaries folders of other platforms (FMI
+    2.0 names, FMI 3.0 tuples), nothing else of binaries/ (a library an FMU loads from beside its own)."""
+    import fmpy
+    from types import SimpleNamespace
+    from dobsim.orchestrator import fmu
+    if ours != (fmpy.platform if version == "2.0" else fmpy.platform_tuple):
+        pytest.skip(f"this machine's platform folder is not {ours}")
+    keep = fmu._this_platform(SimpleNamespace(fmi_version=version))
+    assert all(keep(n) for n in (f"binaries/{ours}/m.so", "binaries/common/dep.so", "binaries/README.txt",
+                                 "resources/r.txt", "modelDescription.xml"))
+    assert not any(keep(f"binaries/{t}/m.so") for t in theirs)
+
+
 def test_external_entities_are_not_resolved(example_ssp, tmp_path):
     secret = tmp_path / "secret.txt"
     secret.write_text("TOPSECRET")

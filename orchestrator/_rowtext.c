@@ -219,19 +219,23 @@ static PyObject *csv_text(PyObject *self, PyObject *args) {
     return out;
 }
 
-/* json_text(text, ends, m1, parts, codes, cols) -> list of bytes, one JSON message per row:
- * parts[0] time parts[1] value(cols[0]) parts[2] ... parts[-1], cols indexing data's columns
+/* json_text(text, ends, m1, parts, codes, cols[, joined]) -> list of bytes, one JSON message per
+ * row: parts[0] time parts[1] value(cols[0]) parts[2] ... parts[-1], cols indexing data's columns
  * (the time is value 0 of a row), codes[j] b"RIB": a Real's nan/inf/-inf as NaN/Infinity/-Infinity
- * (json.dumps), a Boolean as true/false. */
+ * (json.dumps), a Boolean as true/false. joined: (payload, ends) instead, the messages one after
+ * the other and the n + 1 int64 offsets where each begins (and the last ends), no object each. */
 static PyObject *json_text(PyObject *self, PyObject *args) {
     Py_buffer tx, en;
     Py_ssize_t m1, n, nk;
     PyObject *parts, *cols, *out = NULL, *list = NULL;
     const char *codes;
-    if (!PyArg_ParseTuple(args, "y*y*nO!y#O!", &tx, &en, &m1, &PyTuple_Type, &parts, &codes, &nk, &PyTuple_Type, &cols))
+    int joined = 0;
+    if (!PyArg_ParseTuple(args, "y*y*nO!y#O!|p", &tx, &en, &m1, &PyTuple_Type, &parts, &codes, &nk, &PyTuple_Type,
+                          &cols, &joined))
         return NULL;
     Py_ssize_t nc = PyTuple_GET_SIZE(cols);
-    Py_ssize_t *col = PyMem_Malloc((nc + 1) * sizeof(Py_ssize_t)), *ends = NULL;
+    Py_ssize_t *col = PyMem_Malloc((nc + 1) * sizeof(Py_ssize_t));
+    int64_t *ends = NULL;
     const char **ps = PyMem_Malloc((nc + 2) * sizeof(char *));
     Py_ssize_t *pn = PyMem_Malloc((nc + 2) * sizeof(Py_ssize_t));
     Buf b = {0};
@@ -252,7 +256,7 @@ static PyObject *json_text(PyObject *self, PyObject *args) {
         ps[j] = PyBytes_AS_STRING(part);
         pn[j] = PyBytes_GET_SIZE(part);
     }
-    if (!(ends = PyMem_Malloc((n + 1) * sizeof(Py_ssize_t)))) { PyErr_NoMemory(); goto done; }
+    if (!(ends = PyMem_Malloc((n + 1) * sizeof(int64_t)))) { PyErr_NoMemory(); goto done; }
     const char *s = tx.buf;
     const int64_t *e = en.buf;
     int failed = 0;
@@ -278,6 +282,10 @@ static PyObject *json_text(PyObject *self, PyObject *args) {
     }
     Py_END_ALLOW_THREADS
     if (failed) { PyErr_NoMemory(); goto done; }
+    if (joined) {
+        out = Py_BuildValue("(y#y#)", b.p ? b.p : "", b.n, (const char *)ends, (Py_ssize_t)((n + 1) * sizeof(int64_t)));
+        goto done;
+    }
     if (!(list = PyList_New(n))) goto done;
     for (Py_ssize_t i = 0; i < n; i++) {
         PyObject *msg = PyBytes_FromStringAndSize(b.p + ends[i], ends[i + 1] - ends[i]);
@@ -298,58 +306,77 @@ done:
     return out;
 }
 
-/* mcap_messages(log_times, sequences, channel_ids, messages) -> bytes: the MCAP Message records
- * of a block, row by row and channel by channel: opcode 0x05, record length, channel id (u16),
- * sequence (u32), log time and publish time (u64, both log_times[i]), the payload. log_times and
- * sequences are n little-endian u64 (bytes); messages[j] is the list of n payloads of channel
- * channel_ids[j]. */
+/* mcap_messages(log_times, sequences, channel_ids, payloads, ends) -> bytes: the MCAP Message
+ * records of a block, row by row and channel by channel: opcode 0x05, record length, channel id
+ * (u16), sequence (u32), log time and publish time (u64, both log_times[i]), the payload.
+ * log_times and sequences are n little-endian u64 (bytes); channel channel_ids[j]'s message i is
+ * payloads[j][ends[j][i]:ends[j][i + 1]], ends[j] n + 1 int64 (any buffer). */
 static PyObject *mcap_messages(PyObject *self, PyObject *args) {
     const char *tb, *sb;
     Py_ssize_t tn, sn;
-    PyObject *ids, *messages;
-    if (!PyArg_ParseTuple(args, "y#y#O!O!", &tb, &tn, &sb, &sn, &PyTuple_Type, &ids, &PyTuple_Type, &messages))
+    PyObject *ids, *payloads, *endss, *out = NULL;
+    if (!PyArg_ParseTuple(args, "y#y#O!O!O!", &tb, &tn, &sb, &sn, &PyTuple_Type, &ids, &PyTuple_Type, &payloads,
+                          &PyTuple_Type, &endss))
         return NULL;
-    Py_ssize_t n = tn / 8, nc = PyTuple_GET_SIZE(ids);
-    if (tn % 8 || sn != tn || PyTuple_GET_SIZE(messages) != nc) {
-        PyErr_SetString(PyExc_ValueError, "mcap_messages: expected n u64 times and sequences, one list per channel");
+    Py_ssize_t n = tn / 8, nc = PyTuple_GET_SIZE(ids), got = 0, total = 0;
+    if (tn % 8 || sn != tn || PyTuple_GET_SIZE(payloads) != nc || PyTuple_GET_SIZE(endss) != nc) {
+        PyErr_SetString(PyExc_ValueError, "mcap_messages: expected n u64 times and sequences, a payload and ends per channel");
         return NULL;
     }
-    Py_ssize_t total = 0;
-    for (Py_ssize_t j = 0; j < nc; j++) {
-        PyObject *list = PyTuple_GET_ITEM(messages, j);
-        if (!PyList_Check(list) || PyList_GET_SIZE(list) != n) {
-            PyErr_SetString(PyExc_ValueError, "mcap_messages: each channel needs a list of n payloads");
-            return NULL;
+    Py_buffer *pv = PyMem_Calloc(nc ? nc : 1, sizeof(Py_buffer)), *ev = PyMem_Calloc(nc ? nc : 1, sizeof(Py_buffer));
+    uint16_t *cid = PyMem_Calloc(nc ? nc : 1, sizeof(uint16_t));
+    if (!pv || !ev || !cid) { PyErr_NoMemory(); goto done; }
+    for (; got < nc; got++) {
+        Py_ssize_t j = got;
+        if (PyObject_GetBuffer(PyTuple_GET_ITEM(payloads, j), &pv[j], PyBUF_SIMPLE) < 0) goto done;
+        if (PyObject_GetBuffer(PyTuple_GET_ITEM(endss, j), &ev[j], PyBUF_SIMPLE) < 0) {
+            PyBuffer_Release(&pv[j]);
+            goto done;
         }
-        for (Py_ssize_t i = 0; i < n; i++) {
-            PyObject *m = PyList_GET_ITEM(list, i);
-            if (!PyBytes_Check(m)) { PyErr_SetString(PyExc_TypeError, "mcap_messages: payloads must be bytes"); return NULL; }
-            total += 31 + PyBytes_GET_SIZE(m);
+        const int64_t *e = ev[j].buf;
+        int bad = ev[j].len != (n + 1) * (Py_ssize_t)sizeof(int64_t);
+        for (Py_ssize_t i = 0; i < n && !bad; i++) bad = e[i] < 0 || e[i + 1] < e[i] || e[i + 1] > pv[j].len;
+        unsigned long id = PyLong_AsUnsignedLong(PyTuple_GET_ITEM(ids, j));
+        if (bad || id > 0xFFFF) {
+            if (!PyErr_Occurred())
+                PyErr_SetString(PyExc_ValueError, bad ? "mcap_messages: ends must be n + 1 nondecreasing offsets into the payload"
+                                                      : "mcap_messages: a channel id is a uint16");
+            got++;  /* its buffers are held: released below */
+            goto done;
         }
+        cid[j] = (uint16_t)id;
+        total += 31 * n + (Py_ssize_t)(e[n] - e[0]);
     }
-    PyObject *out = PyBytes_FromStringAndSize(NULL, total);
-    if (!out) return NULL;
+    if (!(out = PyBytes_FromStringAndSize(NULL, total))) goto done;
     unsigned char *p = (unsigned char *)PyBytes_AS_STRING(out);
+    Py_BEGIN_ALLOW_THREADS
     for (Py_ssize_t i = 0; i < n; i++) {
         uint64_t t, seq;
         memcpy(&t, tb + 8 * i, 8);
         memcpy(&seq, sb + 8 * i, 8);
+        uint32_t sq = (uint32_t)seq;
         for (Py_ssize_t j = 0; j < nc; j++) {
-            PyObject *m = PyList_GET_ITEM(PyTuple_GET_ITEM(messages, j), i);
-            uint64_t len = 22 + (uint64_t)PyBytes_GET_SIZE(m);
-            uint16_t cid = (uint16_t)PyLong_AsUnsignedLong(PyTuple_GET_ITEM(ids, j));
-            uint32_t sq = (uint32_t)seq;
+            const int64_t *e = ev[j].buf;
+            uint64_t size = (uint64_t)(e[i + 1] - e[i]), len = 22 + size;
             *p++ = 0x05;
             memcpy(p, &len, 8); p += 8;
-            memcpy(p, &cid, 2); p += 2;
+            memcpy(p, &cid[j], 2); p += 2;
             memcpy(p, &sq, 4); p += 4;
             memcpy(p, &t, 8); p += 8;
             memcpy(p, &t, 8); p += 8;
-            memcpy(p, PyBytes_AS_STRING(m), PyBytes_GET_SIZE(m));
-            p += PyBytes_GET_SIZE(m);
+            memcpy(p, (const char *)pv[j].buf + e[i], size);
+            p += size;
         }
     }
-    if (PyErr_Occurred()) { Py_DECREF(out); return NULL; }
+    Py_END_ALLOW_THREADS
+done:
+    for (Py_ssize_t j = 0; j < got; j++) {
+        PyBuffer_Release(&pv[j]);
+        PyBuffer_Release(&ev[j]);
+    }
+    PyMem_Free(pv);
+    PyMem_Free(ev);
+    PyMem_Free(cid);
     return out;
 }
 
@@ -358,11 +385,12 @@ static PyMethodDef methods[] = {
      "row_text(times, data, m, codes) -> (text, ends): every value of a block as text, once."},
     {"csv_text", csv_text, METH_VARARGS, "csv_text(text, ends, m1) -> bytes: row_text's rows as CSV lines."},
     {"json_text", json_text, METH_VARARGS,
-     "json_text(text, ends, m1, parts, codes, cols) -> list of bytes: one JSON message per row."},
+     "json_text(text, ends, m1, parts, codes, cols[, joined]) -> list of bytes (joined: (payload, ends)): one JSON "
+     "message per row."},
     {"repr_text", repr_text, METH_O, "repr_text(v) -> str: repr(v) of a finite float, as row_text formats it."},
     {"set_tables", set_tables, METH_VARARGS, "set_tables(pow5, pow5_inv) -> bool: Ryu's tables; True when Ryu is used."},
     {"mcap_messages", mcap_messages, METH_VARARGS,
-     "mcap_messages(log_times, sequences, channel_ids, messages) -> bytes: a block's MCAP Message records."},
+     "mcap_messages(log_times, sequences, channel_ids, payloads, ends) -> bytes: a block's MCAP Message records."},
     {NULL, NULL, 0, NULL},
 };
 

@@ -19,7 +19,7 @@ from collections import defaultdict
 import numpy as np
 import zstandard
 
-from dobsim.orchestrator.rowtext import mcap_messages
+from dobsim.orchestrator.rowtext import Messages, mcap_messages
 
 CHUNK_BYTES = 1 << 20          # uncompressed bytes per chunk, as mcap's Writer
 # the file's magic, as mcap.writer.MCAP0_MAGIC: importing mcap.writer (importlib.metadata, email)
@@ -154,20 +154,21 @@ class McapFile:
             Log (and publish) time of row i [ns], nondecreasing.
         sequences : numpy.ndarray of int, shape (n,)
             Sequence number of row i.
-        messages : list of (channel id, list of n bytes)
-            The encoded messages of each channel.
+        messages : list of (channel id, Messages or list of n bytes)
+            The encoded messages of each channel (:class:`rowtext.Messages`: in one buffer).
         """
         n = len(log_times)
         ids = [cid for cid, _ in messages]
+        data = [m if isinstance(m, Messages) else Messages.of(m) for _, m in messages]
         # each record's size: its payload and 31 bytes of header (opcode, length, channel, sequence, times)
-        sizes = np.array([np.fromiter(map(len, data), np.int64, n) for _, data in messages]).reshape(len(ids), n).T + 31
+        sizes = np.array([m.sizes() for m in data], np.int64).reshape(len(ids), n).T + 31
         row_end = np.cumsum(sizes.sum(axis=1))   # bytes up to the end of row i
         start = 0
         while start < n:
             before = row_end[start - 1] if start else 0
             stop = max(start + 1, int(np.searchsorted(row_end, before + self._chunk_bytes, side="right")))
-            self._chunk(ids, log_times[start:stop], sequences[start:stop],
-                        [data[start:stop] for _, data in messages], sizes[start:stop])
+            self._chunk(ids, log_times[start:stop], sequences[start:stop], [m.rows(start, stop) for m in data],
+                        sizes[start:stop])
             start = stop
 
     def _chunk(self, ids, log_times, sequences, messages, sizes):

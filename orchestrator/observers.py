@@ -436,7 +436,7 @@ class McapWriter(Observer):
     def _rows(self, times, data, strings, k):
         n = len(times)
         text, self._block = self._text.of(self._block, times, data, self._codes), self._block + 1
-        messages = [(cid, json_messages(text, strings, layout)) for cid, layout in self._channels]
+        messages = [(cid, json_messages(text, strings, layout, joined=True)) for cid, layout in self._channels]
         log_times = np.rint((times - self._origin) * 1e9).astype(np.uint64)
         self._mcap.rows(log_times, np.arange(self._seq, self._seq + n), messages)
         self._seq += n

@@ -183,7 +183,48 @@ def _reference_csv_rows(text):
 _JSON_SPECIAL = {"nan": "NaN", "inf": "Infinity", "-inf": "-Infinity"}
 
 
-def json_messages(text, strings, layout):
+class Messages:
+    """n messages in one buffer, what the MCAP writer takes (no bytes object per message):
+    message i is ``payload[ends[i]:ends[i + 1]]``.
+
+    Parameters
+    ----------
+    payload : bytes
+        The messages, one after the other.
+    ends : numpy.ndarray of int64, shape (n + 1,)
+        Where each message begins in ``payload``, and where the last ends.
+    """
+
+    __slots__ = ("payload", "ends")
+
+    def __init__(self, payload, ends):
+        self.payload, self.ends = payload, ends
+
+    @classmethod
+    def of(cls, messages):
+        """From a list of bytes."""
+        ends = np.zeros(len(messages) + 1, np.int64)
+        np.cumsum(np.fromiter(map(len, messages), np.int64, len(messages)), out=ends[1:])
+        return cls(b"".join(messages), ends)
+
+    def __len__(self):
+        return len(self.ends) - 1
+
+    def sizes(self):
+        """Each message's length in bytes, shape (n,)."""
+        return np.diff(self.ends)
+
+    def rows(self, start, stop):
+        """Messages start to stop - 1 (the same payload)."""
+        return Messages(self.payload, self.ends[start:stop + 1])
+
+    def tolist(self):
+        """The messages as a list of bytes."""
+        e = self.ends.tolist()
+        return [self.payload[a:b] for a, b in zip(e, e[1:])]
+
+
+def json_messages(text, strings, layout, joined=False):
     """One JSON message per row, byte for byte what ``json.dumps`` writes.
 
     Parameters
@@ -194,14 +235,18 @@ def json_messages(text, strings, layout):
         The String columns (each of length n).
     layout : MessageLayout
         The message's fields.
+    joined : bool, optional
+        Return them as one :class:`Messages` buffer.
 
     Returns
     -------
-    list of bytes, length n
+    list of bytes, length n, or Messages
     """
     if text.cells is not None or _rowtext is None or any(k in ("String", "Binary", "Int64") for k in layout.kinds):
-        return _reference_json_messages(text, strings, layout)
-    return _rowtext.json_text(text.text, text.ends, text.m1, layout._parts, layout._codes, tuple(layout.keys))
+        out = _reference_json_messages(text, strings, layout)
+        return Messages.of(out) if joined else out
+    out = _rowtext.json_text(text.text, text.ends, text.m1, layout._parts, layout._codes, tuple(layout.keys), joined)
+    return Messages(out[0], np.frombuffer(out[1], np.int64)) if joined else out
 
 
 def _json_values(values, kind):
@@ -243,7 +288,7 @@ def mcap_messages(log_times, sequences, channel_ids, messages):
         Sequence number of row i (written modulo 2**32).
     channel_ids : sequence of int
         The channels, in the order their messages follow each other within a row.
-    messages : sequence of list of bytes
+    messages : sequence of Messages or of list of bytes
         Per channel, its n payloads.
 
     Returns
@@ -254,9 +299,12 @@ def mcap_messages(log_times, sequences, channel_ids, messages):
     """
     log_times = np.ascontiguousarray(log_times, dtype="<u8")
     sequences = np.ascontiguousarray(sequences, dtype="<u8")
+    messages = [m if isinstance(m, Messages) else Messages.of(m) for m in messages]
     if _rowtext is None:
-        return _reference_mcap_messages(log_times, sequences, channel_ids, messages)
-    return _rowtext.mcap_messages(log_times.tobytes(), sequences.tobytes(), tuple(channel_ids), tuple(messages))
+        return _reference_mcap_messages(log_times, sequences, channel_ids, [m.tolist() for m in messages])
+    return _rowtext.mcap_messages(log_times.tobytes(), sequences.tobytes(), tuple(channel_ids),
+                                  tuple(m.payload for m in messages),
+                                  tuple(np.ascontiguousarray(m.ends, np.int64) for m in messages))
 
 
 def _reference_mcap_messages(log_times, sequences, channel_ids, messages):

@@ -73,6 +73,10 @@ def test_json_messages_are_what_json_dumps_writes():
     assert rowtext.json_messages(reference, {}, LAYOUT) == expected
     text = rowtext.row_text(t, data, CODES)
     assert rowtext.json_messages(text, {}, LAYOUT) == expected   # the compiled path where built
+    for source in (reference, text):  # in one buffer, as the MCAP writer takes them
+        joined = rowtext.json_messages(source, {}, LAYOUT, joined=True)
+        assert joined.tolist() == expected and joined.sizes().tolist() == [len(m) for m in expected]
+        assert joined.rows(3, 7).tolist() == expected[3:7]
 
 
 def test_each_value_is_formatted_once_for_both_files(monkeypatch):
@@ -144,6 +148,11 @@ def test_the_compiled_mcap_message_records_equal_their_definition():
     fast = rowtext.mcap_messages(times, seqs, (1, 2, 7), messages)
     assert fast == rowtext._reference_mcap_messages(np.asarray(times, "<u8"), np.asarray(seqs, "<u8"), (1, 2, 7),
                                                     messages)
+    joined = [rowtext.Messages.of([b"xx"] * 5 + m) for m in messages]  # offsets into a payload, not from 0
+    assert rowtext.mcap_messages(times, seqs, (1, 2, 7), [m.rows(5, n + 5) for m in joined]) == fast
+    with pytest.raises(ValueError, match="nondecreasing offsets into the payload"):
+        rowtext._rowtext.mcap_messages(times[:2].tobytes(), seqs[:2].astype("<u8").tobytes(), (1,), (b"abc",),
+                                       (np.array([0, 2, 9], np.int64),))
     records = []
     with pytest.raises(EndOfFile):  # records only: no footer
         for r in StreamReader(io.BytesIO(fast), skip_magic=True).records:
@@ -199,6 +208,27 @@ def decoded(raw):
                 schemas=[(s.id, s.name, s.data) for s in summary.schemas.values()],
                 channels=[(c.id, c.topic, c.schema_id) for c in summary.channels.values()],
                 chunks=stats.chunk_count)
+
+
+def test_mcapfile_writes_the_same_file_from_one_buffer_per_channel():
+    """McapFile.rows takes each channel's messages as a list of bytes or as one rowtext.Messages
+    buffer (the run's writer): the same file, byte for byte, chunks and indexes included."""
+    files = []
+    for joined in (False, True):
+        rng = np.random.default_rng(2)
+        out = io.BytesIO()
+        f = McapFile(out, library="test", chunk_bytes=500)
+        ids = [f.channel(f"/{name}", "json", f.schema(name, "jsonschema", b"{}")) for name in "ab"]
+        seq = 0
+        for n in (1, 40, 7):
+            times = (np.arange(seq, seq + n) * 1000).astype(np.uint64)
+            msgs = [[json.dumps({"time": int(t), "v": float(rng.random())}).encode() for t in times] for _ in ids]
+            f.rows(times, np.arange(seq, seq + n),
+                   list(zip(ids, [rowtext.Messages.of(m) for m in msgs] if joined else msgs)))
+            seq += n
+        f.finish()
+        files.append(out.getvalue())
+    assert files[0] == files[1] and decoded(files[1])["chunks"] > 3
 
 
 @pytest.mark.parametrize("chunk_bytes", [300, 1 << 20])

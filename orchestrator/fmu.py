@@ -60,8 +60,8 @@ PYTHON = {"Real": float, "Boolean": bool, "String": str, "Integer": int, "Enumer
 # FMI 3.0 has no Enumeration get/set functions: enumeration values go through the Int64 ones (2.2.6.1)
 FUNCTION_TYPE3 = {"Enumeration": "Int64"}
 
-# fmpy's function table per (fmpy class, loaded library): fmpy builds it with inspect.signature for
-# every FMI function of every new instance, half the cost of a short run; libraries stay loaded
+# fmpy's function table per (fmpy class, loaded library), built once (function_table) where fmpy
+# builds it with inspect.signature for every new instance; libraries stay loaded
 _FUNCTIONS = {}
 _RESTYPES = {int: ctypes.c_int, bytes: ctypes.c_char_p}
 
